@@ -1,0 +1,87 @@
+#pragma once
+// Standard Denavit-Hartenberg link transform of the paper's eq. 1 and its derivatives.
+//
+//   A(θ, d, r, α) = Rot_z(θ) · Trans_z(d) · Trans_x(r) · Rot_x(α)
+//
+// Every per-link parameter or error vector in avs has the order of that product:
+//   index 0: θ  (rad)   rotation about z_{i-1}; the joint variable of a revolute joint
+//   index 1: d  (mm)    offset along z_{i-1};  the joint variable of a prismatic joint
+//   index 2: r  (mm)    length along x_i (the paper's r, often called a)
+//   index 3: α  (rad)   twist about x_i
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <array>
+#include <cmath>
+
+namespace avs {
+
+enum DhIndex : int { kTheta = 0, kD = 1, kR = 2, kAlpha = 3 };
+inline constexpr int kDhParameters = 4;
+
+// Short labels in the order above, for reports: "dtheta", "dd", "dr", "dalpha".
+const char* DhErrorName(int index);
+// True for θ and α (errors measured as angles).
+inline bool DhIsAngular(int index) { return index == kTheta || index == kAlpha; }
+
+using Vector6d = Eigen::Matrix<double, 6, 1>;
+using Matrix6x4d = Eigen::Matrix<double, 6, 4>;
+
+struct DhParameters {
+  double theta = 0;  // rad
+  double d = 0;      // mm
+  double r = 0;      // mm
+  double alpha = 0;  // rad
+  double operator[](int i) const { return std::array<double, 4>{theta, d, r, alpha}[i]; }
+};
+
+// Eq. 1. Templated on the scalar so Ceres' autodiff can use the same formula.
+template <typename T>
+Eigen::Matrix<T, 4, 4> DhMatrix(const T& theta, const T& d, const T& r, const T& alpha) {
+  using std::cos;
+  using std::sin;
+  const T ct = cos(theta), st = sin(theta), ca = cos(alpha), sa = sin(alpha);
+  Eigen::Matrix<T, 4, 4> a;
+  a << ct, -st * ca, st * sa, r * ct,  //
+      st, ct * ca, -ct * sa, r * st,   //
+      T(0), sa, ca, d,                 //
+      T(0), T(0), T(0), T(1);
+  return a;
+}
+
+// Eq. 1 as a rigid transform (frame i-1 from frame i).
+Eigen::Isometry3d DhTransform(const DhParameters& p);
+
+// ∂A/∂p for p = θ, d, r, α: eq. 9-12 (eq. 9's entry (2,3) corrected to sθ·sα, see ERRATA).
+Eigen::Matrix4d DhPartial(const DhParameters& p, int index);
+
+// The differential transformation δA = A⁻¹·∂A/∂p per unit of each parameter, written as a
+// twist (translation; rotation) in frame i: the columns of eq. 13-17 as corrected in ERRATA:
+//   dθ: translation k1 = (0, r·cα, −r·sα), rotation k2 = (0, sα, cα)
+//   dd: translation k2                   , rotation 0
+//   dr: translation k3 = (1, 0, 0)       , rotation 0
+//   dα: translation 0                    , rotation k3
+// Exact at any parameter values (eq. 7 is linear in ∂A), not only at the nominal ones.
+Matrix6x4d DhLocalTwists(const DhParameters& p);
+
+// Skew-symmetric matrix [v]× with [v]×·w = v × w.
+inline Eigen::Matrix3d Skew(const Eigen::Vector3d& v) {
+  Eigen::Matrix3d s;
+  s << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+  return s;
+}
+
+// Adjoint that re-expresses a twist (translation; rotation) given in frame A in frame B,
+// for the transform a_from_b:  ξ_B = Ad(b_from_a) ξ_A, i.e.
+//   rotation_B    = Rᵀ ω_A
+//   translation_B = Rᵀ (t_A + ω_A × p)        with (R, p) = a_from_b.
+// This is how Wu's M1..M4 carry a link's differential change to the end frame.
+inline Vector6d TwistInChildFrame(const Eigen::Isometry3d& a_from_b, const Vector6d& twist_a) {
+  const Eigen::Matrix3d rt = a_from_b.linear().transpose();
+  const Eigen::Vector3d t = twist_a.head<3>(), w = twist_a.tail<3>();
+  Vector6d out;
+  out.head<3>() = rt * (t + w.cross(a_from_b.translation()));
+  out.tail<3>() = rt * w;
+  return out;
+}
+
+}  // namespace avs

@@ -1,0 +1,75 @@
+#pragma once
+// Forward kinematics through the head's tree, and Wu's first-order error model (paper
+// Section 2.2, eq. 18-20, with the M1..M4 pairing corrected in ERRATA.md).
+//
+// Frames: base_from_link[i] maps coordinates in link frame i to the base (world) frame 0;
+// base_from_camera = base_from_link[camera.link] · A_c. A "twist" is a 6-vector
+// (translation d; rotation δ) of a small right-multiplied change T → T·(I + Δ), expressed in
+// the frame of T itself (Paul's differential transformation, eq. 5).
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <vector>
+
+#include "model/head.h"
+
+namespace avs {
+
+using Matrix6Xd = Eigen::Matrix<double, 6, Eigen::Dynamic>;
+
+// Mutable buffers for one evaluation (one per thread). Sized from the head once.
+struct KinematicsData {
+  explicit KinematicsData(const Head& head)
+      : base_from_link(head.num_links()), params(head.num_links()) {}
+  std::vector<Eigen::Isometry3d> base_from_link;  // frame i in the base frame
+  std::vector<DhParameters> params;               // DH parameters in use (joints + errors)
+};
+
+// Every link frame at joint values q, optionally with link errors added to the DH parameters
+// (the exact perturbed kinematics).
+void ForwardKinematics(const Head& head, const Eigen::VectorXd& q, const Eigen::VectorXd* errors,
+                       KinematicsData* data);
+
+// Camera pose in the base frame from computed link frames (eq. 34-35).
+inline Eigen::Isometry3d BaseFromCamera(const Head& head, const KinematicsData& data, int camera) {
+  const Camera& c = head.cameras()[camera];
+  return data.base_from_link[c.link] * c.link_from_camera;
+}
+
+// The one place where link-parameter changes are carried along a chain. Column 4·i + p of
+// `jacobian` (p in dθ, dd, dr, dα order) receives the twist, in the frame `base_from_end`,
+// caused by a unit change of parameter p of chain link i; columns of links off the chain are
+// set to zero. jacobian must be 6 × head.num_errors().
+//
+// This is Wu's model: for the end link's own frame the columns are exactly eq. 18's
+//   d^N = M1·dθ + M2·dd + M3·dr + M4·dα,   δ^N = M2·dθ + M3·dα,
+// with, for link i and (R, p) the rotation and translation of U_{i+1} = A_{i+1}…A_N,
+//   M1 = Rᵀ(k1 + k2 × p), M2 = Rᵀk2, M3 = Rᵀk3, M4 = Rᵀ(k3 × p).
+// Evaluated at the current (perturbed) parameters it is the exact partial derivative of the
+// pose, which is why the identification's analytic Jacobian calls it too.
+void ChainErrorJacobian(const Head& head, const KinematicsData& data, const std::vector<int>& chain,
+                        const Eigen::Isometry3d& base_from_end, Eigen::Ref<Matrix6Xd> jacobian);
+
+// The camera pose's error Jacobian, 6 × num_errors: column k is the camera-frame twist per unit
+// of link error k (the camera's A_c folded in).
+void CameraErrorJacobian(const Head& head, const KinematicsData& data, int camera,
+                         Eigen::Ref<Matrix6Xd> jacobian);
+
+// M1..M4 of eq. 18 for one camera's chain, relative to the end link (the camera's link).
+// Column j belongs to link chain(camera)[j].
+struct WuMatrices {
+  std::vector<int> links;  // chain links, base to end
+  Eigen::Matrix3Xd m1, m2, m3, m4;
+};
+WuMatrices ComputeWuMatrices(const Head& head, const KinematicsData& data, int camera);
+
+// Eq. 18: (d^N; δ^N) of the end link for a full link-error vector.
+Vector6d EndLinkError(const WuMatrices& wu, const Eigen::VectorXd& errors);
+
+// Eq. 19: dT_N = T_N · Δ, Δ the differential transformation built from (d^N; δ^N).
+Eigen::Matrix4d DifferentialTransform(const Eigen::Isometry3d& base_from_end,
+                                      const Vector6d& end_error);
+
+// Eq. 20: T^R = T_N + dT_N. First order: its rotation block is not exactly orthonormal.
+Eigen::Matrix4d FirstOrderPose(const Eigen::Isometry3d& base_from_end, const Vector6d& end_error);
+
+}  // namespace avs

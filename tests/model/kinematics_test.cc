@@ -1,0 +1,147 @@
+#include "model/kinematics.h"
+
+#include <gtest/gtest.h>
+
+#include "fd.h"
+#include "model/units.h"
+#include "random_head.h"
+
+namespace avs {
+namespace {
+
+using testing::CentralTwist;
+using testing::RandomErrors;
+using testing::RandomHead;
+using testing::RandomJoints;
+
+Eigen::Isometry3d CameraPose(const Head& head, const Eigen::VectorXd& q, const Eigen::VectorXd& e,
+                             int camera) {
+  KinematicsData data(head);
+  ForwardKinematics(head, q, &e, &data);
+  return BaseFromCamera(head, data, camera);
+}
+
+// The camera error Jacobian (built on M1..M4) against central differences of exact perturbed
+// kinematics, at nominal and at perturbed parameter values (the identification needs the latter).
+TEST(Kinematics, CameraErrorJacobianMatchesFiniteDifferences) {
+  std::mt19937_64 rng(2024);
+  double worst = 0;
+  for (int trial = 0; trial < 40; ++trial) {
+    testing::RandomHeadOptions o;
+    o.shared_links = 1 + trial % 3;
+    o.branch_links = 1 + trial % 2;
+    o.cameras = 2 + trial % 2;
+    const Head head = RandomHead(&rng, o);
+    const Eigen::VectorXd q = RandomJoints(head, &rng);
+    const Eigen::VectorXd e0 = trial % 2 ? RandomErrors(head, &rng, 0.05, 2.0)
+                                         : Eigen::VectorXd::Zero(head.num_errors());
+    KinematicsData data(head);
+    ForwardKinematics(head, q, &e0, &data);
+    for (int c = 0; c < head.num_cameras(); ++c) {
+      Matrix6Xd jac(6, head.num_errors());
+      CameraErrorJacobian(head, data, c, jac);
+      const Eigen::Isometry3d t0 = BaseFromCamera(head, data, c);
+      for (int k = 0; k < head.num_errors(); ++k) {
+        const double h = 1e-6;
+        Eigen::VectorXd ep = e0, em = e0;
+        ep[k] += h;
+        em[k] -= h;
+        const Vector6d fd = CentralTwist(t0, CameraPose(head, q, ep, c), CameraPose(head, q, em, c), h);
+        const double scale = std::max(1.0, fd.norm());
+        const double err = (jac.col(k) - fd).norm() / scale;
+        worst = std::max(worst, err);
+        ASSERT_LT(err, 1e-7) << "trial " << trial << " camera " << c << " " << head.ErrorLabel(k);
+      }
+    }
+  }
+  RecordProperty("worst_relative_error", std::to_string(worst));
+}
+
+// Eq. 18's M1..M4 (end-link frame) against finite differences of the end link's pose,
+// parameter by parameter with the corrected pairing: d = M1 dθ + M2 dd + M3 dr + M4 dα,
+// δ = M2 dθ + M3 dα.
+TEST(Kinematics, WuMatricesMatchFiniteDifferences) {
+  std::mt19937_64 rng(99);
+  for (int trial = 0; trial < 20; ++trial) {
+    const Head head = RandomHead(&rng);
+    const Eigen::VectorXd q = RandomJoints(head, &rng);
+    KinematicsData data(head);
+    ForwardKinematics(head, q, nullptr, &data);
+    for (int c = 0; c < head.num_cameras(); ++c) {
+      const WuMatrices wu = ComputeWuMatrices(head, data, c);
+      const int end = head.cameras()[c].link;
+      auto end_pose = [&](int k, double delta) {
+        Eigen::VectorXd e = Eigen::VectorXd::Zero(head.num_errors());
+        e[k] = delta;
+        KinematicsData d(head);
+        ForwardKinematics(head, q, &e, &d);
+        return d.base_from_link[end];
+      };
+      for (size_t j = 0; j < wu.links.size(); ++j) {
+        const int base = 4 * wu.links[j];
+        const double h = 1e-6;
+        auto fd = [&](int p) {
+          return CentralTwist(data.base_from_link[end], end_pose(base + p, h), end_pose(base + p, -h), h);
+        };
+        const Vector6d dth = fd(kTheta), dd = fd(kD), dr = fd(kR), dal = fd(kAlpha);
+        auto check = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b, const char* what) {
+          EXPECT_LT((a - b).norm(), 1e-7 * std::max(1.0, b.norm())) << what << " link " << j;
+        };
+        check(wu.m1.col(j), dth.head<3>(), "M1 (dθ → d)");
+        check(wu.m2.col(j), dth.tail<3>(), "M2 (dθ → δ)");
+        check(wu.m2.col(j), dd.head<3>(), "M2 (dd → d)");
+        check(Eigen::Vector3d::Zero(), dd.tail<3>(), "dd → δ");
+        check(wu.m3.col(j), dr.head<3>(), "M3 (dr → d)");
+        check(Eigen::Vector3d::Zero(), dr.tail<3>(), "dr → δ");
+        check(wu.m4.col(j), dal.head<3>(), "M4 (dα → d)");
+        check(wu.m3.col(j), dal.tail<3>(), "M3 (dα → δ)");
+      }
+    }
+  }
+}
+
+// Eq. 19-20 against exact perturbed kinematics: the residual shrinks as O(|e|²).
+TEST(Kinematics, FirstOrderPoseConvergesQuadratically) {
+  std::mt19937_64 rng(5);
+  for (int trial = 0; trial < 10; ++trial) {
+    const Head head = RandomHead(&rng);
+    const Eigen::VectorXd q = RandomJoints(head, &rng);
+    const Eigen::VectorXd e = RandomErrors(head, &rng, 0.01, 0.5);
+    KinematicsData nominal(head);
+    ForwardKinematics(head, q, nullptr, &nominal);
+    const int c = 0;
+    const int end = head.cameras()[c].link;
+    const WuMatrices wu = ComputeWuMatrices(head, nominal, c);
+    auto residual = [&](double scale) {
+      const Eigen::VectorXd es = scale * e;
+      KinematicsData exact(head);
+      ForwardKinematics(head, q, &es, &exact);
+      const Eigen::Matrix4d tr = FirstOrderPose(nominal.base_from_link[end], EndLinkError(wu, es));
+      // dT itself against the exact difference
+      const Eigen::Matrix4d dt = DifferentialTransform(nominal.base_from_link[end], EndLinkError(wu, es));
+      const Eigen::Matrix4d exact_dt = exact.base_from_link[end].matrix() - nominal.base_from_link[end].matrix();
+      EXPECT_LT((dt - exact_dt).norm(), 0.05 * exact_dt.norm() + 1e-12);
+      return (tr - exact.base_from_link[end].matrix()).norm();
+    };
+    const double r1 = residual(1.0), r2 = residual(0.5), r4 = residual(0.25);
+    EXPECT_NEAR(r1 / r2, 4.0, 0.4) << "trial " << trial;
+    EXPECT_NEAR(r2 / r4, 4.0, 0.2) << "trial " << trial;
+  }
+}
+
+TEST(Kinematics, SharedLinkAppearsInEveryCameraJacobian) {
+  std::mt19937_64 rng(3);
+  const Head head = RandomHead(&rng);  // 2 shared links, 2 branches of 2
+  KinematicsData data(head);
+  ForwardKinematics(head, RandomJoints(head, &rng), nullptr, &data);
+  Matrix6Xd j0(6, head.num_errors()), j1(6, head.num_errors());
+  CameraErrorJacobian(head, data, 0, j0);
+  CameraErrorJacobian(head, data, 1, j1);
+  EXPECT_GT(j0.middleCols<4>(0).norm(), 0);
+  EXPECT_GT(j1.middleCols<4>(0).norm(), 0);
+  // Camera 0's branch does not move camera 1.
+  EXPECT_EQ(j1.middleCols<4>(4 * head.chain(0).back()).norm(), 0);
+}
+
+}  // namespace
+}  // namespace avs
