@@ -7,6 +7,10 @@ add_library(avs_model
   triangulation.cc
   worst_case.cc
   depth_error.cc
+  sweep_domain.cc
+  cost_tolerance.cc
+  tolerance_plan.cc
 )
 target_include_directories(avs_model PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(avs_model PUBLIC Eigen3::Eigen Threads::Threads)
+add_subdirectory(io)

@@ -1,0 +1,16 @@
+#pragma once
+// Flags shared by several commands (gflags flags are global: each is defined once, in flags.cc).
+#include <gflags/gflags.h>
+
+DECLARE_string(head);
+DECLARE_string(plans);
+DECLARE_string(plan);
+DECLARE_string(out);
+DECLARE_string(json);
+DECLARE_string(csv);
+DECLARE_int32(threads);
+DECLARE_uint64(seed);
+DECLARE_string(dataset);
+DECLARE_string(target);
+DECLARE_string(progress);
+DECLARE_string(as_built);

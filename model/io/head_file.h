@@ -1,0 +1,45 @@
+#pragma once
+// Head files (YAML, written by a person): see docs/head-files.md for every field, and
+// datasets/heads/triclops.yaml for a worked example. Units are declared in the file
+// (units: {length: in, angle: deg}) and converted to mm and rad here, once.
+#include <optional>
+#include <string>
+
+#include "model/head.h"
+#include "model/io/yaml_node.h"
+#include "model/sweep_domain.h"
+
+namespace avs::io {
+
+// An as-built head (written by `avs identify`): the nominal head plus identified link errors and
+// mounts, with their standard deviations and covariance. See docs/identification.md.
+struct AsBuiltBlock {
+  Eigen::VectorXd link_errors;        // link-error vector (rad, mm), model/head.h order
+  Eigen::VectorXd link_error_sigma;   // σ of each; NaN where the data could not determine it
+  std::vector<bool> determined;       // per link error: false = not determined by the data
+  Eigen::MatrixXd covariance;         // of the link errors (empty when not given)
+  std::vector<Eigen::Isometry3d> mounts;  // identified link_from_camera per camera (empty: nominal)
+  std::string source;                 // what produced it (dataset, date)
+};
+
+struct HeadFile {
+  std::string path;
+  Head head;                           // the nominal head
+  FileUnits units;
+  std::optional<SweepDomain> study;    // the file's default design study, if it has one
+  std::optional<AsBuiltBlock> as_built;
+};
+
+// Throws InputError (file, line, field) for every mistake, IoError when unreadable.
+HeadFile LoadHeadFile(const std::string& path);
+HeadFile ParseHeadFile(const YamlNode& root);
+
+// Reads a study block (also used for --study overrides) against a head.
+SweepDomain ReadStudy(const YamlNode& study, const Head& head, const FileUnits& units);
+
+// A rotation written as {matrix: [[...],[...],[...]]}, {rpy: [roll, pitch, yaw]} (about the
+// fixed x, y, z axes, angle unit) or {axis_angle: [x, y, z, angle]}.
+Eigen::Matrix3d ReadRotation(const YamlNode& node, const FileUnits& units);
+Eigen::Vector3d ReadVector3(const YamlNode& node, double scale);
+
+}  // namespace avs::io

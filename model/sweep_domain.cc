@@ -1,0 +1,43 @@
+#include "model/sweep_domain.h"
+
+#include <cmath>
+
+namespace avs {
+
+std::vector<double> SweepDomain::AxisValues(const SweepAxis& a) {
+  std::vector<double> v;
+  if (!(a.step > 0) || a.upper < a.lower) return {a.lower};
+  const double n = std::floor((a.upper - a.lower) / a.step + 1e-9);
+  for (long k = 0; k <= static_cast<long>(n); ++k) v.push_back(a.lower + k * a.step);
+  if (a.upper - v.back() > 1e-9 * std::max(1.0, std::abs(a.upper))) v.push_back(a.upper);
+  return v;
+}
+
+size_t SweepDomain::NumConfigurations() const {
+  if (kind == Kind::kPath) return static_cast<size_t>(std::max(1, path_steps));
+  size_t n = 1;
+  for (const SweepAxis& a : axes) n *= AxisValues(a).size();
+  return n;
+}
+
+void SweepDomain::Configuration(size_t i, Eigen::VectorXd* axis_values, Eigen::VectorXd* joints) const {
+  axis_values->resize(static_cast<int>(axes.size()));
+  if (kind == Kind::kPath) {
+    const double t = path_steps > 1 ? static_cast<double>(i) / (path_steps - 1) : 0.0;
+    for (size_t a = 0; a < axes.size(); ++a)
+      (*axis_values)[a] = axes[a].lower + t * (axes[a].upper - axes[a].lower);
+  } else {
+    // Last axis fastest.
+    size_t rest = i;
+    for (int a = static_cast<int>(axes.size()) - 1; a >= 0; --a) {
+      const std::vector<double> values = AxisValues(axes[a]);
+      (*axis_values)[a] = values[rest % values.size()];
+      rest /= values.size();
+    }
+  }
+  *joints = base_joints;
+  for (size_t a = 0; a < axes.size(); ++a)
+    for (const auto& [joint, coefficient] : axes[a].joints) (*joints)[joint] += coefficient * (*axis_values)[a];
+}
+
+}  // namespace avs
