@@ -1,9 +1,5 @@
 # avs_model_io: files a person writes (head files, tolerance plans) and atomic output.
 # yaml-cpp reports line and column of every node, which our file:line:field errors need.
-add_library(avs_model_io
-  yaml_node.cc
-  head_file.cc
-  plan_file.cc
-  atomic_file.cc
-)
+file(GLOB AVS_MODEL_IO_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
+add_library(avs_model_io ${AVS_MODEL_IO_SOURCES})
 target_link_libraries(avs_model_io PUBLIC avs_model yaml-cpp)
