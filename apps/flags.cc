@@ -12,3 +12,13 @@ DEFINE_string(dataset, "", "capture dataset folder (holding manifest.yaml) or ma
 DEFINE_string(target, "", "AprilTag target file (YAML)");
 DEFINE_string(progress, "auto", "progress bar: auto (on a terminal), always, never");
 DEFINE_string(as_built, "", "as-built head file written by `avs identify`");
+DEFINE_string(model, "first-order", "error model: first-order (linear, M1..M4), eq20 (the paper's T + dT) or exact");
+DEFINE_string(mode, "paper",
+              "headline error mode: paper (every tolerance at + sign), worst (worst sign combination per "
+              "configuration) or statistical (Monte Carlo percentile)");
+DEFINE_string(steps, "", "grid steps per study axis, in the head file's units, e.g. tilt=1,vergence=0.5");
+DEFINE_int32(path_steps, 0, "if > 0: sweep the simultaneous path of Fig. 4 (every axis moving together) in this many steps instead of the grid");
+DEFINE_string(image_point, "", "image point u,v on the image plane, in the head file's length unit (default: the study's)");
+DEFINE_int32(mc_samples, 200, "Monte Carlo samples per configuration (0: none)");
+DEFINE_string(mc_distribution, "uniform", "Monte Carlo errors: uniform in ±tolerance, or normal with sigma = tolerance/3");
+DEFINE_double(mc_percentile, 95, "percentile of |E| reported per configuration by Monte Carlo");

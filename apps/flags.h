@@ -14,3 +14,12 @@ DECLARE_string(dataset);
 DECLARE_string(target);
 DECLARE_string(progress);
 DECLARE_string(as_built);
+// Design studies (avs design, avs optimize).
+DECLARE_string(model);
+DECLARE_string(mode);
+DECLARE_string(steps);
+DECLARE_int32(path_steps);
+DECLARE_string(image_point);
+DECLARE_int32(mc_samples);
+DECLARE_string(mc_distribution);
+DECLARE_double(mc_percentile);

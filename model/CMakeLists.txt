@@ -10,6 +10,8 @@ add_library(avs_model
   sweep_domain.cc
   cost_tolerance.cc
   tolerance_plan.cc
+  sweep.cc
+  sensitivity.cc
 )
 target_include_directories(avs_model PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(avs_model PUBLIC Eigen3::Eigen Threads::Threads)

@@ -20,7 +20,14 @@ size_t SweepDomain::NumConfigurations() const {
   return n;
 }
 
-void SweepDomain::Configuration(size_t i, Eigen::VectorXd* axis_values, Eigen::VectorXd* joints) const {
+std::vector<std::vector<double>> SweepDomain::Grid() const {
+  std::vector<std::vector<double>> g;
+  for (const SweepAxis& a : axes) g.push_back(AxisValues(a));
+  return g;
+}
+
+void SweepDomain::Configuration(size_t i, const std::vector<std::vector<double>>& grid,
+                                Eigen::VectorXd* axis_values, Eigen::VectorXd* joints) const {
   axis_values->resize(static_cast<int>(axes.size()));
   if (kind == Kind::kPath) {
     const double t = path_steps > 1 ? static_cast<double>(i) / (path_steps - 1) : 0.0;
@@ -30,11 +37,12 @@ void SweepDomain::Configuration(size_t i, Eigen::VectorXd* axis_values, Eigen::V
     // Last axis fastest.
     size_t rest = i;
     for (int a = static_cast<int>(axes.size()) - 1; a >= 0; --a) {
-      const std::vector<double> values = AxisValues(axes[a]);
+      const std::vector<double>& values = grid[a];
       (*axis_values)[a] = values[rest % values.size()];
       rest /= values.size();
     }
   }
+  joints->resize(base_joints.size());
   *joints = base_joints;
   for (size_t a = 0; a < axes.size(); ++a)
     for (const auto& [joint, coefficient] : axes[a].joints) (*joints)[joint] += coefficient * (*axis_values)[a];

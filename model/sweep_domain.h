@@ -34,8 +34,15 @@ struct SweepDomain {
   static std::vector<double> AxisValues(const SweepAxis& axis);
   // Number of joint configurations (image points not counted).
   size_t NumConfigurations() const;
-  // Axis values and joint vector of configuration i.
-  void Configuration(size_t i, Eigen::VectorXd* axis_values, Eigen::VectorXd* joints) const;
+  // Every axis's grid values, computed once for repeated Configuration calls.
+  std::vector<std::vector<double>> Grid() const;
+  // Axis values and joint vector of configuration i (writes into the given vectors, which keep
+  // their storage: no allocation in a sweep's inner loop). `grid` from Grid().
+  void Configuration(size_t i, const std::vector<std::vector<double>>& grid,
+                     Eigen::VectorXd* axis_values, Eigen::VectorXd* joints) const;
+  void Configuration(size_t i, Eigen::VectorXd* axis_values, Eigen::VectorXd* joints) const {
+    Configuration(i, Grid(), axis_values, joints);
+  }
 };
 
 }  // namespace avs

@@ -1,0 +1,266 @@
+// avs design: the depth-error study of a head for one or more tolerance plans (paper Section 4
+// and 6): per plan the maximum relative error (paper signs, worst signs, RSS, Monte Carlo), where
+// it occurs, the relative cost, and the sensitivity ranking. With --as_built, also the built
+// head's error without and with compensation.
+#include <cstdio>
+#include <iostream>
+#include <sstream>
+
+#include "apps/command.h"
+#include "apps/flags.h"
+#include "apps/support_study.h"
+#include "apps/terminal.h"
+#include "model/io/atomic_file.h"
+#include "model/io/plan_file.h"
+#include "model/units.h"
+
+DEFINE_string(sensitivity_plan, "", "plan whose sensitivity ranking is printed (default: the first)");
+
+namespace avs::app {
+namespace {
+
+struct PlanOutcome {
+  const TolerancePlan* plan;
+  SweepResult sweep;
+  PlanCost cost;
+  SensitivityResult sensitivity;
+};
+
+std::string Percent(double fraction, int precision = 2) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.*f %%", precision, 100 * fraction);
+  return buf;
+}
+
+nlohmann::json SensitivityJson(const io::HeadFile& hf, const SweepDomain& d, const TolerancePlan& plan,
+                               const SensitivityResult& s) {
+  nlohmann::json rank = nlohmann::json::array();
+  for (const FeatureSensitivity& f : s.ranking)
+    rank.push_back({{"feature", FeatureLabel(plan, f.part, f.parameter)},
+                    {"part", plan.parts[f.part].name},
+                    {"parameter", DhErrorName(f.parameter)},
+                    {"tolerance", ToFileUnits(hf.units, f.parameter, f.tolerance)},
+                    {"tolerance_unit", FileUnitName(hf.units, f.parameter)},
+                    {"share_percent", 100 * f.share},
+                    {"alone_percent", 100 * f.alone},
+                    {"without_percent", 100 * f.without}});
+  return {{"model", "first-order"},
+          {"signs", "paper"},
+          {"max_relative_error_percent", 100 * s.max_relative},
+          {"at", ConfigurationJson(hf, d, s.argmax_configuration)},
+          {"ranking", rank}};
+}
+
+int Run() {
+  if (FLAGS_head.empty() && FLAGS_as_built.empty()) throw std::runtime_error("--head is required (or --as_built)");
+  if (FLAGS_plans.empty() && FLAGS_as_built.empty()) throw std::runtime_error("--plans is required (or --as_built)");
+  const io::HeadFile hf = io::LoadHeadFile(FLAGS_as_built.empty() ? FLAGS_head : FLAGS_as_built);
+  if (!FLAGS_as_built.empty() && !hf.as_built)
+    throw std::runtime_error(FLAGS_as_built + ": no as_built block (write one with `avs identify`)");
+  const SweepDomain domain = StudyFromFlags(hf);
+  const ErrorModel model = ParseErrorModel(FLAGS_model);
+  const HeadlineMode mode = ParseHeadlineMode(FLAGS_mode);
+  SweepOptions options;
+  options.model = model;
+  options.worst = true;
+  options.monte_carlo = MonteCarloFromFlags();
+  options.threads = FLAGS_threads;
+
+  std::optional<io::PlanFile> plans;
+  std::vector<const TolerancePlan*> selected;
+  if (!FLAGS_plans.empty()) {
+    plans = io::LoadPlanFile(FLAGS_plans, hf.head);
+    for (const TolerancePlan& p : plans->plans)
+      if (FLAGS_plan.empty() || p.name == FLAGS_plan) selected.push_back(&p);
+    if (selected.empty()) throw std::runtime_error("--plan: no plan named '" + FLAGS_plan + "' in " + FLAGS_plans);
+  }
+  const std::vector<std::string> inputs = {FLAGS_head, FLAGS_plans, FLAGS_as_built};
+
+  const size_t n_eval = domain.NumConfigurations() * domain.image_points.size();
+  std::cout << "avs design: " << hf.head.name() << ", " << selected.size() << " plan(s), "
+            << (domain.kind == SweepDomain::Kind::kGrid ? "grid" : "simultaneous path") << " of "
+            << domain.NumConfigurations() << " configurations x " << domain.image_points.size()
+            << " image point(s), model " << ErrorModelName(model) << ", headline mode " << HeadlineModeName(mode)
+            << ", Monte Carlo " << options.monte_carlo.samples << " samples ("
+            << FLAGS_mc_distribution << ", p" << options.monte_carlo.percentile << ", seed " << FLAGS_seed << ")\n";
+
+  std::vector<PlanOutcome> outcomes;
+  for (const TolerancePlan* plan : selected) {
+    ProgressBar bar("plan " + plan->name, FLAGS_progress);
+    SweepInput in;
+    in.fixed_errors = plan->ToleranceVector(hf.head);
+    in.tolerances = in.fixed_errors;
+    options.progress = bar.Callback();
+    PlanOutcome o{plan, RunSweep(hf.head, domain, in, options), ComputePlanCost(*plan), {}};
+    o.sensitivity = RankSensitivity(hf.head, domain, *plan, FLAGS_threads, bar.Callback());
+    bar.Finish();
+    outcomes.push_back(std::move(o));
+  }
+
+  nlohmann::json out = {{"command", "design"},
+                        {"head", hf.head.name()},
+                        {"head_file", hf.path},
+                        {"plans_file", FLAGS_plans},
+                        {"model", ErrorModelName(model)},
+                        {"mode", HeadlineModeName(mode)},
+                        {"study", StudyJson(hf, domain)},
+                        {"monte_carlo", {{"samples", options.monte_carlo.samples},
+                                         {"distribution", FLAGS_mc_distribution},
+                                         {"percentile", options.monte_carlo.percentile},
+                                         {"seed", FLAGS_seed}}}};
+  if (!outcomes.empty()) {
+    const SweepResult& first = outcomes.front().sweep;
+    std::cout << "  left out: " << first.behind << " with the point behind a camera, " << first.degenerate
+              << " degenerate (parallel rays); " << first.valid << " evaluated\n\n";
+    out["left_out"] = {{"behind_camera", first.behind}, {"degenerate", first.degenerate}, {"evaluated", first.valid}};
+    std::printf("%-6s %10s %10s %10s %10s  %-32s %9s %7s  %s\n", "plan", "paper", "worst", "RSS",
+                ("MC p" + std::to_string(static_cast<int>(options.monte_carlo.percentile))).c_str(),
+                "where the headline max occurs", "range", "cost", "flags");
+    nlohmann::json plans_json = nlohmann::json::array();
+    for (const PlanOutcome& o : outcomes) {
+      const ModeSummary& h = Headline(o.sweep, mode);
+      const ConfigurationRecord& at = o.sweep.records[h.argmax_rel];
+      std::string flags;
+      if (o.cost.rough) flags += std::to_string(o.cost.rough) + " rough ";
+      if (o.cost.too_tight) flags += std::to_string(o.cost.too_tight) + " too tight";
+      std::printf("%-6s %10s %10s %10s %10s  %-32s %6.2f %s %7.1f  %s\n", o.plan->name.c_str(),
+                  Percent(o.sweep.fixed.max_rel).c_str(), Percent(o.sweep.worst.max_rel).c_str(),
+                  Percent(o.sweep.rss.max_rel).c_str(),
+                  o.sweep.monte_carlo.present ? Percent(o.sweep.monte_carlo.max_rel).c_str() : "-",
+                  DescribeConfiguration(hf, domain, at.configuration).c_str(),
+                  at.Range() / hf.units.length.millimetres, hf.units.length.name.c_str(), o.cost.total,
+                  flags.c_str());
+      nlohmann::json cost_lines = nlohmann::json::array();
+      for (const FeatureCostLine& l : o.cost.lines)
+        cost_lines.push_back({{"feature", FeatureLabel(*o.plan, l.part, l.parameter)},
+                              {"length_mm", l.length_mm},
+                              {"cost", l.total},
+                              {"region", CostRegionName(l.cost.region)}});
+      plans_json.push_back({{"name", o.plan->name},
+                            {"description", o.plan->description},
+                            {"max_relative_error_percent", 100 * h.max_rel},
+                            {"max_abs_error_mm", h.max_abs},
+                            {"at_max", ConfigurationJson(hf, domain, at.configuration)},
+                            {"range_at_max_mm", at.Range()},
+                            {"relative_cost", o.cost.total},
+                            {"cost_lines", cost_lines},
+                            {"rough_features", o.cost.rough},
+                            {"too_tight_features", o.cost.too_tight},
+                            {"modes", {{"paper", SummaryJson(hf, domain, o.sweep, o.sweep.fixed)},
+                                       {"worst", SummaryJson(hf, domain, o.sweep, o.sweep.worst)},
+                                       {"rss", SummaryJson(hf, domain, o.sweep, o.sweep.rss)},
+                                       {"monte_carlo", SummaryJson(hf, domain, o.sweep, o.sweep.monte_carlo)}}},
+                            {"sensitivity", SensitivityJson(hf, domain, *o.plan, o.sensitivity)}});
+    }
+    out["plans"] = plans_json;
+    std::cout << "\n  paper: every tolerance at + sign (Section 6); worst: the sign combination maximising |E| per "
+                 "configuration ("
+              << (model == ErrorModel::kFirstOrder ? "exact maximum of the linear model"
+                                                   : "first-order worst signs evaluated with the " +
+                                                         std::string(ErrorModelName(model)) + " model, not a bound")
+              << "); RSS: root-sum-square stack; MC: Monte Carlo percentile of |E|. Relative errors |E|/|P^N|.\n";
+
+    // Sensitivity of one plan.
+    const PlanOutcome* s = &outcomes.front();
+    for (const PlanOutcome& o : outcomes)
+      if (o.plan->name == FLAGS_sensitivity_plan) s = &o;
+    if (!FLAGS_sensitivity_plan.empty() && s->plan->name != FLAGS_sensitivity_plan)
+      throw std::runtime_error("--sensitivity_plan: no plan '" + FLAGS_sensitivity_plan + "' among those swept");
+    std::cout << "\nsensitivity of plan " << s->plan->name << " (first order, + signs; peak "
+              << Percent(s->sensitivity.max_relative) << " at "
+              << DescribeConfiguration(hf, domain, s->sensitivity.argmax_configuration) << ")\n";
+    std::printf("  %-22s %12s %10s %10s %12s\n", "feature", "tolerance", "share", "alone", "peak without");
+    for (const FeatureSensitivity& f : s->sensitivity.ranking) {
+      char tol[32];
+      std::snprintf(tol, sizeof tol, "%.4g %s", ToFileUnits(hf.units, f.parameter, f.tolerance),
+                    FileUnitName(hf.units, f.parameter).c_str());
+      std::printf("  %-22s %12s %10s %10s %12s\n", FeatureLabel(*s->plan, f.part, f.parameter).c_str(), tol,
+                  Percent(f.share, 3).c_str(), Percent(f.alone, 3).c_str(), Percent(f.without, 2).c_str());
+    }
+  }
+
+  // Feedback from a built head (issue 4): uncompensated and compensated errors.
+  if (hf.as_built) {
+    const io::AsBuiltBlock& ab = *hf.as_built;
+    const Head built = hf.head.WithErrors(ab.link_errors, ab.mounts);
+    ProgressBar bar("as built", FLAGS_progress);
+    SweepOptions o = options;
+    o.model = ErrorModel::kExact;
+    o.worst = false;
+    o.monte_carlo.samples = 0;
+    o.progress = bar.Callback();
+    SweepInput unc;
+    unc.true_head = &built;
+    const SweepResult uncompensated = RunSweep(hf.head, domain, unc, o);
+    // Compensated: the identified model is used; what remains is its uncertainty.
+    Eigen::MatrixXd cov = ab.covariance;
+    if (cov.size() == 0) {
+      cov = Eigen::MatrixXd::Zero(hf.head.num_errors(), hf.head.num_errors());
+      for (int k = 0; k < hf.head.num_errors(); ++k)
+        if (ab.determined[k]) cov(k, k) = ab.link_error_sigma[k] * ab.link_error_sigma[k];
+    }
+    int undetermined = 0;
+    Eigen::VectorXd plan_tol;
+    if (!selected.empty()) plan_tol = selected.front()->ToleranceVector(hf.head);
+    for (int k = 0; k < hf.head.num_errors(); ++k) {
+      if (ab.determined[k]) continue;
+      ++undetermined;
+      // Not determined by the data: its design tolerance (uniform) stands for its uncertainty.
+      for (int j = 0; j < cov.rows(); ++j) cov(k, j) = cov(j, k) = 0;
+      cov(k, k) = plan_tol.size() ? plan_tol[k] * plan_tol[k] / 3 : 0;
+    }
+    SweepInput comp;
+    comp.covariance = cov;
+    const SweepResult compensated = RunSweep(built, domain, comp, o);
+    bar.Finish();
+    std::cout << "\nas built (" << (ab.source.empty() ? FLAGS_as_built : ab.source) << "):\n"
+              << "  uncompensated (built head, nominal model): max relative error "
+              << Percent(uncompensated.fixed.max_rel) << " at "
+              << DescribeConfiguration(hf, domain, uncompensated.records[uncompensated.fixed.argmax_rel].configuration)
+              << "\n  compensated (identified model), rms from the covariance: max relative "
+              << Percent(compensated.covariance.max_rel, 3) << ", max " << compensated.covariance.max_abs
+              << " mm; " << undetermined << " undetermined parameter(s) "
+              << (undetermined ? (plan_tol.size() ? "carried at their design tolerance" : "not carried (no --plans)")
+                               : "")
+              << "\n";
+    out["as_built"] = {{"source", ab.source},
+                       {"uncompensated", SummaryJson(hf, domain, uncompensated, uncompensated.fixed)},
+                       {"compensated_rms", SummaryJson(hf, domain, compensated, compensated.covariance)},
+                       {"undetermined_parameters", undetermined}};
+  }
+
+  if (!FLAGS_json.empty()) io::WriteFileAtomically(FLAGS_json, out.dump(2) + "\n", inputs);
+  if (!FLAGS_csv.empty()) {
+    std::string csv;
+    for (size_t i = 0; i < outcomes.size(); ++i) {
+      std::string part = SweepCsv(hf, domain, outcomes[i].sweep, outcomes[i].plan->name);
+      if (i) part = part.substr(part.find('\n') + 1);  // one header
+      csv += part;
+    }
+    io::WriteFileAtomically(FLAGS_csv, csv, inputs);
+  }
+  std::cout << "\navs design: " << outcomes.size() << " plan(s) over " << n_eval << " evaluations";
+  if (!outcomes.empty()) {
+    const PlanOutcome* best = &outcomes.front();
+    for (const PlanOutcome& o : outcomes)
+      if (Headline(o.sweep, mode).max_rel < Headline(best->sweep, mode).max_rel) best = &o;
+    std::cout << "; lowest " << HeadlineModeName(mode) << " max error: plan " << best->plan->name << " "
+              << Percent(Headline(best->sweep, mode).max_rel);
+  }
+  if (!FLAGS_json.empty()) std::cout << "; JSON " << FLAGS_json;
+  if (!FLAGS_csv.empty()) std::cout << "; CSV " << FLAGS_csv;
+  std::cout << "\n";
+  return kExitOk;
+}
+
+}  // namespace
+
+AVS_COMMAND("design", "depth-error study of tolerance plans: max errors, where, cost, sensitivity",
+            "avs design --head datasets/heads/triclops.yaml --plans datasets/plans/triclops-table1.yaml "
+            "--mode paper --model first-order --json design.json",
+            {"head", "plans", "plan", "mode", "model", "json", "csv", "threads", "seed", "progress", "steps",
+             "path_steps", "image_point", "mc_samples", "mc_distribution", "mc_percentile", "sensitivity_plan",
+             "as_built"},
+            Run);
+
+}  // namespace avs::app

@@ -1,0 +1,41 @@
+#pragma once
+// Shared by the design-study commands (design, optimize, main): the study from the head file
+// with flag overrides, option parsing with clear errors, and JSON/text formatting of results.
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "model/io/head_file.h"
+#include "model/sensitivity.h"
+#include "model/sweep.h"
+#include "model/tolerance_plan.h"
+
+namespace avs::app {
+
+// Head file's study with --steps, --path_steps and --image_point applied. Throws
+// std::runtime_error with the flag's name when a flag is malformed.
+SweepDomain StudyFromFlags(const io::HeadFile& head_file);
+
+ErrorModel ParseErrorModel(const std::string& s);   // --model
+enum class HeadlineMode { kPaper, kWorst, kStatistical };
+HeadlineMode ParseHeadlineMode(const std::string& s);  // --mode
+const char* HeadlineModeName(HeadlineMode m);
+MonteCarloOptions MonteCarloFromFlags();
+
+// The summary of the chosen headline mode (statistical: Monte Carlo, or RSS without samples).
+const ModeSummary& Headline(const SweepResult& r, HeadlineMode m);
+
+// Display helpers: axis values in the head file's units ("tilt -9.8 deg, vergence 44 deg").
+std::string DescribeConfiguration(const io::HeadFile& hf, const SweepDomain& d, size_t configuration);
+nlohmann::json ConfigurationJson(const io::HeadFile& hf, const SweepDomain& d, size_t configuration);
+nlohmann::json SummaryJson(const io::HeadFile& hf, const SweepDomain& d, const SweepResult& r,
+                           const ModeSummary& s);
+nlohmann::json StudyJson(const io::HeadFile& hf, const SweepDomain& d);
+std::string FeatureLabel(const TolerancePlan& plan, int part, int parameter);  // "dalpha[vergence]"
+double ToFileUnits(const io::FileUnits& u, int parameter, double value);       // rad/mm → file units
+const std::string& FileUnitName(const io::FileUnits& u, int parameter);
+
+// Per-configuration CSV of a sweep (one row per configuration and image point).
+std::string SweepCsv(const io::HeadFile& hf, const SweepDomain& d, const SweepResult& r,
+                     const std::string& plan_name);
+
+}  // namespace avs::app

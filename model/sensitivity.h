@@ -1,0 +1,41 @@
+#pragma once
+// Which tolerances matter (the paper's "key factors", Section 6.1), from the first-order model
+// with every tolerance at its + sign (the paper's mode). For each feature f of a plan (a part's
+// dθ, dd, dr or dα, applied to every link of the part), with g_f = Σ_links ∂P/∂e · t_f:
+//
+//   share    its component along E at the configuration where the relative error peaks:
+//            (g_f · Ê)/|P^N|. The shares add up to the maximum relative error exactly, so they
+//            say how the peak is made up.
+//   alone    max over the domain of |g_f| / |P^N|: the error it causes by itself.
+//   without  max over the domain of |E − g_f| / |P^N|: the peak if this feature were perfect.
+//
+// Features are ranked by share. Only features with a non-zero tolerance are listed.
+#include <vector>
+
+#include "model/head.h"
+#include "model/progress.h"
+#include "model/sweep_domain.h"
+#include "model/tolerance_plan.h"
+
+namespace avs {
+
+struct FeatureSensitivity {
+  int part = 0;
+  int parameter = 0;         // model/dh.h index
+  double tolerance = 0;      // rad or mm
+  double share = 0;          // fraction of |P^N|
+  double alone = 0;          // fraction
+  double without = 0;        // fraction
+};
+
+struct SensitivityResult {
+  double max_relative = 0;     // the peak of |E|/|P^N| (first order, + signs)
+  size_t argmax_configuration = 0, argmax_image_point = 0;
+  std::vector<FeatureSensitivity> ranking;  // by share, descending
+};
+
+SensitivityResult RankSensitivity(const Head& head, const SweepDomain& domain,
+                                  const TolerancePlan& plan, int threads,
+                                  const ProgressFn& progress = {});
+
+}  // namespace avs
