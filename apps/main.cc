@@ -75,26 +75,43 @@ int main(int argc, char** argv) {
       return kExitOk;
     }
   }
-  // Parse the command's flags (argv[1] becomes the program name).
+  // Check every flag before gflags sees it (gflags exits on its own on an unknown flag): it must
+  // exist and belong to this command.
+  const std::set<std::string> allowed(cmd->flags.begin(), cmd->flags.end());
+  for (int i = 2; i < argc; ++i) {
+    std::string a = argv[i];
+    if (a == "--") break;
+    if (a.rfind("-", 0) != 0) {
+      std::cerr << "avs " << cmd->name << ": unexpected argument '" << a
+                << "' (flags are written --name=value; see `avs " << cmd->name << " --help`)\n";
+      return kExitBadInput;
+    }
+    a = a.substr(a.rfind("--", 0) == 0 ? 2 : 1);
+    std::string name = a.substr(0, a.find('='));
+    gflags::CommandLineFlagInfo info;
+    bool known = gflags::GetCommandLineFlagInfo(name.c_str(), &info);
+    if (!known && name.rfind("no", 0) == 0) {  // --noflag for booleans
+      known = gflags::GetCommandLineFlagInfo(name.substr(2).c_str(), &info) && info.type == "bool";
+      if (known) name = name.substr(2);
+    }
+    if (!known || !allowed.count(name)) {
+      std::cerr << "avs " << cmd->name << ": --" << name << " is not a flag of this command (see `avs "
+                << cmd->name << " --help`)\n";
+      return kExitBadInput;
+    }
+    if (a.find('=') == std::string::npos && info.type != "bool") {
+      // --flag value: the next argument is the value.
+      if (i + 1 >= argc) {
+        std::cerr << "avs " << cmd->name << ": --" << name << " needs a value\n";
+        return kExitBadInput;
+      }
+      ++i;
+    }
+  }
   int sub_argc = argc - 1;
   char** sub_argv = argv + 1;
   gflags::SetUsageMessage("avs " + cmd->name);
   gflags::ParseCommandLineNonHelpFlags(&sub_argc, &sub_argv, /*remove_flags=*/true);
-  if (sub_argc > 1) {
-    std::cerr << "avs " << cmd->name << ": unexpected argument '" << sub_argv[1]
-              << "' (flags are written --name=value; see `avs " << cmd->name << " --help`)\n";
-    return kExitBadInput;
-  }
-  const std::set<std::string> allowed(cmd->flags.begin(), cmd->flags.end());
-  std::vector<gflags::CommandLineFlagInfo> all;
-  gflags::GetAllFlags(&all);
-  for (const auto& f : all) {
-    if (!f.is_default && !allowed.count(f.name) && f.filename.find("apps/") != std::string::npos) {
-      std::cerr << "avs " << cmd->name << ": --" << f.name << " is not a flag of this command (see `avs "
-                << cmd->name << " --help`)\n";
-      return kExitBadInput;
-    }
-  }
   try {
     return cmd->run();
   } catch (const std::exception& e) {

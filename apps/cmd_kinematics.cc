@@ -1,0 +1,123 @@
+// avs kinematics: each camera's pose at given joint values and its labelled error Jacobian
+// (the M1..M4 columns, folded through the camera mount), as JSON, for a person checking a head
+// file.
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "apps/command.h"
+#include "apps/flags.h"
+#include "model/io/atomic_file.h"
+#include "model/io/head_file.h"
+#include "model/kinematics.h"
+#include "model/units.h"
+
+DEFINE_string(joints, "", "joint values name=value,... in the head file's units (unlisted joints: mid-range)");
+
+namespace avs::app {
+namespace {
+
+Eigen::VectorXd ParseJoints(const io::HeadFile& hf) {
+  Eigen::VectorXd q = hf.head.MidJoints();
+  std::stringstream ss(FLAGS_joints);
+  for (std::string item; std::getline(ss, item, ',');) {
+    if (item.empty()) continue;
+    const size_t eq = item.find('=');
+    if (eq == std::string::npos) throw std::runtime_error("--joints: expected name=value, got '" + item + "'");
+    const std::string name = item.substr(0, eq), value = item.substr(eq + 1);
+    const int j = hf.head.FindJoint(name);
+    if (j < 0) {
+      std::string known;
+      for (const Joint& jt : hf.head.joints()) known += (known.empty() ? "" : ", ") + jt.name;
+      throw std::runtime_error("--joints: the head has no joint '" + name + "' (joints: " + known + ")");
+    }
+    double v = 0;
+    try {
+      size_t used = 0;
+      v = std::stod(value, &used);
+      if (used != value.size()) throw std::invalid_argument(value);
+    } catch (const std::exception&) {
+      throw std::runtime_error("--joints: " + name + ": expected a number, got '" + value + "'");
+    }
+    const Joint& jt = hf.head.joints()[j];
+    const bool ang = jt.type == JointType::kRevolute;
+    v *= ang ? hf.units.angle.radians : hf.units.length.millimetres;
+    if (v < jt.lower - 1e-12 || v > jt.upper + 1e-12)
+      throw std::runtime_error("--joints: " + name + " = " + value + " is outside the joint's limits");
+    q[j] = v;
+  }
+  return q;
+}
+
+nlohmann::json Matrix(const Eigen::MatrixXd& m) {
+  nlohmann::json rows = nlohmann::json::array();
+  for (int i = 0; i < m.rows(); ++i) {
+    nlohmann::json r = nlohmann::json::array();
+    for (int j = 0; j < m.cols(); ++j) r.push_back(m(i, j));
+    rows.push_back(r);
+  }
+  return rows;
+}
+
+int Run() {
+  if (FLAGS_head.empty()) throw std::runtime_error("--head is required");
+  const io::HeadFile hf = io::LoadHeadFile(FLAGS_head);
+  const Head& head = hf.head;
+  const Eigen::VectorXd q = ParseJoints(hf);
+  KinematicsData data(head);
+  ForwardKinematics(head, q, nullptr, &data);
+  nlohmann::json joints = nlohmann::json::object();
+  for (int j = 0; j < head.num_joints(); ++j) {
+    const bool ang = head.joints()[j].type == JointType::kRevolute;
+    joints[head.joints()[j].name] = q[j] / (ang ? hf.units.angle.radians : hf.units.length.millimetres);
+  }
+  nlohmann::json cams = nlohmann::json::array();
+  for (int c = 0; c < head.num_cameras(); ++c) {
+    const Eigen::Isometry3d pose = BaseFromCamera(head, data, c);
+    Matrix6Xd jac(6, head.num_errors());
+    CameraErrorJacobian(head, data, c, jac);
+    nlohmann::json columns = nlohmann::json::array();
+    for (int link : head.chain(c)) {
+      for (int p = 0; p < 4; ++p) {
+        const int k = 4 * link + p;
+        columns.push_back({{"label", head.ErrorLabel(k)},
+                           {"link", head.links()[link].name},
+                           {"parameter", DhErrorName(p)},
+                           {"per_unit", DhIsAngular(p) ? "rad" : "mm"},
+                           {"translation_mm", {jac(0, k), jac(1, k), jac(2, k)}},
+                           {"rotation_rad", {jac(3, k), jac(4, k), jac(5, k)}}});
+      }
+    }
+    nlohmann::json chain = nlohmann::json::array();
+    for (int link : head.chain(c)) chain.push_back(head.links()[link].name);
+    cams.push_back({{"name", head.cameras()[c].name},
+                    {"chain", chain},
+                    {"base_from_camera", {{"rotation", Matrix(pose.linear())},
+                                          {"translation_mm", {pose.translation().x(), pose.translation().y(), pose.translation().z()}},
+                                          {"translation_" + hf.units.length.name,
+                                           {pose.translation().x() / hf.units.length.millimetres,
+                                            pose.translation().y() / hf.units.length.millimetres,
+                                            pose.translation().z() / hf.units.length.millimetres}}}},
+                    {"error_jacobian", {{"frame", "camera (twist of base_from_camera, right-multiplied)"},
+                                        {"rows", {"dx_mm", "dy_mm", "dz_mm", "rx_rad", "ry_rad", "rz_rad"}},
+                                        {"columns", columns}}}});
+  }
+  const nlohmann::json out = {{"head", head.name()}, {"joints_" + hf.units.angle.name + "_or_" + hf.units.length.name, joints},
+                              {"cameras", cams}};
+  if (FLAGS_json.empty()) {
+    std::cout << out.dump(2) << "\n";
+  } else {
+    io::WriteFileAtomically(FLAGS_json, out.dump(2) + "\n", {FLAGS_head});
+    std::cerr << "avs kinematics: " << head.num_cameras() << " camera(s) of " << head.name() << " written to "
+              << FLAGS_json << "\n";
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+AVS_COMMAND("kinematics", "camera poses and labelled error Jacobians at given joints, as JSON",
+            "avs kinematics --head datasets/heads/triclops.yaml --joints tilt=-10,verge_left=-20,verge_right=20",
+            {"head", "joints", "json"}, Run);
+
+}  // namespace avs::app
