@@ -34,20 +34,21 @@ void NominalViews(const Head& head, const KinematicsData& data, const Eigen::Vec
 }
 
 Triangulation NominalPointAndGradient(const Head& head, const Eigen::VectorXd& q,
-                                      const Eigen::Vector2d& uv, DepthErrorWorkspace* ws) {
+                                      const Eigen::Vector2d& uv, DepthErrorWorkspace* ws,
+                                      bool with_gradient) {
   ForwardKinematics(head, q, nullptr, &ws->nominal);
   NominalViews(head, ws->nominal, uv, &ws->views);
   const int nc = head.num_cameras();
   Triangulation tri = Triangulate(ws->views.data(), nc);
-  if (tri.status != TriangulationStatus::kOk) return tri;
+  if (tri.status != TriangulationStatus::kOk || !with_gradient) return tri;
   TriangulationJacobian(ws->views.data(), nc, tri, ws->triangulation_jacobians.data());
   ws->gradient.setZero();
   for (int c = 0; c < nc; ++c) {
-    CameraErrorJacobian(head, ws->nominal, c, ws->camera_jacobian);
-    // Only the chain's columns are non-zero.
+    // G += ∂P/∂ξ_c · J_c, block by block over the camera's chain (the other columns are zero).
+    const Eigen::Isometry3d base_from_camera = BaseFromCamera(head, ws->nominal, c);
     for (int link : head.chain(c))
-      ws->gradient.middleCols<4>(4 * link).noalias() +=
-          ws->triangulation_jacobians[c] * ws->camera_jacobian.middleCols<4>(4 * link);
+      ws->gradient.middleCols<4>(4 * link) +=
+          LinkErrorJacobian<3>(ws->triangulation_jacobians[c], ws->nominal, link, base_from_camera);
   }
   return tri;
 }

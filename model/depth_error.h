@@ -37,7 +37,8 @@ struct DepthErrorWorkspace {
 // On return ws->nominal holds the nominal link frames and ws->gradient holds G when the status
 // is kOk (G is only computed for kOk).
 Triangulation NominalPointAndGradient(const Head& head, const Eigen::VectorXd& q,
-                                      const Eigen::Vector2d& uv, DepthErrorWorkspace* ws);
+                                      const Eigen::Vector2d& uv, DepthErrorWorkspace* ws,
+                                      bool with_gradient = true);
 
 // The point P of the erroneous head under kEq20 or kExact (for kFirstOrder use P^N + G·e).
 // Requires ws->nominal from NominalPointAndGradient at the same q (kEq20 builds on it).

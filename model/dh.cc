@@ -44,11 +44,14 @@ Eigen::Matrix4d DhPartial(const DhParameters& p, int index) {
 }
 
 Matrix6x4d DhLocalTwists(const DhParameters& p) {
-  const double ca = std::cos(p.alpha), sa = std::sin(p.alpha);
+  return DhLocalTwists(p.r, std::cos(p.alpha), std::sin(p.alpha));
+}
+
+Matrix6x4d DhLocalTwists(double r, double ca, double sa) {
   Matrix6x4d j = Matrix6x4d::Zero();
   // dθ
-  j(1, kTheta) = p.r * ca;
-  j(2, kTheta) = -p.r * sa;
+  j(1, kTheta) = r * ca;
+  j(2, kTheta) = -r * sa;
   j(4, kTheta) = sa;
   j(5, kTheta) = ca;
   // dd

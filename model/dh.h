@@ -62,26 +62,14 @@ Eigen::Matrix4d DhPartial(const DhParameters& p, int index);
 //   dα: translation 0                    , rotation k3
 // Exact at any parameter values (eq. 7 is linear in ∂A), not only at the nominal ones.
 Matrix6x4d DhLocalTwists(const DhParameters& p);
+// The same from r, cos α and sin α (the only parameters it depends on), for callers that have them.
+Matrix6x4d DhLocalTwists(double r, double cos_alpha, double sin_alpha);
 
 // Skew-symmetric matrix [v]× with [v]×·w = v × w.
 inline Eigen::Matrix3d Skew(const Eigen::Vector3d& v) {
   Eigen::Matrix3d s;
   s << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
   return s;
-}
-
-// Adjoint that re-expresses a twist (translation; rotation) given in frame A in frame B,
-// for the transform a_from_b:  ξ_B = Ad(b_from_a) ξ_A, i.e.
-//   rotation_B    = Rᵀ ω_A
-//   translation_B = Rᵀ (t_A + ω_A × p)        with (R, p) = a_from_b.
-// This is how Wu's M1..M4 carry a link's differential change to the end frame.
-inline Vector6d TwistInChildFrame(const Eigen::Isometry3d& a_from_b, const Vector6d& twist_a) {
-  const Eigen::Matrix3d rt = a_from_b.linear().transpose();
-  const Eigen::Vector3d t = twist_a.head<3>(), w = twist_a.tail<3>();
-  Vector6d out;
-  out.head<3>() = rt * (t + w.cross(a_from_b.translation()));
-  out.tail<3>() = rt * w;
-  return out;
 }
 
 }  // namespace avs

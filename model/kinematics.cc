@@ -8,22 +8,28 @@ void ForwardKinematics(const Head& head, const Eigen::VectorXd& q, const Eigen::
     const DhParameters p = head.LinkParameters(i, q, errors);
     data->params[i] = p;
     const int parent = head.links()[i].parent;
-    const Eigen::Isometry3d a = DhTransform(p);
+    const double ct = std::cos(p.theta), st = std::sin(p.theta);
+    const double ca = std::cos(p.alpha), sa = std::sin(p.alpha);
+    data->cos_alpha[i] = ca;
+    data->sin_alpha[i] = sa;
+    Eigen::Isometry3d a;
+    a.matrix() << ct, -st * ca, st * sa, p.r * ct,  //
+        st, ct * ca, -ct * sa, p.r * st,            //
+        0, sa, ca, p.d,                             //
+        0, 0, 0, 1;
     data->base_from_link[i] = parent < 0 ? a : data->base_from_link[parent] * a;
   }
 }
 
+Matrix6x4d LinkErrorTwists(const KinematicsData& data, int link, const Eigen::Isometry3d& base_from_end) {
+  return LinkErrorJacobian<6>(Eigen::Matrix<double, 6, 6>::Identity(), data, link, base_from_end);
+}
+
 void ChainErrorJacobian(const Head& head, const KinematicsData& data, const std::vector<int>& chain,
                         const Eigen::Isometry3d& base_from_end, Eigen::Ref<Matrix6Xd> jacobian) {
-  jacobian.setZero();
   (void)head;
-  for (int link : chain) {
-    // U_{i+1}·(end): frame i to the end frame.
-    const Eigen::Isometry3d link_from_end = data.base_from_link[link].inverse() * base_from_end;
-    const Matrix6x4d local = DhLocalTwists(data.params[link]);
-    for (int p = 0; p < 4; ++p)
-      jacobian.col(4 * link + p) = TwistInChildFrame(link_from_end, local.col(p));
-  }
+  jacobian.setZero();
+  for (int link : chain) jacobian.middleCols<4>(4 * link) = LinkErrorTwists(data, link, base_from_end);
 }
 
 void CameraErrorJacobian(const Head& head, const KinematicsData& data, int camera,

@@ -19,9 +19,11 @@ using Matrix6Xd = Eigen::Matrix<double, 6, Eigen::Dynamic>;
 // Mutable buffers for one evaluation (one per thread). Sized from the head once.
 struct KinematicsData {
   explicit KinematicsData(const Head& head)
-      : base_from_link(head.num_links()), params(head.num_links()) {}
+      : base_from_link(head.num_links()), params(head.num_links()), cos_alpha(head.num_links()),
+        sin_alpha(head.num_links()) {}
   std::vector<Eigen::Isometry3d> base_from_link;  // frame i in the base frame
   std::vector<DhParameters> params;               // DH parameters in use (joints + errors)
+  std::vector<double> cos_alpha, sin_alpha;       // of params[i].alpha, reused by the Jacobian
 };
 
 // Every link frame at joint values q, optionally with link errors added to the DH parameters
@@ -35,7 +37,32 @@ inline Eigen::Isometry3d BaseFromCamera(const Head& head, const KinematicsData& 
   return data.base_from_link[c.link] * c.link_from_camera;
 }
 
-// The one place where link-parameter changes are carried along a chain. Column 4·i + p of
+// The one place where link-parameter changes are carried along a chain. For one link, the
+// twist ξ in the frame `base_from_end` per unit of (dθ, dd, dr, dα) of that link is
+// ξ = Ad(end_from_link)·δA (DhLocalTwists); with (R, p) = link_from_end (U_{i+1} of eq. 18),
+//   translation = Rᵀ·t − Rᵀ[p]×·ω,   rotation = Rᵀ·ω.
+// Callers that only need D·ξ for some Rows×6 matrix D (the triangulation's or the projection's
+// derivative) get it directly, as D_t·Rᵀ·t + (D_ω·Rᵀ − D_t·Rᵀ[p]×)·ω, without forming ξ.
+template <int Rows>
+Eigen::Matrix<double, Rows, 4> LinkErrorJacobian(const Eigen::Matrix<double, Rows, 6>& d,
+                                                 const KinematicsData& data, int link,
+                                                 const Eigen::Isometry3d& base_from_end) {
+  const Eigen::Isometry3d& base_from_link = data.base_from_link[link];
+  const Eigen::Matrix3d r = base_from_link.linear().transpose() * base_from_end.linear();
+  const Eigen::Vector3d p =
+      base_from_link.linear().transpose() * (base_from_end.translation() - base_from_link.translation());
+  const Eigen::Matrix<double, Rows, 3> m = d.template leftCols<3>() * r.transpose();
+  const Eigen::Matrix<double, Rows, 3> n = d.template rightCols<3>() * r.transpose() - m * Skew(p);
+  const Matrix6x4d local = DhLocalTwists(data.params[link].r, data.cos_alpha[link], data.sin_alpha[link]);
+  Eigen::Matrix<double, Rows, 4> out;
+  for (int c = 0; c < 4; ++c) out.col(c) = m * local.col(c).head<3>() + n * local.col(c).tail<3>();
+  return out;
+}
+
+// The 6×4 block itself (D = I).
+Matrix6x4d LinkErrorTwists(const KinematicsData& data, int link, const Eigen::Isometry3d& base_from_end);
+
+// The chain's blocks assembled into a full Jacobian. Column 4·i + p of
 // `jacobian` (p in dθ, dd, dr, dα order) receives the twist, in the frame `base_from_end`,
 // caused by a unit change of parameter p of chain link i; columns of links off the chain are
 // set to zero. jacobian must be 6 × head.num_errors().

@@ -40,7 +40,9 @@ void Evaluate(const Head& head, const SweepDomain& domain, const SweepInput& in,
   rec->image_point = static_cast<uint32_t>(image);
   domain.Configuration(config, grid, &st->axis_values, &st->joints);
   const Eigen::Vector2d& uv = domain.image_points[image];
-  const Triangulation nominal = NominalPointAndGradient(head, st->joints, uv, &st->ws);
+  // The exact and eq20 models need the gradient only for worst signs, RSS and covariance.
+  const bool need_gradient = opt.model == ErrorModel::kFirstOrder || in.tolerances.size() || in.covariance.size();
+  const Triangulation nominal = NominalPointAndGradient(head, st->joints, uv, &st->ws, need_gradient);
   rec->status = nominal.status;
   if (nominal.status != TriangulationStatus::kOk) return;
   rec->nominal_point = nominal.point;

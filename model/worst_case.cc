@@ -33,7 +33,48 @@ void Consider(const Eigen::Matrix3Xd& g, const Eigen::VectorXd& s, Best* best) {
 
 }  // namespace
 
+namespace {
+WorstSigns MaxNormOverDistinct(const Eigen::Matrix3Xd& g, Eigen::VectorXd* signs_out);
+}  // namespace
+
+// Parallel generators act as one (their best signs align them), and zero ones not at all:
+// merge them first, which keeps the answer exact and shrinks the O(n³) search.
 WorstSigns MaxNormOverSigns(const Eigen::Matrix3Xd& g, Eigen::VectorXd* signs_out) {
+  const int n = static_cast<int>(g.cols());
+  std::vector<int> group(n, -1);   // merged generator index
+  std::vector<double> orient(n, 1);  // +1 / −1 relative to the merged direction
+  Eigen::Matrix3Xd merged(3, n);
+  int m = 0;
+  for (int k = 0; k < n; ++k) {
+    const double nk = g.col(k).norm();
+    if (nk == 0) continue;
+    for (int j = 0; j < m; ++j) {
+      const double nj = merged.col(j).norm();
+      if (g.col(k).cross(merged.col(j)).norm() <= 1e-12 * nk * nj) {
+        group[k] = j;
+        orient[k] = g.col(k).dot(merged.col(j)) >= 0 ? 1 : -1;
+        merged.col(j) += orient[k] * g.col(k);
+        break;
+      }
+    }
+    if (group[k] < 0) {
+      group[k] = m;
+      merged.col(m++) = g.col(k);
+    }
+  }
+  Eigen::VectorXd merged_signs;
+  const WorstSigns w = MaxNormOverDistinct(merged.leftCols(m), &merged_signs);
+  if (signs_out) {
+    signs_out->resize(n);
+    for (int k = 0; k < n; ++k) (*signs_out)[k] = group[k] < 0 ? 1.0 : orient[k] * merged_signs[group[k]];
+  }
+  WorstSigns out = w;
+  if (signs_out) out.error = g * (*signs_out);
+  return out;
+}
+
+namespace {
+WorstSigns MaxNormOverDistinct(const Eigen::Matrix3Xd& g, Eigen::VectorXd* signs_out) {
   const int n = static_cast<int>(g.cols());
   Best best;
   best.signs = Eigen::VectorXd::Ones(n);
@@ -110,5 +151,6 @@ WorstSigns MaxNormOverSigns(const Eigen::Matrix3Xd& g, Eigen::VectorXd* signs_ou
   if (signs_out) *signs_out = best.signs;
   return out;
 }
+}  // namespace
 
 }  // namespace avs
