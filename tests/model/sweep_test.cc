@@ -130,8 +130,9 @@ TEST(Sweep, TrueHeadEqualsExactErrors) {
   o.worst = false;
   const SweepResult ra = RunSweep(s.hf.head, d, a, o), rb = RunSweep(s.hf.head, d, b, o);
   for (size_t i = 0; i < ra.records.size(); ++i)
-    if (ra.records[i].status == TriangulationStatus::kOk)
+    if (ra.records[i].status == TriangulationStatus::kOk) {
       EXPECT_LT((ra.records[i].fixed_error - rb.records[i].fixed_error).norm(), 1e-9);
+    }
 }
 
 }  // namespace
