@@ -75,6 +75,7 @@ int Run() {
     if (selected.empty()) throw std::runtime_error("--plan: no plan named '" + FLAGS_plan + "' in " + FLAGS_plans);
   }
   const std::vector<std::string> inputs = {FLAGS_head, FLAGS_plans, FLAGS_as_built};
+  io::CheckOutputsAreNotInputs({FLAGS_json, FLAGS_csv}, inputs);
 
   const size_t n_eval = domain.NumConfigurations() * domain.image_points.size();
   std::cout << "avs design: " << hf.head.name() << ", " << selected.size() << " plan(s), "

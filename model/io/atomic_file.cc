@@ -20,12 +20,17 @@ bool SameFile(const std::string& a, const std::string& b) {
   return std::filesystem::weakly_canonical(a, ec) == std::filesystem::weakly_canonical(b, ec);
 }
 
+void CheckOutputsAreNotInputs(const std::vector<std::string>& outputs,
+                              const std::vector<std::string>& inputs) {
+  for (const std::string& out : outputs)
+    for (const std::string& in : inputs)
+      if (!out.empty() && !in.empty() && SameFile(in, out))
+        throw IoError(out + ": refusing to overwrite an input file");
+}
+
 void WriteFileAtomically(const std::string& path, const std::string& contents,
                          const std::vector<std::string>& inputs) {
-  for (const std::string& in : inputs) {
-    if (!in.empty() && SameFile(in, path))
-      throw IoError(path + ": refusing to overwrite an input file");
-  }
+  CheckOutputsAreNotInputs({path}, inputs);
   const std::filesystem::path target(path);
   if (target.has_parent_path()) {
     std::error_code ec;

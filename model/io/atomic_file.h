@@ -12,6 +12,10 @@ namespace avs::io {
 void WriteFileAtomically(const std::string& path, const std::string& contents,
                          const std::vector<std::string>& inputs = {});
 
+// Before long work: throws IoError when an output path names one of the inputs.
+void CheckOutputsAreNotInputs(const std::vector<std::string>& outputs,
+                              const std::vector<std::string>& inputs);
+
 // True when a and b name the same existing file (or the same path when neither exists).
 bool SameFile(const std::string& a, const std::string& b);
 

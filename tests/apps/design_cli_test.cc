@@ -1,0 +1,80 @@
+// `avs design` and `avs kinematics` as a user runs them.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <nlohmann/json.hpp>
+
+#include "cli.h"
+
+namespace avs::testing {
+namespace {
+
+const std::string kHead = "--head datasets/heads/triclops.yaml";
+const std::string kPlans = "--plans datasets/plans/triclops-table1.yaml";
+
+TEST(DesignCli, WritesJsonWithThePaperFields) {
+  const std::string dir = TempDir("design");
+  const CliResult r = RunAvs("design " + kHead + " " + kPlans + " --steps tilt=2,vergence=2 --mc_samples 10 --json " +
+                             dir + "/d.json --csv " + dir + "/d.csv");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const nlohmann::json j = nlohmann::json::parse(ReadFile(dir + "/d.json"));
+  ASSERT_EQ(j["plans"].size(), 6u);
+  for (const auto& p : j["plans"]) {
+    EXPECT_TRUE(p.contains("name"));
+    EXPECT_TRUE(p["max_relative_error_percent"].is_number());
+    EXPECT_TRUE(p["relative_cost"].is_number());
+  }
+  EXPECT_NEAR(j["plans"][0]["relative_cost"].get<double>(), 14.7, 0.05);
+  // The summary line names the best plan; the CSV has a header and one row per configuration.
+  EXPECT_NE(r.output.find("avs design: 6 plan(s)"), std::string::npos);
+  const std::string csv = ReadFile(dir + "/d.csv");
+  EXPECT_EQ(csv.rfind("plan,configuration,image_point,tilt_deg,vergence_deg,status", 0), 0u);
+  const size_t rows = std::count(csv.begin(), csv.end(), '\n') - 1;
+  EXPECT_EQ(rows, 6u * j["study"]["configurations"].get<size_t>());
+}
+
+TEST(DesignCli, BadInputIsExitTwoWithFileAndLine) {
+  const std::string dir = TempDir("bad");
+  std::system(("sed 's/alpha: 90}/alpha: ninety}/' datasets/heads/triclops.yaml > " + dir + "/h.yaml").c_str());
+  const CliResult r = RunAvs("design --head " + dir + "/h.yaml " + kPlans);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.output.find("h.yaml:"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("links[0].alpha: expected a number, got 'ninety'"), std::string::npos) << r.output;
+  EXPECT_EQ(RunAvs("design " + kHead + " " + kPlans + " --model linear").status, 2);
+  EXPECT_EQ(RunAvs("design " + kHead + " " + kPlans + " --steps tilt=0").status, 2);
+  EXPECT_EQ(RunAvs("design " + kHead + " " + kPlans + " --plan 9").status, 2);
+  EXPECT_EQ(RunAvs("design " + kHead + " --no_such_flag=1").status, 2);
+}
+
+TEST(DesignCli, NeverOverwritesAnInput) {
+  const std::string dir = TempDir("overwrite");
+  std::system(("cp datasets/plans/triclops-table1.yaml " + dir + "/p.yaml").c_str());
+  const std::string before = ReadFile(dir + "/p.yaml");
+  const CliResult r = RunAvs("design " + kHead + " --plans " + dir + "/p.yaml --steps tilt=8,vergence=8 --json " + dir + "/p.yaml");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.output.find("refusing to overwrite an input file"), std::string::npos) << r.output;
+  EXPECT_EQ(ReadFile(dir + "/p.yaml"), before);
+}
+
+TEST(DesignCli, HelpListsFlagsAndAnExample) {
+  const CliResult r = RunAvs("design --help");
+  EXPECT_EQ(r.status, 0);
+  EXPECT_NE(r.output.find("--mode"), std::string::npos);
+  EXPECT_NE(r.output.find("example:"), std::string::npos);
+  const CliResult all = RunAvs("help");
+  EXPECT_NE(all.output.find("kinematics"), std::string::npos);
+}
+
+TEST(KinematicsCli, LabelledJacobian) {
+  const CliResult r = RunAvs("kinematics " + kHead + " --joints tilt=-10,verge_left=-20,verge_right=20");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const nlohmann::json j = nlohmann::json::parse(r.output);
+  ASSERT_EQ(j["cameras"].size(), 2u);
+  const auto& cols = j["cameras"][0]["error_jacobian"]["columns"];
+  EXPECT_EQ(cols.size(), 12u);  // 3 links × 4 parameters in the left chain
+  EXPECT_EQ(cols[0]["label"], "dtheta[1]");
+  EXPECT_EQ(RunAvs("kinematics " + kHead + " --joints tilt=99").status, 2);  // outside the limits
+}
+
+}  // namespace
+}  // namespace avs::testing
