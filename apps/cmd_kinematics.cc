@@ -9,6 +9,7 @@
 #include "apps/flags.h"
 #include "model/io/atomic_file.h"
 #include "model/io/head_file.h"
+#include "model/io/parse_number.h"
 #include "model/kinematics.h"
 #include "model/units.h"
 
@@ -31,14 +32,9 @@ Eigen::VectorXd ParseJoints(const io::HeadFile& hf) {
       for (const Joint& jt : hf.head.joints()) known += (known.empty() ? "" : ", ") + jt.name;
       throw std::runtime_error("--joints: the head has no joint '" + name + "' (joints: " + known + ")");
     }
-    double v = 0;
-    try {
-      size_t used = 0;
-      v = std::stod(value, &used);
-      if (used != value.size()) throw std::invalid_argument(value);
-    } catch (const std::exception&) {
-      throw std::runtime_error("--joints: " + name + ": expected a number, got '" + value + "'");
-    }
+    const auto parsed = io::ParseDouble(value);
+    if (!parsed) throw std::runtime_error("--joints: " + name + ": expected a number, got '" + value + "'");
+    double v = *parsed;
     const Joint& jt = hf.head.joints()[j];
     const bool ang = jt.type == JointType::kRevolute;
     v *= ang ? hf.units.angle.radians : hf.units.length.millimetres;

@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "apps/flags.h"
+#include "model/io/parse_number.h"
 #include "model/units.h"
 
 namespace avs::app {
@@ -18,14 +19,9 @@ std::vector<std::string> Split(const std::string& s, char sep) {
   return out;
 }
 double ParseNumber(const std::string& s, const std::string& flag) {
-  try {
-    size_t used = 0;
-    const double v = std::stod(s, &used);
-    if (used != s.size() || !std::isfinite(v)) throw std::invalid_argument(s);
-    return v;
-  } catch (const std::exception&) {
-    throw std::runtime_error("--" + flag + ": expected a number, got '" + s + "'");
-  }
+  const auto v = io::ParseDouble(s);
+  if (!v) throw std::runtime_error("--" + flag + ": expected a number, got '" + s + "'");
+  return *v;
 }
 }  // namespace
 

@@ -1,5 +1,7 @@
 #include "model/io/yaml_node.h"
 
+#include "model/io/parse_number.h"
+
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -93,28 +95,16 @@ std::string YamlNode::String() const {
 
 double YamlNode::Double() const {
   if (!node_.IsScalar()) Fail("expected a number, got " + Describe());
-  const std::string& s = node_.Scalar();
-  try {
-    size_t used = 0;
-    const double v = std::stod(s, &used);
-    if (used != s.size() || !std::isfinite(v)) throw std::invalid_argument(s);
-    return v;
-  } catch (const std::exception&) {
-    Fail("expected a number, got '" + s + "'");
-  }
+  const auto v = ParseDouble(node_.Scalar());
+  if (!v) Fail("expected a number, got '" + node_.Scalar() + "'");
+  return *v;
 }
 
 long YamlNode::Int() const {
   if (!node_.IsScalar()) Fail("expected an integer, got " + Describe());
-  const std::string& s = node_.Scalar();
-  try {
-    size_t used = 0;
-    const long v = std::stol(s, &used);
-    if (used != s.size()) throw std::invalid_argument(s);
-    return v;
-  } catch (const std::exception&) {
-    Fail("expected an integer, got '" + s + "'");
-  }
+  const auto v = ParseInteger(node_.Scalar());
+  if (!v) Fail("expected an integer, got '" + node_.Scalar() + "'");
+  return *v;
 }
 
 bool YamlNode::Bool() const {
