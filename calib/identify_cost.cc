@@ -1,0 +1,216 @@
+#include "calib/identify_cost.h"
+
+#include <ceres/rotation.h>
+
+#include <cmath>
+
+#include "model/kinematics.h"
+
+namespace avs {
+
+const char* JacobianKindName(JacobianKind kind) {
+  switch (kind) {
+    case JacobianKind::kAnalytic: return "analytic";
+    case JacobianKind::kAutodiff: return "autodiff";
+    case JacobianKind::kNumeric: return "numeric";
+  }
+  return "?";
+}
+
+Eigen::Matrix3d AngleAxisToMatrix(const Eigen::Vector3d& w) {
+  const double theta = w.norm();
+  if (theta < 1e-8) return Eigen::Matrix3d::Identity() + Skew(w) + 0.5 * Skew(w) * Skew(w);
+  return Eigen::AngleAxisd(theta, w / theta).toRotationMatrix();
+}
+
+Eigen::Matrix3d SO3RightJacobian(const Eigen::Vector3d& w) {
+  const double t2 = w.squaredNorm();
+  const Eigen::Matrix3d k = Skew(w);
+  double a, b;  // J_r = I − a·[ω]× + b·[ω]×²
+  if (t2 < 1e-8) {
+    a = 0.5 - t2 / 24.0;
+    b = 1.0 / 6.0 - t2 / 120.0;
+  } else {
+    const double t = std::sqrt(t2);
+    a = (1 - std::cos(t)) / t2;
+    b = (t - std::sin(t)) / (t2 * t);
+  }
+  return Eigen::Matrix3d::Identity() - a * k + b * k * k;
+}
+
+Eigen::Isometry3d PoseFromBlock(const double* block) {
+  Eigen::Isometry3d d = Eigen::Isometry3d::Identity();
+  d.linear() = AngleAxisToMatrix(Eigen::Vector3d(block[3], block[4], block[5]));
+  d.translation() = Eigen::Vector3d(block[0], block[1], block[2]);
+  return d;
+}
+
+namespace {
+
+// The residual written once, templated on the scalar, for autodiff and numeric differences.
+struct CornerFunctor {
+  explicit CornerFunctor(CornerResidualData d) : data(std::move(d)) {}
+
+  template <typename T>
+  bool operator()(T const* const* params, T* residuals) const {
+    const Head& head = *data.head;
+    const std::vector<int>& chain = head.chain(data.camera);
+    const int n = static_cast<int>(chain.size());
+    Eigen::Matrix<T, 4, 4> base_from_end = Eigen::Matrix<T, 4, 4>::Identity();
+    for (int j = 0; j < n; ++j) {
+      const DhParameters p = head.LinkParameters(chain[j], data.joints);
+      const T* e = params[j];
+      base_from_end = base_from_end * DhMatrix<T>(T(p.theta) + e[0], T(p.d) + e[1], T(p.r) + e[2],
+                                                  T(p.alpha) + e[3]);
+    }
+    const Eigen::Matrix4d mount0 = head.cameras()[data.camera].link_from_camera.matrix();
+    const Eigen::Matrix<T, 4, 4> base_from_mount = base_from_end * mount0.cast<T>();
+    // Target point in the base frame: R(ω_t)·y + t_t.
+    const T* tb = params[n + 1];
+    const T y[3] = {T(data.start_base_point.x()), T(data.start_base_point.y()),
+                    T(data.start_base_point.z())};
+    T ry[3];
+    ceres::AngleAxisRotatePoint(tb + 3, y, ry);
+    const Eigen::Matrix<T, 3, 1> pb(ry[0] + tb[0], ry[1] + tb[1], ry[2] + tb[2]);
+    // Into the nominal-mount frame, then through D(δ_m)⁻¹.
+    const Eigen::Matrix<T, 3, 3> r = base_from_mount.template topLeftCorner<3, 3>();
+    const Eigen::Matrix<T, 3, 1> q = r.transpose() * (pb - base_from_mount.template topRightCorner<3, 1>());
+    const T* mb = params[n];
+    const T qm[3] = {q.x() - mb[0], q.y() - mb[1], q.z() - mb[2]};
+    const T minus_w[3] = {-mb[3], -mb[4], -mb[5]};
+    T pc[3];
+    ceres::AngleAxisRotatePoint(minus_w, qm, pc);
+    if (!(pc[2] > T(1e-9))) return false;
+    const Eigen::Matrix<T, 2, 1> pix = ProjectPoint<T>(params[n + 2], Eigen::Matrix<T, 3, 1>(pc[0], pc[1], pc[2]));
+    residuals[0] = pix.x() - T(data.pixel.x());
+    residuals[1] = pix.y() - T(data.pixel.y());
+    return true;
+  }
+
+  CornerResidualData data;
+};
+
+class AnalyticCornerCost : public ceres::CostFunction {
+ public:
+  explicit AnalyticCornerCost(CornerResidualData d) : data_(std::move(d)) {
+    set_num_residuals(2);
+    const int n = static_cast<int>(data_.head->chain(data_.camera).size());
+    for (int j = 0; j < n; ++j) mutable_parameter_block_sizes()->push_back(kDhParameters);
+    mutable_parameter_block_sizes()->push_back(kPoseBlockSize);
+    mutable_parameter_block_sizes()->push_back(kPoseBlockSize);
+    mutable_parameter_block_sizes()->push_back(kIntrinsicsSize);
+  }
+
+  bool Evaluate(double const* const* params, double* residuals, double** jacobians) const override {
+    const Head& head = *data_.head;
+    const std::vector<int>& chain = head.chain(data_.camera);
+    const int n = static_cast<int>(chain.size());
+    // Exact perturbed kinematics of the chain (only its links are filled in).
+    KinematicsData kin(head);
+    Eigen::Isometry3d base_from_end = Eigen::Isometry3d::Identity();
+    for (int j = 0; j < n; ++j) {
+      DhParameters p = head.LinkParameters(chain[j], data_.joints);
+      const double* e = params[j];
+      p.theta += e[0], p.d += e[1], p.r += e[2], p.alpha += e[3];
+      kin.params[chain[j]] = p;
+      base_from_end = base_from_end * DhTransform(p);
+      kin.base_from_link[chain[j]] = base_from_end;
+    }
+    const Eigen::Isometry3d mount_correction = PoseFromBlock(params[n]);
+    const Eigen::Isometry3d base_from_camera =
+        base_from_end * head.cameras()[data_.camera].link_from_camera * mount_correction;
+    const double* tb = params[n + 1];
+    const Eigen::Vector3d wt(tb[3], tb[4], tb[5]);
+    const Eigen::Vector3d ry = AngleAxisToMatrix(wt) * data_.start_base_point;
+    const Eigen::Vector3d pb = ry + Eigen::Vector3d(tb[0], tb[1], tb[2]);
+    const Eigen::Matrix3d rc_t = base_from_camera.linear().transpose();
+    const Eigen::Vector3d pc = rc_t * (pb - base_from_camera.translation());
+    if (!(pc.z() > 1e-9)) return false;
+    Eigen::Matrix<double, 2, 3> d_point;
+    Eigen::Matrix<double, 2, kIntrinsicsSize> d_intr;
+    const bool want_intr = jacobians && jacobians[n + 2];
+    const Eigen::Vector2d pix =
+        ProjectWithJacobians(params[n + 2], pc, &d_point, want_intr ? &d_intr : nullptr);
+    residuals[0] = pix.x() - data_.pixel.x();
+    residuals[1] = pix.y() - data_.pixel.y();
+    if (!jacobians) return true;
+
+    // d pixel / d camera twist (translation; rotation).
+    Eigen::Matrix<double, 3, 6> dp_dxi;
+    dp_dxi.leftCols<3>() = -Eigen::Matrix3d::Identity();
+    dp_dxi.rightCols<3>() = Skew(pc);
+    const Eigen::Matrix<double, 2, 6> d_twist = d_point * dp_dxi;
+
+    bool any_link = false;
+    for (int j = 0; j < n; ++j) any_link = any_link || jacobians[j];
+    if (any_link) {
+      // The M1..M4 error Jacobian, at the current errors, in the (corrected) camera frame.
+      Matrix6Xd jac(6, head.num_errors());
+      ChainErrorJacobian(head, kin, chain, base_from_camera, jac);
+      for (int j = 0; j < n; ++j) {
+        if (!jacobians[j]) continue;
+        Eigen::Map<Eigen::Matrix<double, 2, 4, Eigen::RowMajor>> jl(jacobians[j]);
+        jl = d_twist * jac.middleCols<4>(4 * chain[j]);
+      }
+    }
+    if (jacobians[n]) {
+      const double* mb = params[n];
+      Eigen::Matrix<double, 6, 6> dxi = Eigen::Matrix<double, 6, 6>::Zero();
+      dxi.topLeftCorner<3, 3>() = mount_correction.linear().transpose();
+      dxi.bottomRightCorner<3, 3>() = SO3RightJacobian(Eigen::Vector3d(mb[3], mb[4], mb[5]));
+      Eigen::Map<Eigen::Matrix<double, 2, 6, Eigen::RowMajor>> jm(jacobians[n]);
+      jm = d_twist * dxi;
+    }
+    if (jacobians[n + 1]) {
+      Eigen::Matrix<double, 3, 6> dpb;
+      dpb.leftCols<3>() = Eigen::Matrix3d::Identity();
+      dpb.rightCols<3>() = -Skew(ry) * SO3RightJacobian(wt).transpose();
+      Eigen::Map<Eigen::Matrix<double, 2, 6, Eigen::RowMajor>> jt(jacobians[n + 1]);
+      jt = d_point * rc_t * dpb;
+    }
+    if (want_intr) {
+      Eigen::Map<Eigen::Matrix<double, 2, kIntrinsicsSize, Eigen::RowMajor>> ji(jacobians[n + 2]);
+      ji = d_intr;
+    }
+    return true;
+  }
+
+ private:
+  CornerResidualData data_;
+};
+
+template <typename Cost>
+void AddBlocks(Cost* cost, const Head& head, int camera) {
+  for (size_t j = 0; j < head.chain(camera).size(); ++j) cost->AddParameterBlock(kDhParameters);
+  cost->AddParameterBlock(kPoseBlockSize);
+  cost->AddParameterBlock(kPoseBlockSize);
+  cost->AddParameterBlock(kIntrinsicsSize);
+  cost->SetNumResiduals(2);
+}
+
+}  // namespace
+
+std::unique_ptr<ceres::CostFunction> MakeCornerCost(JacobianKind kind, CornerResidualData data) {
+  if (!data.head) throw std::invalid_argument("MakeCornerCost: no head");
+  const Head& head = *data.head;
+  const int camera = data.camera;
+  switch (kind) {
+    case JacobianKind::kAnalytic:
+      return std::make_unique<AnalyticCornerCost>(std::move(data));
+    case JacobianKind::kAutodiff: {
+      auto cost = std::make_unique<ceres::DynamicAutoDiffCostFunction<CornerFunctor, 8>>(
+          new CornerFunctor(std::move(data)));
+      AddBlocks(cost.get(), head, camera);
+      return cost;
+    }
+    case JacobianKind::kNumeric: {
+      auto cost = std::make_unique<ceres::DynamicNumericDiffCostFunction<CornerFunctor, ceres::CENTRAL>>(
+          new CornerFunctor(std::move(data)));
+      AddBlocks(cost.get(), head, camera);
+      return cost;
+    }
+  }
+  return nullptr;
+}
+
+}  // namespace avs

@@ -1,0 +1,39 @@
+#pragma once
+// What the identification reads: corner observations of a known target, seen by the head's
+// cameras in frames taken at known joint values. Adapter-free: the dataset/detection front end
+// (or a test) fills a CaptureData and calls IdentifyHead (calib/identify.h).
+//
+// Units: target points in mm (target frame), joints in internal units (rad, mm), pixels in
+// OpenCV's convention (pixel centres at integer coordinates, x right, y down).
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "calib/camera_model.h"
+#include "model/head.h"
+
+namespace avs {
+
+struct CornerObservation {
+  int frame = 0;                   // index into CaptureData::frame_joints
+  int camera = 0;                  // head camera index
+  int tag_id = 0;                  // AprilTag id (for reports)
+  int corner = 0;                  // 0..3, the tag's corner (for reports)
+  Eigen::Vector3d target_point = Eigen::Vector3d::Zero();  // mm, target frame
+  Eigen::Vector2d pixel = Eigen::Vector2d::Zero();         // px, OpenCV convention
+};
+
+struct CaptureData {
+  const Head* head = nullptr;                  // the nominal head; not owned, must outlive
+  std::vector<CameraIntrinsics> intrinsics;    // one per head camera (start values if estimated)
+  std::vector<Eigen::VectorXd> frame_joints;   // per frame, head.num_joints() values
+  std::vector<std::string> frame_ids;          // per frame, for reports (may be empty: "#i")
+  std::vector<CornerObservation> observations;
+
+  int num_frames() const { return static_cast<int>(frame_joints.size()); }
+  std::string FrameName(int frame) const {
+    return frame < static_cast<int>(frame_ids.size()) ? frame_ids[frame] : "#" + std::to_string(frame);
+  }
+};
+
+}  // namespace avs

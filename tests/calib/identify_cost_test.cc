@@ -1,0 +1,174 @@
+// The identification residual's three derivatives agree: analytic (M1..M4 chained with the
+// projection), autodiff and numeric, on random heads, errors, mounts and target poses.
+#include "calib/identify_cost.h"
+
+#include <ceres/gradient_checker.h>
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "model/kinematics.h"
+#include "random_head.h"
+
+namespace avs {
+namespace {
+
+double U(std::mt19937_64* rng, double s) { return std::uniform_real_distribution<double>(-s, s)(*rng); }
+
+struct Case {
+  Head head;
+  CornerResidualData data;
+  std::vector<std::vector<double>> blocks;
+};
+
+// A random residual whose corner lies in front of the camera, at the perturbed parameters.
+Case RandomCase(std::mt19937_64* rng, bool stereo) {
+  Head head = stereo ? testing::RandomStereoHead(rng) : testing::RandomHead(rng);
+  const int camera = static_cast<int>(std::uniform_int_distribution<int>(0, head.num_cameras() - 1)(*rng));
+  const Eigen::VectorXd q = testing::RandomJoints(head, rng);
+  const Eigen::VectorXd errors = testing::RandomErrors(head, rng, 0.02, 0.5);
+  Case c{head, {}, {}};
+  const Head& h = c.head;
+  const std::vector<int>& chain = h.chain(camera);
+  for (int link : chain) c.blocks.push_back({errors[4 * link], errors[4 * link + 1], errors[4 * link + 2], errors[4 * link + 3]});
+  std::vector<double> mount(6), target(6);
+  for (int i = 0; i < 3; ++i) mount[i] = U(rng, 2), mount[3 + i] = U(rng, 0.05);
+  for (int i = 0; i < 3; ++i) target[i] = U(rng, 50), target[3 + i] = U(rng, 0.3);
+  c.blocks.push_back(mount);
+  c.blocks.push_back(target);
+  c.blocks.push_back({800 + U(rng, 50), 790 + U(rng, 50), 320 + U(rng, 10), 240 + U(rng, 10), U(rng, 0.2),
+                      U(rng, 0.05), U(rng, 0.002), U(rng, 0.002), U(rng, 0.01)});
+  // Camera pose at these parameters; a point ahead of it; back to y = D(δ_t)⁻¹ · P.
+  KinematicsData kin(h);
+  ForwardKinematics(h, q, &errors, &kin);
+  const Eigen::Isometry3d base_from_camera =
+      kin.base_from_link[h.cameras()[camera].link] * h.cameras()[camera].link_from_camera * PoseFromBlock(mount.data());
+  const double depth = 300 + U(rng, 200);
+  const Eigen::Vector3d pc(U(rng, 0.3) * depth, U(rng, 0.3) * depth, depth);
+  const Eigen::Vector3d pb = base_from_camera * pc;
+  c.data.head = &c.head;
+  c.data.camera = camera;
+  c.data.joints = q;
+  c.data.start_base_point = PoseFromBlock(target.data()).inverse() * pb;
+  c.data.pixel = Eigen::Vector2d(300 + U(rng, 5), 250 + U(rng, 5));
+  return c;
+}
+
+struct Evaluated {
+  Eigen::Vector2d residual;
+  std::vector<Eigen::MatrixXd> jacobians;
+};
+
+Evaluated Evaluate(const ceres::CostFunction& cost, const std::vector<std::vector<double>>& blocks) {
+  std::vector<const double*> params;
+  for (const auto& b : blocks) params.push_back(b.data());
+  Evaluated e;
+  std::vector<std::vector<double>> storage;
+  std::vector<double*> jac;
+  for (const auto& b : blocks) storage.emplace_back(2 * b.size());
+  for (auto& s : storage) jac.push_back(s.data());
+  EXPECT_TRUE(cost.Evaluate(params.data(), e.residual.data(), jac.data()));
+  for (size_t i = 0; i < blocks.size(); ++i) {
+    Eigen::MatrixXd j(2, blocks[i].size());
+    for (int r = 0; r < 2; ++r)
+      for (size_t k = 0; k < blocks[i].size(); ++k) j(r, k) = storage[i][r * blocks[i].size() + k];
+    e.jacobians.push_back(j);
+  }
+  return e;
+}
+
+double RelativeDifference(const Evaluated& a, const Evaluated& b) {
+  double num = 0, den = 0;
+  for (size_t i = 0; i < a.jacobians.size(); ++i) {
+    num += (a.jacobians[i] - b.jacobians[i]).squaredNorm();
+    den += b.jacobians[i].squaredNorm();
+  }
+  return std::sqrt(num / den);
+}
+
+TEST(IdentifyCost, AnalyticAutodiffNumericAgree) {
+  std::mt19937_64 rng(11);
+  double worst_auto = 0, worst_numeric = 0;
+  for (int trial = 0; trial < 60; ++trial) {
+    Case c = RandomCase(&rng, trial % 2 == 0);
+    const auto analytic = MakeCornerCost(JacobianKind::kAnalytic, c.data);
+    const auto autodiff = MakeCornerCost(JacobianKind::kAutodiff, c.data);
+    const auto numeric = MakeCornerCost(JacobianKind::kNumeric, c.data);
+    const Evaluated a = Evaluate(*analytic, c.blocks), d = Evaluate(*autodiff, c.blocks),
+                    n = Evaluate(*numeric, c.blocks);
+    EXPECT_NEAR((a.residual - d.residual).norm(), 0, 1e-9);
+    EXPECT_NEAR((a.residual - n.residual).norm(), 0, 1e-9);
+    // Per block, relative to the block's size (so a small block is not hidden by a big one).
+    for (size_t i = 0; i < a.jacobians.size(); ++i) {
+      const double scale = std::max(d.jacobians[i].norm(), 1e-6);
+      const double ea = (a.jacobians[i] - d.jacobians[i]).norm() / scale;
+      const double en = (n.jacobians[i] - d.jacobians[i]).norm() / scale;
+      worst_auto = std::max(worst_auto, ea);
+      worst_numeric = std::max(worst_numeric, en);
+      EXPECT_LT(ea, 1e-8) << "trial " << trial << " block " << i;
+      EXPECT_LT(en, 1e-6) << "trial " << trial << " block " << i;
+    }
+    EXPECT_LT(RelativeDifference(a, d), 1e-8);
+    // Central differences (the --jacobian numeric path) are limited by their step; Ridders'
+    // extrapolation in GradientCheckerPasses checks to 1e-8.
+    EXPECT_LT(RelativeDifference(n, d), 1e-7);
+  }
+  std::printf("worst relative block difference: analytic-autodiff %.2e, numeric-autodiff %.2e\n",
+              worst_auto, worst_numeric);
+}
+
+TEST(IdentifyCost, GradientCheckerPasses) {
+  std::mt19937_64 rng(12);
+  double worst = 0;
+  for (int trial = 0; trial < 20; ++trial) {
+    Case c = RandomCase(&rng, trial % 2 == 1);
+    const auto analytic = MakeCornerCost(JacobianKind::kAnalytic, c.data);
+    ceres::NumericDiffOptions nd;
+    nd.ridders_relative_initial_step_size = 1e-3;
+    ceres::GradientChecker checker(analytic.get(), static_cast<const std::vector<const ceres::Manifold*>*>(nullptr), nd);
+    std::vector<const double*> params;
+    for (const auto& b : c.blocks) params.push_back(b.data());
+    ceres::GradientChecker::ProbeResults results;
+    EXPECT_TRUE(checker.Probe(params.data(), 1e-7, &results)) << results.error_log;
+    worst = std::max(worst, results.maximum_relative_error);
+  }
+  std::printf("GradientChecker (Ridders) worst relative error: %.2e\n", worst);
+}
+
+TEST(IdentifyCost, PointBehindCameraFailsTheResidual) {
+  std::mt19937_64 rng(13);
+  Case c = RandomCase(&rng, true);
+  // Mirror the point through the camera centre: behind it.
+  KinematicsData kin(c.head);
+  std::vector<const double*> params;
+  for (const auto& b : c.blocks) params.push_back(b.data());
+  c.data.start_base_point *= -1e6;
+  const auto cost = MakeCornerCost(JacobianKind::kAnalytic, c.data);
+  double r[2];
+  // Either the point is now behind the camera (false) or, rarely, still in front; try a few.
+  bool any_false = false;
+  for (int i = 0; i < 10 && !any_false; ++i) {
+    any_false = !cost->Evaluate(params.data(), r, nullptr);
+    c.data.start_base_point = -c.data.start_base_point;
+  }
+  EXPECT_TRUE(any_false);
+}
+
+TEST(IdentifyCost, RightJacobianMatchesFiniteDifferences) {
+  std::mt19937_64 rng(14);
+  for (int t = 0; t < 20; ++t) {
+    const Eigen::Vector3d w(U(&rng, 1.5), U(&rng, 1.5), U(&rng, 1.5));
+    const Eigen::Vector3d small = w * (t % 2 ? 1e-9 : 1.0);
+    const Eigen::Matrix3d jr = SO3RightJacobian(small), r = AngleAxisToMatrix(small);
+    for (int k = 0; k < 3; ++k) {
+      const double h = 1e-6;
+      const Eigen::Vector3d e = Eigen::Vector3d::Unit(k) * h;
+      const Eigen::Matrix3d d = r.transpose() * (AngleAxisToMatrix(small + e) - AngleAxisToMatrix(small - e)) / (2 * h);
+      const Eigen::Vector3d omega(d(2, 1), d(0, 2), d(1, 0));
+      EXPECT_LT((omega - jr.col(k)).norm(), 1e-8);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace avs
