@@ -1,0 +1,94 @@
+// avs identify: the as-built head from corner observations (calib/identify.h).
+#include <ctime>
+#include <fstream>
+#include <iostream>
+
+#include "apps/command.h"
+#include "apps/flags.h"
+#include "calib/as_built.h"
+#include "calib/identify.h"
+#include "calib/identify_input.h"
+#include "calib/identify_report.h"
+#include "model/io/atomic_file.h"
+#include "model/io/head_writer.h"
+#include "model/io/plan_file.h"
+
+DEFINE_bool(estimate_intrinsics, false, "estimate every camera's intrinsics jointly (else held at the dataset's)");
+DEFINE_string(loss, "huber", "robust loss: huber, cauchy or none");
+DEFINE_double(loss_scale, 1.0, "px: residuals above it are down-weighted by the robust loss");
+DEFINE_string(jacobian, "analytic", "derivative of the residual: analytic (M1..M4), autodiff or numeric");
+DEFINE_string(gauge, "fix", "directions the data cannot determine: fix (hold one link error per direction at 0) "
+                            "or prior (a prior at the design tolerance of --plan on every link error)");
+DEFINE_double(assumed_pixel_noise, 0.3, "px per axis: for the pre-solve identifiability analysis and the prior's weight");
+DEFINE_double(identify_confidence, 0.95, "confidence of the report's verdicts (two-sided normal k)");
+DEFINE_int32(max_iterations, 100, "Ceres iterations");
+
+namespace avs::app {
+namespace {
+
+int RunIdentify() {
+  if (FLAGS_dataset.empty()) throw std::runtime_error("--dataset is required");
+  if (FLAGS_out.empty()) throw std::runtime_error("--out (the as-built head file to write) is required");
+  const auto input = LoadCaptureForIdentification(FLAGS_dataset);
+  const Head& head = input->head_file.head;
+  IdentifyOptions opt;
+  if (FLAGS_loss == "huber") opt.loss = LossKind::kHuber;
+  else if (FLAGS_loss == "cauchy") opt.loss = LossKind::kCauchy;
+  else if (FLAGS_loss == "none") opt.loss = LossKind::kNone;
+  else throw std::runtime_error("--loss: expected huber, cauchy or none, got '" + FLAGS_loss + "'");
+  if (FLAGS_jacobian == "analytic") opt.jacobian = JacobianKind::kAnalytic;
+  else if (FLAGS_jacobian == "autodiff") opt.jacobian = JacobianKind::kAutodiff;
+  else if (FLAGS_jacobian == "numeric") opt.jacobian = JacobianKind::kNumeric;
+  else throw std::runtime_error("--jacobian: expected analytic, autodiff or numeric, got '" + FLAGS_jacobian + "'");
+  if (FLAGS_gauge == "fix") opt.gauge = GaugeMode::kFix;
+  else if (FLAGS_gauge == "prior") opt.gauge = GaugeMode::kPrior;
+  else throw std::runtime_error("--gauge: expected fix or prior, got '" + FLAGS_gauge + "'");
+  opt.loss_scale = FLAGS_loss_scale;
+  opt.estimate_intrinsics = FLAGS_estimate_intrinsics;
+  opt.assumed_pixel_noise = FLAGS_assumed_pixel_noise;
+  opt.max_iterations = FLAGS_max_iterations;
+  opt.num_threads = FLAGS_threads > 0 ? FLAGS_threads : 2;
+  ReportContext ctx;
+  ctx.head = &head;
+  ctx.units = input->head_file.units;
+  ctx.confidence = FLAGS_identify_confidence;
+  std::vector<std::string> inputs = input->inputs;
+  if (!FLAGS_plans.empty()) {
+    const io::PlanFile plans = io::LoadPlanFile(FLAGS_plans, head);
+    inputs.push_back(FLAGS_plans);
+    if (FLAGS_plan.empty() && plans.plans.size() != 1)
+      throw std::runtime_error("--plan: name one plan of " + FLAGS_plans + " for the tolerances");
+    const TolerancePlan* plan = FLAGS_plan.empty() ? &plans.plans[0] : plans.Find(FLAGS_plan);
+    if (!plan) throw std::runtime_error("--plan: no plan '" + FLAGS_plan + "' in " + FLAGS_plans);
+    ctx.tolerance = plan->ToleranceVector(head);
+    ctx.plan_name = plan->name;
+    opt.link_error_tolerance = ctx.tolerance;
+  } else if (opt.gauge == GaugeMode::kPrior) {
+    throw std::runtime_error("--gauge=prior needs --plans and --plan for the design tolerances");
+  }
+  const IdentificationResult r = IdentifyHead(input->data, opt);
+  std::cout << FormatIdentificationReport(r, input->data, ctx);
+  if (!FLAGS_json.empty()) io::WriteFileAtomically(FLAGS_json, FormatIdentificationJson(r, input->data, ctx), inputs);
+  if (!r.converged) {
+    std::cerr << "avs identify: the solve did not converge (" << r.summary.message << "); " << FLAGS_out << " not written\n";
+    return kExitNoConvergence;
+  }
+  std::time_t now = std::time(nullptr);
+  char date[32];
+  std::strftime(date, sizeof date, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
+  const io::AsBuiltBlock block = MakeAsBuiltBlock(r, "avs identify --dataset " + FLAGS_dataset + " (" + date + ")");
+  io::WriteFileAtomically(FLAGS_out, io::FormatAsBuiltHeadFile(input->head_text, head, input->head_file.units, block), inputs);
+  std::cout << "wrote " << FLAGS_out << (FLAGS_json.empty() ? "" : " and " + FLAGS_json) << "\n";
+  return kExitOk;
+}
+
+}  // namespace
+
+AVS_COMMAND("identify", "identify the as-built head (link errors, mounts, target) from corner observations",
+            "avs identify --dataset=datasets/triclops-sim/observations.yaml --plans=datasets/plans/triclops-table1.yaml "
+            "--plan=1 --out=triclops-as-built.yaml --json=identify.json",
+            {"dataset", "out", "json", "plans", "plan", "threads", "estimate_intrinsics", "loss", "loss_scale", "jacobian",
+             "gauge", "assumed_pixel_noise", "identify_confidence", "max_iterations"},
+            RunIdentify);
+
+}  // namespace avs::app

@@ -1,0 +1,108 @@
+#include "calib/identify_input.h"
+
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include "model/io/input_error.h"
+
+namespace avs {
+
+std::unique_ptr<IdentificationInput> LoadCaptureForIdentification(const std::string& path) {
+  const io::YamlNode root = io::YamlNode::LoadFile(path);
+  root.CheckKeys({"head", "units", "cameras", "frames", "observations"});
+  std::string head_path = root["head"].String();
+  if (!head_path.empty() && head_path[0] != '/') {
+    const size_t slash = path.find_last_of('/');
+    if (slash != std::string::npos) head_path = path.substr(0, slash + 1) + head_path;
+  }
+  auto in = std::make_unique<IdentificationInput>(IdentificationInput{io::LoadHeadFile(head_path), "", {}, {path}});
+  {
+    std::ifstream f(head_path);
+    std::stringstream ss;
+    ss << f.rdbuf();
+    in->head_text = ss.str();
+  }
+  in->inputs.push_back(head_path);
+  const Head& head = in->head_file.head;
+  const io::FileUnits units = io::ReadUnits(root);
+  CaptureData& d = in->data;
+  d.head = &head;
+  d.intrinsics.resize(head.num_cameras());
+  std::vector<bool> have(head.num_cameras(), false);
+  for (const auto& [name, cn] : root["cameras"].Map()) {
+    const int c = head.FindCamera(name);
+    if (c < 0) cn.Fail("unknown camera '" + name + "'");
+    cn.CheckKeys({"width", "height", "fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3"});
+    CameraIntrinsics& k = d.intrinsics[c];
+    k.width = static_cast<int>(cn["width"].Int()), k.height = static_cast<int>(cn["height"].Int());
+    k.fx = cn["fx"].Positive(), k.fy = cn["fy"].Positive(), k.cx = cn["cx"].Double(), k.cy = cn["cy"].Double();
+    k.k1 = cn["k1"].Double(), k.k2 = cn["k2"].Double(), k.p1 = cn["p1"].Double(), k.p2 = cn["p2"].Double(), k.k3 = cn["k3"].Double();
+    have[c] = true;
+  }
+  for (int c = 0; c < head.num_cameras(); ++c)
+    if (!have[c]) root["cameras"].Fail("no intrinsics for camera '" + head.cameras()[c].name + "'");
+  for (const io::YamlNode& fn : root["frames"].Sequence()) {
+    fn.CheckKeys({"id", "joints"});
+    d.frame_ids.push_back(fn["id"].String());
+    Eigen::VectorXd q = Eigen::VectorXd::Constant(head.num_joints(), NAN);
+    for (const auto& [jn, v] : fn["joints"].Map()) {
+      const int j = head.FindJoint(jn);
+      if (j < 0) v.Fail("unknown joint '" + jn + "'");
+      const bool rev = head.joints()[j].type == JointType::kRevolute;
+      q[j] = v.Double() * (rev ? units.angle.radians : units.length.millimetres);
+    }
+    for (int j = 0; j < head.num_joints(); ++j)
+      if (std::isnan(q[j])) fn["joints"].Fail("no value for joint '" + head.joints()[j].name + "'");
+    d.frame_joints.push_back(q);
+  }
+  for (const io::YamlNode& on : root["observations"].Sequence()) {
+    const std::vector<io::YamlNode> v = on.Sequence();
+    if (v.size() != 9) on.Fail("expected [frame, camera, tag, corner, X, Y, Z, u, v]");
+    CornerObservation o;
+    o.frame = static_cast<int>(v[0].Int());
+    if (o.frame < 0 || o.frame >= d.num_frames()) v[0].Fail("frame index out of range");
+    o.camera = head.FindCamera(v[1].String());
+    if (o.camera < 0) v[1].Fail("unknown camera '" + v[1].String() + "'");
+    o.tag_id = static_cast<int>(v[2].Int());
+    o.corner = static_cast<int>(v[3].Int());
+    o.target_point = Eigen::Vector3d(v[4].Double(), v[5].Double(), v[6].Double()) * units.length.millimetres;
+    o.pixel = Eigen::Vector2d(v[7].Double(), v[8].Double());
+    d.observations.push_back(o);
+  }
+  return in;
+}
+
+std::string FormatObservationsFile(const CaptureData& d, const std::string& head_path) {
+  const Head& head = *d.head;
+  std::ostringstream s;
+  char buf[256];
+  s << "head: \"" << head_path << "\"\nunits: {length: mm, angle: rad}\ncameras:\n";
+  for (int c = 0; c < head.num_cameras(); ++c) {
+    const CameraIntrinsics& k = d.intrinsics[c];
+    std::snprintf(buf, sizeof buf,
+                  "  \"%s\": {width: %d, height: %d, fx: %.17g, fy: %.17g, cx: %.17g, cy: %.17g, k1: %.17g, k2: %.17g, "
+                  "p1: %.17g, p2: %.17g, k3: %.17g}\n",
+                  head.cameras()[c].name.c_str(), k.width, k.height, k.fx, k.fy, k.cx, k.cy, k.k1, k.k2, k.p1, k.p2, k.k3);
+    s << buf;
+  }
+  s << "frames:\n";
+  for (int f = 0; f < d.num_frames(); ++f) {
+    s << "  - {id: \"" << d.FrameName(f) << "\", joints: {";
+    for (int j = 0; j < head.num_joints(); ++j) {
+      std::snprintf(buf, sizeof buf, "%s\"%s\": %.17g", j ? ", " : "", head.joints()[j].name.c_str(), d.frame_joints[f][j]);
+      s << buf;
+    }
+    s << "}}\n";
+  }
+  s << "observations:\n";
+  for (const CornerObservation& o : d.observations) {
+    std::snprintf(buf, sizeof buf, "  - [%d, \"%s\", %d, %d, %.17g, %.17g, %.17g, %.17g, %.17g]\n", o.frame,
+                  head.cameras()[o.camera].name.c_str(), o.tag_id, o.corner, o.target_point.x(), o.target_point.y(),
+                  o.target_point.z(), o.pixel.x(), o.pixel.y());
+    s << buf;
+  }
+  return s.str();
+}
+
+}  // namespace avs
