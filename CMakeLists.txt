@@ -26,6 +26,11 @@ add_compile_options(-Wall -Wextra)
 if(AVS_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+  # Under ASan Eigen switches to its own aligned malloc (Memory.h tests __SANITIZE_ADDRESS__),
+  # while the prebuilt libceres uses plain malloc: a matrix allocated on one side and freed on
+  # the other is a bad free. glibc's (and ASan's) malloc is 16-byte aligned on x86-64, so keep
+  # Eigen's normal choice.
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)

@@ -76,7 +76,7 @@ std::unique_ptr<IdentificationInput> LoadCaptureForIdentification(const std::str
 std::string FormatObservationsFile(const CaptureData& d, const std::string& head_path) {
   const Head& head = *d.head;
   std::ostringstream s;
-  char buf[256];
+  char buf[1024];
   s << "head: \"" << head_path << "\"\nunits: {length: mm, angle: rad}\ncameras:\n";
   for (int c = 0; c < head.num_cameras(); ++c) {
     const CameraIntrinsics& k = d.intrinsics[c];
