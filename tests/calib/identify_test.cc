@@ -188,7 +188,9 @@ TEST(Identify, AutodiffAndNumericSolvesAgreeWithAnalytic) {
     const IdentificationResult b = IdentifyHead(cap.data, opt);
     ASSERT_TRUE(b.converged);
     for (int i = 0; i < a.layout.size(); ++i)
-      if (a.determined[i]) EXPECT_LT(std::abs(a.estimate[i] - b.estimate[i]), 1e-3 * a.sigma[i]) << a.layout.labels[i];
+      if (a.determined[i]) {
+        EXPECT_LT(std::abs(a.estimate[i] - b.estimate[i]), 1e-3 * a.sigma[i]) << a.layout.labels[i];
+      }
   }
 }
 
