@@ -112,9 +112,8 @@ class AnalyticCornerCost : public ceres::CostFunction {
       DhParameters p = head.LinkParameters(chain[j], data_.joints);
       const double* e = params[j];
       p.theta += e[0], p.d += e[1], p.r += e[2], p.alpha += e[3];
-      kin.params[chain[j]] = p;
       base_from_end = base_from_end * DhTransform(p);
-      kin.base_from_link[chain[j]] = base_from_end;
+      SetLinkFrame(&kin, chain[j], p, base_from_end);
     }
     const Eigen::Isometry3d mount_correction = PoseFromBlock(params[n]);
     const Eigen::Isometry3d base_from_camera =
@@ -144,13 +143,12 @@ class AnalyticCornerCost : public ceres::CostFunction {
     bool any_link = false;
     for (int j = 0; j < n; ++j) any_link = any_link || jacobians[j];
     if (any_link) {
-      // The M1..M4 error Jacobian, at the current errors, in the (corrected) camera frame.
-      Matrix6Xd jac(6, head.num_errors());
-      ChainErrorJacobian(head, kin, chain, base_from_camera, jac);
+      // The M1..M4 error Jacobian at the current errors, in the (corrected) camera frame, with the
+      // projection's derivative folded in (model/kinematics.h: LinkErrorJacobian).
       for (int j = 0; j < n; ++j) {
         if (!jacobians[j]) continue;
         Eigen::Map<Eigen::Matrix<double, 2, 4, Eigen::RowMajor>> jl(jacobians[j]);
-        jl = d_twist * jac.middleCols<4>(4 * chain[j]);
+        jl = LinkErrorJacobian<2>(d_twist, kin, chain[j], base_from_camera);
       }
     }
     if (jacobians[n]) {

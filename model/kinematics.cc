@@ -6,18 +6,15 @@ void ForwardKinematics(const Head& head, const Eigen::VectorXd& q, const Eigen::
                        KinematicsData* data) {
   for (int i = 0; i < head.num_links(); ++i) {
     const DhParameters p = head.LinkParameters(i, q, errors);
-    data->params[i] = p;
     const int parent = head.links()[i].parent;
     const double ct = std::cos(p.theta), st = std::sin(p.theta);
     const double ca = std::cos(p.alpha), sa = std::sin(p.alpha);
-    data->cos_alpha[i] = ca;
-    data->sin_alpha[i] = sa;
-    Eigen::Isometry3d a;
+    Eigen::Isometry3d a;  // eq. 1, with the cosines kept for the Jacobian
     a.matrix() << ct, -st * ca, st * sa, p.r * ct,  //
         st, ct * ca, -ct * sa, p.r * st,            //
         0, sa, ca, p.d,                             //
         0, 0, 0, 1;
-    data->base_from_link[i] = parent < 0 ? a : data->base_from_link[parent] * a;
+    SetLinkFrame(data, i, p, ca, sa, parent < 0 ? a : data->base_from_link[parent] * a);
   }
 }
 

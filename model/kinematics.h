@@ -8,6 +8,7 @@
 // the frame of T itself (Paul's differential transformation, eq. 5).
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <cmath>
 #include <vector>
 
 #include "model/head.h"
@@ -25,6 +26,20 @@ struct KinematicsData {
   std::vector<DhParameters> params;               // DH parameters in use (joints + errors)
   std::vector<double> cos_alpha, sin_alpha;       // of params[i].alpha, reused by the Jacobian
 };
+
+// Records one link's DH parameters and frame (with the cosines the Jacobian reuses). For callers
+// that compose a chain themselves (e.g. the identification residual); ForwardKinematics uses it.
+inline void SetLinkFrame(KinematicsData* data, int link, const DhParameters& p, double cos_alpha,
+                         double sin_alpha, const Eigen::Isometry3d& base_from_link) {
+  data->params[link] = p;
+  data->cos_alpha[link] = cos_alpha;
+  data->sin_alpha[link] = sin_alpha;
+  data->base_from_link[link] = base_from_link;
+}
+inline void SetLinkFrame(KinematicsData* data, int link, const DhParameters& p,
+                         const Eigen::Isometry3d& base_from_link) {
+  SetLinkFrame(data, link, p, std::cos(p.alpha), std::sin(p.alpha), base_from_link);
+}
 
 // Every link frame at joint values q, optionally with link errors added to the DH parameters
 // (the exact perturbed kinematics).
