@@ -16,3 +16,4 @@ add_library(avs_model
 target_include_directories(avs_model PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(avs_model PUBLIC Eigen3::Eigen Threads::Threads)
 add_subdirectory(io)
+add_subdirectory(optimize)

@@ -20,6 +20,9 @@ struct Feature {
   // For optimisers (avs optimize): may the tolerance change? Tied features share one value.
   bool free = false;
   std::string tie;             // features with the same non-empty tie share one value
+  // For optimisers: the loosest tolerance rough machining holds (rad or mm; no fine-machining
+  // cost). 0: none given (the optimiser's upper bound is then the cost model's δb).
+  double rough = 0;
 };
 
 struct PlanPart {

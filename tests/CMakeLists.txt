@@ -19,7 +19,7 @@ target_include_directories(avs_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/m
 
 # One binary per layer; each globs its folder's *_test.cc.
 file(GLOB MODEL_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/model/*_test.cc)
-avs_add_test(model_tests SOURCES ${MODEL_TEST_SOURCES} LIBS avs_model avs_model_io avs_test_support)
+avs_add_test(model_tests SOURCES ${MODEL_TEST_SOURCES} LIBS avs_model avs_model_io avs_optimize avs_test_support)
 
 file(GLOB CALIB_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/calib/*_test.cc)
 if(CALIB_TEST_SOURCES)
@@ -39,7 +39,7 @@ if(AVS_BUILD_BENCHMARKS)
   foreach(src ${BENCH_SOURCES})
     get_filename_component(name ${src} NAME_WE)
     add_executable(${name} ${src})
-    target_link_libraries(${name} PRIVATE avs_calib avs_model avs_model_io avs_test_support benchmark::benchmark)
+    target_link_libraries(${name} PRIVATE avs_calib avs_model avs_model_io avs_optimize avs_test_support benchmark::benchmark)
     target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR})
     target_compile_definitions(${name} PRIVATE AVS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   endforeach()

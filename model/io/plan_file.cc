@@ -52,8 +52,9 @@ CostModel ReadCostModel(const YamlNode& n) {
   return m;
 }
 
-void ReadFeatureSettings(const YamlNode& n, Feature* f, const TolerancePlan& plan) {
-  n.CheckKeys({"cost_model", "manufacturing", "free", "tie"});
+// unit: the size of one file unit of this parameter (rad or mm), for `rough`.
+void ReadFeatureSettings(const YamlNode& n, Feature* f, const TolerancePlan& plan, double unit) {
+  n.CheckKeys({"cost_model", "manufacturing", "free", "tie", "rough"});
   if (auto c = n.Optional("cost_model")) {
     f->cost_model = c->String() == "none" ? "" : c->String();
     if (!f->cost_model.empty() && !plan.FindCostModel(f->cost_model))
@@ -63,6 +64,7 @@ void ReadFeatureSettings(const YamlNode& n, Feature* f, const TolerancePlan& pla
   if (auto m = n.Optional("manufacturing")) f->manufacturing = m->Bool();
   if (auto fr = n.Optional("free")) f->free = fr->Bool();
   if (auto t = n.Optional("tie")) f->tie = t->String();
+  if (auto r = n.Optional("rough")) f->rough = r->Positive() * unit;
 }
 
 }  // namespace
@@ -96,7 +98,7 @@ PlanFile ParsePlanFile(const YamlNode& root, const Head& head) {
     const YamlNode f = features[DhErrorName(p)];
     if (!f.Has("cost_model") || !f.Has("manufacturing"))
       f.Fail("each feature needs cost_model (a model name or none) and manufacturing (true/false)");
-    ReadFeatureSettings(f, &defaults[p], proto);
+    ReadFeatureSettings(f, &defaults[p], proto, DhIsAngular(p) ? au : lu);
   }
   // Parts.
   std::vector<PlanPart> parts;
@@ -155,7 +157,7 @@ PlanFile ParsePlanFile(const YamlNode& root, const Head& head) {
         for (const auto& [param, settings] : per.Map()) {
           const int p = DhIndexByName(param);
           if (p < 0) settings.Fail("unknown parameter '" + param + "' (expected dtheta, dd, dr or dalpha)");
-          ReadFeatureSettings(settings, &plan.parts[it->second].features[p], plan);
+          ReadFeatureSettings(settings, &plan.parts[it->second].features[p], plan, DhIsAngular(p) ? au : lu);
         }
       }
     }
@@ -192,18 +194,19 @@ std::string FormatPlanFile(const std::vector<TolerancePlan>& plans, const Head& 
          << ", a: " << m.a << ", b: " << m.b;
     os << ", delta_a: " << m.delta_a << ", delta_b: " << m.delta_b << "}\n";
   }
-  auto feature_settings = [](const Feature& f) {
+  auto feature_settings = [&units](const Feature& f, int p) {
     std::ostringstream s;
     s << "{cost_model: " << (f.cost_model.empty() ? "none" : f.cost_model)
       << ", manufacturing: " << (f.manufacturing ? "true" : "false");
     if (f.free) s << ", free: true";
     if (!f.tie.empty()) s << ", tie: " << f.tie;
+    if (f.rough > 0) s << ", rough: " << f.rough / (DhIsAngular(p) ? units.angle.radians : units.length.millimetres);
     s << "}";
     return s.str();
   };
   os << "features:\n";
   for (int p = 0; p < 4; ++p)
-    os << "  " << DhErrorName(p) << ": " << feature_settings(first.parts.front().features[p]) << "\n";
+    os << "  " << DhErrorName(p) << ": " << feature_settings(first.parts.front().features[p], p) << "\n";
   os << "parts:\n";
   for (const PlanPart& part : first.parts) {
     os << "  - {name: \"" << part.name << "\", links: [";
@@ -227,7 +230,7 @@ std::string FormatPlanFile(const std::vector<TolerancePlan>& plans, const Head& 
     os << "    features:\n";
     for (const PlanPart& part : plan.parts) {
       os << "      \"" << part.name << "\":\n";
-      for (int p = 0; p < 4; ++p) os << "        " << DhErrorName(p) << ": " << feature_settings(part.features[p]) << "\n";
+      for (int p = 0; p < 4; ++p) os << "        " << DhErrorName(p) << ": " << feature_settings(part.features[p], p) << "\n";
     }
   }
   return os.str();

@@ -1,0 +1,295 @@
+#include "model/optimize/barrier.h"
+
+#include <Eigen/Cholesky>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace avs::optimize {
+
+double ConvexConstraint::Value(const Eigen::VectorXd& x) const {
+  if (linear) return (a.dot(x) + b0) / r - 1;
+  return ((A * x + b).squaredNorm() + c) / (r * r) - 1;
+}
+
+namespace {
+
+// The problem in scaled free variables y ∈ [0, 1]: x = lower + width ∘ y, fixed variables
+// folded into the constants.
+class Scaled {
+ public:
+  explicit Scaled(const BarrierProblem& p) : p_(p) {
+    const int n = static_cast<int>(p.lower.size());
+    for (int j = 0; j < n; ++j)
+      if (p.upper[j] - p.lower[j] > 1e-14 * std::max(1.0, std::abs(p.upper[j]))) free_.push_back(j);
+    nf_ = static_cast<int>(free_.size());
+    width_.resize(nf_);
+    for (int k = 0; k < nf_; ++k) width_[k] = p.upper[free_[k]] - p.lower[free_[k]];
+    for (const ConvexConstraint& c : p.constraints) {
+      ConvexConstraint s;
+      s.linear = c.linear;
+      s.r = c.r;
+      if (c.linear) {
+        s.a.resize(nf_);
+        for (int k = 0; k < nf_; ++k) s.a[k] = c.a[free_[k]] * width_[k];
+        s.b0 = c.a.dot(p.lower) + c.b0;
+      } else {
+        s.A.resize(c.A.rows(), nf_);
+        for (int k = 0; k < nf_; ++k) s.A.col(k) = c.A.col(free_[k]) * width_[k];
+        s.b = c.A * p.lower + c.b;
+        s.c = c.c;
+      }
+      cons_.push_back(std::move(s));
+    }
+  }
+  int nf() const { return nf_; }
+  int m() const { return static_cast<int>(cons_.size()); }
+  const std::vector<ConvexConstraint>& cons() const { return cons_; }
+
+  Eigen::VectorXd X(const Eigen::VectorXd& y) const {
+    Eigen::VectorXd x = p_.lower;
+    for (int k = 0; k < nf_; ++k) x[free_[k]] += width_[k] * y[k];
+    return x;
+  }
+  double Width(int k) const { return width_[k]; }
+  int FreeIndex(int k) const { return free_[k]; }
+
+  // Σ f_j at y, and its gradient and (diagonal) Hessian in y when asked.
+  double Cost(const Eigen::VectorXd& y, Eigen::VectorXd* g, Eigen::VectorXd* h) const {
+    if (!p_.cost) return 0;
+    const Eigen::VectorXd x = X(y);
+    double total = 0;
+    for (int j = 0; j < static_cast<int>(x.size()); ++j) {
+      double f = 0, df = 0, d2 = 0;
+      p_.cost(j, x[j], &f, &df, &d2);
+      total += f;
+    }
+    if (g) {
+      g->resize(nf_);
+      h->resize(nf_);
+      for (int k = 0; k < nf_; ++k) {
+        double f = 0, df = 0, d2 = 0;
+        p_.cost(free_[k], x[free_[k]], &f, &df, &d2);
+        (*g)[k] = df * width_[k];
+        (*h)[k] = d2 * width_[k] * width_[k];
+      }
+    }
+    return total;
+  }
+
+ private:
+  const BarrierProblem& p_;
+  std::vector<int> free_;
+  int nf_ = 0;
+  Eigen::VectorXd width_;
+  std::vector<ConvexConstraint> cons_;
+};
+
+// The barrier function of either phase at z = [y] (Phase II) or [y; s] (Phase I). Returns false
+// outside the domain (a slack ≤ 0 or y outside (0, 1)).
+bool Barrier(const Scaled& sp, const Eigen::VectorXd& z, double t, bool phase1, double* phi,
+             Eigen::VectorXd* grad, Eigen::MatrixXd* hess) {
+  const int nf = sp.nf(), nz = static_cast<int>(z.size());
+  const Eigen::VectorXd y = z.head(nf);
+  const double s = phase1 ? z[nf] : 0;
+  double value = 0;
+  for (int k = 0; k < nf; ++k) {
+    if (!(y[k] > 0 && y[k] < 1)) return false;
+    value -= std::log(y[k]) + std::log(1 - y[k]);
+  }
+  if (grad) {
+    grad->setZero(nz);
+    hess->setZero(nz, nz);
+    for (int k = 0; k < nf; ++k) {
+      (*grad)[k] += -1 / y[k] + 1 / (1 - y[k]);
+      (*hess)(k, k) += 1 / (y[k] * y[k]) + 1 / ((1 - y[k]) * (1 - y[k]));
+    }
+  }
+  if (phase1) {
+    value += t * s;
+    if (grad) (*grad)[nf] += t;
+  } else {
+    Eigen::VectorXd cg, ch;
+    value += t * sp.Cost(y, grad ? &cg : nullptr, grad ? &ch : nullptr);
+    if (grad) {
+      grad->head(nf) += t * cg;
+      hess->topLeftCorner(nf, nf).diagonal() += t * ch;
+    }
+  }
+  Eigen::VectorXd gh(nz);
+  for (const ConvexConstraint& c : sp.cons()) {
+    double h;
+    Eigen::VectorXd v;
+    if (c.linear) {
+      h = (c.a.dot(y) + c.b0) / c.r - 1;
+    } else {
+      v = c.A * y + c.b;
+      h = (v.squaredNorm() + c.c) / (c.r * c.r) - 1;
+    }
+    const double slack = (phase1 ? s : 0) - h;
+    if (!(slack > 0)) return false;
+    value -= std::log(slack);
+    if (!grad) continue;
+    // −log(slack): gradient ∇h/slack (minus e_s/slack in Phase I), Hessian ∇h∇hᵀ/slack² + ∇²h/slack.
+    gh.setZero();
+    if (c.linear)
+      gh.head(nf) = c.a / c.r;
+    else
+      gh.head(nf) = 2 * c.A.transpose() * v / (c.r * c.r);
+    if (phase1) gh[nf] = -1;
+    *grad += gh / slack;
+    hess->selfadjointView<Eigen::Lower>().rankUpdate(gh, 1 / (slack * slack));
+    if (!c.linear) hess->topLeftCorner(nf, nf).noalias() += (2 / (c.r * c.r * slack)) * c.A.transpose() * c.A;
+  }
+  if (grad) *hess = hess->selfadjointView<Eigen::Lower>();
+  *phi = value;
+  return true;
+}
+
+// Newton's method on the barrier at fixed t. Returns false if no progress could be made.
+// `stop` (optional) ends the centring early (Phase I: a strictly feasible point was found).
+bool Centre(const Scaled& sp, Eigen::VectorXd* z, double t, bool phase1, int* newton_left,
+            const std::function<bool(const Eigen::VectorXd&)>& stop, int* steps) {
+  Eigen::VectorXd g;
+  Eigen::MatrixXd H;
+  double phi;
+  while (*newton_left > 0) {
+    if (!Barrier(sp, *z, t, phase1, &phi, &g, &H)) return false;
+    --*newton_left;
+    ++*steps;
+    const double reg = 1e-14 * std::max(1.0, H.diagonal().cwiseAbs().maxCoeff());
+    H.diagonal().array() += reg;
+    const Eigen::VectorXd dz = -H.ldlt().solve(g);
+    const double dec2 = -g.dot(dz);
+    if (!std::isfinite(dec2)) return false;
+    // The decrement's floor at large t is the rounding of t·∇f (about 1e-10): centred enough,
+    // since the barrier's suboptimality in objective units is dec²/(2t).
+    if (dec2 / 2 < 1e-9) return true;
+    // Backtracking (Armijo). Near the centre the expected decrease falls below the rounding of
+    // φ ≈ t·f (large t); there a pure Newton step is taken, which is what converges
+    // quadratically in that region (Newton decrement below 0.1).
+    double alpha = 1, phi_new;
+    Eigen::VectorXd trial;
+    bool accepted = false;
+    for (; alpha > 1e-14; alpha *= 0.5) {
+      trial = *z + alpha * dz;
+      if (!Barrier(sp, trial, t, phase1, &phi_new, nullptr, nullptr)) continue;
+      if (phi_new <= phi - 0.25 * alpha * dec2) {
+        accepted = true;
+        break;
+      }
+      if (dec2 < 1e-2 && alpha == 1) {
+        accepted = true;
+        break;
+      }
+    }
+    if (!accepted) return dec2 < 1e-6;  // stalled: accept when nearly centred
+    *z = trial;
+    if (stop && stop(*z)) return true;
+  }
+  return true;
+}
+
+double MaxH(const Scaled& sp, const Eigen::VectorXd& y) {
+  double worst = -std::numeric_limits<double>::infinity();
+  for (const ConvexConstraint& c : sp.cons()) worst = std::max(worst, c.Value(y));
+  return worst;
+}
+
+}  // namespace
+
+BarrierResult SolveBarrier(const BarrierProblem& problem, const BarrierOptions& options) {
+  const Scaled sp(problem);
+  const int nf = sp.nf(), m = sp.m();
+  BarrierResult out;
+  out.lambda = Eigen::VectorXd::Zero(problem.constraints.size());
+  out.lambda_lower = out.lambda_upper = Eigen::VectorXd::Zero(problem.lower.size());
+  int newton_left = options.max_newton;
+
+  Eigen::VectorXd y = Eigen::VectorXd::Constant(nf, 0.5);
+  // ---- Phase I: min s s.t. h_i(y) ≤ s.
+  if (m == 0) {
+    out.phase1 = -1;
+    out.phase1_converged = true;
+  } else if (nf == 0) {
+    out.phase1 = MaxH(sp, y);
+    out.phase1_converged = true;
+  } else {
+    const double h0 = MaxH(sp, y);
+    const bool need_value = options.phase1_only;
+    if (!need_value && h0 < -1e-3) {
+      out.phase1 = h0;
+    } else {
+      Eigen::VectorXd z(nf + 1);
+      z << y, h0 + 1;
+      const double target = -1e-3;
+      auto stop = [&](const Eigen::VectorXd& zz) { return !need_value && MaxH(sp, zz.head(nf)) < target; };
+      const int total = m + 2 * nf;
+      double t = 1;
+      for (;;) {
+        const bool ok = Centre(sp, &z, t, true, &newton_left, stop, &out.newton_steps);
+        if (stop(z)) break;
+        if (!ok || newton_left <= 0) break;
+        if (total / t < 1e-11) {
+          out.phase1_converged = true;
+          break;
+        }
+        t *= options.mu;
+      }
+      y = z.head(nf);
+      out.phase1 = MaxH(sp, y);
+    }
+  }
+  out.feasible = out.phase1 < -1e-10;
+  out.x = sp.X(y);
+  if (!out.feasible || options.phase1_only) {
+    out.objective = sp.Cost(y, nullptr, nullptr);
+    return out;
+  }
+
+  // ---- Phase II: the central path.
+  Eigen::VectorXd g, h;
+  const double f0 = sp.Cost(y, nullptr, nullptr);
+  const int total = m + 2 * nf;
+  if (nf == 0) {
+    out.objective = f0;
+    out.converged = true;
+    return out;
+  }
+  double t = total / std::max(1.0, std::abs(f0));
+  for (;;) {
+    const bool ok = Centre(sp, &y, t, false, &newton_left, {}, &out.newton_steps);
+    const double f = sp.Cost(y, nullptr, nullptr);
+    if (!ok || newton_left <= 0) break;
+    if (total / t < options.gap * std::max(1.0, std::abs(f))) {
+      out.converged = true;
+      break;
+    }
+    t *= options.mu;
+  }
+  out.x = sp.X(y);
+  out.objective = sp.Cost(y, &g, &h);
+  out.duality_gap = total / t;
+  // Multipliers and the KKT residual in scaled variables.
+  Eigen::VectorXd r = g;
+  for (int i = 0; i < m; ++i) {
+    const ConvexConstraint& c = sp.cons()[i];
+    const double hv = c.Value(y);
+    const double lam = 1 / (t * -hv);
+    out.lambda[i] = lam;
+    if (c.linear)
+      r += lam * c.a / c.r;
+    else
+      r += lam * 2 * c.A.transpose() * (c.A * y + c.b) / (c.r * c.r);
+  }
+  for (int k = 0; k < nf; ++k) {
+    const double ml = 1 / (t * y[k]), mu = 1 / (t * (1 - y[k]));
+    r[k] += -ml + mu;
+    out.lambda_lower[sp.FreeIndex(k)] = ml / sp.Width(k);
+    out.lambda_upper[sp.FreeIndex(k)] = mu / sp.Width(k);
+  }
+  out.kkt_residual = r.cwiseAbs().maxCoeff() / std::max(1.0, std::abs(out.objective));
+  return out;
+}
+
+}  // namespace avs::optimize

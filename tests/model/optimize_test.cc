@@ -1,0 +1,255 @@
+// avs optimize's numeric core: the barrier solver on problems with known answers, and the
+// tolerance optimiser against brute-force enumeration on small TRICLOPS problems (two or three
+// free tolerances): its cost is never above the best enumerated point and within 0.1 % of it.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <limits>
+
+#include <algorithm>
+
+#include "model/io/head_file.h"
+#include "model/io/plan_file.h"
+#include "model/optimize/barrier.h"
+#include "model/optimize/tolerance_optimizer.h"
+#include "model/units.h"
+
+namespace avs::optimize {
+namespace {
+
+// min Σ (x_j − 2)² on the unit disc (as a quadratic constraint) and the box [0, 3]²: the optimum
+// is (1/√2, 1/√2).
+TEST(Barrier, QuadraticConstraintKnownOptimum) {
+  BarrierProblem p;
+  p.lower = Eigen::Vector2d(0, 0);
+  p.upper = Eigen::Vector2d(3, 3);
+  p.cost = [](int, double x, double* f, double* df, double* d2) { *f = (x - 2) * (x - 2), *df = 2 * (x - 2), *d2 = 2; };
+  ConvexConstraint c;
+  c.A = Eigen::Matrix2d::Identity();
+  c.b = Eigen::Vector2d::Zero();
+  c.r = 1;
+  p.constraints = {c};
+  const BarrierResult r = SolveBarrier(p);
+  ASSERT_TRUE(r.feasible);
+  ASSERT_TRUE(r.converged);
+  EXPECT_NEAR(r.x[0], std::sqrt(0.5), 1e-6);
+  EXPECT_NEAR(r.x[1], std::sqrt(0.5), 1e-6);
+  EXPECT_LT(r.duality_gap, 1e-8);
+  EXPECT_LT(r.kkt_residual, 1e-6);
+  // KKT: 2(x − 2) + λ·2x = 0 → λ = (2 − x)/x.
+  EXPECT_NEAR(r.lambda[0], (2 - std::sqrt(0.5)) / std::sqrt(0.5), 1e-4);
+}
+
+// Phase I reports how far an unreachable constraint is: x ≥ 1 in the box, |x| ≤ 0.5.
+TEST(Barrier, InfeasibleReportsBestReachable) {
+  BarrierProblem p;
+  p.lower = Eigen::VectorXd::Constant(1, 1);
+  p.upper = Eigen::VectorXd::Constant(1, 2);
+  ConvexConstraint c;
+  c.linear = true;
+  c.a = Eigen::VectorXd::Constant(1, 1);
+  c.r = 0.5;
+  p.constraints = {c};
+  BarrierOptions o;
+  o.phase1_only = true;
+  const BarrierResult r = SolveBarrier(p, o);
+  EXPECT_FALSE(r.feasible);
+  EXPECT_NEAR(r.phase1, 1.0, 1e-6);  // x = 1: 1/0.5 − 1
+}
+
+struct SmallProblems : ::testing::Test {
+  void SetUp() override {
+    hf = io::LoadHeadFile("datasets/heads/triclops.yaml");
+    plans = io::LoadPlanFile("datasets/plans/triclops-table1.yaml", hf.head);
+    domain = *hf.study;
+    for (SweepAxis& a : domain.axes) a.step = DegToRad(a.name == "tilt" ? 15 : 8);
+  }
+  // Plan 1 with the given features free (and a rough value for lengths: 0.05 in).
+  TolerancePlan Free(const std::vector<std::pair<int, int>>& features) {
+    TolerancePlan p = *plans.Find("1");
+    for (auto [part, q] : features) {
+      p.parts[part].features[q].free = true;
+      if (!DhIsAngular(q)) p.parts[part].features[q].rough = 0.05 * kMillimetresPerInch;
+    }
+    return p;
+  }
+  io::HeadFile hf{"", Head("x", {}, {{"l", -1, -1, {}}}, {{"c", 0, Eigen::Isometry3d::Identity(), 1}}), {}, {}, {}};
+  io::PlanFile plans;
+  SweepDomain domain;
+};
+
+bool Meets(const ToleranceProblem& p, const Requirement& req, const Eigen::VectorXd& x) {
+  const Eigen::VectorXd t = p.Tolerances(x);
+  for (const EvaluationPoint& pt : p.points)
+    if (PointError(pt, req, t) > req.Bound(pt.range)) return false;
+  return true;
+}
+
+// Brute force over a fine grid of the variables' ranges: the first n−1 variables on a grid (with
+// refinement around the best cell), the last by bisection for its largest feasible value (the
+// worst and statistical errors grow with every tolerance and the cost never rises with it).
+double BruteForce(const ToleranceProblem& p, const Requirement& req, int grid) {
+  const int n = p.num_variables();
+  double best = std::numeric_limits<double>::infinity();
+  Eigen::VectorXd x(n), best_x(n);
+  std::vector<double> lo(n), hi(n);
+  for (int j = 0; j < n; ++j) lo[j] = p.variables[j].lower, hi[j] = p.variables[j].upper;
+  std::function<void(int)> rec = [&](int j) {
+    if (j == n - 1) {
+      x[j] = lo[j];
+      if (!Meets(p, req, x)) return;
+      double a = lo[j], b = hi[j];
+      x[j] = b;
+      if (!Meets(p, req, x)) {
+        for (int it = 0; it < 45; ++it) {
+          x[j] = 0.5 * (a + b);
+          (Meets(p, req, x) ? a : b) = x[j];
+        }
+        x[j] = a;
+      }
+      const double c = p.Cost(x);
+      if (c < best) best = c, best_x = x;
+      return;
+    }
+    for (int k = 0; k <= grid; ++k) {
+      x[j] = lo[j] + (hi[j] - lo[j]) * k / grid;
+      rec(j + 1);
+    }
+  };
+  rec(0);
+  // Refine twice around the best point.
+  for (int pass = 0; pass < 2; ++pass) {
+    for (int j = 0; j + 1 < n; ++j) {
+      const double step = (hi[j] - lo[j]) / grid;
+      lo[j] = std::max(p.variables[j].lower, best_x[j] - 2 * step);
+      hi[j] = std::min(p.variables[j].upper, best_x[j] + 2 * step);
+    }
+    rec(0);
+  }
+  return best;
+}
+
+void CheckAgainstBruteForce(const ToleranceProblem& p, const Requirement& req, int grid) {
+  const auto start = std::chrono::steady_clock::now();
+  const OptimizeResult r = OptimizeTolerances(p, req);
+  std::printf("optimiser: %.3f s, %d nodes, %d convex solves, %d cuts\n",
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), r.nodes,
+              r.convex_solves, r.cuts);
+  ASSERT_TRUE(r.feasible) << "best ratio " << r.best_ratio;
+  const double bf = BruteForce(p, req, grid);
+  ASSERT_TRUE(std::isfinite(bf));
+  // The optimiser's point meets the requirement (to the cut tolerance in the worst mode).
+  EXPECT_LE(r.max_ratio, 1 + 1e-6);
+  EXPECT_LE(r.cost, bf * (1 + 1e-9)) << "brute force found a cheaper plan";
+  EXPECT_LE((bf - r.cost) / bf, 1e-3) << "optimiser " << r.cost << " brute force " << bf;
+  EXPECT_LE(r.cost - r.lower_bound, 1e-6 * r.cost);
+  EXPECT_LT(r.kkt_residual, 1e-4);
+}
+
+// A requirement at `fraction` of plan 1's maximum in the mode (plan 1 lies in every range).
+Requirement FractionOfPlan1(const Head& head, const ToleranceProblem& p, RequirementMode mode, double fraction) {
+  Requirement req;
+  req.mode = mode;
+  req.statistical_factor = 1.96 / 3;
+  req.relative = 1;
+  const std::vector<double> e = PointErrors(p, req, p.plan.ToleranceVector(head));
+  double worst = 0;
+  for (size_t i = 0; i < e.size(); ++i) worst = std::max(worst, e[i] / p.points[i].range);
+  req.relative = fraction * worst;
+  return req;
+}
+
+// Paper signs, two angles (tilt and vergence dα): not monotone in the tolerances, so the brute
+// force is a full 2-D grid here.
+TEST_F(SmallProblems, PaperModeTwoAnglesMatchesGridSearch) {
+  const ToleranceProblem p = BuildProblem(hf.head, domain, Free({{1, kAlpha}, {2, kAlpha}}), 1);
+  ASSERT_EQ(p.num_variables(), 2);
+  ASSERT_GT(p.points.size(), 20u);
+  const Requirement req = FractionOfPlan1(hf.head, p, RequirementMode::kPaper, 0.97);
+  const OptimizeResult r = OptimizeTolerances(p, req);
+  ASSERT_TRUE(r.feasible);
+  double best = std::numeric_limits<double>::infinity();
+  Eigen::Vector2d x, bx;
+  double lo[2], hi[2];
+  for (int j = 0; j < 2; ++j) lo[j] = p.variables[j].lower, hi[j] = p.variables[j].upper;
+  const int grid = 400;
+  for (int pass = 0; pass < 3; ++pass) {
+    for (int a = 0; a <= grid; ++a)
+      for (int b = 0; b <= grid; ++b) {
+        x << lo[0] + (hi[0] - lo[0]) * a / grid, lo[1] + (hi[1] - lo[1]) * b / grid;
+        if (!Meets(p, req, x)) continue;
+        const double c = p.Cost(x);
+        if (c < best) best = c, bx = x;
+      }
+    for (int j = 0; j < 2; ++j) {
+      const double step = (hi[j] - lo[j]) / grid;
+      lo[j] = std::max(p.variables[j].lower, bx[j] - 3 * step);
+      hi[j] = std::min(p.variables[j].upper, bx[j] + 3 * step);
+    }
+  }
+  EXPECT_LE(r.max_ratio, 1 + 1e-9);
+  EXPECT_LE(r.cost, best * (1 + 1e-9));
+  EXPECT_LE((best - r.cost) / best, 1e-3) << r.cost << " vs " << best;
+  EXPECT_LE(r.cost - r.lower_bound, 1e-6 * r.cost);
+}
+
+// Worst signs, an angle and a length that may go rough: cutting planes plus the fine/rough choice.
+TEST_F(SmallProblems, WorstModeAngleAndRoughLengthMatchesBruteForce) {
+  for (SweepAxis& a : domain.axes) a.step = DegToRad(a.name == "tilt" ? 30 : 11);  // the exact worst case is O(n³)
+  const ToleranceProblem p = BuildProblem(hf.head, domain, Free({{2, kAlpha}, {1, kR}}), 1);
+  ASSERT_EQ(p.num_variables(), 2);
+  ASSERT_EQ(p.variables[1].NumBranches(), 2);  // fine [δa, δb], rough [δb, 0.05 in]
+  CheckAgainstBruteForce(p, FractionOfPlan1(hf.head, p, RequirementMode::kWorst, 0.98), 30);
+}
+
+// Statistical (RSS) mode, three angles.
+TEST_F(SmallProblems, StatisticalModeThreeAnglesMatchesBruteForce) {
+  const ToleranceProblem p = BuildProblem(hf.head, domain, Free({{0, kAlpha}, {1, kAlpha}, {2, kAlpha}}), 1);
+  ASSERT_EQ(p.num_variables(), 3);
+  CheckAgainstBruteForce(p, FractionOfPlan1(hf.head, p, RequirementMode::kStatistical, 0.97), 40);
+}
+
+// A requirement below what the tightest economic tolerances give: no solve failure, the best
+// reachable error instead.
+TEST_F(SmallProblems, InfeasibleRequirementGivesBestReachable) {
+  const ToleranceProblem p = BuildProblem(hf.head, domain, Free({{1, kAlpha}, {2, kAlpha}}), 1);
+  Requirement req = FractionOfPlan1(hf.head, p, RequirementMode::kWorst, 0.01);
+  const OptimizeResult r = OptimizeTolerances(p, req);
+  EXPECT_FALSE(r.feasible);
+  EXPECT_GT(r.best_ratio, 1);
+  // Worst-mode errors grow with every tolerance: the best is every variable at its lower bound.
+  Eigen::Vector2d lo(p.variables[0].lower, p.variables[1].lower);
+  const std::vector<double> e = PointErrors(p, req, p.Tolerances(lo));
+  double worst = 0;
+  for (size_t i = 0; i < e.size(); ++i) worst = std::max(worst, e[i] / req.Bound(p.points[i].range));
+  EXPECT_NEAR(r.best_ratio, worst, 1e-4 * worst);
+}
+
+// Tied features share a variable; unpriced free features need a rough value and sit there.
+TEST_F(SmallProblems, TiesAndUnpricedFeatures) {
+  TolerancePlan plan = Free({{1, kAlpha}, {2, kAlpha}});
+  plan.parts[1].features[kAlpha].tie = "angles";
+  plan.parts[2].features[kAlpha].tie = "angles";
+  ToleranceProblem p;
+  BuildVariables(hf.head, plan, &p);
+  ASSERT_EQ(p.num_variables(), 1);
+  EXPECT_EQ(p.variables[0].features.size(), 2u);
+  plan.parts[0].features[kTheta].free = true;  // dθ: no manufacturing cost
+  EXPECT_THROW(BuildVariables(hf.head, plan, &p), std::invalid_argument);
+  plan.parts[0].features[kTheta].rough = DegToRad(1);
+  BuildVariables(hf.head, plan, &p);
+  ASSERT_EQ(p.num_variables(), 2);
+  EXPECT_EQ(p.variables[0].label, "dtheta[pan]");
+  EXPECT_EQ(p.variables[0].lower, p.variables[0].upper);
+  EXPECT_DOUBLE_EQ(p.variables[0].upper, DegToRad(1));
+  plan.parts[0].features[kTheta].tie = "angles";  // θ and α may share; an angle and a length not
+  plan.parts[0].features[kR].free = true;
+  plan.parts[0].features[kR].tie = "angles";
+  EXPECT_THROW(BuildVariables(hf.head, plan, &p), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace avs::optimize
