@@ -40,11 +40,13 @@ class Scaled {
         s.c = c.c;
       }
       cons_.push_back(std::move(s));
+      gram_.push_back(cons_.back().linear ? Eigen::MatrixXd() : Eigen::MatrixXd(cons_.back().A.transpose() * cons_.back().A));
     }
   }
   int nf() const { return nf_; }
   int m() const { return static_cast<int>(cons_.size()); }
   const std::vector<ConvexConstraint>& cons() const { return cons_; }
+  const Eigen::MatrixXd& gram(int i) const { return gram_[i]; }  // AᵀA of quadratic constraint i
 
   Eigen::VectorXd X(const Eigen::VectorXd& y) const {
     Eigen::VectorXd x = p_.lower;
@@ -83,6 +85,7 @@ class Scaled {
   int nf_ = 0;
   Eigen::VectorXd width_;
   std::vector<ConvexConstraint> cons_;
+  std::vector<Eigen::MatrixXd> gram_;
 };
 
 // The barrier function of either phase at z = [y] (Phase II) or [y; s] (Phase I). Returns false
@@ -116,14 +119,16 @@ bool Barrier(const Scaled& sp, const Eigen::VectorXd& z, double t, bool phase1, 
       hess->topLeftCorner(nf, nf).diagonal() += t * ch;
     }
   }
-  Eigen::VectorXd gh(nz);
-  for (const ConvexConstraint& c : sp.cons()) {
+  Eigen::VectorXd gh(nz), v;
+  for (int i = 0; i < sp.m(); ++i) {
+    const ConvexConstraint& c = sp.cons()[i];
     double h;
-    Eigen::VectorXd v;
     if (c.linear) {
       h = (c.a.dot(y) + c.b0) / c.r - 1;
     } else {
-      v = c.A * y + c.b;
+      v.resize(c.b.size());
+      v.noalias() = c.A * y;
+      v += c.b;
       h = (v.squaredNorm() + c.c) / (c.r * c.r) - 1;
     }
     const double slack = (phase1 ? s : 0) - h;
@@ -131,15 +136,16 @@ bool Barrier(const Scaled& sp, const Eigen::VectorXd& z, double t, bool phase1, 
     value -= std::log(slack);
     if (!grad) continue;
     // −log(slack): gradient ∇h/slack (minus e_s/slack in Phase I), Hessian ∇h∇hᵀ/slack² + ∇²h/slack.
-    gh.setZero();
-    if (c.linear)
+    if (c.linear) {
       gh.head(nf) = c.a / c.r;
-    else
-      gh.head(nf) = 2 * c.A.transpose() * v / (c.r * c.r);
+    } else {
+      gh.head(nf).noalias() = c.A.transpose() * v;
+      gh.head(nf) *= 2 / (c.r * c.r);
+    }
     if (phase1) gh[nf] = -1;
     *grad += gh / slack;
     hess->selfadjointView<Eigen::Lower>().rankUpdate(gh, 1 / (slack * slack));
-    if (!c.linear) hess->topLeftCorner(nf, nf).noalias() += (2 / (c.r * c.r * slack)) * c.A.transpose() * c.A;
+    if (!c.linear) hess->topLeftCorner(nf, nf) += (2 / (c.r * c.r * slack)) * sp.gram(i);
   }
   if (grad) *hess = hess->selfadjointView<Eigen::Lower>();
   *phi = value;

@@ -518,9 +518,9 @@ OptimizeResult Optimizer::Run() {
     BoxCost(boxes[j], best[j], &r.cost, &r.cost_slope, &d2);
     r.rough = boxes[j].fine.empty() && v.priced;
     if (s.r.feasible) r.multiplier_lower = s.r.lambda_lower[j], r.multiplier_upper = s.r.lambda_upper[j];
-    const double tol = 1e-6 * std::max(v.upper - v.lower, 1e-12);
-    r.at_lower = best[j] <= v.lower + tol;
-    r.at_upper = best[j] >= v.upper - tol;
+    const double tol = 1e-6 * std::max(boxes[j].upper - boxes[j].lower, 1e-12 * std::max(1.0, v.upper));
+    r.at_lower = best[j] <= boxes[j].lower + tol;
+    r.at_upper = best[j] >= boxes[j].upper - tol;
     out.variables.push_back(r);
   }
   finish_counts();

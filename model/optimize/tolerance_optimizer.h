@@ -123,7 +123,10 @@ struct VariableReport {
   bool rough = false;        // every priced feature at or above its δb (no fine-machining cost)
   double cost = 0;           // its features' cost at value
   double cost_slope = 0;     // d cost / d value (per rad or mm; ≤ 0)
-  double multiplier_lower = 0, multiplier_upper = 0;  // d cost / d bound (per rad or mm)
+  // The bounds of its branch (points[branch], points[branch + 1]): whether the value sits on one,
+  // and their multipliers, −d cost / d bound for the lower and d cost / d bound for the upper
+  // (per rad or mm): what moving that bound would save.
+  double multiplier_lower = 0, multiplier_upper = 0;
   bool at_lower = false, at_upper = false;
 };
 

@@ -1,0 +1,589 @@
+// avs optimize: the cheapest tolerance plan that keeps the depth error within a requirement over
+// the whole joint domain (issue 5), with its certificate, the configurations where the requirement
+// binds, shadow prices, a verification with the exact model on the study's finer grid, and the
+// cost-versus-accuracy curve. Method: docs/optimization.md.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <sstream>
+#include <unistd.h>
+
+#include "apps/command.h"
+#include "apps/flags.h"
+#include "apps/support_study.h"
+#include "apps/terminal.h"
+#include "model/io/atomic_file.h"
+#include "model/io/plan_file.h"
+#include "model/optimize/tolerance_optimizer.h"
+#include "model/units.h"
+
+DEFINE_string(requirement, "",
+              "the accuracy requirement: a maximum relative depth error '6.5%', an absolute error "
+              "everywhere '2mm' (any length unit), an absolute error at a stated range '0.3in@6in' "
+              "(proportional to range), or 'plan:NAME': no worse than that plan (from --compare or "
+              "--plans) in the same mode, model and study");
+DEFINE_string(compare, "", "plan file whose plans are evaluated alongside the optimum (e.g. the paper's Table 1)");
+DEFINE_string(optimize_steps, "",
+              "grid steps of the optimisation grid, as --steps (default: every study step x 4); "
+              "verification uses the study's grid (with --steps)");
+DEFINE_int32(curve_points, 6, "points of the cost-versus-accuracy curve (0: none)");
+DEFINE_string(curve_png, "", "also plot the curve to this PNG (runs /usr/bin/python3 with matplotlib)");
+
+namespace avs::app {
+namespace {
+
+using optimize::OptimizeResult;
+using optimize::Requirement;
+using optimize::RequirementMode;
+using optimize::ToleranceProblem;
+
+std::string Percent(double fraction, int precision = 3) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.*f %%", precision, 100 * fraction);
+  return buf;
+}
+
+RequirementMode ToRequirementMode(HeadlineMode m) {
+  switch (m) {
+    case HeadlineMode::kPaper: return RequirementMode::kPaper;
+    case HeadlineMode::kWorst: return RequirementMode::kWorst;
+    case HeadlineMode::kStatistical: return RequirementMode::kStatistical;
+  }
+  return RequirementMode::kPaper;
+}
+
+// Two-sided standard normal quantile: P(|Z| ≤ z) = p.
+double NormalQuantile(double p) {
+  double lo = 0, hi = 40;
+  for (int i = 0; i < 200; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (std::erf(mid / std::sqrt(2.0)) < p ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
+double ParseValue(const std::string& s, const std::string& what) {
+  try {
+    size_t used = 0;
+    const double v = std::stod(s, &used);
+    if (used != s.size() || !std::isfinite(v) || !(v > 0)) throw std::invalid_argument(s);
+    return v;
+  } catch (const std::exception&) {
+    throw std::runtime_error("--requirement: expected a positive number for " + what + ", got '" + s + "'");
+  }
+}
+
+// "2.5mm" → mm.
+double ParseLength(const std::string& s) {
+  size_t i = 0;
+  while (i < s.size() && (std::isdigit(static_cast<unsigned char>(s[i])) || s[i] == '.' || s[i] == 'e' ||
+                          s[i] == 'E' || s[i] == '+' || s[i] == '-'))
+    ++i;
+  const std::string unit = s.substr(i);
+  const auto u = ParseLengthUnit(unit);
+  if (!u) throw std::runtime_error("--requirement: '" + s + "' needs a length unit (mm, in, m, ...)");
+  return ParseValue(s.substr(0, i), "a length") * u->millimetres;
+}
+
+struct RequirementSpec {
+  Requirement requirement;
+  std::string text;       // as given
+  std::string from_plan;  // plan:NAME
+  double at_range_mm = 0; // '...@range'
+};
+
+// Max of |E| / bound over a first-order problem (its own points).
+double MaxRatio(const ToleranceProblem& p, const Requirement& req, const Eigen::VectorXd& t, int threads,
+                size_t* argmax = nullptr) {
+  const std::vector<double> e = optimize::PointErrors(p, req, t, threads);
+  double worst = 0;
+  for (size_t i = 0; i < e.size(); ++i) {
+    const double r = e[i] / req.Bound(p.points[i].range);
+    if (r > worst) {
+      worst = r;
+      if (argmax) *argmax = i;
+    }
+  }
+  return worst;
+}
+
+// The same in a full sweep (any model): max over records of the mode's |E| / bound.
+double SweepRatio(const SweepResult& r, HeadlineMode mode, const Requirement& req, size_t* argmax = nullptr) {
+  double worst = 0;
+  for (size_t i = 0; i < r.records.size(); ++i) {
+    const ConfigurationRecord& rec = r.records[i];
+    if (rec.status != TriangulationStatus::kOk) continue;
+    const double e = mode == HeadlineMode::kPaper ? rec.fixed_error.norm()
+                     : mode == HeadlineMode::kWorst ? rec.worst
+                                                    : rec.mc_percentile;
+    const double ratio = e / req.Bound(rec.Range());
+    if (ratio > worst) {
+      worst = ratio;
+      if (argmax) *argmax = i;
+    }
+  }
+  return worst;
+}
+
+// A sweep of one plan's tolerances in the mode: paper (+ signs), worst, or Monte Carlo (normal,
+// σ = t/3, the requirement's confidence as percentile).
+SweepResult Verify(const Head& head, const SweepDomain& domain, const Eigen::VectorXd& t, HeadlineMode mode,
+                   ErrorModel model, const std::string& label) {
+  ProgressBar bar(label, FLAGS_progress);
+  SweepInput in;
+  SweepOptions o;
+  o.model = model;
+  o.threads = FLAGS_threads;
+  o.progress = bar.Callback();
+  o.worst = mode == HeadlineMode::kWorst;
+  if (mode == HeadlineMode::kPaper) in.fixed_errors = t;
+  in.tolerances = t;
+  if (mode == HeadlineMode::kStatistical) {
+    o.monte_carlo = MonteCarloFromFlags();
+    o.monte_carlo.distribution = MonteCarloOptions::Distribution::kNormal;
+    if (o.monte_carlo.samples == 0) throw std::runtime_error("--mc_samples: the statistical mode is verified by Monte Carlo; give samples > 0");
+  }
+  SweepResult r = RunSweep(head, domain, in, o);
+  bar.Finish();
+  return r;
+}
+
+std::string VariableUnit(const io::FileUnits& u, const optimize::ToleranceVariable& v) {
+  return v.angular ? u.angle.name : u.length.name;
+}
+double ToUnit(const io::FileUnits& u, const optimize::ToleranceVariable& v, double x) {
+  return x / (v.angular ? u.angle.radians : u.length.millimetres);
+}
+
+SweepDomain OptimisationDomain(const io::HeadFile& hf, const SweepDomain& verification) {
+  if (FLAGS_optimize_steps.empty()) {
+    SweepDomain d = verification;
+    for (SweepAxis& a : d.axes) a.step *= 4;
+    return d;
+  }
+  // StudyFromFlags reads --steps; give it --optimize_steps for this one call.
+  const std::string saved = FLAGS_steps;
+  FLAGS_steps = FLAGS_optimize_steps;
+  try {
+    SweepDomain d = StudyFromFlags(hf);
+    FLAGS_steps = saved;
+    return d;
+  } catch (const std::runtime_error& e) {
+    FLAGS_steps = saved;
+    std::string msg = e.what();
+    if (msg.rfind("--steps", 0) == 0) msg = "--optimize_steps" + msg.substr(7);
+    throw std::runtime_error(msg);
+  }
+}
+
+// The curve as a PNG through /usr/bin/python3 and matplotlib (optional; the table and the JSON
+// are the results). Written to a temporary name and renamed, so the PNG appears whole or not at all.
+void PlotCurve(const nlohmann::json& curve, bool relative, HeadlineMode mode, const std::string& head) {
+  char script_path[] = "/tmp/avs-curve-XXXXXX";
+  const int fd = mkstemp(script_path);
+  if (fd < 0) throw std::runtime_error("--curve_png: cannot create a temporary script");
+  std::ostringstream py;
+  py << "import json, os, sys\nimport matplotlib\nmatplotlib.use('Agg')\nimport matplotlib.pyplot as plt\n"
+        "c = [p for p in json.load(sys.stdin) if p['feasible']]\n"
+        "x = [p['requirement_percent'] if "
+     << (relative ? "True" : "False")
+     << " else p['requirement_absolute_mm'] for p in c]\n"
+        "plt.plot(x, [p['cost'] for p in c], 'o-')\n"
+        "plt.xlabel('requirement: max "
+     << (relative ? "relative depth error (%)" : "depth error (mm)") << ", " << HeadlineModeName(mode)
+     << " mode')\nplt.ylabel('relative cost (Table 2 model)')\nplt.grid(True)\n"
+        "plt.title('"
+     << head << ": cheapest tolerance plan vs accuracy')\n"
+        "tmp = sys.argv[1] + '.tmp.png'\nplt.savefig(tmp, dpi=120)\nos.replace(tmp, sys.argv[1])\n";
+  const std::string text = py.str();
+  const bool wrote = write(fd, text.data(), text.size()) == static_cast<ssize_t>(text.size());
+  close(fd);
+  int status = -1;
+  if (wrote) {
+    const std::string cmd = std::string("/usr/bin/python3 ") + script_path + " '" + FLAGS_curve_png + "'";
+    if (FILE* p = popen(cmd.c_str(), "w")) {
+      const std::string data = curve.dump();
+      fwrite(data.data(), 1, data.size(), p);
+      status = pclose(p);
+    }
+  }
+  unlink(script_path);
+  if (status != 0) throw std::runtime_error("--curve_png: plotting with /usr/bin/python3 and matplotlib failed");
+}
+
+int Run() {
+  if (FLAGS_head.empty()) throw std::runtime_error("--head is required");
+  if (FLAGS_plans.empty()) throw std::runtime_error("--plans is required (a plan file with free features)");
+  if (FLAGS_requirement.empty()) throw std::runtime_error("--requirement is required, e.g. --requirement 6.5% or plan:1");
+  if (FLAGS_curve_points < 0) throw std::runtime_error("--curve_points: must not be negative");
+  if (FLAGS_curve_png.find('\'') != std::string::npos) throw std::runtime_error("--curve_png: a path without single quotes, please");
+  const io::HeadFile hf = io::LoadHeadFile(FLAGS_head);
+  const Head& head = hf.head;
+  const SweepDomain verification = StudyFromFlags(hf);
+  if (verification.kind != SweepDomain::Kind::kGrid)
+    throw std::runtime_error("--path_steps: avs optimize needs a grid (the requirement holds over the whole domain)");
+  const SweepDomain opt_domain = OptimisationDomain(hf, verification);
+  const ErrorModel model = ParseErrorModel(FLAGS_model);
+  const HeadlineMode mode = ParseHeadlineMode(FLAGS_mode);
+  const io::PlanFile plans = io::LoadPlanFile(FLAGS_plans, head);
+  std::optional<io::PlanFile> compare;
+  if (!FLAGS_compare.empty()) compare = io::LoadPlanFile(FLAGS_compare, head);
+
+  // The plan to optimise: --plan, or the first with a free feature.
+  const TolerancePlan* plan = nullptr;
+  for (const TolerancePlan& p : plans.plans) {
+    bool any_free = false;
+    for (const PlanPart& part : p.parts)
+      for (const Feature& f : part.features) any_free |= f.free;
+    if (FLAGS_plan.empty() ? any_free && !plan : p.name == FLAGS_plan) plan = &p;
+  }
+  if (!plan)
+    throw std::runtime_error(FLAGS_plan.empty() ? FLAGS_plans + ": no plan has a free feature (mark features free: true)"
+                                                : "--plan: no plan named '" + FLAGS_plan + "' in " + FLAGS_plans);
+
+  // The requirement.
+  RequirementSpec spec;
+  spec.text = FLAGS_requirement;
+  Requirement& req = spec.requirement;
+  req.mode = ToRequirementMode(mode);
+  const double confidence = FLAGS_mc_percentile / 100;
+  if (mode == HeadlineMode::kStatistical) {
+    if (!(confidence > 0 && confidence < 1)) throw std::runtime_error("--mc_percentile: the confidence must be in (0, 100)");
+    req.statistical_factor = NormalQuantile(confidence) / 3;
+  }
+  const std::string& rs = FLAGS_requirement;
+  if (rs.rfind("plan:", 0) == 0) {
+    spec.from_plan = rs.substr(5);
+    const TolerancePlan* ref = compare ? compare->Find(spec.from_plan) : nullptr;
+    if (!ref) ref = plans.Find(spec.from_plan);
+    if (!ref) throw std::runtime_error("--requirement: no plan '" + spec.from_plan + "' in --compare or --plans");
+    Requirement probe = req;
+    probe.relative = 1;
+    const SweepResult r = Verify(head, verification, ref->ToleranceVector(head), mode, model, "plan " + ref->name);
+    req.relative = SweepRatio(r, mode, probe);
+  } else if (!rs.empty() && rs.back() == '%') {
+    req.relative = ParseValue(rs.substr(0, rs.size() - 1), "a percentage") / 100;
+  } else if (const size_t at = rs.find('@'); at != std::string::npos) {
+    spec.at_range_mm = ParseLength(rs.substr(at + 1));
+    req.relative = ParseLength(rs.substr(0, at)) / spec.at_range_mm;
+  } else {
+    req.absolute_mm = ParseLength(rs);
+  }
+  auto describe_req = [&](const Requirement& r) {
+    std::ostringstream os;
+    if (r.relative > 0) os << Percent(r.relative) << " of range";
+    if (r.absolute_mm > 0) os << (r.relative > 0 ? " + " : "") << r.absolute_mm << " mm";
+    return os.str();
+  };
+
+  std::cout << "avs optimize: " << head.name() << ", plan '" << plan->name << "' of " << FLAGS_plans << ", mode "
+            << HeadlineModeName(mode);
+  if (mode == HeadlineMode::kStatistical)
+    std::cout << " (k = " << req.statistical_factor << " x RSS: normal errors, sigma = t/3, " << FLAGS_mc_percentile
+              << " % confidence)";
+  std::cout << ", requirement " << describe_req(req)
+            << (spec.from_plan.empty() ? "" : " (no worse than plan " + spec.from_plan + ", " +
+                                                  ErrorModelName(model) + " model, study grid)")
+            << "\n";
+
+  // The optimisation problem (first order, coarse grid) and, for first-order checks, the fine grid.
+  ToleranceProblem problem, fine;
+  {
+    ProgressBar bar("gradients", FLAGS_progress);
+    problem = optimize::BuildProblem(head, opt_domain, *plan, FLAGS_threads, bar.Callback());
+    fine = optimize::BuildProblem(head, verification, *plan, FLAGS_threads, bar.Callback());
+  }
+  std::cout << "  optimisation grid: " << opt_domain.NumConfigurations() << " configurations x "
+            << opt_domain.image_points.size() << " image point(s), " << problem.points.size() << " evaluated ("
+            << problem.behind << " behind a camera, " << problem.degenerate << " degenerate left out)\n"
+            << "  verification grid: " << verification.NumConfigurations() << " configurations, " << fine.points.size()
+            << " evaluated, first-order and exact models\n"
+            << "  variables:\n";
+  for (const optimize::ToleranceVariable& v : problem.variables) {
+    std::string feats;
+    for (const auto& [part, q] : v.features) feats += (feats.empty() ? "" : ", ") + FeatureLabel(*plan, part, q);
+    std::printf("    %-20s %-48s [%.5g, %.5g] %s%s%s\n", v.label.c_str(), feats.c_str(), ToUnit(hf.units, v, v.lower),
+                ToUnit(hf.units, v, v.upper), VariableUnit(hf.units, v).c_str(),
+                v.priced ? (v.NumBranches() > 1 ? ", fine or rough" : "") : ", unpriced: held at its upper bound",
+                "");
+  }
+  if (problem.variables.empty()) throw std::runtime_error(plan->name + ": no free feature to optimise");
+
+  optimize::OptimizeOptions options;
+  options.threads = FLAGS_threads;
+  OptimizeResult res = optimize::OptimizeTolerances(problem, req, options);
+  nlohmann::json out = {{"command", "optimize"},
+                        {"head", head.name()},
+                        {"head_file", hf.path},
+                        {"plans_file", FLAGS_plans},
+                        {"plan", plan->name},
+                        {"mode", HeadlineModeName(mode)},
+                        {"model", ErrorModelName(model)},
+                        {"requirement", {{"text", spec.text},
+                                         {"mode", HeadlineModeName(mode)},
+                                         {"relative_percent", 100 * req.relative},
+                                         {"absolute_mm", req.absolute_mm},
+                                         {"at_range_mm", spec.at_range_mm},
+                                         {"from_plan", spec.from_plan},
+                                         {"statistical_factor", mode == HeadlineMode::kStatistical ? req.statistical_factor : 0.0},
+                                         {"confidence_percent", mode == HeadlineMode::kStatistical ? FLAGS_mc_percentile : 0.0}}},
+                        {"optimisation_grid", StudyJson(hf, opt_domain)},
+                        {"verification_grid", StudyJson(hf, verification)}};
+  out["optimisation_grid"]["evaluated"] = problem.points.size();
+  out["verification_grid"]["evaluated"] = fine.points.size();
+  const std::vector<std::string> inputs = {FLAGS_head, FLAGS_plans, FLAGS_compare};
+
+  if (!res.feasible) {
+    const Eigen::VectorXd tb = problem.Tolerances(res.best_x);
+    std::cout << "\n  INFEASIBLE: the requirement " << describe_req(req)
+              << " cannot be met within the variables' ranges (tightest economic tolerances).\n"
+              << "  best reachable on the optimisation grid: " << res.best_ratio << " x the requirement";
+    if (req.absolute_mm == 0) std::cout << " = " << Percent(res.best_ratio * req.relative) << " max relative error";
+    std::cout << ", cost " << problem.Cost(res.best_x) << ", at:\n";
+    nlohmann::json best = nlohmann::json::array();
+    for (int j = 0; j < problem.num_variables(); ++j) {
+      const auto& v = problem.variables[j];
+      std::printf("    %-20s %.5g %s\n", v.label.c_str(), ToUnit(hf.units, v, res.best_x[j]), VariableUnit(hf.units, v).c_str());
+      best.push_back({{"variable", v.label}, {"value", ToUnit(hf.units, v, res.best_x[j])}, {"unit", VariableUnit(hf.units, v)}});
+    }
+    out["feasible"] = false;
+    out["best_reachable"] = {{"ratio_to_requirement", res.best_ratio},
+                             {"max_relative_error_percent", 100 * res.best_ratio * req.relative},
+                             {"cost", problem.Cost(res.best_x)},
+                             {"tolerances", best}};
+    (void)tb;
+    if (!FLAGS_json.empty()) io::WriteFileAtomically(FLAGS_json, out.dump(2) + "\n", inputs);
+    std::cout << "\navs optimize: infeasible requirement " << describe_req(req) << "; best reachable "
+              << res.best_ratio << " x it" << (FLAGS_json.empty() ? "" : "; JSON " + FLAGS_json) << "\n";
+    return kExitFailure;
+  }
+
+  // Verification on the study's grid; tighten the optimisation requirement if it finds a violation.
+  Requirement opt_req = req;
+  double fine_first = 0, fine_model = 0, fine_exact = 0;
+  size_t argmax_exact = 0;
+  int tightenings = 0;
+  SweepResult exact_sweep;
+  for (;;) {
+    const Eigen::VectorXd t = problem.Tolerances(res.x);
+    fine_first = mode == HeadlineMode::kStatistical ? 0 : MaxRatio(fine, req, t, FLAGS_threads);
+    exact_sweep = Verify(head, verification, t, mode, ErrorModel::kExact, "verify (exact)");
+    fine_exact = SweepRatio(exact_sweep, mode, req, &argmax_exact);
+    if (mode == HeadlineMode::kStatistical) fine_first = MaxRatio(fine, req, t, FLAGS_threads);
+    fine_model = model == ErrorModel::kExact ? fine_exact
+                 : model == ErrorModel::kFirstOrder && mode != HeadlineMode::kStatistical
+                     ? fine_first
+                     : SweepRatio(Verify(head, verification, t, mode, model, "verify"), mode, req);
+    const double worst = std::max({fine_first, fine_model, fine_exact});
+    if (worst <= 1 + 1e-9 || tightenings >= 4) break;
+    ++tightenings;
+    const double shrink = (1 - 1e-4) / worst;
+    opt_req.relative *= shrink;
+    opt_req.absolute_mm *= shrink;
+    std::cout << "  verification: " << worst << " x the requirement on the study grid; re-optimising with the "
+              << "requirement tightened to " << describe_req(opt_req) << "\n";
+    res = optimize::OptimizeTolerances(problem, opt_req, options);
+    if (!res.feasible) throw std::runtime_error("the tightened requirement is infeasible: the requirement is at the edge of what the ranges allow");
+  }
+  const bool verified = std::max({fine_first, fine_model, fine_exact}) <= 1 + 1e-9;
+  const TolerancePlan optimal = problem.PlanWith(res.x, plan->name + "-optimal",
+                                                 "cheapest plan for " + describe_req(req) + " (" + HeadlineModeName(mode) + " mode)");
+  const double opt_ratio = MaxRatio(problem, req, problem.Tolerances(res.x), FLAGS_threads);
+
+  // Report.
+  const double scale_to_req = req.absolute_mm > 0 && req.relative == 0 ? req.absolute_mm : 100 * req.relative;
+  const std::string req_unit = req.absolute_mm > 0 && req.relative == 0 ? "mm" : "percentage point";
+  const double dcost_dreq = res.dcost_dscale * (opt_req.relative + opt_req.absolute_mm) /
+                            (req.relative + req.absolute_mm) / scale_to_req;
+  std::cout << "\noptimal plan (cost " << res.cost << ", global lower bound " << res.lower_bound << ", " << res.nodes
+            << " branch-and-bound nodes, " << res.convex_solves << " convex solves"
+            << (mode == HeadlineMode::kWorst ? ", " + std::to_string(res.cuts) + " cuts" : "") << "):\n";
+  std::printf("  %-20s %12s %8s %-6s %12s %14s %14s\n", "variable", "tolerance", "", "branch", "cost", "d cost/d tol",
+              "shadow price");
+  nlohmann::json tol_json = nlohmann::json::array();
+  for (int j = 0; j < problem.num_variables(); ++j) {
+    const auto& v = problem.variables[j];
+    const auto& r = res.variables[j];
+    const double u = v.angular ? hf.units.angle.radians : hf.units.length.millimetres;
+    const std::string bound = r.at_lower ? "branch lower" : r.at_upper ? "branch upper" : "";
+    const double shadow = r.at_lower ? r.multiplier_lower * u : r.at_upper ? r.multiplier_upper * u : 0;
+    std::printf("  %-20s %12.5g %-8s %-6s %12.4f %14.4g %14.4g %s\n", v.label.c_str(), ToUnit(hf.units, v, r.value),
+                VariableUnit(hf.units, v).c_str(), !v.priced ? "-" : r.rough ? "rough" : "fine", r.cost,
+                r.cost_slope * u, shadow, bound.empty() ? "" : ("(at " + bound + " bound)").c_str());
+    nlohmann::json feats = nlohmann::json::array();
+    for (const auto& [part, q] : v.features) feats.push_back(FeatureLabel(*plan, part, q));
+    tol_json.push_back({{"variable", v.label},
+                        {"features", feats},
+                        {"value", ToUnit(hf.units, v, r.value)},
+                        {"unit", VariableUnit(hf.units, v)},
+                        {"lower", ToUnit(hf.units, v, v.lower)},
+                        {"upper", ToUnit(hf.units, v, v.upper)},
+                        {"priced", v.priced},
+                        {"branch", !v.priced ? "unpriced" : r.rough ? "rough" : "fine"},
+                        {"cost", r.cost},
+                        {"cost_slope_per_unit", r.cost_slope * u},
+                        {"multiplier_lower_per_unit", r.multiplier_lower * u},
+                        {"multiplier_upper_per_unit", r.multiplier_upper * u},
+                        {"at_bound", bound}});
+  }
+  std::cout << "  d cost / d requirement: " << dcost_dreq << " per " << req_unit
+            << " (from the multipliers; negative: a looser requirement is cheaper)\n"
+            << "  certificate: duality gap " << res.duality_gap << ", KKT residual " << res.kkt_residual
+            << ", branch-and-bound gap " << res.cost - res.lower_bound << "\n"
+            << "  error / requirement: optimisation grid (first order) " << opt_ratio << "; study grid: first order "
+            << fine_first << ", exact " << fine_exact;
+  if (model != ErrorModel::kFirstOrder && model != ErrorModel::kExact) std::cout << ", " << ErrorModelName(model) << " " << fine_model;
+  std::cout << (verified ? "  (verified)" : "  (VIOLATED after tightening)") << "\n";
+  if (tightenings) std::cout << "  the optimisation requirement was tightened " << tightenings << " time(s) to " << describe_req(opt_req) << "\n";
+  const ConfigurationRecord& at = exact_sweep.records[argmax_exact];
+  std::cout << "  exact maximum at " << DescribeConfiguration(hf, verification, at.configuration) << "\n";
+
+  std::cout << "  binding configurations (optimisation grid, by multiplier):\n";
+  nlohmann::json binding = nlohmann::json::array();
+  for (size_t b = 0; b < res.binding.size(); ++b) {
+    const optimize::BindingPoint& bp = res.binding[b];
+    const optimize::EvaluationPoint& pt = problem.points[bp.point];
+    if (b < 8)
+      std::printf("    %-40s ratio %.6f  multiplier %.4g\n", DescribeConfiguration(hf, opt_domain, pt.configuration).c_str(),
+                  bp.ratio, bp.multiplier);
+    binding.push_back({{"at", ConfigurationJson(hf, opt_domain, pt.configuration)},
+                       {"image_point", pt.image_point},
+                       {"range_mm", pt.range},
+                       {"ratio", bp.ratio},
+                       {"multiplier", bp.multiplier}});
+  }
+  if (res.binding.size() > 8) std::cout << "    ... " << res.binding.size() - 8 << " more in the JSON\n";
+
+  out["feasible"] = true;
+  out["optimal"] = {{"cost", res.cost},
+                    {"lower_bound", res.lower_bound},
+                    {"certificate", {{"duality_gap", res.duality_gap},
+                                     {"kkt_residual", res.kkt_residual},
+                                     {"branch_and_bound_gap", res.cost - res.lower_bound},
+                                     {"nodes", res.nodes},
+                                     {"convex_solves", res.convex_solves},
+                                     {"cuts", res.cuts},
+                                     {"newton_steps", res.newton_steps}}},
+                    {"error", {{"optimisation_grid_first_order_ratio", opt_ratio},
+                               {"verification_grid_first_order_ratio", fine_first},
+                               {"verification_grid_model_ratio", fine_model},
+                               {"verification_grid_exact_ratio", fine_exact},
+                               {"optimisation_grid_first_order_percent", 100 * opt_ratio * req.relative},
+                               {"verification_grid_first_order_percent", 100 * fine_first * req.relative},
+                               {"verification_grid_exact_percent", 100 * fine_exact * req.relative},
+                               {"exact_max_at", ConfigurationJson(hf, verification, at.configuration)},
+                               {"verified", verified},
+                               {"tightenings", tightenings},
+                               {"optimised_requirement_percent", 100 * opt_req.relative},
+                               {"optimised_requirement_absolute_mm", opt_req.absolute_mm}}},
+                    {"tolerances", tol_json},
+                    {"dcost_drequirement", dcost_dreq},
+                    {"dcost_drequirement_unit", "cost per " + req_unit},
+                    {"binding", binding}};
+
+  // Comparison with other plans (e.g. Table 1), same mode, model and study grid.
+  nlohmann::json cmp = nlohmann::json::array();
+  if (compare) {
+    std::cout << "\ncomparison (" << HeadlineModeName(mode) << " mode, " << ErrorModelName(model) << " model, study grid):\n";
+    std::printf("  %-16s %10s %14s  %s\n", "plan", "cost", "max error", "meets the requirement");
+    auto row = [&](const std::string& name, double cost, double ratio) {
+      const bool meets = ratio <= 1 + 1e-9;
+      std::printf("  %-16s %10.3f %14s  %s\n", name.c_str(), cost,
+                  req.absolute_mm == 0 ? Percent(ratio * req.relative).c_str() : (std::to_string(ratio) + " x").c_str(),
+                  meets ? "yes" : "no");
+      cmp.push_back({{"plan", name}, {"cost", cost}, {"ratio", ratio},
+                     {"max_relative_error_percent", 100 * ratio * req.relative}, {"meets", meets}});
+    };
+    row(optimal.name, res.cost, fine_model);
+    for (const TolerancePlan& p : compare->plans)
+      row(p.name, ComputePlanCost(p).total,
+          SweepRatio(Verify(head, verification, p.ToleranceVector(head), mode, model, "plan " + p.name), mode, req));
+  }
+  out["comparison"] = cmp;
+
+  // Cost-versus-accuracy curve: from just above the best reachable to the cheapest plan's error.
+  nlohmann::json curve = nlohmann::json::array();
+  if (FLAGS_curve_points > 0) {
+    Eigen::VectorXd hi(problem.num_variables());
+    for (int j = 0; j < problem.num_variables(); ++j) hi[j] = problem.variables[j].upper;
+    const double r_lo = res.best_ratio * 1.01;
+    const double r_hi = std::max(r_lo * 1.5, std::min(MaxRatio(problem, req, problem.Tolerances(hi), FLAGS_threads), 3.0));
+    std::vector<double> ratios;
+    for (int k = 0; k < FLAGS_curve_points; ++k)
+      ratios.push_back(FLAGS_curve_points == 1 ? 1.0 : r_lo * std::pow(r_hi / r_lo, double(k) / (FLAGS_curve_points - 1)));
+    ratios.push_back(1.0);
+    std::sort(ratios.begin(), ratios.end());
+    std::cout << "\ncost-accuracy curve (optimisation grid, first order; study-grid first-order check):\n";
+    std::printf("  %14s %10s %14s %14s  %s\n", "requirement", "cost", "error (opt)", "error (study)", "rough / at upper");
+    ProgressBar bar("curve", FLAGS_progress);
+    for (size_t k = 0; k < ratios.size(); ++k) {
+      bar.Update(k, ratios.size());
+      Requirement rk = req;
+      rk.relative *= ratios[k];
+      rk.absolute_mm *= ratios[k];
+      const OptimizeResult ck = optimize::OptimizeTolerances(problem, rk, options);
+      const std::string rtext = req.absolute_mm == 0 ? Percent(rk.relative) : std::to_string(rk.absolute_mm) + " mm";
+      if (!ck.feasible) {
+        std::printf("  %14s %10s\n", rtext.c_str(), "infeasible");
+        curve.push_back({{"requirement_percent", 100 * rk.relative}, {"requirement_absolute_mm", rk.absolute_mm},
+                         {"feasible", false}});
+        continue;
+      }
+      const Eigen::VectorXd tk = problem.Tolerances(ck.x);
+      const double eo = MaxRatio(problem, rk, tk, FLAGS_threads), ef = MaxRatio(fine, rk, tk, FLAGS_threads);
+      std::string rough;
+      nlohmann::json tj = nlohmann::json::object();
+      for (int j = 0; j < problem.num_variables(); ++j) {
+        const auto& v = problem.variables[j];
+        if (ck.variables[j].rough || ck.variables[j].at_upper) rough += (rough.empty() ? "" : " ") + v.label;
+        tj[v.label + "_" + VariableUnit(hf.units, v)] = ToUnit(hf.units, v, ck.x[j]);
+      }
+      std::printf("  %14s %10.4f %14s %14s  %s\n", rtext.c_str(), ck.cost,
+                  req.absolute_mm == 0 ? Percent(eo * rk.relative).c_str() : std::to_string(eo).c_str(),
+                  req.absolute_mm == 0 ? Percent(ef * rk.relative).c_str() : std::to_string(ef).c_str(), rough.c_str());
+      curve.push_back({{"requirement_percent", 100 * rk.relative},
+                       {"requirement_absolute_mm", rk.absolute_mm},
+                       {"feasible", true},
+                       {"cost", ck.cost},
+                       {"lower_bound", ck.lower_bound},
+                       {"error_optimisation_grid_ratio", eo},
+                       {"error_verification_grid_first_order_ratio", ef},
+                       {"error_optimisation_grid_percent", 100 * eo * rk.relative},
+                       {"error_verification_grid_first_order_percent", 100 * ef * rk.relative},
+                       {"dcost_dscale", ck.dcost_dscale},
+                       {"tolerances", tj}});
+    }
+    bar.Finish();
+  }
+  out["curve"] = curve;
+
+  if (!FLAGS_out.empty()) {
+    const std::string header = "Written by avs optimize: the cheapest plan for " + describe_req(req) + " in the " +
+                               HeadlineModeName(mode) + " mode (" + FLAGS_head + ", " + FLAGS_plans + ", plan " +
+                               plan->name + ").\nCost " + std::to_string(res.cost) + "; exact model on the study grid: " +
+                               std::to_string(fine_exact) + " x the requirement.";
+    io::WriteFileAtomically(FLAGS_out, io::FormatPlanFile({optimal}, head, plans.units, header), inputs);
+    out["plan_file"] = FLAGS_out;
+  }
+  if (!FLAGS_json.empty()) io::WriteFileAtomically(FLAGS_json, out.dump(2) + "\n", inputs);
+  if (!FLAGS_curve_png.empty() && !curve.empty()) PlotCurve(curve, req.absolute_mm == 0, mode, head.name());
+  std::cout << "\navs optimize: cost " << res.cost << " for " << describe_req(req) << " (" << HeadlineModeName(mode)
+            << " mode); exact error on the study grid " << fine_exact << " x the requirement"
+            << (verified ? "" : " (VIOLATED)") << (FLAGS_out.empty() ? "" : "; plan " + FLAGS_out)
+            << (FLAGS_json.empty() ? "" : "; JSON " + FLAGS_json) << "\n";
+  return verified ? kExitOk : kExitFailure;
+}
+
+}  // namespace
+
+AVS_COMMAND("optimize", "the cheapest tolerance plan that meets a depth-accuracy requirement, with certificate and curve",
+            "avs optimize --head datasets/heads/triclops.yaml --plans datasets/plans/triclops-optimize.yaml "
+            "--compare datasets/plans/triclops-table1.yaml --requirement plan:1 --mode paper "
+            "--optimize_steps tilt=2,vergence=2 --out optimal.yaml --json optimize.json",
+            {"head", "plans", "plan", "mode", "model", "requirement", "compare", "optimize_steps", "curve_points",
+             "curve_png", "out", "json", "threads", "seed", "progress", "steps", "image_point", "mc_samples",
+             "mc_percentile"},
+            Run);
+
+}  // namespace avs::app
