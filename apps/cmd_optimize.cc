@@ -363,7 +363,9 @@ int Run() {
   Requirement opt_req = req;
   double fine_first = 0, fine_model = 0, fine_exact = 0;
   size_t argmax_exact = 0;
-  int tightenings = 0;
+  const size_t coarse_points = problem.points.size();  // later points come from the study grid
+  int tightenings = 0, refinements = 0;
+  size_t added_points = 0;
   SweepResult exact_sweep;
   for (;;) {
     const Eigen::VectorXd t = problem.Tolerances(res.x);
@@ -376,13 +378,27 @@ int Run() {
                      ? fine_first
                      : SweepRatio(Verify(head, verification, t, mode, model, "verify"), mode, req);
     const double worst = std::max({fine_first, fine_model, fine_exact});
-    if (worst <= 1 + 1e-9 || tightenings >= 4) break;
-    ++tightenings;
-    const double shrink = (1 - 1e-4) / worst;
-    opt_req.relative *= shrink;
-    opt_req.absolute_mm *= shrink;
-    std::cout << "  verification: " << worst << " x the requirement on the study grid; re-optimising with the "
-              << "requirement tightened to " << describe_req(opt_req) << "\n";
+    if (worst <= 1 + 1e-9 || tightenings + refinements >= 6) break;
+    if (fine_first > 1 + 1e-9) {
+      // The coarse grid missed configurations: add the study-grid points that violate the
+      // requirement (first order) to the optimisation points and solve again.
+      const std::vector<double> e = optimize::PointErrors(fine, opt_req, t, FLAGS_threads);
+      size_t added = 0;
+      for (size_t i = 0; i < e.size(); ++i)
+        if (e[i] > opt_req.Bound(fine.points[i].range)) problem.points.push_back(fine.points[i]), ++added;
+      ++refinements;
+      added_points += added;
+      std::cout << "  verification: " << worst << " x the requirement on the study grid; adding its " << added
+                << " violating configurations to the optimisation grid and solving again\n";
+    } else {
+      // Only the exact (or --model) model exceeds it: tighten by the violation.
+      ++tightenings;
+      const double shrink = (1 - 1e-4) / worst;
+      opt_req.relative *= shrink;
+      opt_req.absolute_mm *= shrink;
+      std::cout << "  verification: " << worst << " x the requirement on the study grid (" << ErrorModelName(ErrorModel::kExact)
+                << " model); re-optimising with the requirement tightened to " << describe_req(opt_req) << "\n";
+    }
     res = optimize::OptimizeTolerances(problem, opt_req, options);
     if (!res.feasible) throw std::runtime_error("the tightened requirement is infeasible: the requirement is at the edge of what the ranges allow");
   }
@@ -444,10 +460,12 @@ int Run() {
   for (size_t b = 0; b < res.binding.size(); ++b) {
     const optimize::BindingPoint& bp = res.binding[b];
     const optimize::EvaluationPoint& pt = problem.points[bp.point];
+    const SweepDomain& dom = bp.point < coarse_points ? opt_domain : verification;
     if (b < 8)
-      std::printf("    %-40s ratio %.6f  multiplier %.4g\n", DescribeConfiguration(hf, opt_domain, pt.configuration).c_str(),
+      std::printf("    %-40s ratio %.6f  multiplier %.4g\n", DescribeConfiguration(hf, dom, pt.configuration).c_str(),
                   bp.ratio, bp.multiplier);
-    binding.push_back({{"at", ConfigurationJson(hf, opt_domain, pt.configuration)},
+    binding.push_back({{"at", ConfigurationJson(hf, dom, pt.configuration)},
+                       {"grid", bp.point < coarse_points ? "optimisation" : "study (added)"},
                        {"image_point", pt.image_point},
                        {"range_mm", pt.range},
                        {"ratio", bp.ratio},
@@ -475,6 +493,9 @@ int Run() {
                                {"exact_max_at", ConfigurationJson(hf, verification, at.configuration)},
                                {"verified", verified},
                                {"tightenings", tightenings},
+                               {"refinements", refinements},
+                               {"added_configurations", added_points},
+                               {"optimisation_points", problem.points.size()},
                                {"optimised_requirement_percent", 100 * opt_req.relative},
                                {"optimised_requirement_absolute_mm", opt_req.absolute_mm}}},
                     {"tolerances", tol_json},
