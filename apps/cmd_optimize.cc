@@ -451,6 +451,9 @@ int Run() {
             << fine_first << ", exact " << fine_exact;
   if (model != ErrorModel::kFirstOrder && model != ErrorModel::kExact) std::cout << ", " << ErrorModelName(model) << " " << fine_model;
   std::cout << (verified ? "  (verified)" : "  (VIOLATED after tightening)") << "\n";
+  if (refinements)
+    std::cout << "  " << added_points << " study-grid configurations were added to the optimisation points ("
+              << refinements << " refinement(s)); they are now " << problem.points.size() << "\n";
   if (tightenings) std::cout << "  the optimisation requirement was tightened " << tightenings << " time(s) to " << describe_req(opt_req) << "\n";
   const ConfigurationRecord& at = exact_sweep.records[argmax_exact];
   std::cout << "  exact maximum at " << DescribeConfiguration(hf, verification, at.configuration) << "\n";
