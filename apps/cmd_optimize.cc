@@ -33,6 +33,10 @@ DEFINE_string(curve_png, "", "also plot the curve to this PNG (runs /usr/bin/pyt
 namespace avs::app {
 namespace {
 
+// Verification accepts error / requirement up to this (the worst mode's cutting planes stop at a
+// relative violation of 1e-7; the convex solves are accurate to about 1e-8).
+constexpr double kAccept = 1 + 1e-6;
+
 using optimize::OptimizeResult;
 using optimize::Requirement;
 using optimize::RequirementMode;
@@ -378,14 +382,14 @@ int Run() {
                      ? fine_first
                      : SweepRatio(Verify(head, verification, t, mode, model, "verify"), mode, req);
     const double worst = std::max({fine_first, fine_model, fine_exact});
-    if (worst <= 1 + 1e-9 || tightenings + refinements >= 6) break;
-    if (fine_first > 1 + 1e-9) {
+    if (worst <= kAccept || tightenings + refinements >= 6) break;
+    if (fine_first > kAccept) {
       // The coarse grid missed configurations: add the study-grid points that violate the
       // requirement (first order) to the optimisation points and solve again.
       const std::vector<double> e = optimize::PointErrors(fine, opt_req, t, FLAGS_threads);
       size_t added = 0;
       for (size_t i = 0; i < e.size(); ++i)
-        if (e[i] > opt_req.Bound(fine.points[i].range)) problem.points.push_back(fine.points[i]), ++added;
+        if (e[i] > opt_req.Bound(fine.points[i].range) * (1 + 1e-7)) problem.points.push_back(fine.points[i]), ++added;
       ++refinements;
       added_points += added;
       std::cout << "  verification: " << worst << " x the requirement on the study grid; adding its " << added
@@ -402,7 +406,7 @@ int Run() {
     res = optimize::OptimizeTolerances(problem, opt_req, options);
     if (!res.feasible) throw std::runtime_error("the tightened requirement is infeasible: the requirement is at the edge of what the ranges allow");
   }
-  const bool verified = std::max({fine_first, fine_model, fine_exact}) <= 1 + 1e-9;
+  const bool verified = std::max({fine_first, fine_model, fine_exact}) <= kAccept;
   const TolerancePlan optimal = problem.PlanWith(res.x, plan->name + "-optimal",
                                                  "cheapest plan for " + describe_req(req) + " (" + HeadlineModeName(mode) + " mode)");
   const double opt_ratio = MaxRatio(problem, req, problem.Tolerances(res.x), FLAGS_threads);
@@ -512,7 +516,7 @@ int Run() {
     std::cout << "\ncomparison (" << HeadlineModeName(mode) << " mode, " << ErrorModelName(model) << " model, study grid):\n";
     std::printf("  %-16s %10s %14s  %s\n", "plan", "cost", "max error", "meets the requirement");
     auto row = [&](const std::string& name, double cost, double ratio) {
-      const bool meets = ratio <= 1 + 1e-9;
+      const bool meets = ratio <= kAccept;
       std::printf("  %-16s %10.3f %14s  %s\n", name.c_str(), cost,
                   req.absolute_mm == 0 ? Percent(ratio * req.relative).c_str() : (std::to_string(ratio) + " x").c_str(),
                   meets ? "yes" : "no");
