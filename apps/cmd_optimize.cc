@@ -10,6 +10,8 @@
 #include <unistd.h>
 
 #include "apps/command.h"
+#include "model/io/parse_number.h"
+#include "model/statistics.h"
 #include "apps/flags.h"
 #include "apps/support_study.h"
 #include "apps/terminal.h"
@@ -57,25 +59,11 @@ RequirementMode ToRequirementMode(HeadlineMode m) {
   return RequirementMode::kPaper;
 }
 
-// Two-sided standard normal quantile: P(|Z| ≤ z) = p.
-double NormalQuantile(double p) {
-  double lo = 0, hi = 40;
-  for (int i = 0; i < 200; ++i) {
-    const double mid = 0.5 * (lo + hi);
-    (std::erf(mid / std::sqrt(2.0)) < p ? lo : hi) = mid;
-  }
-  return 0.5 * (lo + hi);
-}
-
 double ParseValue(const std::string& s, const std::string& what) {
-  try {
-    size_t used = 0;
-    const double v = std::stod(s, &used);
-    if (used != s.size() || !std::isfinite(v) || !(v > 0)) throw std::invalid_argument(s);
-    return v;
-  } catch (const std::exception&) {
+  const auto v = io::ParseDouble(s);
+  if (!v || !(*v > 0))
     throw std::runtime_error("--requirement: expected a positive number for " + what + ", got '" + s + "'");
-  }
+  return *v;
 }
 
 // "2.5mm" → mm.
@@ -254,7 +242,7 @@ int Run() {
   const double confidence = FLAGS_mc_percentile / 100;
   if (mode == HeadlineMode::kStatistical) {
     if (!(confidence > 0 && confidence < 1)) throw std::runtime_error("--mc_percentile: the confidence must be in (0, 100)");
-    req.statistical_factor = NormalQuantile(confidence) / 3;
+    req.statistical_factor = TwoSidedNormalQuantile(confidence) / 3;
   }
   const std::string& rs = FLAGS_requirement;
   if (rs.rfind("plan:", 0) == 0) {

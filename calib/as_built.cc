@@ -24,17 +24,6 @@ Head CompensatedModel(const Head& nominal, const io::AsBuiltBlock& block) {
   return nominal.WithErrors(block.link_errors, block.mounts);
 }
 
-double TwoSidedNormalQuantile(double confidence) {
-  if (!(confidence > 0 && confidence < 1)) throw std::invalid_argument("confidence must be in (0, 1)");
-  // Solve erf(k/√2) = confidence by bisection (monotone; 100 halvings are plenty).
-  double lo = 0, hi = 40;
-  for (int i = 0; i < 200; ++i) {
-    const double mid = 0.5 * (lo + hi);
-    (std::erf(mid / std::sqrt(2.0)) < confidence ? lo : hi) = mid;
-  }
-  return 0.5 * (lo + hi);
-}
-
 const char* VerdictName(Verdict v) {
   switch (v) {
     case Verdict::kPass: return "PASS";

@@ -5,6 +5,7 @@
 
 #include "calib/identify.h"
 #include "model/io/head_file.h"
+#include "model/statistics.h"
 #include "model/tolerance_plan.h"
 
 namespace avs {
@@ -19,8 +20,6 @@ io::AsBuiltBlock MakeAsBuiltBlock(const IdentificationResult& result, const std:
 // block.covariance (link errors; mount uncertainty is not part of the file format).
 Head CompensatedModel(const Head& nominal, const io::AsBuiltBlock& block);
 
-// k with P(|Z| ≤ k) = confidence for a standard normal Z (two-sided), confidence in (0, 1).
-double TwoSidedNormalQuantile(double confidence);
 
 enum class Verdict { kPass, kFail, kUndetermined };
 const char* VerdictName(Verdict v);
