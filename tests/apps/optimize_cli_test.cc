@@ -1,0 +1,43 @@
+// `avs optimize` as a user runs it (a coarse study keeps it quick).
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "cli.h"
+
+namespace avs::testing {
+namespace {
+
+const std::string kArgs =
+    "optimize --head datasets/heads/triclops.yaml --plans datasets/plans/triclops-optimize.yaml "
+    "--steps tilt=4,vergence=4 --optimize_steps tilt=8,vergence=8 --curve_points 0 --mode paper ";
+
+TEST(OptimizeCli, WritesAPlanFileThatDesignReads) {
+  const std::string dir = TempDir("optimize");
+  const CliResult r = RunAvs(kArgs + "--requirement 8% --out " + dir + "/opt.yaml --json " + dir + "/opt.json");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const nlohmann::json j = nlohmann::json::parse(ReadFile(dir + "/opt.json"));
+  EXPECT_TRUE(j["feasible"].get<bool>());
+  EXPECT_GT(j["optimal"]["cost"].get<double>(), 0);
+  // The written plan is a plan file `avs design` accepts, and it meets the requirement there.
+  const CliResult d = RunAvs("design --head datasets/heads/triclops.yaml --plans " + dir +
+                             "/opt.yaml --steps tilt=4,vergence=4 --mc_samples 0 --model exact --json " + dir + "/d.json");
+  ASSERT_EQ(d.status, 0) << d.output;
+  const nlohmann::json dj = nlohmann::json::parse(ReadFile(dir + "/d.json"));
+  EXPECT_LE(dj["plans"][0]["modes"]["paper"]["max_relative_error_percent"].get<double>(), 8.0 * (1 + 1e-6));
+  EXPECT_NEAR(dj["plans"][0]["relative_cost"].get<double>(), j["optimal"]["cost"].get<double>(), 1e-6);
+}
+
+TEST(OptimizeCli, InfeasibleRequirementSaysTheBestReachable) {
+  const CliResult r = RunAvs(kArgs + "--requirement 0.5%");
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find("best"), std::string::npos) << r.output;
+}
+
+TEST(OptimizeCli, BadRequirementIsExitTwo) {
+  EXPECT_EQ(RunAvs(kArgs + "--requirement 6.5").status, 2);
+  EXPECT_EQ(RunAvs(kArgs + "--requirement plan:nope").status, 2);
+}
+
+}  // namespace
+}  // namespace avs::testing
