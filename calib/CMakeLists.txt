@@ -7,7 +7,7 @@ if(AVS_CALIB_SOURCES)
   # only inside calib/*.cc, never from our headers.
   target_link_libraries(avs_calib
     PUBLIC avs_model avs_model_io ${OpenCV_LIBS} Ceres::ceres
-    PRIVATE apriltag::apriltag)
+    PRIVATE apriltag::apriltag apriltag::apriltag-utils)
   target_include_directories(avs_calib PUBLIC ${OpenCV_INCLUDE_DIRS})
 else()
   add_library(avs_calib INTERFACE)

@@ -1,0 +1,189 @@
+#include "calib/apriltag_adapter.h"
+
+#include <apriltag/apriltag.h>
+#include <apriltag/common/image_u8.h>
+#include <apriltag/common/pjpeg.h>
+#include <apriltag/tag16h5.h>
+#include <apriltag/tag25h9.h>
+#include <apriltag/tag36h11.h>
+#include <apriltag/tagCircle21h7.h>
+#include <apriltag/tagCircle49h12.h>
+#include <apriltag/tagCustom48h12.h>
+#include <apriltag/tagStandard41h12.h>
+#include <apriltag/tagStandard52h13.h>
+
+#include <opencv2/imgcodecs.hpp>
+#include <stdexcept>
+
+namespace avs::calib {
+namespace {
+
+struct FamilyEntry {
+  const char* name;
+  apriltag_family_t* (*create)();
+  void (*destroy)(apriltag_family_t*);
+};
+
+const FamilyEntry kFamilies[] = {
+    {"tag36h11", tag36h11_create, tag36h11_destroy},
+    {"tag25h9", tag25h9_create, tag25h9_destroy},
+    {"tag16h5", tag16h5_create, tag16h5_destroy},
+    {"tagCircle21h7", tagCircle21h7_create, tagCircle21h7_destroy},
+    {"tagCircle49h12", tagCircle49h12_create, tagCircle49h12_destroy},
+    {"tagCustom48h12", tagCustom48h12_create, tagCustom48h12_destroy},
+    {"tagStandard41h12", tagStandard41h12_create, tagStandard41h12_destroy},
+    {"tagStandard52h13", tagStandard52h13_create, tagStandard52h13_destroy},
+};
+
+const FamilyEntry* FindEntry(const std::string& name) {
+  for (const FamilyEntry& e : kFamilies)
+    if (name == e.name) return &e;
+  return nullptr;
+}
+
+// Owns one apriltag_family_t.
+class Family {
+ public:
+  explicit Family(const std::string& name) : entry_(FindEntry(name)) {
+    if (!entry_) throw std::invalid_argument("unknown AprilTag family '" + name + "'");
+    family_ = entry_->create();
+  }
+  ~Family() { entry_->destroy(family_); }
+  Family(const Family&) = delete;
+  Family& operator=(const Family&) = delete;
+  apriltag_family_t* get() const { return family_; }
+
+ private:
+  const FamilyEntry* entry_;
+  apriltag_family_t* family_;
+};
+
+// libapriltag's pjpeg prints a line on stdout for every marker it does not know (APP13
+// "Photoshop", APP14 "Adobe", ...). Those segments carry nothing it decodes, so they are
+// dropped before decoding: output stays clean, pixels are unchanged.
+std::string StripUnusedJpegSegments(const std::string& in) {
+  if (in.size() < 4 || static_cast<uint8_t>(in[0]) != 0xFF || static_cast<uint8_t>(in[1]) != 0xD8) return in;
+  std::string out = in.substr(0, 2);
+  size_t i = 2;
+  while (i + 4 <= in.size()) {
+    if (static_cast<uint8_t>(in[i]) != 0xFF) return in;  // not a marker: leave it to the decoder
+    const uint8_t m = static_cast<uint8_t>(in[i + 1]);
+    if (m == 0xDA) {  // start of scan: the rest is entropy-coded data
+      out.append(in, i, std::string::npos);
+      return out;
+    }
+    const size_t len = (static_cast<uint8_t>(in[i + 2]) << 8) | static_cast<uint8_t>(in[i + 3]);
+    if (len < 2 || i + 2 + len > in.size()) return in;
+    const bool drop = (m >= 0xE1 && m <= 0xEF) || m == 0xFE;
+    if (!drop) out.append(in, i, 2 + len);
+    i += 2 + len;
+  }
+  return in;
+}
+
+}  // namespace
+
+std::vector<std::string> TagFamilyNames() {
+  std::vector<std::string> names;
+  for (const FamilyEntry& e : kFamilies) names.push_back(e.name);
+  return names;
+}
+
+std::optional<TagFamilyInfo> FindTagFamily(const std::string& name) {
+  if (!FindEntry(name)) return std::nullopt;
+  Family f(name);
+  TagFamilyInfo info;
+  info.name = name;
+  info.num_codes = static_cast<int>(f.get()->ncodes);
+  info.width_at_border = f.get()->width_at_border;
+  info.total_width = f.get()->total_width;
+  info.reversed_border = f.get()->reversed_border;
+  info.min_hamming = static_cast<int>(f.get()->h);
+  return info;
+}
+
+std::vector<uint8_t> TagBitmap(const std::string& family, int id) {
+  Family f(family);
+  if (id < 0 || id >= static_cast<int>(f.get()->ncodes))
+    throw std::invalid_argument("tag id " + std::to_string(id) + " is not in family " + family);
+  image_u8_t* im = apriltag_to_image(f.get(), id);
+  std::vector<uint8_t> out(static_cast<size_t>(im->width) * im->height);
+  for (int y = 0; y < im->height; ++y)
+    for (int x = 0; x < im->width; ++x) out[static_cast<size_t>(y) * im->width + x] = im->buf[y * im->stride + x];
+  image_u8_destroy(im);
+  return out;
+}
+
+struct AprilTagDetector::Impl {
+  explicit Impl(const std::string& family) : family(family) {}
+  ~Impl() {
+    if (detector) apriltag_detector_destroy(detector);
+  }
+  Family family;
+  apriltag_detector_t* detector = nullptr;
+};
+
+AprilTagDetector::AprilTagDetector(const std::string& family, const AprilTagSettings& s)
+    : impl_(std::make_unique<Impl>(family)) {
+  impl_->detector = apriltag_detector_create();
+  apriltag_detector_add_family_bits(impl_->detector, impl_->family.get(), s.max_hamming);
+  impl_->detector->quad_decimate = static_cast<float>(s.quad_decimate);
+  impl_->detector->quad_sigma = static_cast<float>(s.quad_sigma);
+  impl_->detector->refine_edges = s.refine_edges;
+  impl_->detector->decode_sharpening = s.decode_sharpening;
+  impl_->detector->nthreads = 1;  // avs parallelises over images
+}
+
+AprilTagDetector::~AprilTagDetector() = default;
+
+std::vector<RawTagDetection> AprilTagDetector::Detect(const cv::Mat& gray) const {
+  if (gray.type() != CV_8UC1) throw std::invalid_argument("AprilTagDetector::Detect needs an 8-bit grey image");
+  std::vector<RawTagDetection> out;
+  if (gray.empty()) return out;
+  image_u8_t im{gray.cols, gray.rows, static_cast<int32_t>(gray.step[0]), const_cast<uint8_t*>(gray.ptr<uint8_t>())};
+  zarray_t* detections = apriltag_detector_detect(impl_->detector, &im);
+  for (int i = 0; i < zarray_size(detections); ++i) {
+    apriltag_detection_t* d = nullptr;
+    zarray_get(detections, i, &d);
+    RawTagDetection r;
+    r.tag_id = d->id;
+    r.hamming = d->hamming;
+    r.decision_margin = d->decision_margin;
+    // THE pixel-convention conversion of avs: libapriltag's centres are at +0.5.
+    for (int k = 0; k < 4; ++k) r.corners[k] = Eigen::Vector2d(d->p[k][0] - 0.5, d->p[k][1] - 0.5);
+    out.push_back(r);
+  }
+  apriltag_detections_destroy(detections);
+  return out;
+}
+
+cv::Mat DecodeGrayImage(const std::string& bytes) {
+  if (bytes.size() >= 3 && static_cast<uint8_t>(bytes[0]) == 0xFF && static_cast<uint8_t>(bytes[1]) == 0xD8) {
+    std::string buf = StripUnusedJpegSegments(bytes);
+    int err = 0;
+    pjpeg_t* pj = pjpeg_create_from_buffer(reinterpret_cast<uint8_t*>(buf.data()), static_cast<int>(buf.size()), 0, &err);
+    if (pj && err == 0) {
+      image_u8_t* im = pjpeg_to_u8_baseline(pj);
+      cv::Mat out;
+      if (im) {
+        out.create(im->height, im->width, CV_8UC1);
+        for (int y = 0; y < im->height; ++y)
+          std::copy(im->buf + y * im->stride, im->buf + y * im->stride + im->width, out.ptr<uint8_t>(y));
+        image_u8_destroy(im);
+      }
+      pjpeg_destroy(pj);
+      if (!out.empty()) return out;
+    } else if (pj) {
+      pjpeg_destroy(pj);
+    }
+  }
+  if (bytes.empty()) return cv::Mat();
+  const cv::Mat raw(1, static_cast<int>(bytes.size()), CV_8UC1, const_cast<char*>(bytes.data()));
+  try {
+    return cv::imdecode(raw, cv::IMREAD_GRAYSCALE);
+  } catch (const cv::Exception&) {
+    return cv::Mat();
+  }
+}
+
+}  // namespace avs::calib

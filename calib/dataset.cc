@@ -1,0 +1,310 @@
+#include "calib/dataset.h"
+
+#include <charconv>
+#include <filesystem>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "model/io/yaml_node.h"
+
+namespace avs::calib {
+namespace fs = std::filesystem;
+
+std::string ExactNumber(double v) {
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+
+std::string Dataset::ImagePath(int frame, int camera) const {
+  return (fs::path(dir) / frames[frame].images[camera]).string();
+}
+
+namespace {
+
+Eigen::Isometry3d ReadPose(const io::YamlNode& n, const io::FileUnits& units) {
+  n.CheckKeys({"rotation", "translation"});
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  t.linear() = io::ReadRotation(n["rotation"], units);
+  t.translation() = io::ReadVector3(n["translation"], units.length.millimetres);
+  return t;
+}
+
+std::string JointList(const Head& h) {
+  std::string s;
+  for (const Joint& j : h.joints()) s += (s.empty() ? "" : ", ") + j.name;
+  return s;
+}
+std::string CameraList(const Head& h) {
+  std::string s;
+  for (const Camera& c : h.cameras()) s += (s.empty() ? "" : ", ") + c.name;
+  return s;
+}
+
+// A map {joint: value} with every head joint exactly once, in file units.
+Eigen::VectorXd ReadJoints(const io::YamlNode& n, const Head& head, const io::FileUnits& units,
+                           const std::string& frame_id) {
+  const std::string where = "frame '" + frame_id + "': ";
+  Eigen::VectorXd q = Eigen::VectorXd::Constant(head.num_joints(), std::nan(""));
+  for (const auto& [name, value] : n.Map()) {
+    const int j = head.FindJoint(name);
+    if (j < 0) value.Fail(where + "unknown joint '" + name + "' (the head has: " + JointList(head) + ")");
+    const double scale = head.joints()[j].type == JointType::kRevolute ? units.angle.radians : units.length.millimetres;
+    q[j] = value.Double() * scale;
+    if (!std::isfinite(q[j])) value.Fail(where + "not a finite number");
+  }
+  for (int j = 0; j < head.num_joints(); ++j)
+    if (std::isnan(q[j])) n.Fail(where + "joint '" + head.joints()[j].name + "' is missing");
+  return q;
+}
+
+}  // namespace
+
+Dataset LoadDataset(const std::string& path) {
+  std::string manifest = path;
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) manifest = (fs::path(path) / kManifestName).string();
+  if (!fs::exists(manifest, ec)) throw io::IoError(manifest + ": no such dataset manifest");
+  const io::YamlNode root = io::YamlNode::LoadFile(manifest);
+  root.CheckKeys({"format", "description", "head", "target", "units", "cameras", "frames", "ground_truth"});
+  const std::string dir = fs::path(manifest).parent_path().empty() ? "." : fs::path(manifest).parent_path().string();
+  const std::string format = root["format"].String();
+  if (format != kManifestFormat)
+    root["format"].Fail("expected '" + std::string(kManifestFormat) + "', got '" + format + "'");
+  const io::FileUnits units = io::ReadUnits(root);
+  const auto rel = [&](const io::YamlNode& n) {
+    const std::string p = n.String();
+    if (p.empty()) n.Fail("empty path");
+    return (fs::path(dir) / p).string();
+  };
+  const io::YamlNode hn = root["head"];
+  const std::string hp = rel(hn);
+  if (!fs::exists(hp, ec)) hn.Fail("head file '" + hp + "' does not exist");
+  Dataset d(io::LoadHeadFile(hp));
+  d.manifest_path = manifest;
+  d.dir = dir;
+  if (auto desc = root.Optional("description")) d.description = desc->String();
+  {
+    const io::YamlNode tn = root["target"];
+    const std::string tp = rel(tn);
+    if (!fs::exists(tp, ec)) tn.Fail("target file '" + tp + "' does not exist");
+    d.target = LoadTargetFile(tp);
+  }
+  const Head& head = d.head.head;
+  const int nc = head.num_cameras();
+  d.image_size.assign(nc, {0, 0});
+  d.intrinsics.assign(nc, std::nullopt);
+  std::vector<bool> seen(nc, false);
+  for (const io::YamlNode& cn : root["cameras"].Sequence()) {
+    cn.CheckKeys({"name", "image_size", "intrinsics"});
+    const std::string name = cn["name"].String();
+    const int c = head.FindCamera(name);
+    if (c < 0) cn["name"].Fail("unknown camera '" + name + "' (the head has: " + CameraList(head) + ")");
+    if (seen[c]) cn["name"].Fail("camera '" + name + "' is listed twice");
+    seen[c] = true;
+    const std::vector<io::YamlNode> size = cn["image_size"].Sequence();
+    if (size.size() != 2) cn["image_size"].Fail("expected [width, height] in px");
+    for (int i = 0; i < 2; ++i) {
+      const long v = size[i].Int();
+      if (v < 1 || v > 100000) size[i].Fail("expected 1 to 100000 px");
+      d.image_size[c][i] = static_cast<int>(v);
+    }
+    if (auto in = cn.Optional("intrinsics")) {
+      in->CheckKeys({"fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3"});
+      double p[kIntrinsicsSize];
+      for (int i = 0; i < kIntrinsicsSize; ++i) p[i] = (*in)[CameraIntrinsics::ParameterName(i)].Double();
+      CameraIntrinsics k = CameraIntrinsics::FromParameters(d.image_size[c][0], d.image_size[c][1], p);
+      const std::string why = ValidateIntrinsics(k);
+      if (!why.empty()) in->Fail(why);
+      d.intrinsics[c] = k;
+    }
+  }
+  for (int c = 0; c < nc; ++c)
+    if (!seen[c]) root["cameras"].Fail("camera '" + head.cameras()[c].name + "' of the head is not listed");
+
+  std::map<std::string, int> frame_index;
+  const io::YamlNode frames = root["frames"];
+  for (const io::YamlNode& fn : frames.Sequence()) {
+    fn.CheckKeys({"id", "joints", "images"});
+    Frame f;
+    f.id = fn["id"].String();
+    if (f.id.empty()) fn["id"].Fail("empty frame id");
+    if (frame_index.count(f.id)) fn["id"].Fail("duplicate frame id '" + f.id + "'");
+    f.joints = ReadJoints(fn["joints"], head, units, f.id);
+    f.images.assign(nc, "");
+    for (const auto& [cname, img] : fn["images"].Map()) {
+      const int c = head.FindCamera(cname);
+      if (c < 0) img.Fail("frame '" + f.id + "': unknown camera '" + cname + "' (the head has: " + CameraList(head) + ")");
+      f.images[c] = img.String();
+      if (f.images[c].empty()) img.Fail("frame '" + f.id + "': empty image path");
+    }
+    for (int c = 0; c < nc; ++c)
+      if (f.images[c].empty()) fn["images"].Fail("frame '" + f.id + "': no image of camera '" + head.cameras()[c].name + "'");
+    frame_index[f.id] = static_cast<int>(d.frames.size());
+    d.frames.push_back(std::move(f));
+  }
+  if (d.frames.empty()) frames.Fail("a dataset needs at least one frame");
+
+  if (auto gt = root.Optional("ground_truth")) {
+    gt->CheckKeys({"link_errors", "mounts", "base_from_target", "pixel_noise_sigma", "encoder_noise_sigma", "frames"});
+    GroundTruth t;
+    t.link_errors = Eigen::VectorXd::Zero(head.num_errors());
+    std::vector<bool> have_link(head.num_links(), false);
+    for (const auto& [lname, errs] : (*gt)["link_errors"].Map()) {
+      const int l = head.FindLink(lname);
+      if (l < 0) errs.Fail("unknown link '" + lname + "'");
+      have_link[l] = true;
+      errs.CheckKeys({"dtheta", "dd", "dr", "dalpha"});
+      for (int p = 0; p < 4; ++p)
+        t.link_errors[4 * l + p] =
+            errs[DhErrorName(p)].Double() * (DhIsAngular(p) ? units.angle.radians : units.length.millimetres);
+    }
+    for (int l = 0; l < head.num_links(); ++l)
+      if (!have_link[l]) (*gt)["link_errors"].Fail("link '" + head.links()[l].name + "' is missing");
+    t.link_from_camera.resize(nc);
+    std::vector<bool> have_mount(nc, false);
+    for (const auto& [cname, mn] : (*gt)["mounts"].Map()) {
+      const int c = head.FindCamera(cname);
+      if (c < 0) mn.Fail("unknown camera '" + cname + "'");
+      t.link_from_camera[c] = ReadPose(mn, units);
+      have_mount[c] = true;
+    }
+    for (int c = 0; c < nc; ++c)
+      if (!have_mount[c]) (*gt)["mounts"].Fail("camera '" + head.cameras()[c].name + "' is missing");
+    t.base_from_target = ReadPose((*gt)["base_from_target"], units);
+    t.pixel_noise_sigma = (*gt)["pixel_noise_sigma"].NonNegative();
+    t.encoder_noise_sigma = (*gt)["encoder_noise_sigma"].NonNegative() * units.angle.radians;
+    const io::YamlNode gframes = (*gt)["frames"];
+    const std::vector<io::YamlNode> gf = gframes.Sequence();
+    if (gf.size() != d.frames.size())
+      gframes.Fail("expected one entry per frame (" + std::to_string(d.frames.size()) + "), got " + std::to_string(gf.size()));
+    for (size_t i = 0; i < gf.size(); ++i) {
+      gf[i].CheckKeys({"id", "true_joints", "corners"});
+      const std::string id = gf[i]["id"].String();
+      if (id != d.frames[i].id) gf[i]["id"].Fail("expected frame '" + d.frames[i].id + "' here, got '" + id + "'");
+      t.true_joints.push_back(ReadJoints(gf[i]["true_joints"], head, units, id));
+      std::vector<std::vector<TrueCorner>> per_cam(nc);
+      for (const auto& [cname, list] : gf[i]["corners"].Map()) {
+        const int c = head.FindCamera(cname);
+        if (c < 0) list.Fail("frame '" + id + "': unknown camera '" + cname + "'");
+        for (const io::YamlNode& e : list.Sequence()) {
+          const std::vector<io::YamlNode> v = e.Sequence();
+          if (v.size() != 4) e.Fail("frame '" + id + "': expected [tag_id, corner, u, v]");
+          TrueCorner tc;
+          tc.tag_id = static_cast<int>(v[0].Int());
+          tc.corner = static_cast<int>(v[1].Int());
+          if (!d.target.HasTag(tc.tag_id)) v[0].Fail("frame '" + id + "': tag " + std::to_string(tc.tag_id) + " is not on the target");
+          if (tc.corner < 0 || tc.corner > 3) v[1].Fail("frame '" + id + "': corner must be 0 to 3");
+          tc.pixel = Eigen::Vector2d(v[2].Double(), v[3].Double());
+          per_cam[c].push_back(tc);
+        }
+      }
+      t.corners.push_back(std::move(per_cam));
+    }
+    d.truth = std::move(t);
+  }
+  return d;
+}
+
+namespace {
+
+void WritePose(std::ostringstream& s, const std::string& indent, const Eigen::Isometry3d& t) {
+  const Eigen::Matrix3d r = t.linear();
+  s << indent << "rotation: {matrix: [";
+  for (int i = 0; i < 3; ++i)
+    s << (i ? ", " : "") << "[" << ExactNumber(r(i, 0)) << ", " << ExactNumber(r(i, 1)) << ", " << ExactNumber(r(i, 2)) << "]";
+  s << "]}\n" << indent << "translation: [" << ExactNumber(t.translation().x()) << ", "
+    << ExactNumber(t.translation().y()) << ", " << ExactNumber(t.translation().z()) << "]\n";
+}
+
+void WriteJoints(std::ostringstream& s, const Head& head, const Eigen::VectorXd& q) {
+  s << "{";
+  for (int j = 0; j < head.num_joints(); ++j) {
+    const double v = head.joints()[j].type == JointType::kRevolute ? RadToDeg(q[j]) : q[j];
+    s << (j ? ", " : "") << head.joints()[j].name << ": " << ExactNumber(v);
+  }
+  s << "}";
+}
+
+std::string Quoted(const std::string& v) {
+  std::string out = "\"";
+  for (char c : v) {
+    if (c == '"' || c == '\\') out += '\\';
+    out += c;
+  }
+  return out + "\"";
+}
+
+}  // namespace
+
+std::string FormatManifest(const Dataset& d, const std::string& head_path, const std::string& target_path,
+                           const std::string& header_comment) {
+  const Head& head = d.model();
+  std::ostringstream s;
+  s << header_comment;
+  s << "format: " << kManifestFormat << "\n";
+  if (!d.description.empty()) s << "description: " << Quoted(d.description) << "\n";
+  s << "head: " << Quoted(head_path) << "\n"
+    << "target: " << Quoted(target_path) << "\n"
+    << "# Joint readings and ground-truth poses: lengths in mm, angles in deg. Pixels: OpenCV's\n"
+       "# convention (pixel centres at integer coordinates).\n"
+    << "units: {length: mm, angle: deg}\n"
+    << "cameras:\n";
+  for (int c = 0; c < head.num_cameras(); ++c) {
+    s << "  - name: " << Quoted(head.cameras()[c].name) << "\n"
+      << "    image_size: [" << d.image_size[c][0] << ", " << d.image_size[c][1] << "]\n";
+    if (d.intrinsics[c]) {
+      const auto p = d.intrinsics[c]->Parameters();
+      s << "    intrinsics: {";
+      for (int i = 0; i < kIntrinsicsSize; ++i) s << (i ? ", " : "") << CameraIntrinsics::ParameterName(i) << ": " << ExactNumber(p[i]);
+      s << "}\n";
+    }
+  }
+  s << "frames:\n";
+  for (const Frame& f : d.frames) {
+    s << "  - id: " << Quoted(f.id) << "\n    joints: ";
+    WriteJoints(s, head, f.joints);
+    s << "\n    images: {";
+    for (int c = 0; c < head.num_cameras(); ++c) s << (c ? ", " : "") << Quoted(head.cameras()[c].name) << ": " << Quoted(f.images[c]);
+    s << "}\n";
+  }
+  if (d.truth) {
+    const GroundTruth& t = *d.truth;
+    s << "ground_truth:\n  link_errors:\n";
+    for (int l = 0; l < head.num_links(); ++l) {
+      s << "    " << Quoted(head.links()[l].name) << ": {";
+      for (int p = 0; p < 4; ++p) {
+        const double v = t.link_errors[4 * l + p];
+        s << (p ? ", " : "") << DhErrorName(p) << ": " << ExactNumber(DhIsAngular(p) ? RadToDeg(v) : v);
+      }
+      s << "}\n";
+    }
+    s << "  mounts:\n";
+    for (int c = 0; c < head.num_cameras(); ++c) {
+      s << "    " << Quoted(head.cameras()[c].name) << ":\n";
+      WritePose(s, "      ", t.link_from_camera[c]);
+    }
+    s << "  base_from_target:\n";
+    WritePose(s, "    ", t.base_from_target);
+    s << "  pixel_noise_sigma: " << ExactNumber(t.pixel_noise_sigma) << "   # grey levels\n"
+      << "  encoder_noise_sigma: " << ExactNumber(RadToDeg(t.encoder_noise_sigma)) << "   # deg\n"
+      << "  frames:\n";
+    for (size_t i = 0; i < d.frames.size(); ++i) {
+      s << "    - id: " << Quoted(d.frames[i].id) << "\n      true_joints: ";
+      WriteJoints(s, head, t.true_joints[i]);
+      s << "\n      corners:   # [tag_id, corner, u, v]\n";
+      for (int c = 0; c < head.num_cameras(); ++c) {
+        s << "        " << Quoted(head.cameras()[c].name) << ":";
+        if (t.corners[i][c].empty()) s << " []";
+        s << "\n";
+        for (const TrueCorner& tc : t.corners[i][c])
+          s << "          - [" << tc.tag_id << ", " << tc.corner << ", " << ExactNumber(tc.pixel.x()) << ", "
+            << ExactNumber(tc.pixel.y()) << "]\n";
+      }
+    }
+  }
+  return s.str();
+}
+
+}  // namespace avs::calib

@@ -1,0 +1,58 @@
+#pragma once
+// Renders what a camera sees of a printed AprilTag target: supersampled area sampling through the
+// true lens distortion (every sample's pixel position is inverse-mapped through the distortion to
+// a ray, the ray cut with the board plane, the tag bitmap looked up), then optical blur, uneven
+// lighting and sensor noise. Deterministic: all randomness comes from calib/random.h keyed by
+// (seed, frame, camera, pixel, sample), so threads cannot change a byte.
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "calib/camera_model.h"
+#include "calib/target.h"
+
+namespace avs::calib {
+
+struct RenderOptions {
+  int supersample = 4;          // s×s stratified, jittered samples per pixel (1..16)
+  double blur_sigma_px = 0.7;   // optical blur, Gaussian σ in px (0: none)
+  double noise_sigma = 0.3;     // sensor noise σ, grey levels (0..255 scale)
+  double lighting = 0.25;       // amplitude of the lighting gradient and vignette (0: even light)
+  double black = 25;            // grey level of the ink under full light
+  double white = 230;           // grey level of the paper under full light
+  double background = 90;       // grey level of what lies beyond the board
+  double board_margin_mm = -1;  // paper beyond the outermost squares (< 0: max(spacing, 2 cells))
+};
+// "" when valid, else the reason.
+std::string ValidateRenderOptions(const RenderOptions& o);
+
+struct RenderKey {
+  uint64_t seed = 1;
+  uint64_t frame = 0;
+  uint64_t camera = 0;
+};
+
+// The printed board's reflectance, built once per target.
+class BoardTexture {
+ public:
+  explicit BoardTexture(const Target& target, double margin_mm = -1);
+  // Reflectance at a target-frame point (mm, z = 0): 0 ink, 1 paper, -1 beyond the board.
+  double At(double x_mm, double y_mm) const;
+  double margin_mm() const { return margin_; }
+
+ private:
+  Target target_;
+  int total_width_ = 0;
+  double cell_ = 0, quiet_ = 0, margin_ = 0;
+  std::vector<std::vector<uint8_t>> bitmaps_;  // per tag, row-major, 255 white
+};
+
+// An 8-bit grey image (intrinsics.width × intrinsics.height) of the board seen from
+// camera_from_target (target frame → camera frame, mm).
+cv::Mat RenderView(const BoardTexture& board, const CameraIntrinsics& intrinsics,
+                   const Eigen::Isometry3d& camera_from_target, const RenderOptions& options,
+                   const RenderKey& key);
+
+}  // namespace avs::calib
