@@ -69,10 +69,10 @@ cv::Mat RenderView(const BoardTexture& board, const CameraIntrinsics& k, const E
         sum = o.background * s * s;
       } else {
         const Eigen::Matrix2d jinv = DistortJacobian(k, n0.x(), n0.y()).inverse();
+        const uint64_t pixel_hash = CounterHash(key.seed, {kStreamJitter, key.frame, key.camera, pixel});
         for (int i = 0; i < s; ++i) {
           for (int j = 0; j < s; ++j) {
-            const uint64_t hsh =
-                CounterHash(key.seed, {kStreamJitter, key.frame, key.camera, pixel, static_cast<uint64_t>(i * s + j)});
+            const uint64_t hsh = SplitMix64(pixel_hash ^ (static_cast<uint64_t>(i * s + j + 1) * 0xD1B54A32D192ED03ull));
             // Stratified jitter: one sample uniformly inside each of the s×s sub-cells of the
             // pixel [u-0.5, u+0.5] x [v-0.5, v+0.5].
             const double du = (i + ToUnit(hsh)) / s - 0.5, dv = (j + ToUnit(SplitMix64(hsh))) / s - 0.5;

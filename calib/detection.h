@@ -1,0 +1,92 @@
+#pragma once
+// Detection front end (`avs detect`): libapriltag on every image of a dataset, in parallel,
+// with a cache beside the manifest. Corners are in avs's pixel convention (OpenCV's: pixel
+// centres at integer coordinates; the one conversion from libapriltag's is in
+// calib/apriltag_adapter.cc) and in the corner order of TagCorners (calib/target.h).
+#include <Eigen/Core>
+#include <array>
+#include <string>
+#include <vector>
+
+#include "calib/apriltag_adapter.h"
+#include "calib/dataset.h"
+#include "model/progress.h"
+
+namespace avs::calib {
+
+inline constexpr const char* kDetectionsName = "detections.yaml";
+inline constexpr const char* kDetectionsFormat = "avs-detections-1";
+
+struct TagDetection {
+  int tag_id = -1;
+  std::array<Eigen::Vector2d, 4> corners;  // px, OpenCV convention, TagCorners order
+  double decision_margin = 0;              // libapriltag's decision margin (higher: more certain)
+  int hamming = 0;                         // bits corrected
+};
+
+enum class ImageStatus { kOk, kMissing, kUnreadable, kWrongSize };
+const char* ImageStatusName(ImageStatus s);  // "ok", "missing", "unreadable", "wrong size"
+
+// A detection that was dropped, and why.
+struct DroppedTag {
+  int tag_id = -1;
+  std::string reason;  // "not on the target" or "seen twice in the image"
+};
+
+struct ImageDetections {
+  int frame = 0, camera = 0;
+  std::string path;          // relative to the dataset folder, as in the manifest
+  ImageStatus status = ImageStatus::kOk;
+  std::string message;       // for a status other than ok: "<manifest>: frame 'f003', camera 'left': ..."
+  bool from_cache = false;
+  uint64_t size = 0;         // bytes of the image file
+  uint64_t fnv1a = 0;        // 64-bit FNV-1a of its bytes
+  std::vector<TagDetection> tags;  // kept detections, sorted by tag id
+  std::vector<DroppedTag> dropped;
+};
+
+struct DetectionSummary {
+  int images = 0, images_ok = 0, images_skipped = 0, images_from_cache = 0;
+  int tags = 0, dropped_unknown = 0, dropped_duplicate = 0;
+  std::vector<std::string> problems;  // one line per skipped image or dropped tag
+  double seconds = 0;                 // wall time of the detection itself
+  std::string BriefReport() const;
+};
+
+struct DatasetDetections {
+  std::vector<std::vector<ImageDetections>> images;  // [frame][camera]
+  DetectionSummary summary;
+  AprilTagSettings settings;
+  std::string cache_path;  // the cache file read/written ("" when none)
+};
+
+struct DetectOptions {
+  // avs's defaults: libapriltag's, except quad_decimate 1 (at 2, tags about 20 px across are
+  // missed; see tests/calib/render_test.cc).
+  AprilTagSettings detector = [] {
+    AprilTagSettings s;
+    s.quad_decimate = 1.0;
+    return s;
+  }();
+  int threads = 0;          // 0: all cores; results do not depend on it
+  bool read_cache = true;   // reuse cached results of unchanged images (same size and FNV-1a, same settings)
+  bool write_cache = true;  // write detections.yaml beside the manifest (atomically)
+  ProgressFn progress;
+};
+
+// Detects every image. A missing, unreadable or wrongly sized image is skipped (its status and
+// message say why) and the rest are processed. Tags not on the target, and tags seen more than
+// once in one image (every copy), are dropped and listed. Throws io::IoError only when the cache
+// cannot be written.
+DatasetDetections DetectDataset(const Dataset& dataset, const DetectOptions& options);
+
+// Detects one decoded grey image against a target: kept and dropped tags.
+void DetectImage(const AprilTagDetector& detector, const Target& target, const cv::Mat& gray,
+                 std::vector<TagDetection>* kept, std::vector<DroppedTag>* dropped);
+
+// The cache file, read back (for tools). Throws io::InputError for a malformed file.
+DatasetDetections LoadDetections(const std::string& path, const Dataset& dataset);
+
+uint64_t Fnv1a64(const std::string& bytes);
+
+}  // namespace avs::calib

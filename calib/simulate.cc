@@ -1,0 +1,387 @@
+#include "calib/simulate.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "calib/random.h"
+#include "model/io/atomic_file.h"
+#include "model/io/plan_file.h"
+#include "model/kinematics.h"
+#include "model/parallel.h"
+
+namespace avs::calib {
+namespace fs = std::filesystem;
+
+namespace {
+
+Eigen::Isometry3d ReadPose(const io::YamlNode& n, const io::FileUnits& units) {
+  n.CheckKeys({"rotation", "translation"});
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  t.linear() = io::ReadRotation(n["rotation"], units);
+  t.translation() = io::ReadVector3(n["translation"], units.length.millimetres);
+  return t;
+}
+
+std::string ReadBytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw io::IoError(path + ": cannot open file");
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+}  // namespace
+
+SimulationConfig LoadSimulationConfig(const std::string& path) {
+  const io::YamlNode root = io::YamlNode::LoadFile(path);
+  root.CheckKeys({"description", "units", "head", "target", "as_built", "base_from_target", "cameras", "frames",
+                  "selection", "encoder_noise_sigma", "render", "image"});
+  SimulationConfig c;
+  c.path = path;
+  const fs::path dir = fs::path(path).parent_path();
+  const io::FileUnits units = io::ReadUnits(root);
+  const double lu = units.length.millimetres, au = units.angle.radians;
+  if (auto d = root.Optional("description")) c.description = d->String();
+  const auto existing = [&](const io::YamlNode& n) {
+    const std::string p = (dir / n.String()).string();
+    std::error_code ec;
+    if (!fs::exists(p, ec)) n.Fail("file '" + p + "' does not exist");
+    return p;
+  };
+  c.head_path = existing(root["head"]);
+  c.head = io::LoadHeadFile(c.head_path);
+  const Head& head = c.head->head;
+  c.target_path = existing(root["target"]);
+  c.target = LoadTargetFile(c.target_path);
+
+  const io::YamlNode ab = root["as_built"];
+  ab.CheckKeys({"plan_file", "plan", "head_file", "mount_rotation", "mount_translation"});
+  if (ab.Has("plan_file") == ab.Has("head_file"))
+    ab.Fail("give exactly one of plan_file (errors drawn within a plan's tolerances) or head_file (an as_built block)");
+  if (auto pf = ab.Optional("plan_file")) {
+    c.plan_path = existing(*pf);
+    const io::PlanFile plans = io::LoadPlanFile(c.plan_path, head);
+    c.plan_name = ab["plan"].String();
+    const TolerancePlan* plan = plans.Find(c.plan_name);
+    if (!plan) ab["plan"].Fail("no plan '" + c.plan_name + "' in " + c.plan_path);
+    c.tolerances = plan->ToleranceVector(head);
+  } else {
+    const io::YamlNode hf = ab["head_file"];
+    const io::HeadFile as_built = io::LoadHeadFile(existing(hf));
+    if (!as_built.as_built) hf.Fail("the head file has no as_built block");
+    if (as_built.head.num_errors() != head.num_errors() || as_built.head.num_cameras() != head.num_cameras())
+      hf.Fail("the head file describes a different head");
+    c.link_errors = as_built.as_built->link_errors;
+    c.mounts = as_built.as_built->mounts;
+    if (ab.Has("plan")) ab["plan"].Fail("'plan' goes with plan_file");
+  }
+  if (auto m = ab.Optional("mount_rotation")) c.mount_rotation = m->NonNegative() * au;
+  if (auto m = ab.Optional("mount_translation")) c.mount_translation = m->NonNegative() * lu;
+  c.base_from_target = ReadPose(root["base_from_target"], units);
+
+  c.cameras.assign(head.num_cameras(), CameraIntrinsics{});
+  std::vector<bool> seen(head.num_cameras(), false);
+  for (const io::YamlNode& cn : root["cameras"].Sequence()) {
+    cn.CheckKeys({"name", "image_size", "intrinsics"});
+    const std::string name = cn["name"].String();
+    const int cam = head.FindCamera(name);
+    if (cam < 0) cn["name"].Fail("unknown camera '" + name + "'");
+    if (seen[cam]) cn["name"].Fail("camera '" + name + "' is listed twice");
+    seen[cam] = true;
+    const std::vector<io::YamlNode> size = cn["image_size"].Sequence();
+    if (size.size() != 2) cn["image_size"].Fail("expected [width, height] in px");
+    const io::YamlNode in = cn["intrinsics"];
+    in.CheckKeys({"fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3"});
+    double p[kIntrinsicsSize];
+    for (int i = 0; i < kIntrinsicsSize; ++i) p[i] = in[CameraIntrinsics::ParameterName(i)].Double();
+    c.cameras[cam] = CameraIntrinsics::FromParameters(static_cast<int>(size[0].Int()), static_cast<int>(size[1].Int()), p);
+    const std::string why = ValidateIntrinsics(c.cameras[cam]);
+    if (!why.empty()) cn.Fail(why);
+  }
+  for (int cam = 0; cam < head.num_cameras(); ++cam)
+    if (!seen[cam]) root["cameras"].Fail("camera '" + head.cameras()[cam].name + "' of the head is not listed");
+
+  const long frames = root["frames"].Int();
+  if (frames < 1 || frames > 10000) root["frames"].Fail("expected 1 to 10000");
+  c.frames = static_cast<int>(frames);
+  if (auto sel = root.Optional("selection")) {
+    sel->CheckKeys({"candidates", "min_tags", "min_tag_px", "max_tilt"});
+    if (auto v = sel->Optional("candidates")) {
+      const long n = v->Int();
+      if (n < 1 || n > 10000000) v->Fail("expected 1 to 10000000");
+      c.candidates = static_cast<int>(n);
+    }
+    if (auto v = sel->Optional("min_tags")) {
+      const long n = v->Int();
+      if (n < 1 || n > c.target.num_tags()) v->Fail("expected 1 to the number of tags (" + std::to_string(c.target.num_tags()) + ")");
+      c.min_tags = static_cast<int>(n);
+    }
+    if (auto v = sel->Optional("min_tag_px")) c.min_tag_px = v->NonNegative();
+    if (auto v = sel->Optional("max_tilt")) {
+      c.max_tilt = v->Positive() * au;
+      if (c.max_tilt > kPi / 2) v->Fail("at most 90 deg");
+    }
+  }
+  if (c.min_tags > c.target.num_tags()) c.min_tags = c.target.num_tags();
+  if (auto e = root.Optional("encoder_noise_sigma")) c.encoder_noise_sigma = e->NonNegative() * au;
+  if (auto r = root.Optional("render")) {
+    r->CheckKeys({"supersample", "blur_sigma_px", "noise_sigma", "lighting", "black", "white", "background"});
+    RenderOptions& o = c.render;
+    if (auto v = r->Optional("supersample")) o.supersample = static_cast<int>(v->Int());
+    if (auto v = r->Optional("blur_sigma_px")) o.blur_sigma_px = v->Double();
+    if (auto v = r->Optional("noise_sigma")) o.noise_sigma = v->Double();
+    if (auto v = r->Optional("lighting")) o.lighting = v->Double();
+    if (auto v = r->Optional("black")) o.black = v->Double();
+    if (auto v = r->Optional("white")) o.white = v->Double();
+    if (auto v = r->Optional("background")) o.background = v->Double();
+    const std::string why = ValidateRenderOptions(o);
+    if (!why.empty()) r->Fail(why);
+  }
+  if (auto im = root.Optional("image")) {
+    im->CheckKeys({"format", "quality"});
+    c.image_format = (*im)["format"].String();
+    if (c.image_format != "png" && c.image_format != "jpg") (*im)["format"].Fail("expected png or jpg");
+    if (auto q = im->Optional("quality")) {
+      if (c.image_format != "jpg") q->Fail("quality goes with format jpg");
+      const long v = q->Int();
+      if (v < 1 || v > 100) q->Fail("expected 1 to 100");
+      c.jpeg_quality = static_cast<int>(v);
+    }
+  }
+  return c;
+}
+
+namespace {
+
+// Tags of the target that one camera sees fully, at least min_tag_px across and tilted no more
+// than max_tilt, for a camera pose.
+int CountGoodTags(const SimulationConfig& c, const CameraIntrinsics& k, const Eigen::Isometry3d& camera_from_target) {
+  int good = 0;
+  const Eigen::Vector3d normal = camera_from_target.linear().col(2);
+  for (int id : c.target.TagIds()) {
+    const auto corners = *TagCorners(c.target, id);
+    Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+    std::array<Eigen::Vector2d, 4> px;
+    bool ok = true;
+    for (int j = 0; j < 4 && ok; ++j) {
+      const Eigen::Vector3d p = camera_from_target * corners[j];
+      centre += p / 4;
+      if (!(p.z() > 1)) ok = false;
+      px[j] = Project(k, p);
+      ok = ok && px[j].x() >= 1 && px[j].y() >= 1 && px[j].x() <= k.width - 2 && px[j].y() <= k.height - 2;
+    }
+    if (!ok) continue;
+    // Facing the camera, within the tilt limit.
+    const double cos_tilt = normal.dot(centre.normalized());  // normal points into the board
+    if (!(cos_tilt >= std::cos(c.max_tilt))) continue;
+    double min_edge = 1e18;
+    for (int j = 0; j < 4; ++j) min_edge = std::min(min_edge, (px[j] - px[(j + 1) % 4]).norm());
+    if (min_edge >= c.min_tag_px) ++good;
+  }
+  return good;
+}
+
+}  // namespace
+
+SimulationResult Simulate(const SimulationConfig& c, uint64_t seed, const std::string& out_dir, int threads,
+                          const ProgressFn& progress) {
+  const Head& head = c.head->head;
+  const int nc = head.num_cameras(), nj = head.num_joints();
+  // As-built errors and mounts.
+  Eigen::VectorXd errors(head.num_errors());
+  if (c.link_errors) {
+    errors = *c.link_errors;
+  } else {
+    for (int k = 0; k < head.num_errors(); ++k)
+      errors[k] = c.tolerances[k] * (2 * CounterUniform(seed, {kStreamLinkErrors, static_cast<uint64_t>(k)}) - 1);
+  }
+  std::vector<Eigen::Isometry3d> mounts(nc);
+  for (int cam = 0; cam < nc; ++cam) {
+    if (!c.mounts.empty()) {
+      mounts[cam] = c.mounts[cam];
+      continue;
+    }
+    double u[6];
+    for (int i = 0; i < 6; ++i)
+      u[i] = 2 * CounterUniform(seed, {kStreamMounts, static_cast<uint64_t>(cam), static_cast<uint64_t>(i)}) - 1;
+    Eigen::Isometry3d offset = Eigen::Isometry3d::Identity();
+    offset.linear() = (Eigen::AngleAxisd(c.mount_rotation * u[2], Eigen::Vector3d::UnitZ()) *
+                       Eigen::AngleAxisd(c.mount_rotation * u[1], Eigen::Vector3d::UnitY()) *
+                       Eigen::AngleAxisd(c.mount_rotation * u[0], Eigen::Vector3d::UnitX()))
+                          .toRotationMatrix();
+    offset.translation() = c.mount_translation * Eigen::Vector3d(u[3], u[4], u[5]);
+    mounts[cam] = head.cameras()[cam].link_from_camera * offset;
+  }
+  const auto camera_from_target = [&](const KinematicsData& data, int cam) {
+    const Eigen::Isometry3d base_from_camera = data.base_from_link[head.cameras()[cam].link] * mounts[cam];
+    return base_from_camera.inverse() * c.base_from_target;
+  };
+
+  // Candidate configurations, uniformly over the joint ranges; each scored by the tags both
+  // cameras see. Written by index, so the thread count changes nothing.
+  const auto candidate = [&](int i) {
+    Eigen::VectorXd q(nj);
+    for (int j = 0; j < nj; ++j) {
+      const Joint& joint = head.joints()[j];
+      q[j] = joint.lower + (joint.upper - joint.lower) *
+                               CounterUniform(seed, {kStreamCandidates, static_cast<uint64_t>(i), static_cast<uint64_t>(j)});
+    }
+    return q;
+  };
+  std::vector<int> score(c.candidates, 0);
+  ParallelFor(c.candidates, threads, 1000, [&](size_t begin, size_t end, int) {
+    KinematicsData data(head);
+    for (size_t i = begin; i < end; ++i) {
+      ForwardKinematics(head, candidate(static_cast<int>(i)), &errors, &data);
+      int worst = c.target.num_tags();
+      for (int cam = 0; cam < nc; ++cam)
+        worst = std::min(worst, CountGoodTags(c, c.cameras[cam], camera_from_target(data, cam)));
+      score[i] = worst;
+    }
+  });
+  std::vector<int> accepted;
+  for (int i = 0; i < c.candidates; ++i)
+    if (score[i] >= c.min_tags) accepted.push_back(i);
+  if (static_cast<int>(accepted.size()) < c.frames) {
+    throw std::runtime_error("only " + std::to_string(accepted.size()) + " of " + std::to_string(c.candidates) +
+                             " joint configurations let every camera see " + std::to_string(c.min_tags) +
+                             " tags; " + std::to_string(c.frames) +
+                             " are needed (move the target, lower selection.min_tags, or raise selection.candidates)");
+  }
+  // Farthest-point sampling in joint space scaled by each joint's range: the first pick is the
+  // candidate that sees the most, then each pick is the candidate farthest from all picked, so
+  // the extremes the target allows come first and the rest fill in between.
+  std::vector<Eigen::VectorXd> qa;
+  Eigen::VectorXd scale(nj);
+  for (int j = 0; j < nj; ++j) scale[j] = 1.0 / std::max(1e-12, head.joints()[j].upper - head.joints()[j].lower);
+  for (int i : accepted) qa.push_back(candidate(i).cwiseProduct(scale));
+  std::vector<int> picked;
+  int first = 0;
+  for (size_t a = 0; a < accepted.size(); ++a)
+    if (score[accepted[a]] > score[accepted[first]]) first = static_cast<int>(a);
+  picked.push_back(first);
+  std::vector<double> dist(accepted.size(), 1e300);
+  while (static_cast<int>(picked.size()) < c.frames) {
+    const Eigen::VectorXd& last = qa[picked.back()];
+    int best = -1;
+    for (size_t a = 0; a < accepted.size(); ++a) {
+      dist[a] = std::min(dist[a], (qa[a] - last).squaredNorm());
+      if (best < 0 || dist[a] > dist[best]) best = static_cast<int>(a);
+    }
+    picked.push_back(best);
+  }
+
+  io::HeadFile head_copy = *c.head;
+  Dataset d(head_copy);
+  d.description = c.description;
+  d.target = c.target;
+  d.image_size.resize(nc);
+  d.intrinsics.resize(nc);
+  for (int cam = 0; cam < nc; ++cam) {
+    d.image_size[cam] = {c.cameras[cam].width, c.cameras[cam].height};
+    d.intrinsics[cam] = c.cameras[cam];
+  }
+  GroundTruth t;
+  t.link_errors = errors;
+  t.link_from_camera = mounts;
+  t.base_from_target = c.base_from_target;
+  t.pixel_noise_sigma = c.render.noise_sigma;
+  t.encoder_noise_sigma = c.encoder_noise_sigma;
+  std::vector<std::vector<Eigen::Isometry3d>> poses(c.frames, std::vector<Eigen::Isometry3d>(nc));
+  KinematicsData data(head);
+  const std::string ext = c.image_format == "png" ? ".png" : ".jpg";
+  for (int f = 0; f < c.frames; ++f) {
+    Frame fr;
+    char id[32];
+    std::snprintf(id, sizeof id, "f%03d", f);
+    fr.id = id;
+    const Eigen::VectorXd q = candidate(accepted[picked[f]]);
+    fr.joints = q;
+    for (int j = 0; j < nj; ++j)
+      if (head.joints()[j].type == JointType::kRevolute)
+        fr.joints[j] += c.encoder_noise_sigma * CounterGaussian(seed, {kStreamEncoder, static_cast<uint64_t>(f), static_cast<uint64_t>(j)});
+    ForwardKinematics(head, q, &errors, &data);
+    std::vector<std::vector<TrueCorner>> corners(nc);
+    for (int cam = 0; cam < nc; ++cam) {
+      fr.images.push_back("images/" + fr.id + "-" + head.cameras()[cam].name + ext);
+      poses[f][cam] = camera_from_target(data, cam);
+      const CameraIntrinsics& k = c.cameras[cam];
+      for (int tag : c.target.TagIds()) {
+        const auto tc = *TagCorners(c.target, tag);
+        for (int j = 0; j < 4; ++j) {
+          const Eigen::Vector3d p = poses[f][cam] * tc[j];
+          if (!(p.z() > 0)) continue;
+          const Eigen::Vector2d px = Project(k, p);
+          if (px.x() >= 0 && px.y() >= 0 && px.x() <= k.width - 1 && px.y() <= k.height - 1)
+            corners[cam].push_back(TrueCorner{tag, j, px});
+        }
+      }
+    }
+    t.true_joints.push_back(q);
+    t.corners.push_back(std::move(corners));
+    d.frames.push_back(std::move(fr));
+  }
+  d.truth = t;
+
+  // Render every image (in parallel; each image depends only on its own key).
+  const BoardTexture board(c.target, c.render.board_margin_mm);
+  std::vector<std::vector<uchar>> encoded(static_cast<size_t>(c.frames) * nc);
+  ParallelFor(
+      encoded.size(), threads, 1,
+      [&](size_t begin, size_t end, int) {
+        for (size_t i = begin; i < end; ++i) {
+          const int f = static_cast<int>(i / nc), cam = static_cast<int>(i % nc);
+          const cv::Mat img = RenderView(board, c.cameras[cam], poses[f][cam], c.render,
+                                         RenderKey{seed, static_cast<uint64_t>(f), static_cast<uint64_t>(cam)});
+          if (c.image_format == "png")
+            cv::imencode(".png", img, encoded[i], {cv::IMWRITE_PNG_COMPRESSION, 6});
+          else
+            cv::imencode(".jpg", img, encoded[i], {cv::IMWRITE_JPEG_QUALITY, c.jpeg_quality});
+        }
+      },
+      progress);
+
+  // Write: images, head and target copies, then the manifest last (a reader never sees a
+  // manifest naming images that are not there yet).
+  std::error_code ec;
+  fs::create_directories(fs::path(out_dir) / "images", ec);
+  if (ec) throw io::IoError(out_dir + ": cannot create folder: " + ec.message());
+  std::vector<std::string> inputs = {c.path, c.head_path, c.target_path};
+  if (!c.plan_path.empty()) inputs.push_back(c.plan_path);
+  SimulationResult result{std::move(d), c.candidates, static_cast<int>(accepted.size()), {}};
+  Dataset& ds = result.dataset;
+  for (size_t i = 0; i < encoded.size(); ++i) {
+    const int f = static_cast<int>(i / nc), cam = static_cast<int>(i % nc);
+    const std::string p = (fs::path(out_dir) / ds.frames[f].images[cam]).string();
+    io::WriteFileAtomically(p, std::string(encoded[i].begin(), encoded[i].end()), inputs);
+    result.written.push_back(p);
+  }
+  const std::string head_out = (fs::path(out_dir) / "head.yaml").string();
+  const std::string target_out = (fs::path(out_dir) / "target.yaml").string();
+  io::WriteFileAtomically(head_out, ReadBytes(c.head_path), inputs);
+  io::WriteFileAtomically(target_out, ReadBytes(c.target_path), inputs);
+  result.written.push_back(head_out);
+  result.written.push_back(target_out);
+  std::ostringstream header;
+  header << "# Synthetic capture dataset written by `avs simulate` (docs/dataset-format.md).\n"
+         << "# Simulation file: " << fs::path(c.path).filename().string() << ", seed " << seed << ".\n"
+         << "# head.yaml and target.yaml are byte-for-byte copies of " << fs::path(c.head_path).filename().string()
+         << " and " << fs::path(c.target_path).filename().string() << ".\n";
+  if (!c.plan_name.empty())
+    header << "# As-built link errors drawn uniformly within plan '" << c.plan_name << "' of "
+           << fs::path(c.plan_path).filename().string() << ".\n";
+  const std::string manifest = (fs::path(out_dir) / kManifestName).string();
+  io::WriteFileAtomically(manifest, FormatManifest(ds, "head.yaml", "target.yaml", header.str()), inputs);
+  result.written.push_back(manifest);
+  ds.manifest_path = manifest;
+  ds.dir = out_dir;
+  return result;
+}
+
+}  // namespace avs::calib

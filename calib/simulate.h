@@ -1,0 +1,65 @@
+#pragma once
+// Synthetic capture (`avs simulate`): an as-built head (nominal + link errors + mount offsets)
+// looks at a target from joint configurations spread over the joint ranges, and each camera's
+// image is rendered (calib/render.h). The result is a dataset folder (docs/dataset-format.md)
+// with a ground-truth block. Deterministic for a given seed: same bytes on every run and
+// thread count.
+#include <Eigen/Geometry>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "calib/camera_model.h"
+#include "calib/dataset.h"
+#include "calib/render.h"
+#include "calib/target.h"
+#include "model/io/head_file.h"
+#include "model/progress.h"
+
+namespace avs::calib {
+
+// A simulation configuration file (YAML; docs/capture.md, datasets/triclops-sim/simulation.yaml).
+struct SimulationConfig {
+  std::string path;
+  std::string description;
+  std::string head_path, target_path;  // as resolved (relative to the config's folder)
+  std::optional<io::HeadFile> head;    // always set by LoadSimulationConfig
+  Target target;
+  // As-built errors: drawn uniformly within a tolerance plan's tolerances...
+  std::string plan_path, plan_name;
+  Eigen::VectorXd tolerances;          // per link error (rad, mm); empty when given explicitly
+  // ... or given explicitly (a head file with an as_built block).
+  std::optional<Eigen::VectorXd> link_errors;
+  std::vector<Eigen::Isometry3d> mounts;  // explicit as-built mounts (empty: nominal + drawn offsets)
+  double mount_rotation = 0;           // rad: half-width of the uniform mount rotation offset per axis
+  double mount_translation = 0;        // mm: half-width of the uniform mount offset per axis
+  Eigen::Isometry3d base_from_target = Eigen::Isometry3d::Identity();
+  std::vector<CameraIntrinsics> cameras;  // per head camera
+  int frames = 45;
+  int candidates = 100000;             // joint configurations tried
+  int min_tags = 24;                   // tags fully in view (and big enough) per camera
+  double min_tag_px = 20;              // shortest edge of a counted tag, px
+  double max_tilt = 1.047;             // rad: largest angle between a counted tag's normal and its line of sight
+  double encoder_noise_sigma = 0;      // rad (revolute) — prismatic joints: mm
+  RenderOptions render;
+  std::string image_format = "png";    // png or jpg
+  int jpeg_quality = 95;
+};
+
+// Throws io::InputError (file, line, field) for every mistake, io::IoError when unreadable.
+SimulationConfig LoadSimulationConfig(const std::string& path);
+
+struct SimulationResult {
+  Dataset dataset;
+  int candidates_tried = 0, candidates_accepted = 0;
+  std::vector<std::string> written;  // files written
+};
+
+// Simulates and writes the dataset into out_dir (created if needed): manifest.yaml, copies of
+// the head and target files (head.yaml, target.yaml, byte for byte, so the folder is
+// self-contained), images/<frame>-<camera>.png. Throws io::IoError when it cannot write, and
+// std::runtime_error when too few configurations see the target.
+SimulationResult Simulate(const SimulationConfig& config, uint64_t seed, const std::string& out_dir, int threads,
+                          const ProgressFn& progress = {});
+
+}  // namespace avs::calib
