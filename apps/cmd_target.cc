@@ -1,0 +1,51 @@
+// avs target: a printable board of an AprilTag target (calib/board.h).
+#include <filesystem>
+#include <iostream>
+
+#include "apps/command.h"
+#include "apps/flags.h"
+#include "calib/board.h"
+#include "model/io/atomic_file.h"
+
+DEFINE_double(target_dpi, 300, "resolution of a PNG board, dots per inch (72 to 2400)");
+
+namespace avs::app {
+namespace {
+
+int RunTarget() {
+  if (FLAGS_target.empty() || FLAGS_out.empty()) {
+    std::cerr << "avs target: --target (a target file) and --out (board.pdf, .svg or .png) are required\n";
+    return kExitBadInput;
+  }
+  const calib::Target t = calib::LoadTargetFile(FLAGS_target);
+  const std::string ext = std::filesystem::path(FLAGS_out).extension().string();
+  const std::string title = "avs target " + std::filesystem::path(FLAGS_target).filename().string();
+  std::string bytes;
+  if (ext == ".pdf") {
+    bytes = calib::BoardPdf(t, title);
+  } else if (ext == ".svg") {
+    bytes = calib::BoardSvg(t, title);
+  } else if (ext == ".png") {
+    if (!(FLAGS_target_dpi >= 72 && FLAGS_target_dpi <= 2400)) {
+      std::cerr << "avs target: --target_dpi must be 72 to 2400\n";
+      return kExitBadInput;
+    }
+    bytes = calib::BoardPng(t, title, FLAGS_target_dpi);
+  } else {
+    std::cerr << "avs target: --out must end in .pdf, .svg or .png, got '" << FLAGS_out << "'\n";
+    return kExitBadInput;
+  }
+  io::WriteFileAtomically(FLAGS_out, bytes, {FLAGS_target});
+  const calib::BoardPage page = calib::LayoutBoard(t);
+  std::cout << "avs target: " << FLAGS_out << ": " << t.rows << " x " << t.cols << " " << t.family << " tags on a "
+            << page.width_mm << " x " << page.height_mm << " mm page (print at 100 %; scale bar " << page.scale_bar_mm
+            << " mm)\n";
+  return kExitOk;
+}
+
+AVS_COMMAND("target", "write a printable AprilTag board (PDF, SVG or PNG) at exact size",
+            "avs target --target=datasets/targets/triclops-6x8.yaml --out=board.pdf",
+            {"target", "out", "target_dpi"}, RunTarget);
+
+}  // namespace
+}  // namespace avs::app
