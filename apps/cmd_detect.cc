@@ -44,8 +44,7 @@ int RunDetect() {
 }
 
 AVS_COMMAND("detect",
-            "detect AprilTags in every image of a dataset (cached in detections.yaml); exit status 1 only when "
-            "no image could be processed, bad images are skipped and listed",
+            "detect AprilTags in a dataset's images (bad images skipped and listed; exit 1 only if none was read)",
             "avs detect --dataset=datasets/triclops-sim --threads=2",
             {"dataset", "threads", "progress", "detect_decimate", "detect_cache", "detect_max_problems"}, RunDetect);
 
