@@ -162,3 +162,34 @@ TEST(DetectImage, DropsTagsNotOnTheTargetAndRepeatedTags) {
 
 }  // namespace
 }  // namespace avs::calib
+
+namespace avs::calib {
+namespace {
+
+// JPEG datasets: OpenCV writes baseline JPEG, which libapriltag's decoder reads.
+TEST(DetectJpeg, SimulatedJpegImagesAreDetected) {
+  const std::string dir = testing_support::MakeTempDir("avs_detect_jpg");
+  const std::string config = testing_support::WriteSmallConfig(dir, 2);
+  std::ofstream(config, std::ios::app) << "image: {format: jpg, quality: 92}\n";
+  Simulate(LoadSimulationConfig(config), 3, dir + "/data", 2);
+  const Dataset d = LoadDataset(dir + "/data");
+  EXPECT_EQ(d.frames[0].images[0], "images/f000-left.jpg");
+  DetectOptions o;
+  o.write_cache = false;
+  const DatasetDetections r = DetectDataset(d, o);
+  EXPECT_EQ(r.summary.images_ok, 4);
+  double sum_sq = 0;
+  int n = 0;
+  for (int f = 0; f < 2; ++f)
+    for (int c = 0; c < 2; ++c) {
+      EXPECT_GE(r.images[f][c].tags.size(), 5u);
+      for (const TagDetection& t : r.images[f][c].tags)
+        for (const TrueCorner& tc : d.truth->corners[f][c])
+          if (tc.tag_id == t.tag_id) sum_sq += (t.corners[tc.corner] - tc.pixel).squaredNorm(), ++n;
+    }
+  EXPECT_LT(std::sqrt(sum_sq / n), 0.2);
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace avs::calib
