@@ -51,6 +51,17 @@ TEST_F(Detect, FindsTheTagsOfEveryImage) {
   for (const auto& frame : r.images)
     for (const ImageDetections& im : frame)
       for (const TagDetection& t : im.tags) EXPECT_TRUE(d.target.HasTag(t.tag_id));
+  // The thread count changes nothing.
+  DetectOptions one = Options();
+  one.threads = 1;
+  one.read_cache = one.write_cache = false;
+  const DatasetDetections r1 = DetectDataset(d, one);
+  for (size_t f = 0; f < r.images.size(); ++f)
+    for (int c = 0; c < 2; ++c) {
+      ASSERT_EQ(r.images[f][c].tags.size(), r1.images[f][c].tags.size());
+      for (size_t t = 0; t < r.images[f][c].tags.size(); ++t)
+        for (int k = 0; k < 4; ++k) EXPECT_EQ(r.images[f][c].tags[t].corners[k], r1.images[f][c].tags[t].corners[k]);
+    }
 }
 
 TEST_F(Detect, BadImagesAreSkippedAndNamed) {
