@@ -60,7 +60,8 @@ TEST(Simulate, SameBytesOnEveryRunAndThreadCount) {
 // The documented regeneration command of datasets/triclops-sim, run into a temporary folder:
 //   avs simulate --sim_config=datasets/triclops-sim/simulation.yaml --seed=1 --out=<dir>
 // Every shipped file (manifest, head and target copies, 90 images) must come back byte for
-// byte. detections.yaml and the README are not written by simulate.
+// byte. detections.yaml (a cache), README.md, .gitignore and simulation.yaml are not written by
+// simulate.
 TEST(Simulate, ShippedDatasetRegeneratesExactly) {
   const std::string src = std::string(AVS_SOURCE_DIR) + "/datasets/triclops-sim";
   const std::string dir = MakeTempDir("avs_sim_shipped");
@@ -72,7 +73,7 @@ TEST(Simulate, ShippedDatasetRegeneratesExactly) {
   for (const auto& e : fs::recursive_directory_iterator(src)) {
     if (!e.is_regular_file()) continue;
     const std::string rel = fs::relative(e.path(), src).string();
-    if (rel == "detections.yaml" || rel == "README.md" || rel == "simulation.yaml") continue;
+    if (rel == "detections.yaml" || rel == "README.md" || rel == "simulation.yaml" || rel == ".gitignore") continue;
     EXPECT_TRUE(fs::exists(fs::path(dir) / rel)) << rel;
   }
   fs::remove_all(dir);
