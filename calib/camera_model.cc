@@ -1,70 +1,49 @@
 #include "calib/camera_model.h"
 
-#include <Eigen/LU>
-#include <cmath>
+namespace avs {
 
-namespace avs::calib {
-
-CameraIntrinsics CameraIntrinsics::FromParameters(int width, int height, const double* p) {
-  CameraIntrinsics k;
-  k.width = width;
-  k.height = height;
-  k.fx = p[0], k.fy = p[1], k.cx = p[2], k.cy = p[3];
-  k.k1 = p[4], k.k2 = p[5], k.p1 = p[6], k.p2 = p[7], k.k3 = p[8];
-  return k;
-}
-
-const char* CameraIntrinsics::ParameterName(int i) {
-  static const char* names[kIntrinsicsSize] = {"fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3"};
-  return names[i];
-}
-
-Eigen::Matrix2d DistortJacobian(const CameraIntrinsics& k, double x, double y) {
+Eigen::Vector2d ProjectWithJacobians(const double* in, const Eigen::Vector3d& p,
+                                     Eigen::Matrix<double, 2, 3>* d_point,
+                                     Eigen::Matrix<double, 2, kIntrinsicsSize>* d_intrinsics) {
+  const double fx = in[0], fy = in[1], cx = in[2], cy = in[3];
+  const double k1 = in[4], k2 = in[5], p1 = in[6], p2 = in[7], k3 = in[8];
+  const double iz = 1.0 / p.z();
+  const double x = p.x() * iz, y = p.y() * iz;
   const double r2 = x * x + y * y;
-  const double radial = 1 + k.k1 * r2 + k.k2 * r2 * r2 + k.k3 * r2 * r2 * r2;
-  const double dradial_dr2 = k.k1 + 2 * k.k2 * r2 + 3 * k.k3 * r2 * r2;
-  // d(xd)/dx, d(xd)/dy, d(yd)/dx, d(yd)/dy
-  const double dxx = radial + x * dradial_dr2 * 2 * x + 2 * k.p1 * y + k.p2 * (2 * x + 4 * x);
-  const double dxy = x * dradial_dr2 * 2 * y + 2 * k.p1 * x + k.p2 * 2 * y;
-  const double dyx = y * dradial_dr2 * 2 * x + k.p1 * 2 * x + 2 * k.p2 * y;
-  const double dyy = radial + y * dradial_dr2 * 2 * y + k.p1 * (2 * y + 4 * y) + 2 * k.p2 * x;
-  Eigen::Matrix2d j;
-  j << k.fx * dxx, k.fx * dxy, k.fy * dyx, k.fy * dyy;
-  return j;
-}
-
-Eigen::Matrix<double, 2, 3> ProjectJacobian(const CameraIntrinsics& k, const Eigen::Vector3d& p) {
-  const double iz = 1.0 / p.z(), x = p.x() * iz, y = p.y() * iz;
-  Eigen::Matrix<double, 2, 3> dn;  // ∂(x, y)/∂(X, Y, Z)
-  dn << iz, 0, -x * iz, 0, iz, -y * iz;
-  return DistortJacobian(k, x, y) * dn;
-}
-
-bool Undistort(const CameraIntrinsics& k, const Eigen::Vector2d& pixel, Eigen::Vector2d* normalized) {
-  const std::array<double, kIntrinsicsSize> params = k.Parameters();
-  Eigen::Vector2d n((pixel.x() - k.cx) / k.fx, (pixel.y() - k.cy) / k.fy);
-  for (int it = 0; it < 50; ++it) {
-    const Eigen::Vector2d r = DistortNormalized(params.data(), n.x(), n.y()) - pixel;
-    if (r.norm() < 1e-12) {
-      *normalized = n;
-      return true;
-    }
-    const Eigen::Matrix2d j = DistortJacobian(k, n.x(), n.y());
-    if (!(std::abs(j.determinant()) > 1e-12)) return false;
-    n -= j.inverse() * r;
-    if (!std::isfinite(n.x()) || !std::isfinite(n.y())) return false;
+  const double radial = 1 + r2 * (k1 + r2 * (k2 + r2 * k3));
+  const double xd = x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x);
+  const double yd = y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y;
+  if (d_point) {
+    // d(radial)/d(r2), then d(xd, yd)/d(x, y), then d(x, y)/d(p).
+    const double dradial = k1 + r2 * (2 * k2 + 3 * r2 * k3);
+    const double dxd_dx = radial + 2 * x * x * dradial + 2 * p1 * y + 6 * p2 * x;
+    const double dxd_dy = 2 * x * y * dradial + 2 * p1 * x + 2 * p2 * y;
+    const double dyd_dx = 2 * x * y * dradial + 2 * p1 * x + 2 * p2 * y;
+    const double dyd_dy = radial + 2 * y * y * dradial + 6 * p1 * y + 2 * p2 * x;
+    Eigen::Matrix<double, 2, 2> dd;
+    dd << fx * dxd_dx, fx * dxd_dy, fy * dyd_dx, fy * dyd_dy;
+    Eigen::Matrix<double, 2, 3> dn;
+    dn << iz, 0, -x * iz, 0, iz, -y * iz;
+    *d_point = dd * dn;
   }
-  const Eigen::Vector2d r = DistortNormalized(params.data(), n.x(), n.y()) - pixel;
-  *normalized = n;
-  return r.norm() < 1e-9;
+  if (d_intrinsics) {
+    d_intrinsics->setZero();
+    (*d_intrinsics)(0, 0) = xd;
+    (*d_intrinsics)(1, 1) = yd;
+    (*d_intrinsics)(0, 2) = 1;
+    (*d_intrinsics)(1, 3) = 1;
+    (*d_intrinsics)(0, 4) = fx * x * r2;
+    (*d_intrinsics)(1, 4) = fy * y * r2;
+    (*d_intrinsics)(0, 5) = fx * x * r2 * r2;
+    (*d_intrinsics)(1, 5) = fy * y * r2 * r2;
+    (*d_intrinsics)(0, 6) = fx * 2 * x * y;
+    (*d_intrinsics)(1, 6) = fy * (r2 + 2 * y * y);
+    (*d_intrinsics)(0, 7) = fx * (r2 + 2 * x * x);
+    (*d_intrinsics)(1, 7) = fy * 2 * x * y;
+    (*d_intrinsics)(0, 8) = fx * x * r2 * r2 * r2;
+    (*d_intrinsics)(1, 8) = fy * y * r2 * r2 * r2;
+  }
+  return Eigen::Vector2d(fx * xd + cx, fy * yd + cy);
 }
 
-std::string ValidateIntrinsics(const CameraIntrinsics& k) {
-  if (k.width < 1 || k.height < 1 || k.width > 100000 || k.height > 100000) return "image size must be 1 to 100000 px";
-  if (!(k.fx > 0) || !(k.fy > 0)) return "fx and fy must be positive";
-  for (double v : k.Parameters())
-    if (!std::isfinite(v)) return "every intrinsic parameter must be a finite number";
-  return "";
-}
-
-}  // namespace avs::calib
+}  // namespace avs

@@ -6,6 +6,7 @@
 #include <set>
 #include <sstream>
 
+#include "calib/lens.h"
 #include "model/io/yaml_node.h"
 
 namespace avs::calib {
@@ -113,8 +114,8 @@ Dataset LoadDataset(const std::string& path) {
     if (auto in = cn.Optional("intrinsics")) {
       in->CheckKeys({"fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3"});
       double p[kIntrinsicsSize];
-      for (int i = 0; i < kIntrinsicsSize; ++i) p[i] = (*in)[CameraIntrinsics::ParameterName(i)].Double();
-      CameraIntrinsics k = CameraIntrinsics::FromParameters(d.image_size[c][0], d.image_size[c][1], p);
+      for (int i = 0; i < kIntrinsicsSize; ++i) p[i] = (*in)[IntrinsicsParameterName(i)].Double();
+      CameraIntrinsics k = CameraIntrinsics::FromArray(p, d.image_size[c][0], d.image_size[c][1]);
       const std::string why = ValidateIntrinsics(k);
       if (!why.empty()) in->Fail(why);
       d.intrinsics[c] = k;
@@ -255,9 +256,9 @@ std::string FormatManifest(const Dataset& d, const std::string& head_path, const
     s << "  - name: " << Quoted(head.cameras()[c].name) << "\n"
       << "    image_size: [" << d.image_size[c][0] << ", " << d.image_size[c][1] << "]\n";
     if (d.intrinsics[c]) {
-      const auto p = d.intrinsics[c]->Parameters();
+      const auto p = d.intrinsics[c]->ToArray();
       s << "    intrinsics: {";
-      for (int i = 0; i < kIntrinsicsSize; ++i) s << (i ? ", " : "") << CameraIntrinsics::ParameterName(i) << ": " << ExactNumber(p[i]);
+      for (int i = 0; i < kIntrinsicsSize; ++i) s << (i ? ", " : "") << IntrinsicsParameterName(i) << ": " << ExactNumber(p[i]);
       s << "}\n";
     }
   }

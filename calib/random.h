@@ -1,14 +1,15 @@
 #pragma once
 // Counter-based random numbers: every draw is a pure function of (seed, stream, indices), so a
 // simulation gives the same bytes whatever the thread count or the order of the work.
-// SplitMix64's finaliser mixes the key; doubles take the top 53 bits.
+// SplitMix64's finaliser mixes the key (MixBits64); doubles take the top 53 bits. model/random.h's
+// SplitMix64 keys a stream by two indices; a pixel sample here needs five.
 #include <cmath>
 #include <cstdint>
 #include <initializer_list>
 
 namespace avs::calib {
 
-inline uint64_t SplitMix64(uint64_t x) {
+inline uint64_t MixBits64(uint64_t x) {
   x += 0x9E3779B97F4A7C15ull;
   x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
   x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
@@ -17,8 +18,8 @@ inline uint64_t SplitMix64(uint64_t x) {
 
 // Hash of a seed and any number of indices (stream ids, frame, camera, pixel, sample...).
 inline uint64_t CounterHash(uint64_t seed, std::initializer_list<uint64_t> keys) {
-  uint64_t h = SplitMix64(seed);
-  for (uint64_t k : keys) h = SplitMix64(h ^ SplitMix64(k + 0x632BE59BD9B4E019ull));
+  uint64_t h = MixBits64(seed);
+  for (uint64_t k : keys) h = MixBits64(h ^ MixBits64(k + 0x632BE59BD9B4E019ull));
   return h;
 }
 
@@ -33,7 +34,7 @@ inline double CounterUniform(uint64_t seed, std::initializer_list<uint64_t> keys
 inline double CounterGaussian(uint64_t seed, std::initializer_list<uint64_t> keys) {
   const uint64_t h = CounterHash(seed, keys);
   const double u1 = (static_cast<double>(h >> 11) + 1.0) * 0x1.0p-53;  // (0, 1]
-  const double u2 = ToUnit(SplitMix64(h));
+  const double u2 = ToUnit(MixBits64(h));
   return std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2);
 }
 

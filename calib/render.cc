@@ -6,6 +6,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "calib/apriltag_adapter.h"
+#include "calib/lens.h"
 #include "calib/random.h"
 
 namespace avs::calib {
@@ -72,10 +73,10 @@ cv::Mat RenderView(const BoardTexture& board, const CameraIntrinsics& k, const E
         const uint64_t pixel_hash = CounterHash(key.seed, {kStreamJitter, key.frame, key.camera, pixel});
         for (int i = 0; i < s; ++i) {
           for (int j = 0; j < s; ++j) {
-            const uint64_t hsh = SplitMix64(pixel_hash ^ (static_cast<uint64_t>(i * s + j + 1) * 0xD1B54A32D192ED03ull));
+            const uint64_t hsh = MixBits64(pixel_hash ^ (static_cast<uint64_t>(i * s + j + 1) * 0xD1B54A32D192ED03ull));
             // Stratified jitter: one sample uniformly inside each of the s×s sub-cells of the
             // pixel [u-0.5, u+0.5] x [v-0.5, v+0.5].
-            const double du = (i + ToUnit(hsh)) / s - 0.5, dv = (j + ToUnit(SplitMix64(hsh))) / s - 0.5;
+            const double du = (i + ToUnit(hsh)) / s - 0.5, dv = (j + ToUnit(MixBits64(hsh))) / s - 0.5;
             const Eigen::Vector2d n = n0 + jinv * Eigen::Vector2d(du, dv);
             const Eigen::Vector3d dir = rot * Eigen::Vector3d(n.x(), n.y(), 1.0);
             const double lambda = -origin.z() / dir.z();

@@ -9,6 +9,7 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include "calib/lens.h"
 #include "calib/random.h"
 #include "model/io/atomic_file.h"
 #include "model/io/plan_file.h"
@@ -99,8 +100,8 @@ SimulationConfig LoadSimulationConfig(const std::string& path) {
     const io::YamlNode in = cn["intrinsics"];
     in.CheckKeys({"fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3"});
     double p[kIntrinsicsSize];
-    for (int i = 0; i < kIntrinsicsSize; ++i) p[i] = in[CameraIntrinsics::ParameterName(i)].Double();
-    c.cameras[cam] = CameraIntrinsics::FromParameters(static_cast<int>(size[0].Int()), static_cast<int>(size[1].Int()), p);
+    for (int i = 0; i < kIntrinsicsSize; ++i) p[i] = in[IntrinsicsParameterName(i)].Double();
+    c.cameras[cam] = CameraIntrinsics::FromArray(p, static_cast<int>(size[0].Int()), static_cast<int>(size[1].Int()));
     const std::string why = ValidateIntrinsics(c.cameras[cam]);
     if (!why.empty()) cn.Fail(why);
   }

@@ -1,76 +1,68 @@
-// Project<T> against OpenCV's cv::projectPoints, its analytic Jacobian against finite
-// differences, and Undistort as the inverse of the distortion.
+#include "calib/camera_model.h"
+
 #include <gtest/gtest.h>
 
 #include <opencv2/calib3d.hpp>
 #include <random>
 
-#include "calib/camera_model.h"
-
-namespace avs::calib {
+namespace avs {
 namespace {
 
-CameraIntrinsics TestCamera() {
-  CameraIntrinsics k;
-  k.width = 640, k.height = 480;
-  k.fx = 905.5, k.fy = 903.25, k.cx = 318.7, k.cy = 241.3;
-  k.k1 = -0.17, k.k2 = 0.11, k.p1 = 0.0012, k.p2 = -0.0008, k.k3 = -0.02;
-  return k;
+CameraIntrinsics Sample() {
+  CameraIntrinsics c;
+  c.width = 800;
+  c.height = 600;
+  c.fx = 910.5, c.fy = 905.25, c.cx = 401.3, c.cy = 297.8;
+  c.k1 = -0.17, c.k2 = 0.031, c.p1 = 0.0011, c.p2 = -0.0007, c.k3 = -0.004;
+  return c;
 }
 
-TEST(CameraModel, ProjectMatchesOpenCv) {
-  const CameraIntrinsics k = TestCamera();
-  std::mt19937 rng(7);
-  std::uniform_real_distribution<double> xy(-300, 300), z(400, 1500);
+// Our projection is OpenCV's: the same pixels as cv::projectPoints for the same point.
+TEST(CameraModel, MatchesOpenCvProjectPoints) {
+  const CameraIntrinsics c = Sample();
+  const cv::Matx33d k(c.fx, 0, c.cx, 0, c.fy, c.cy, 0, 0, 1);
+  const std::vector<double> dist = {c.k1, c.k2, c.p1, c.p2, c.k3};
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(-1, 1);
   std::vector<cv::Point3d> pts;
-  for (int i = 0; i < 200; ++i) pts.emplace_back(xy(rng), xy(rng), z(rng));
-  const cv::Mat camera = (cv::Mat_<double>(3, 3) << k.fx, 0, k.cx, 0, k.fy, k.cy, 0, 0, 1);
-  const cv::Mat dist = (cv::Mat_<double>(1, 5) << k.k1, k.k2, k.p1, k.p2, k.k3);
-  std::vector<cv::Point2d> cv_px;
-  cv::projectPoints(pts, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), camera, dist, cv_px);
+  for (int i = 0; i < 200; ++i) pts.emplace_back(300 * u(rng), 250 * u(rng), 600 + 300 * u(rng));
+  std::vector<cv::Point2d> cvpix;
+  cv::projectPoints(pts, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), k, dist, cvpix);
   for (size_t i = 0; i < pts.size(); ++i) {
-    const Eigen::Vector2d px = Project(k, Eigen::Vector3d(pts[i].x, pts[i].y, pts[i].z));
-    EXPECT_NEAR(px.x(), cv_px[i].x, 1e-9);
-    EXPECT_NEAR(px.y(), cv_px[i].y, 1e-9);
+    const Eigen::Vector2d p = Project(c, {pts[i].x, pts[i].y, pts[i].z});
+    EXPECT_NEAR(p.x(), cvpix[i].x, 1e-9);
+    EXPECT_NEAR(p.y(), cvpix[i].y, 1e-9);
   }
 }
 
-TEST(CameraModel, JacobianMatchesFiniteDifferences) {
-  const CameraIntrinsics k = TestCamera();
-  for (const Eigen::Vector3d& p : {Eigen::Vector3d(120, -80, 700), Eigen::Vector3d(-250, 190, 650), Eigen::Vector3d(0, 0, 900)}) {
-    const Eigen::Matrix<double, 2, 3> j = ProjectJacobian(k, p);
-    for (int c = 0; c < 3; ++c) {
+TEST(CameraModel, AnalyticJacobiansMatchFiniteDifferences) {
+  const CameraIntrinsics c = Sample();
+  auto in = c.ToArray();
+  std::mt19937_64 rng(4);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (int trial = 0; trial < 50; ++trial) {
+    const Eigen::Vector3d p(300 * u(rng), 250 * u(rng), 700 + 200 * u(rng));
+    Eigen::Matrix<double, 2, 3> dp;
+    Eigen::Matrix<double, 2, kIntrinsicsSize> di;
+    ProjectWithJacobians(in.data(), p, &dp, &di);
+    for (int k = 0; k < 3; ++k) {
       const double h = 1e-4;
       Eigen::Vector3d a = p, b = p;
-      a[c] += h, b[c] -= h;
-      const Eigen::Vector2d fd = (Project(k, a) - Project(k, b)) / (2 * h);
-      EXPECT_NEAR((j.col(c) - fd).norm(), 0, 1e-6 * std::max(1.0, fd.norm())) << "column " << c;
+      a[k] += h;
+      b[k] -= h;
+      const Eigen::Vector2d fd = (ProjectPoint<double>(in.data(), a) - ProjectPoint<double>(in.data(), b)) / (2 * h);
+      EXPECT_LT((dp.col(k) - fd).norm(), 1e-7 * std::max(1.0, fd.norm()));
+    }
+    for (int k = 0; k < kIntrinsicsSize; ++k) {
+      const double h = 1e-6 * std::max(1.0, std::abs(in[k]));
+      auto a = in, b = in;
+      a[k] += h;
+      b[k] -= h;
+      const Eigen::Vector2d fd = (ProjectPoint<double>(a.data(), p) - ProjectPoint<double>(b.data(), p)) / (2 * h);
+      EXPECT_LT((di.col(k) - fd).norm(), 1e-6 * std::max(1.0, fd.norm())) << "intrinsic " << k;
     }
   }
-}
-
-TEST(CameraModel, UndistortInvertsDistortion) {
-  const CameraIntrinsics k = TestCamera();
-  const auto params = k.Parameters();
-  for (int v = 0; v < k.height; v += 37) {
-    for (int u = 0; u < k.width; u += 41) {
-      Eigen::Vector2d n;
-      ASSERT_TRUE(Undistort(k, Eigen::Vector2d(u, v), &n));
-      const Eigen::Vector2d back = DistortNormalized(params.data(), n.x(), n.y());
-      EXPECT_NEAR((back - Eigen::Vector2d(u, v)).norm(), 0, 1e-9);
-    }
-  }
-}
-
-TEST(CameraModel, Validation) {
-  CameraIntrinsics k = TestCamera();
-  EXPECT_EQ(ValidateIntrinsics(k), "");
-  k.fx = 0;
-  EXPECT_NE(ValidateIntrinsics(k), "");
-  k = TestCamera();
-  k.width = 0;
-  EXPECT_NE(ValidateIntrinsics(k), "");
 }
 
 }  // namespace
-}  // namespace avs::calib
+}  // namespace avs
