@@ -2,9 +2,11 @@
 #include <ctime>
 #include <fstream>
 #include <iostream>
+#include <nlohmann/json.hpp>
 
 #include "apps/command.h"
 #include "apps/flags.h"
+#include "apps/terminal.h"
 #include "calib/as_built.h"
 #include "calib/identify.h"
 #include "calib/identify_input.h"
@@ -29,7 +31,13 @@ namespace {
 int RunIdentify() {
   if (FLAGS_dataset.empty()) throw std::runtime_error("--dataset is required");
   if (FLAGS_out.empty()) throw std::runtime_error("--out (the as-built head file to write) is required");
-  const auto input = LoadCaptureForIdentification(FLAGS_dataset);
+  calib::DetectOptions detect;
+  detect.threads = FLAGS_threads;
+  ProgressBar bar("detecting", FLAGS_progress);
+  detect.progress = bar.Callback();
+  const auto input = LoadCaptureForIdentification(FLAGS_dataset, detect);
+  bar.Finish();
+  if (input->detection) std::cout << "detection: " << input->detection->BriefReport() << "\n";
   const Head& head = input->head_file.head;
   IdentifyOptions opt;
   if (FLAGS_loss == "huber") opt.loss = LossKind::kHuber;
@@ -66,9 +74,31 @@ int RunIdentify() {
   } else if (opt.gauge == GaugeMode::kPrior) {
     throw std::runtime_error("--gauge=prior needs --plans and --plan for the design tolerances");
   }
+  io::CheckOutputsAreNotInputs({FLAGS_out, FLAGS_json}, inputs);
   const IdentificationResult r = IdentifyHead(input->data, opt);
   std::cout << FormatIdentificationReport(r, input->data, ctx);
-  if (!FLAGS_json.empty()) io::WriteFileAtomically(FLAGS_json, FormatIdentificationJson(r, input->data, ctx), inputs);
+  std::cout << "covariance: " << r.covariance_method << "\n";
+  if (input->truth) std::cout << FormatTruthComparison(r, input->data, *input->truth, ctx);
+  if (!FLAGS_json.empty()) {
+    nlohmann::json j = nlohmann::json::parse(FormatIdentificationJson(r, input->data, ctx));
+    j["covariance_method"] = r.covariance_method;
+    if (input->detection) {
+      const calib::DetectionSummary& d = *input->detection;
+      j["detection"] = {{"images", d.images}, {"images_ok", d.images_ok}, {"images_skipped", d.images_skipped},
+                        {"tags", d.tags}, {"dropped_unknown", d.dropped_unknown},
+                        {"dropped_duplicate", d.dropped_duplicate}, {"problems", d.problems}};
+    }
+    if (input->truth) {
+      const TruthComparison t = CompareWithTruth(r, input->truth->link_errors);
+      nlohmann::json lines = nlohmann::json::array();
+      for (const auto& l : t.lines)
+        lines.push_back({{"parameter", head.ErrorLabel(l.index)}, {"truth", l.truth}, {"estimate", l.estimate},
+                         {"sigma", l.sigma}, {"z", l.z}, {"unit", DhIsAngular(l.index % 4) ? "rad" : "mm"}});
+      j["truth_comparison"] = {{"lines", lines}, {"within_3_sigma", t.within_3_sigma},
+                               {"determined", t.lines.size()}, {"max_abs_z", t.max_abs_z}, {"rms_z", t.rms_z}};
+    }
+    io::WriteFileAtomically(FLAGS_json, j.dump(2) + "\n", inputs);
+  }
   if (!r.converged) {
     std::cerr << "avs identify: the solve did not converge (" << r.summary.message << "); " << FLAGS_out << " not written\n";
     return kExitNoConvergence;
@@ -84,10 +114,10 @@ int RunIdentify() {
 
 }  // namespace
 
-AVS_COMMAND("identify", "identify the as-built head (link errors, mounts, target) from corner observations",
-            "avs identify --dataset=datasets/triclops-sim/observations.yaml --plans=datasets/plans/triclops-table1.yaml "
+AVS_COMMAND("identify", "identify the as-built head (link errors, mounts, target) from a capture dataset",
+            "avs identify --dataset=datasets/triclops-sim --plans=datasets/plans/triclops-table1.yaml "
             "--plan=1 --out=triclops-as-built.yaml --json=identify.json",
-            {"dataset", "out", "json", "plans", "plan", "threads", "estimate_intrinsics", "loss", "loss_scale", "jacobian",
+            {"dataset", "out", "json", "plans", "plan", "threads", "progress", "estimate_intrinsics", "loss", "loss_scale", "jacobian",
              "gauge", "assumed_pixel_noise", "identify_confidence", "max_iterations"},
             RunIdentify);
 

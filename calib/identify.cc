@@ -130,6 +130,53 @@ Evaluation EvaluateAll(const CaptureData& data, const IdentifyLayout& layout,
   return e;
 }
 
+// The pieces of a cluster-robust ("sandwich") covariance with the frames as clusters: H = ΣJᵀJ
+// over the included corners, and per frame the score g_f = Σ_{corners of f} Jᵀr. Corners of one
+// frame share its joint-reading errors (encoder noise) and often detection biases, so their
+// residuals are not independent; treating frames as independent clusters stays honest then.
+struct ClusterScores {
+  Eigen::MatrixXd h;                    // n × n
+  std::vector<Eigen::VectorXd> scores;  // per frame with corners, n each
+};
+ClusterScores FrameClusterScores(const CaptureData& data, const IdentifyLayout& layout,
+                                 const std::vector<std::unique_ptr<ceres::CostFunction>>& costs,
+                                 Eigen::VectorXd x, std::vector<std::array<double, kIntrinsicsSize>> fixed_intrinsics,
+                                 const std::vector<bool>& include) {
+  const Head& head = *data.head;
+  const int n = layout.size();
+  ClusterScores out;
+  out.h = Eigen::MatrixXd::Zero(n, n);
+  std::vector<Eigen::VectorXd> per_frame(data.num_frames(), Eigen::VectorXd::Zero(n));
+  std::vector<bool> used(data.num_frames(), false);
+  Eigen::MatrixXd row(2, n);
+  for (size_t i = 0; i < costs.size(); ++i) {
+    if (!include[i]) continue;
+    const CornerObservation& o = data.observations[i];
+    const std::vector<double*> blocks = Blocks(head, layout, o.camera, x.data(), fixed_intrinsics[o.camera].data());
+    const std::vector<int32_t>& sizes = costs[i]->parameter_block_sizes();
+    std::vector<std::vector<double>> jac(blocks.size());
+    std::vector<double*> jp(blocks.size());
+    for (size_t b = 0; b < blocks.size(); ++b) jac[b].resize(2 * sizes[b]), jp[b] = jac[b].data();
+    std::vector<const double*> cb(blocks.begin(), blocks.end());
+    double residual[4];  // 2 used; room for any cost the compiler may speculate about
+    if (!costs[i]->Evaluate(cb.data(), residual, jp.data())) continue;
+    const Eigen::Vector2d r(residual[0], residual[1]);
+    row.setZero();
+    const int nb = static_cast<int>(blocks.size()) - (layout.intrinsics ? 0 : 1);
+    for (int b = 0; b < nb; ++b) {
+      const int offset = static_cast<int>(blocks[b] - x.data());
+      for (int rr = 0; rr < 2; ++rr)
+        for (int k = 0; k < sizes[b]; ++k) row(rr, offset + k) = jac[b][rr * sizes[b] + k];
+    }
+    out.h.noalias() += row.transpose() * row;
+    per_frame[o.frame].noalias() += row.transpose() * r;
+    used[o.frame] = true;
+  }
+  for (int f = 0; f < data.num_frames(); ++f)
+    if (used[f]) out.scores.push_back(per_frame[f]);
+  return out;
+}
+
 // r = (σ/tol) ⊙ x for one link's four errors.
 class LinkPrior : public ceres::SizedCostFunction<4, 4> {
  public:
@@ -180,6 +227,64 @@ Eigen::Isometry3d StartTargetPose(const CaptureData& data) {
   ForwardKinematics(head, data.frame_joints[best_key.first], nullptr, &kin);
   return BaseFromCamera(head, kin, best_key.second) * camera_from_target;
 }
+
+namespace {
+// Replaces the independent-noise covariance by the frame-cluster sandwich H⁻¹(Σ_f g_f g_fᵀ)H⁻¹
+// · G/(G − 1) over the determined parameters, keeping every σ at least as large as the
+// independent-noise one (so a data set whose frames really are independent loses nothing).
+void ApplyFrameClusterCovariance(const CaptureData& data, const IdentifyLayout& layout,
+                                 const std::vector<std::unique_ptr<ceres::CostFunction>>& costs,
+                                 const Eigen::VectorXd& x,
+                                 const std::vector<std::array<double, kIntrinsicsSize>>& fixed_intrinsics,
+                                 const std::vector<bool>& inlier, IdentificationResult* res) {
+  const int n = layout.size();
+  std::vector<int> free;
+  for (int i = 0; i < n; ++i)
+    if (res->determined[i]) free.push_back(i);
+  const int k = static_cast<int>(free.size());
+  const ClusterScores cs = FrameClusterScores(data, layout, costs, x, fixed_intrinsics, inlier);
+  const int g = static_cast<int>(cs.scores.size());
+  if (g <= k) {
+    res->warnings.push_back("only " + std::to_string(g) + " frames for " + std::to_string(k) +
+                            " parameters: the covariance assumes independent corners (likely optimistic)");
+    return;
+  }
+  Eigen::MatrixXd h(k, k), meat = Eigen::MatrixXd::Zero(k, k);
+  for (int a = 0; a < k; ++a)
+    for (int b = 0; b < k; ++b) h(a, b) = cs.h(free[a], free[b]);
+  for (const Eigen::VectorXd& s : cs.scores) {
+    Eigen::VectorXd sf(k);
+    for (int a = 0; a < k; ++a) sf[a] = s[free[a]];
+    meat.noalias() += sf * sf.transpose();
+  }
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(h);
+  if (ldlt.info() != Eigen::Success) return;
+  const Eigen::MatrixXd hinv = ldlt.solve(Eigen::MatrixXd::Identity(k, k));
+  Eigen::MatrixXd sandwich = hinv * meat * hinv * (static_cast<double>(g) / (g - 1));
+  // σ = max(cluster-robust, independent); correlations from the cluster-robust matrix.
+  Eigen::VectorXd scale(k);
+  for (int a = 0; a < k; ++a) {
+    const double robust = std::sqrt(std::max(0.0, sandwich(a, a)));
+    const double independent = res->sigma[free[a]];
+    const double sigma = std::max(robust, std::isfinite(independent) ? independent : 0.0);
+    scale[a] = robust > 0 ? sigma / robust : 0;
+  }
+  sandwich = scale.asDiagonal() * sandwich * scale.asDiagonal();
+  res->covariance.setZero();
+  for (int a = 0; a < k; ++a)
+    for (int b = 0; b < k; ++b) res->covariance(free[a], free[b]) = sandwich(a, b);
+  res->correlation.setZero();
+  for (int a = 0; a < k; ++a) {
+    res->sigma[free[a]] = std::sqrt(sandwich(a, a));
+    for (int b = 0; b < k; ++b)
+      if (sandwich(a, a) > 0 && sandwich(b, b) > 0)
+        res->correlation(free[a], free[b]) = sandwich(a, b) / std::sqrt(sandwich(a, a) * sandwich(b, b));
+  }
+  res->covariance_method = "cluster-robust over " + std::to_string(g) +
+                           " frames (corners of a frame share its joint-reading and detection errors), "
+                           "never below the independent-noise estimate";
+}
+}  // namespace
 
 IdentificationResult IdentifyHead(const CaptureData& data, const IdentifyOptions& options) {
   std::string why;
@@ -450,6 +555,7 @@ IdentificationResult IdentifyHead(const CaptureData& data, const IdentifyOptions
           if (res.determined[j] && res.sigma[i] > 0)
             res.correlation(i, j) = res.covariance(i, j) / std::sqrt(res.covariance(i, i) * res.covariance(j, j));
       }
+      if (options.gauge == GaugeMode::kFix) ApplyFrameClusterCovariance(data, layout, analytic, x, fixed_intr, inlier, &res);
     } else {
       res.warnings.push_back("the covariance could not be computed (Ceres: rank-deficient at the solution)");
     }

@@ -99,6 +99,8 @@ struct IdentificationResult {
                                        // for undetermined parameters (empty without covariance)
   Eigen::MatrixXd correlation;         // same, unit diagonal on determined parameters
   double residual_sigma = 0;           // px per axis, from the inlier residuals at the solution
+  // How the covariance was estimated (independent corners scaled by σ̂², or cluster-robust).
+  std::string covariance_method = "independent corners, scaled by the residual variance";
   int num_corners = 0;
 
   // The identified head, in model units.

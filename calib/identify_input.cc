@@ -1,14 +1,81 @@
 #include "calib/identify_input.h"
 
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
+#include "calib/target.h"
 #include "model/io/input_error.h"
 
 namespace avs {
 
-std::unique_ptr<IdentificationInput> LoadCaptureForIdentification(const std::string& path) {
+namespace {
+std::string ReadText(const std::string& path) {
+  std::ifstream f(path);
+  if (!f) throw io::IoError(path + ": cannot open file");
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+bool IsDataset(const std::string& path) {
+  if (std::filesystem::is_directory(path)) return true;
+  const io::YamlNode root = io::YamlNode::LoadFile(path);
+  return root.Has("format");
+}
+}  // namespace
+
+std::unique_ptr<IdentificationInput> ObservationsFromDetections(const calib::Dataset& ds,
+                                                                const calib::DatasetDetections& det) {
+  auto in = std::make_unique<IdentificationInput>(IdentificationInput{ds.head, ReadText(ds.head.path), {}, {}, std::nullopt, std::nullopt});
+  in->inputs = {ds.manifest_path, ds.head.path, ds.target.path};
+  const Head& head = in->head_file.head;
+  CaptureData& d = in->data;
+  d.head = &head;
+  for (int c = 0; c < head.num_cameras(); ++c) {
+    if (!ds.intrinsics[c])
+      throw io::InputError(ds.manifest_path, 1, "cameras[" + std::to_string(c) + "].intrinsics",
+                           "camera '" + head.cameras()[c].name +
+                               "' has no intrinsics: the identification needs them (held, or as the start "
+                               "of --estimate_intrinsics); calibrate the camera first");
+    d.intrinsics.push_back(*ds.intrinsics[c]);
+  }
+  for (size_t f = 0; f < ds.frames.size(); ++f) {
+    d.frame_ids.push_back(ds.frames[f].id);
+    d.frame_joints.push_back(ds.frames[f].joints);
+    for (int c = 0; c < head.num_cameras(); ++c) {
+      in->inputs.push_back(ds.ImagePath(static_cast<int>(f), c));
+      const calib::ImageDetections& img = det.images[f][c];
+      if (img.status != calib::ImageStatus::kOk) continue;
+      for (const calib::TagDetection& tag : img.tags) {
+        const auto corners = calib::TagCorners(ds.target, tag.tag_id);
+        if (!corners) continue;  // DetectDataset already dropped tags off the target
+        for (int k = 0; k < 4; ++k) {
+          CornerObservation o;
+          o.frame = static_cast<int>(f);
+          o.camera = c;
+          o.tag_id = tag.tag_id;
+          o.corner = k;
+          o.target_point = (*corners)[k];
+          o.pixel = tag.corners[k];
+          d.observations.push_back(o);
+        }
+      }
+    }
+  }
+  in->detection = det.summary;
+  in->truth = ds.truth;
+  return in;
+}
+
+std::unique_ptr<IdentificationInput> LoadCaptureForIdentification(const std::string& path,
+                                                                  const calib::DetectOptions& detect) {
+  if (IsDataset(path)) {
+    const calib::Dataset ds = calib::LoadDataset(path);
+    const calib::DatasetDetections det = calib::DetectDataset(ds, detect);
+    return ObservationsFromDetections(ds, det);
+  }
   const io::YamlNode root = io::YamlNode::LoadFile(path);
   root.CheckKeys({"head", "units", "cameras", "frames", "observations"});
   std::string head_path = root["head"].String();
@@ -16,7 +83,7 @@ std::unique_ptr<IdentificationInput> LoadCaptureForIdentification(const std::str
     const size_t slash = path.find_last_of('/');
     if (slash != std::string::npos) head_path = path.substr(0, slash + 1) + head_path;
   }
-  auto in = std::make_unique<IdentificationInput>(IdentificationInput{io::LoadHeadFile(head_path), "", {}, {path}});
+  auto in = std::make_unique<IdentificationInput>(IdentificationInput{io::LoadHeadFile(head_path), "", {}, {path}, std::nullopt, std::nullopt});
   {
     std::ifstream f(head_path);
     std::stringstream ss;

@@ -19,6 +19,8 @@
 #include <string>
 #include <vector>
 
+#include "calib/dataset.h"
+#include "calib/detection.h"
 #include "calib/observation.h"
 #include "model/io/head_file.h"
 
@@ -29,10 +31,21 @@ struct IdentificationInput {
   std::string head_text;        // its text, to write the as-built file from
   CaptureData data;
   std::vector<std::string> inputs;  // every file read (outputs must not overwrite them)
+  // From a capture dataset: the detection summary, and the ground truth of a synthetic one.
+  std::optional<calib::DetectionSummary> detection;
+  std::optional<calib::GroundTruth> truth;
 };
 
-// Throws io::InputError (file, line, field) for mistakes in the files.
-std::unique_ptr<IdentificationInput> LoadCaptureForIdentification(const std::string& dataset_path);
+// `path` is either a capture dataset (a folder holding manifest.yaml, or the manifest: its tags
+// are detected, from the cache where the images have not changed, and every kept tag's four
+// corners become observations of the target points they show) or an observations file (the
+// format above). Throws io::InputError (file, line, field) for mistakes in the files.
+std::unique_ptr<IdentificationInput> LoadCaptureForIdentification(
+    const std::string& path, const calib::DetectOptions& detect = calib::DetectOptions{});
+
+// Observations from a dataset and its detections (every camera must have intrinsics).
+std::unique_ptr<IdentificationInput> ObservationsFromDetections(const calib::Dataset& dataset,
+                                                                const calib::DatasetDetections& detections);
 
 // Writes `data` in the format above (for tests and tools); head_path as it should be written.
 std::string FormatObservationsFile(const CaptureData& data, const std::string& head_path);

@@ -164,4 +164,47 @@ std::string FormatIdentificationJson(const IdentificationResult& r, const Captur
   return s.str();
 }
 
+TruthComparison CompareWithTruth(const IdentificationResult& r, const Eigen::VectorXd& truth) {
+  TruthComparison t;
+  double sum = 0;
+  for (int k = 0; k < truth.size(); ++k) {
+    if (!r.determined[k] || !(r.sigma[k] > 0)) continue;
+    TruthComparison::Line l;
+    l.index = k;
+    l.truth = truth[k];
+    l.estimate = r.link_errors[k];
+    l.sigma = r.sigma[k];
+    l.z = (l.estimate - l.truth) / l.sigma;
+    t.max_abs_z = std::max(t.max_abs_z, std::abs(l.z));
+    sum += l.z * l.z;
+    if (std::abs(l.z) <= 3) ++t.within_3_sigma;
+    t.lines.push_back(l);
+  }
+  if (!t.lines.empty()) t.rms_z = std::sqrt(sum / t.lines.size());
+  return t;
+}
+
+std::string FormatTruthComparison(const IdentificationResult& r, const CaptureData& data,
+                                  const calib::GroundTruth& truth, const ReportContext& ctx) {
+  const Head& head = *data.head;
+  const TruthComparison t = CompareWithTruth(r, truth.link_errors);
+  std::ostringstream os;
+  char buf[256];
+  os << "\nagainst the dataset's ground truth (determined link errors; z = (estimate - truth) / sigma):\n";
+  std::snprintf(buf, sizeof buf, "  %-14s %12s %12s %12s %7s\n", "parameter", "truth", "estimate", "sigma", "z");
+  os << buf;
+  for (const auto& l : t.lines) {
+    const bool ang = DhIsAngular(l.index % 4);
+    const double s = ang ? ctx.units.angle.radians : ctx.units.length.millimetres;
+    std::snprintf(buf, sizeof buf, "  %-14s %12.5g %12.5g %12.3g %7.2f %s\n", head.ErrorLabel(l.index).c_str(),
+                  l.truth / s, l.estimate / s, l.sigma / s, l.z,
+                  (ang ? ctx.units.angle.name : ctx.units.length.name).c_str());
+    os << buf;
+  }
+  std::snprintf(buf, sizeof buf, "  %d of %zu within 3 sigma; max |z| %.2f, rms z %.2f\n", t.within_3_sigma,
+                t.lines.size(), t.max_abs_z, t.rms_z);
+  os << buf;
+  return os.str();
+}
+
 }  // namespace avs

@@ -4,6 +4,7 @@
 // identifiability findings before and after, and what was done about them; down-weighted corners.
 #include <string>
 
+#include "calib/dataset.h"
 #include "calib/identify.h"
 #include "model/io/head_file.h"
 
@@ -19,5 +20,19 @@ struct ReportContext {
 
 std::string FormatIdentificationReport(const IdentificationResult& r, const CaptureData& data, const ReportContext& ctx);
 std::string FormatIdentificationJson(const IdentificationResult& r, const CaptureData& data, const ReportContext& ctx);
+
+// For a synthetic dataset: each determined link error against the truth, as (x̂ − x)/σ.
+struct TruthComparison {
+  struct Line {
+    int index = 0;           // link-error index
+    double truth = 0, estimate = 0, sigma = 0, z = 0;  // rad or mm; z = (estimate − truth)/σ
+  };
+  std::vector<Line> lines;   // determined link errors only
+  double max_abs_z = 0, rms_z = 0;
+  int within_3_sigma = 0;
+};
+TruthComparison CompareWithTruth(const IdentificationResult& r, const Eigen::VectorXd& true_link_errors);
+std::string FormatTruthComparison(const IdentificationResult& r, const CaptureData& data,
+                                  const calib::GroundTruth& truth, const ReportContext& ctx);
 
 }  // namespace avs
