@@ -193,7 +193,10 @@ int Run() {
     SweepInput unc;
     unc.true_head = &built;
     const SweepResult uncompensated = RunSweep(hf.head, domain, unc, o);
-    // Compensated: the identified model is used; what remains is its uncertainty.
+    // Compensated: the identified model is used; what remains is its uncertainty (link errors and
+    // mounts from the covariance). Undetermined parameters are directions the images cannot see:
+    // the identification moved them into a mount or the target pose, so the compensated model
+    // predicts the cameras exactly along them, up to a rigid motion of the base frame.
     Eigen::MatrixXd cov = ab.covariance;
     if (cov.size() == 0) {
       cov = Eigen::MatrixXd::Zero(hf.head.num_errors(), hf.head.num_errors());
@@ -201,15 +204,8 @@ int Run() {
         if (ab.determined[k]) cov(k, k) = ab.link_error_sigma[k] * ab.link_error_sigma[k];
     }
     int undetermined = 0;
-    Eigen::VectorXd plan_tol;
-    if (!selected.empty()) plan_tol = selected.front()->ToleranceVector(hf.head);
-    for (int k = 0; k < hf.head.num_errors(); ++k) {
-      if (ab.determined[k]) continue;
-      ++undetermined;
-      // Not determined by the data: its design tolerance (uniform) stands for its uncertainty.
-      for (int j = 0; j < cov.rows(); ++j) cov(k, j) = cov(j, k) = 0;
-      cov(k, k) = plan_tol.size() ? plan_tol[k] * plan_tol[k] / 3 : 0;
-    }
+    for (int k = 0; k < hf.head.num_errors(); ++k) undetermined += ab.determined[k] ? 0 : 1;
+    const bool with_mounts = cov.rows() > hf.head.num_errors();
     SweepInput comp;
     comp.covariance = cov;
     const SweepResult compensated = RunSweep(built, domain, comp, o);
@@ -220,14 +216,15 @@ int Run() {
               << DescribeConfiguration(hf, domain, uncompensated.records[uncompensated.fixed.argmax_rel].configuration)
               << "\n  compensated (identified model), rms from the covariance: max relative "
               << Percent(compensated.covariance.max_rel, 3) << ", max " << compensated.covariance.max_abs
-              << " mm; " << undetermined << " undetermined parameter(s) "
-              << (undetermined ? (plan_tol.size() ? "carried at their design tolerance" : "not carried (no --plans)")
-                               : "")
-              << "\n";
+              << " mm (uncertainty of the identified link errors" << (with_mounts ? " and mounts" : "")
+              << "); " << undetermined
+              << " undetermined parameter(s): absorbed by the mounts and the target pose, so they do not "
+                 "change the cameras' relative poses\n";
     out["as_built"] = {{"source", ab.source},
                        {"uncompensated", SummaryJson(hf, domain, uncompensated, uncompensated.fixed)},
                        {"compensated_rms", SummaryJson(hf, domain, compensated, compensated.covariance)},
-                       {"undetermined_parameters", undetermined}};
+                       {"undetermined_parameters", undetermined},
+                       {"covariance_includes_mounts", with_mounts}};
   }
 
   if (!FLAGS_json.empty()) io::WriteFileAtomically(FLAGS_json, out.dump(2) + "\n", inputs);

@@ -14,7 +14,9 @@ io::AsBuiltBlock MakeAsBuiltBlock(const IdentificationResult& r, const std::stri
   b.determined.assign(r.determined.begin(), r.determined.begin() + ne);
   for (int k = 0; k < ne; ++k)
     if (!std::isfinite(b.link_error_sigma[k])) b.determined[k] = false;
-  if (r.covariance.size() > 0) b.covariance = r.covariance.topLeftCorner(ne, ne);
+  // Link errors, then the camera mounts (6 each): what the compensated sweeps of avs design need.
+  const int nm = ne + 6 * static_cast<int>(r.link_from_camera.size());
+  if (r.covariance.size() > 0) b.covariance = r.covariance.topLeftCorner(nm, nm);
   b.mounts = r.link_from_camera;
   b.source = source;
   return b;

@@ -16,7 +16,7 @@ struct ThreadState {
   explicit ThreadState(const Head& head) : ws(head), true_ws(head) {}
   DepthErrorWorkspace ws, true_ws;
   Eigen::VectorXd axis_values, joints, errors, signs;
-  Eigen::Matrix3Xd generators;
+  Eigen::Matrix3Xd generators, extended;
   std::vector<double> samples;
 };
 
@@ -92,7 +92,17 @@ void Evaluate(const Head& head, const SweepDomain& domain, const SweepInput& in,
     }
   }
   if (in.covariance.size()) {
-    const Eigen::Matrix3d c = g * in.covariance * g.transpose();
+    Eigen::Matrix3d c;
+    if (in.covariance.rows() == g.cols()) {
+      c = g * in.covariance * g.transpose();
+    } else {
+      // [G | ∂P/∂ξ_1 … ∂P/∂ξ_C]: the camera-pose corrections enter through the triangulation.
+      st->extended.resize(3, in.covariance.cols());
+      st->extended.leftCols(g.cols()) = g;
+      for (int cam = 0; cam < head.num_cameras(); ++cam)
+        st->extended.middleCols<6>(g.cols() + 6 * cam) = st->ws.triangulation_jacobians[cam];
+      c = st->extended * in.covariance * st->extended.transpose();
+    }
     rec->covariance_rms = std::sqrt(std::max(0.0, c.trace()));
   }
 }
@@ -135,7 +145,9 @@ SweepResult RunSweep(const Head& head, const SweepDomain& domain, const SweepInp
     throw std::invalid_argument("fixed error vector has the wrong size");
   if (input.tolerances.size() && input.tolerances.size() != n)
     throw std::invalid_argument("tolerance vector has the wrong size");
-  if (input.covariance.size() && (input.covariance.rows() != n || input.covariance.cols() != n))
+  const int nm = n + 6 * head.num_cameras();
+  if (input.covariance.size() && !((input.covariance.rows() == n || input.covariance.rows() == nm) &&
+                                   input.covariance.cols() == input.covariance.rows()))
     throw std::invalid_argument("covariance has the wrong size");
   if (domain.image_points.empty()) throw std::invalid_argument("the study has no image point");
   if (domain.base_joints.size() != head.num_joints())

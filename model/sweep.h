@@ -34,7 +34,10 @@ struct SweepInput {
   // exact point P is compared with P^N of the nominal head. Same joints, links and cameras.
   const Head* true_head = nullptr;
   Eigen::VectorXd tolerances;    // half-widths for worst / rss / monte_carlo (empty: skip)
-  Eigen::MatrixXd covariance;    // link-error covariance for the covariance mode (empty: skip)
+  // Covariance for the covariance mode (empty: skip): of the link errors, or of the link errors
+  // followed by each camera's pose correction (6 per camera: translation mm, rotation rad,
+  // right-multiplied in the camera frame), e.g. an identified head's mounts.
+  Eigen::MatrixXd covariance;
 };
 
 struct MonteCarloOptions {

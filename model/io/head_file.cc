@@ -286,15 +286,19 @@ HeadFile ParseHeadFile(const YamlNode& root) {
       }
     }
     if (auto cov = ab->Optional("covariance")) {
-      // Rows of the link-error covariance in internal units (rad, mm), model/head.h order.
+      // Rows in internal units (rad, mm): the link errors (model/head.h order), optionally followed
+      // by each camera's mount correction (tx, ty, tz, rx, ry, rz; right-multiplied, camera frame).
       const std::vector<YamlNode> rows = cov->Sequence();
-      if (static_cast<int>(rows.size()) != head.num_errors())
-        cov->Fail("expected " + std::to_string(head.num_errors()) + " rows");
-      b.covariance.resize(head.num_errors(), head.num_errors());
-      for (int i = 0; i < head.num_errors(); ++i) {
+      const int ne = head.num_errors(), nm = ne + 6 * head.num_cameras();
+      const int size = static_cast<int>(rows.size());
+      if (size != ne && size != nm)
+        cov->Fail("expected " + std::to_string(ne) + " rows (link errors) or " + std::to_string(nm) +
+                  " (link errors and mounts)");
+      b.covariance.resize(size, size);
+      for (int i = 0; i < size; ++i) {
         const std::vector<YamlNode> row = rows[i].Sequence();
-        if (static_cast<int>(row.size()) != head.num_errors()) rows[i].Fail("wrong row length");
-        for (int j = 0; j < head.num_errors(); ++j) b.covariance(i, j) = row[j].Double();
+        if (static_cast<int>(row.size()) != size) rows[i].Fail("wrong row length");
+        for (int j = 0; j < size; ++j) b.covariance(i, j) = row[j].Double();
       }
     }
     out.as_built = b;

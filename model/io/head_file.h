@@ -17,7 +17,7 @@ struct AsBuiltBlock {
   Eigen::VectorXd link_errors;        // link-error vector (rad, mm), model/head.h order
   Eigen::VectorXd link_error_sigma;   // σ of each; NaN where the data could not determine it
   std::vector<bool> determined;       // per link error: false = not determined by the data
-  Eigen::MatrixXd covariance;         // of the link errors (empty when not given)
+  Eigen::MatrixXd covariance;         // of the link errors, optionally then the mounts (6 per camera); empty: none
   std::vector<Eigen::Isometry3d> mounts;  // identified link_from_camera per camera (empty: nominal)
   std::string source;                 // what produced it (dataset, date)
 };

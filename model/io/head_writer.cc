@@ -56,7 +56,8 @@ std::string FormatAsBuiltBlock(const Head& head, const FileUnits& units, const A
     }
   }
   if (b.covariance.size() > 0) {
-    s << "  # link-error covariance, internal units (rad, mm), link-major [dtheta, dd, dr, dalpha]\n";
+    s << "  # covariance, internal units (rad, mm): the link errors, link-major [dtheta, dd, dr, dalpha],\n"
+         "  # then each camera's mount correction (tx, ty, tz mm; rx, ry, rz rad; right-multiplied, camera frame)\n";
     s << "  covariance:\n";
     for (int i = 0; i < b.covariance.rows(); ++i) {
       s << "    - [";

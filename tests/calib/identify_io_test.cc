@@ -50,7 +50,7 @@ TEST(AsBuilt, WrittenFileLoadsBackWithTheSameNumbers) {
     if (b.determined[k]) EXPECT_NEAR(a.link_error_sigma[k], b.link_error_sigma[k], 1e-14 * b.link_error_sigma[k]) << k;
     else EXPECT_TRUE(std::isnan(a.link_error_sigma[k]));
   }
-  ASSERT_EQ(a.covariance.rows(), head.num_errors());
+  ASSERT_EQ(a.covariance.rows(), head.num_errors() + 6 * head.num_cameras());  // link errors, then mounts
   EXPECT_LT((a.covariance - b.covariance).norm(), 1e-15 * b.covariance.norm());
   for (int c = 0; c < head.num_cameras(); ++c)
     EXPECT_LT((a.mounts[c].matrix() - b.mounts[c].matrix()).norm(), 1e-12);
