@@ -3,7 +3,6 @@
 
 #include <gtest/gtest.h>
 
-#include <regex>
 
 #include "model/io/plan_file.h"
 #include "model/units.h"
