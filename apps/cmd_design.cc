@@ -181,6 +181,7 @@ int Run() {
   }
 
   // Feedback from a built head (issue 4): uncompensated and compensated errors.
+  std::string as_built_csv;  // their per-configuration rows, appended to --csv
   if (hf.as_built) {
     const io::AsBuiltBlock& ab = *hf.as_built;
     const Head built = hf.head.WithErrors(ab.link_errors, ab.mounts);
@@ -209,6 +210,11 @@ int Run() {
     SweepInput comp;
     comp.covariance = cov;
     const SweepResult compensated = RunSweep(built, domain, comp, o);
+    // CSV: the uncompensated error is in fixed_rel / fixed_abs_mm, the compensated 1-sigma rms in
+    // covariance_rms_mm.
+    as_built_csv = SweepCsv(hf, domain, uncompensated, "as-built (uncompensated)");
+    const std::string comp_csv = SweepCsv(hf, domain, compensated, "compensated (1 sigma)");
+    as_built_csv += comp_csv.substr(comp_csv.find('\n') + 1);  // one header
     bar.Finish();
     std::cout << "\nas built (" << (ab.source.empty() ? FLAGS_as_built : ab.source) << "):\n"
               << "  uncompensated (built head, nominal model): max relative error "
@@ -235,6 +241,7 @@ int Run() {
       if (i) part = part.substr(part.find('\n') + 1);  // one header
       csv += part;
     }
+    if (!as_built_csv.empty()) csv += csv.empty() ? as_built_csv : as_built_csv.substr(as_built_csv.find('\n') + 1);
     io::WriteFileAtomically(FLAGS_csv, csv, inputs);
   }
   std::cout << "\navs design: " << outcomes.size() << " plan(s) over " << n_eval << " evaluations";
