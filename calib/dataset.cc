@@ -24,14 +24,6 @@ std::string Dataset::ImagePath(int frame, int camera) const {
 
 namespace {
 
-Eigen::Isometry3d ReadPose(const io::YamlNode& n, const io::FileUnits& units) {
-  n.CheckKeys({"rotation", "translation"});
-  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
-  t.linear() = io::ReadRotation(n["rotation"], units);
-  t.translation() = io::ReadVector3(n["translation"], units.length.millimetres);
-  return t;
-}
-
 std::string JointList(const Head& h) {
   std::string s;
   for (const Joint& j : h.joints()) s += (s.empty() ? "" : ", ") + j.name;
@@ -168,12 +160,12 @@ Dataset LoadDataset(const std::string& path) {
     for (const auto& [cname, mn] : (*gt)["mounts"].Map()) {
       const int c = head.FindCamera(cname);
       if (c < 0) mn.Fail("unknown camera '" + cname + "'");
-      t.link_from_camera[c] = ReadPose(mn, units);
+      t.link_from_camera[c] = io::ReadPose(mn, units);
       have_mount[c] = true;
     }
     for (int c = 0; c < nc; ++c)
       if (!have_mount[c]) (*gt)["mounts"].Fail("camera '" + head.cameras()[c].name + "' is missing");
-    t.base_from_target = ReadPose((*gt)["base_from_target"], units);
+    t.base_from_target = io::ReadPose((*gt)["base_from_target"], units);
     t.pixel_noise_sigma = (*gt)["pixel_noise_sigma"].NonNegative();
     t.encoder_noise_sigma = (*gt)["encoder_noise_sigma"].NonNegative() * units.angle.radians;
     const io::YamlNode gframes = (*gt)["frames"];
@@ -228,14 +220,6 @@ void WriteJoints(std::ostringstream& s, const Head& head, const Eigen::VectorXd&
   s << "}";
 }
 
-std::string Quoted(const std::string& v) {
-  std::string out = "\"";
-  for (char c : v) {
-    if (c == '"' || c == '\\') out += '\\';
-    out += c;
-  }
-  return out + "\"";
-}
 
 }  // namespace
 
@@ -245,15 +229,15 @@ std::string FormatManifest(const Dataset& d, const std::string& head_path, const
   std::ostringstream s;
   s << header_comment;
   s << "format: " << kManifestFormat << "\n";
-  if (!d.description.empty()) s << "description: " << Quoted(d.description) << "\n";
-  s << "head: " << Quoted(head_path) << "\n"
-    << "target: " << Quoted(target_path) << "\n"
+  if (!d.description.empty()) s << "description: " << io::YamlQuote(d.description) << "\n";
+  s << "head: " << io::YamlQuote(head_path) << "\n"
+    << "target: " << io::YamlQuote(target_path) << "\n"
     << "# Joint readings and ground-truth poses: lengths in mm, angles in deg. Pixels: OpenCV's\n"
        "# convention (pixel centres at integer coordinates).\n"
     << "units: {length: mm, angle: deg}\n"
     << "cameras:\n";
   for (int c = 0; c < head.num_cameras(); ++c) {
-    s << "  - name: " << Quoted(head.cameras()[c].name) << "\n"
+    s << "  - name: " << io::YamlQuote(head.cameras()[c].name) << "\n"
       << "    image_size: [" << d.image_size[c][0] << ", " << d.image_size[c][1] << "]\n";
     if (d.intrinsics[c]) {
       const auto p = d.intrinsics[c]->ToArray();
@@ -264,17 +248,17 @@ std::string FormatManifest(const Dataset& d, const std::string& head_path, const
   }
   s << "frames:\n";
   for (const Frame& f : d.frames) {
-    s << "  - id: " << Quoted(f.id) << "\n    joints: ";
+    s << "  - id: " << io::YamlQuote(f.id) << "\n    joints: ";
     WriteJoints(s, head, f.joints);
     s << "\n    images: {";
-    for (int c = 0; c < head.num_cameras(); ++c) s << (c ? ", " : "") << Quoted(head.cameras()[c].name) << ": " << Quoted(f.images[c]);
+    for (int c = 0; c < head.num_cameras(); ++c) s << (c ? ", " : "") << io::YamlQuote(head.cameras()[c].name) << ": " << io::YamlQuote(f.images[c]);
     s << "}\n";
   }
   if (d.truth) {
     const GroundTruth& t = *d.truth;
     s << "ground_truth:\n  link_errors:\n";
     for (int l = 0; l < head.num_links(); ++l) {
-      s << "    " << Quoted(head.links()[l].name) << ": {";
+      s << "    " << io::YamlQuote(head.links()[l].name) << ": {";
       for (int p = 0; p < 4; ++p) {
         const double v = t.link_errors[4 * l + p];
         s << (p ? ", " : "") << DhErrorName(p) << ": " << ExactNumber(DhIsAngular(p) ? RadToDeg(v) : v);
@@ -283,7 +267,7 @@ std::string FormatManifest(const Dataset& d, const std::string& head_path, const
     }
     s << "  mounts:\n";
     for (int c = 0; c < head.num_cameras(); ++c) {
-      s << "    " << Quoted(head.cameras()[c].name) << ":\n";
+      s << "    " << io::YamlQuote(head.cameras()[c].name) << ":\n";
       WritePose(s, "      ", t.link_from_camera[c]);
     }
     s << "  base_from_target:\n";
@@ -292,11 +276,11 @@ std::string FormatManifest(const Dataset& d, const std::string& head_path, const
       << "  encoder_noise_sigma: " << ExactNumber(RadToDeg(t.encoder_noise_sigma)) << "   # deg\n"
       << "  frames:\n";
     for (size_t i = 0; i < d.frames.size(); ++i) {
-      s << "    - id: " << Quoted(d.frames[i].id) << "\n      true_joints: ";
+      s << "    - id: " << io::YamlQuote(d.frames[i].id) << "\n      true_joints: ";
       WriteJoints(s, head, t.true_joints[i]);
       s << "\n      corners:   # [tag_id, corner, u, v]\n";
       for (int c = 0; c < head.num_cameras(); ++c) {
-        s << "        " << Quoted(head.cameras()[c].name) << ":";
+        s << "        " << io::YamlQuote(head.cameras()[c].name) << ":";
         if (t.corners[i][c].empty()) s << " []";
         s << "\n";
         for (const TrueCorner& tc : t.corners[i][c])

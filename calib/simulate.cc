@@ -21,14 +21,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-Eigen::Isometry3d ReadPose(const io::YamlNode& n, const io::FileUnits& units) {
-  n.CheckKeys({"rotation", "translation"});
-  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
-  t.linear() = io::ReadRotation(n["rotation"], units);
-  t.translation() = io::ReadVector3(n["translation"], units.length.millimetres);
-  return t;
-}
-
 std::string ReadBytes(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw io::IoError(path + ": cannot open file");
@@ -84,7 +76,7 @@ SimulationConfig LoadSimulationConfig(const std::string& path) {
   }
   if (auto m = ab.Optional("mount_rotation")) c.mount_rotation = m->NonNegative() * au;
   if (auto m = ab.Optional("mount_translation")) c.mount_translation = m->NonNegative() * lu;
-  c.base_from_target = ReadPose(root["base_from_target"], units);
+  c.base_from_target = io::ReadPose(root["base_from_target"], units);
 
   c.cameras.assign(head.num_cameras(), CameraIntrinsics{});
   std::vector<bool> seen(head.num_cameras(), false);

@@ -42,6 +42,23 @@ Eigen::Matrix3d ReadRotation(const YamlNode& node, const FileUnits& units) {
   return r;
 }
 
+Eigen::Isometry3d ReadPose(const YamlNode& n, const FileUnits& units) {
+  n.CheckKeys({"rotation", "translation"});
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  t.linear() = ReadRotation(n["rotation"], units);
+  t.translation() = ReadVector3(n["translation"], units.length.millimetres);
+  return t;
+}
+
+std::string YamlQuote(const std::string& s) {
+  std::string out = "\"";
+  for (char c : s) {
+    if (c == '"' || c == '\\') out += '\\';
+    out += c;
+  }
+  return out + "\"";
+}
+
 namespace {
 
 struct RawLink {
@@ -241,11 +258,7 @@ HeadFile ParseHeadFile(const YamlNode& root) {
     if (it == raw_index.end()) cn["link"].Fail("unknown link '" + ln + "'");
     c.link = new_index[it->second];
     c.focal_length = cn["focal_length"].Positive() * lu;
-    const YamlNode mount = cn["mount"];
-    mount.CheckKeys({"rotation", "translation"});
-    c.link_from_camera = Eigen::Isometry3d::Identity();
-    c.link_from_camera.linear() = ReadRotation(mount["rotation"], units);
-    c.link_from_camera.translation() = ReadVector3(mount["translation"], lu);
+    c.link_from_camera = ReadPose(cn["mount"], units);
     cameras.push_back(c);
   }
   if (cameras.empty()) root["cameras"].Fail("a head needs at least one camera");
@@ -280,9 +293,7 @@ HeadFile ParseHeadFile(const YamlNode& root) {
       for (const auto& [cname, mn] : m->Map()) {
         const int c = head.FindCamera(cname);
         if (c < 0) mn.Fail("unknown camera '" + cname + "'");
-        mn.CheckKeys({"rotation", "translation"});
-        b.mounts[c].linear() = ReadRotation(mn["rotation"], units);
-        b.mounts[c].translation() = ReadVector3(mn["translation"], lu);
+        b.mounts[c] = ReadPose(mn, units);
       }
     }
     if (auto cov = ab->Optional("covariance")) {

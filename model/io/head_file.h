@@ -41,5 +41,10 @@ SweepDomain ReadStudy(const YamlNode& study, const Head& head, const FileUnits& 
 // fixed x, y, z axes, angle unit) or {axis_angle: [x, y, z, angle]}.
 Eigen::Matrix3d ReadRotation(const YamlNode& node, const FileUnits& units);
 Eigen::Vector3d ReadVector3(const YamlNode& node, double scale);
+// A pose written as {rotation: {...as ReadRotation...}, translation: [x, y, z]} (length unit).
+Eigen::Isometry3d ReadPose(const YamlNode& node, const FileUnits& units);
+
+// A string as a double-quoted YAML scalar (quotes and backslashes escaped).
+std::string YamlQuote(const std::string& s);
 
 }  // namespace avs::io

@@ -14,14 +14,6 @@ std::string Num(double v) {
   return buf;
 }
 
-std::string Quote(const std::string& s) {
-  std::string out = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') out += '\\';
-    out += c;
-  }
-  return out + "\"";
-}
 
 }  // namespace
 
@@ -31,10 +23,10 @@ std::string FormatAsBuiltBlock(const Head& head, const FileUnits& units, const A
   s << "\nas_built:\n";
   s << "  # Written by avs identify. Values and sigma in the file's units (" << units.length.name << ", "
     << units.angle.name << "); determined: false: the data could not measure it (no sigma).\n";
-  s << "  source: " << Quote(b.source) << "\n";
+  s << "  source: " << YamlQuote(b.source) << "\n";
   s << "  link_errors:\n";
   for (int l = 0; l < head.num_links(); ++l) {
-    s << "    " << Quote(head.links()[l].name) << ":\n";
+    s << "    " << YamlQuote(head.links()[l].name) << ":\n";
     for (int p = 0; p < 4; ++p) {
       const int k = 4 * l + p;
       const double scale = DhIsAngular(p) ? units.angle.radians : units.length.millimetres;
@@ -49,7 +41,7 @@ std::string FormatAsBuiltBlock(const Head& head, const FileUnits& units, const A
     for (int c = 0; c < head.num_cameras(); ++c) {
       const Eigen::Matrix3d r = b.mounts[c].linear();
       const Eigen::Vector3d t = b.mounts[c].translation() / units.length.millimetres;
-      s << "    " << Quote(head.cameras()[c].name) << ":\n      rotation: {matrix: [";
+      s << "    " << YamlQuote(head.cameras()[c].name) << ":\n      rotation: {matrix: [";
       for (int i = 0; i < 3; ++i)
         s << (i ? ", " : "") << "[" << Num(r(i, 0)) << ", " << Num(r(i, 1)) << ", " << Num(r(i, 2)) << "]";
       s << "]}\n      translation: [" << Num(t.x()) << ", " << Num(t.y()) << ", " << Num(t.z()) << "]\n";
