@@ -88,6 +88,7 @@ int main(int argc, char** argv) {
     }
     a = a.substr(a.rfind("--", 0) == 0 ? 2 : 1);
     std::string name = a.substr(0, a.find('='));
+    for (char& ch : name) ch = ch == '-' ? '_' : ch;  // --estimate-intrinsics is --estimate_intrinsics
     gflags::CommandLineFlagInfo info;
     bool known = gflags::GetCommandLineFlagInfo(name.c_str(), &info);
     if (!known && name.rfind("no", 0) == 0) {  // --noflag for booleans

@@ -44,6 +44,8 @@ TEST(DesignCli, BadInputIsExitTwoWithFileAndLine) {
   EXPECT_EQ(RunAvs("design " + kHead + " " + kPlans + " --steps tilt=0").status, 2);
   EXPECT_EQ(RunAvs("design " + kHead + " " + kPlans + " --plan 9").status, 2);
   EXPECT_EQ(RunAvs("design " + kHead + " --no_such_flag=1").status, 2);
+  // Dashes and underscores name the same flag (as gflags reads them).
+  EXPECT_EQ(RunAvs("design " + kHead + " " + kPlans + " --mc-samples=0 --steps tilt=8,vergence=8").status, 0);
 }
 
 TEST(DesignCli, NeverOverwritesAnInput) {
