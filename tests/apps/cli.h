@@ -15,9 +15,10 @@ struct CliResult {
   std::string output;  // stdout and stderr
 };
 
-inline CliResult RunAvs(const std::string& args) {
+// Runs a shell command line; output is stdout and stderr together.
+inline CliResult RunCommand(const std::string& command) {
   CliResult r;
-  const std::string cmd = std::string(AVS_BINARY) + " " + args + " 2>&1";
+  const std::string cmd = command + " 2>&1";
   FILE* p = popen(cmd.c_str(), "r");
   if (!p) return r;
   std::array<char, 4096> buf;
@@ -27,6 +28,8 @@ inline CliResult RunAvs(const std::string& args) {
   r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
   return r;
 }
+
+inline CliResult RunAvs(const std::string& args) { return RunCommand(std::string(AVS_BINARY) + " " + args); }
 
 inline std::string ReadFile(const std::string& path) {
   std::ifstream in(path);

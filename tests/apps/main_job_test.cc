@@ -23,14 +23,9 @@ struct MainJob {
 MainJob RunMainJob() {
   MainJob j;
   j.dir = TempDir("main-job");
-  const std::string cmd = std::string("cd ") + AVS_SOURCE_DIR + " && apps/run-main " + j.dir + "/out 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return j;
-  std::array<char, 4096> buf;
-  size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) j.output.append(buf.data(), n);
-  const int st = pclose(p);
-  j.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  const CliResult r = RunCommand(std::string("cd ") + AVS_SOURCE_DIR + " && apps/run-main " + j.dir + "/out");
+  j.status = r.status;
+  j.output = r.output;
   return j;
 }
 
