@@ -9,6 +9,11 @@ project(avs VERSION 0.1.0 LANGUAGES CXX)
 #   calib     AprilTag targets, capture datasets, detection, identification (OpenCV,
 #             libapriltag, Ceres).
 #   apps      the `avs` executable: thin subcommands over the libraries.
+# Each layer above model can be switched off (AVS_BUILD_IO / _CALIB / _APPS); a dependency is
+# looked for only when the layer that needs it is built, so `model` builds with Eigen alone:
+#   cmake -S . -B build-model -DAVS_BUILD_IO=OFF
+# Installed, the libraries are found from another project with find_package(avs) as avs::model,
+# avs::model_io, avs::optimize and avs::calib (tests/consumer/ is such a project).
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -18,12 +23,30 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
-option(AVS_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+include(CMakeDependentOption)
+option(AVS_BUILD_IO "Build model/io (head files and plans; needs yaml-cpp)" ON)
+# calib reads head and target files (needs io); avs has detect/identify/check (needs calib).
+cmake_dependent_option(AVS_BUILD_CALIB
+  "Build calib (targets, detection, identification; needs OpenCV, libapriltag, Ceres)" ON
+  "AVS_BUILD_IO" OFF)
+cmake_dependent_option(AVS_BUILD_APPS "Build the avs executable (needs gflags, nlohmann-json)" ON
+  "AVS_BUILD_CALIB" OFF)
 option(AVS_BUILD_TESTS "Build the tests" ON)
 option(AVS_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(AVS_WERROR "Treat compiler warnings as errors" OFF)
+# OFF; ON or "address" (ASan + UBSan); "thread" (TSan, for model/parallel.h and its users).
+set(AVS_SANITIZE OFF CACHE STRING "Sanitizers: OFF, ON/address (ASan+UBSan), thread (TSan)")
+set_property(CACHE AVS_SANITIZE PROPERTY STRINGS OFF ON address thread)
 
 add_compile_options(-Wall -Wextra)
-if(AVS_SANITIZE)
+if(AVS_WERROR)
+  add_compile_options(-Werror)
+endif()
+string(TOLOWER "${AVS_SANITIZE}" avs_sanitize)
+if(avs_sanitize STREQUAL "thread")
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
+elseif(avs_sanitize STREQUAL "address" OR AVS_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
   # Under ASan Eigen switches to its own aligned malloc (Memory.h tests __SANITIZE_ADDRESS__),
@@ -33,18 +56,33 @@ if(AVS_SANITIZE)
   add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()
 
+# Dependencies, each where its layer is built. The same list is repeated (as find_dependency)
+# in cmake/avsConfig.cmake.in for projects that use the installed libraries.
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
-find_package(yaml-cpp REQUIRED)
-find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
-find_package(gflags REQUIRED)
-find_package(Ceres 2.1 REQUIRED)
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
-find_package(apriltag REQUIRED)
+if(AVS_BUILD_IO)
+  find_package(yaml-cpp REQUIRED)
+endif()
+if(AVS_BUILD_CALIB)
+  find_package(Ceres 2.1 REQUIRED)
+  find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+  find_package(apriltag REQUIRED)
+endif()
+if(AVS_BUILD_APPS)
+  find_package(gflags REQUIRED)
+  find_package(nlohmann_json 3 REQUIRED)
+endif()
 
+include(GNUInstallDirs)
 add_subdirectory(model)
-add_subdirectory(calib)
-add_subdirectory(apps)
+if(AVS_BUILD_CALIB)
+  add_subdirectory(calib)
+endif()
+if(AVS_BUILD_APPS)
+  add_subdirectory(apps)
+endif()
+
+include(cmake/install.cmake)
 
 if(AVS_BUILD_TESTS)
   enable_testing()

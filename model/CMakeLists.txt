@@ -13,7 +13,12 @@ add_library(avs_model
   sweep.cc
   sensitivity.cc
 )
-target_include_directories(avs_model PUBLIC ${PROJECT_SOURCE_DIR})
+add_library(avs::model ALIAS avs_model)
+set_target_properties(avs_model PROPERTIES EXPORT_NAME model)
+target_include_directories(avs_model PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(avs_model PUBLIC Eigen3::Eigen Threads::Threads)
-add_subdirectory(io)
+if(AVS_BUILD_IO)
+  add_subdirectory(io)
+endif()
 add_subdirectory(optimize)

@@ -1,15 +1,21 @@
 include(GoogleTest)
 # avs_add_test(NAME SOURCES... LIBS ...): one gtest binary, its tests registered with CTest.
 # Tests run from the source root, so paths like datasets/heads/triclops.yaml work.
+# A test whose suite or name contains "Slow" (e.g. VerdictStatisticsSlow.*) gets the CTest label
+# `slow`: `ctest -LE slow` is the quick suite, `ctest -L slow` the rest, plain `ctest` all.
 function(avs_add_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
-  target_compile_definitions(${name} PRIVATE
-    AVS_SOURCE_DIR="${PROJECT_SOURCE_DIR}" AVS_BINARY="$<TARGET_FILE:avs>")
+  target_compile_definitions(${name} PRIVATE AVS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  if(TARGET avs)
+    target_compile_definitions(${name} PRIVATE AVS_BINARY="$<TARGET_FILE:avs>")
+  endif()
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR})
   gtest_discover_tests(${name} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} DISCOVERY_TIMEOUT 120
-                       PROPERTIES TIMEOUT 1800)
+                       TEST_FILTER "-*Slow*" PROPERTIES TIMEOUT 600)
+  gtest_discover_tests(${name} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} DISCOVERY_TIMEOUT 120
+                       TEST_FILTER "*Slow*" PROPERTIES TIMEOUT 1800 LABELS slow)
 endfunction()
 
 # Random heads and finite-difference helpers, shared by every test binary.
@@ -17,28 +23,73 @@ add_library(avs_test_support STATIC model/random_head.cc)
 target_link_libraries(avs_test_support PUBLIC avs_model)
 target_include_directories(avs_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/model)
 
-# One binary per layer; each globs its folder's *_test.cc.
-file(GLOB MODEL_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/model/*_test.cc)
-avs_add_test(model_tests SOURCES ${MODEL_TEST_SOURCES} LIBS avs_model avs_model_io avs_optimize avs_test_support)
+# One binary per layer. A new test file is one more line here.
+set(MODEL_TEST_SOURCES
+  model/cost_tolerance_test.cc
+  model/dh_test.cc
+  model/kinematics_test.cc
+  model/triangulation_test.cc
+  model/worst_case_test.cc
+)
+set(MODEL_TEST_LIBS avs_model avs_optimize avs_test_support)
+if(AVS_BUILD_IO)
+  # These read the shipped head and plan files.
+  list(APPEND MODEL_TEST_SOURCES
+    model/head_file_test.cc
+    model/optimize_test.cc
+    model/sweep_test.cc
+    model/triclops_test.cc
+  )
+  list(APPEND MODEL_TEST_LIBS avs_model_io)
+endif()
+avs_add_test(model_tests SOURCES ${MODEL_TEST_SOURCES} LIBS ${MODEL_TEST_LIBS})
 
-file(GLOB CALIB_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/calib/*_test.cc)
-if(CALIB_TEST_SOURCES)
-  avs_add_test(calib_tests SOURCES ${CALIB_TEST_SOURCES} LIBS avs_calib avs_test_support)
+# calib's tests also run `avs simulate`, `avs detect` and `avs identify`.
+if(AVS_BUILD_APPS)
+  avs_add_test(calib_tests
+    SOURCES
+      calib/apriltag_photos_test.cc
+      calib/board_test.cc
+      calib/camera_model_test.cc
+      calib/dataset_test.cc
+      calib/detection_test.cc
+      calib/identify_cost_test.cc
+      calib/identify_dataset_test.cc
+      calib/identify_io_test.cc
+      calib/identify_test.cc
+      calib/lens_test.cc
+      calib/render_test.cc
+      calib/simulate_test.cc
+      calib/target_test.cc
+    LIBS avs_calib avs_test_support)
+  add_dependencies(calib_tests avs)
 endif()
 
-file(GLOB APP_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/apps/*_test.cc)
-if(APP_TEST_SOURCES)
-  avs_add_test(app_tests SOURCES ${APP_TEST_SOURCES} LIBS avs_model avs_model_io avs_test_support)
+if(AVS_BUILD_APPS)
+  avs_add_test(app_tests
+    SOURCES
+      apps/design_cli_test.cc
+      apps/main_job_test.cc
+      apps/optimize_cli_test.cc
+    LIBS avs_model avs_model_io avs_test_support nlohmann_json::nlohmann_json)
   add_dependencies(app_tests avs)
 endif()
 
-if(AVS_BUILD_BENCHMARKS)
+# The installed package works from another project (find_package(avs); the consumer uses every
+# library layer). Not under sanitizers:
+# the consumer would need the same -fsanitize link flags.
+if(AVS_BUILD_CALIB AND NOT AVS_SANITIZE)
+  add_test(NAME Install.Consumer
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run ${PROJECT_BINARY_DIR})
+  # About 20-30 s (an install and a CMake configure that finds Ceres and OpenCV): slow.
+  set_tests_properties(Install.Consumer PROPERTIES TIMEOUT 300 LABELS slow)
+endif()
+
+if(AVS_BUILD_BENCHMARKS AND AVS_BUILD_CALIB)
   find_package(benchmark REQUIRED)
-  # Every tests/benchmarks/<name>_benchmark.cc becomes its own program (not run by CTest).
-  file(GLOB BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/benchmarks/*_benchmark.cc)
-  foreach(src ${BENCH_SOURCES})
-    get_filename_component(name ${src} NAME_WE)
-    add_executable(${name} ${src})
+  # Each benchmark is its own program (not run by CTest), built into build/tests/benchmarks/.
+  foreach(name detect_benchmark identify_benchmark sweep_benchmark)
+    add_executable(${name} benchmarks/${name}.cc)
     target_link_libraries(${name} PRIVATE avs_calib avs_model avs_model_io avs_optimize avs_test_support benchmark::benchmark)
     target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR})
     target_compile_definitions(${name} PRIVATE AVS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -1,0 +1,8 @@
+# A project outside avs that uses the installed package: find_package(avs) and link its targets.
+# Configured, built and run by tests/consumer/run (CTest: Install.Consumer).
+cmake_minimum_required(VERSION 3.25)
+project(avs_consumer LANGUAGES CXX)
+set(CMAKE_CXX_STANDARD 17)
+find_package(avs 0.1 REQUIRED COMPONENTS IO CALIB)
+add_executable(avs_consumer consumer.cc)
+target_link_libraries(avs_consumer PRIVATE avs::model avs::model_io avs::calib)
