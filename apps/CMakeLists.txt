@@ -16,3 +16,9 @@ add_executable(avs main.cc flags.cc support_study.cc ${AVS_COMMAND_SOURCES})
 target_link_libraries(avs PRIVATE avs_model avs_model_io avs_optimize avs_calib gflags
                                   nlohmann_json::nlohmann_json)
 target_include_directories(avs PRIVATE ${PROJECT_SOURCE_DIR})
+# --version prints the project version; `avs report` finds its script in the source tree (a
+# build tree) or under the install prefix's share/avs (installed below).
+include(GNUInstallDirs)
+target_compile_definitions(avs PRIVATE AVS_VERSION="${PROJECT_VERSION}" AVS_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                       AVS_INSTALL_DATADIR="${CMAKE_INSTALL_FULL_DATADIR}")
+install(PROGRAMS report/avs_report.py DESTINATION ${CMAKE_INSTALL_DATADIR}/avs)

@@ -8,8 +8,6 @@
 #include "model/io/head_file.h"
 #include "model/io/plan_file.h"
 
-DEFINE_double(confidence, 0.95, "confidence level of the verdicts: k is the two-sided normal quantile");
-
 namespace avs::app {
 namespace {
 

@@ -91,9 +91,9 @@ int Run() {
     SweepInput in;
     in.fixed_errors = plan->ToleranceVector(hf.head);
     in.tolerances = in.fixed_errors;
-    options.progress = bar.Callback();
+    options.progress = bar.Callback("sweep");
     PlanOutcome o{plan, RunSweep(hf.head, domain, in, options), ComputePlanCost(*plan), {}};
-    o.sensitivity = RankSensitivity(hf.head, domain, *plan, FLAGS_threads, bar.Callback());
+    o.sensitivity = RankSensitivity(hf.head, domain, *plan, FLAGS_threads, bar.Callback("sensitivity"));
     bar.Finish();
     outcomes.push_back(std::move(o));
   }
@@ -190,7 +190,7 @@ int Run() {
     o.model = ErrorModel::kExact;
     o.worst = false;
     o.monte_carlo.samples = 0;
-    o.progress = bar.Callback();
+    o.progress = bar.Callback("uncompensated");
     SweepInput unc;
     unc.true_head = &built;
     const SweepResult uncompensated = RunSweep(hf.head, domain, unc, o);
@@ -209,6 +209,7 @@ int Run() {
     const bool with_mounts = cov.rows() > hf.head.num_errors();
     SweepInput comp;
     comp.covariance = cov;
+    o.progress = bar.Callback("compensated");
     const SweepResult compensated = RunSweep(built, domain, comp, o);
     // CSV: the uncompensated error is in fixed_rel / fixed_abs_mm, the compensated 1-sigma rms in
     // covariance_rms_mm.

@@ -22,7 +22,6 @@ DEFINE_string(jacobian, "analytic", "derivative of the residual: analytic (M1..M
 DEFINE_string(gauge, "fix", "directions the data cannot determine: fix (hold one link error per direction at 0) "
                             "or prior (a prior at the design tolerance of --plan on every link error)");
 DEFINE_double(assumed_pixel_noise, 0.3, "px per axis: for the pre-solve identifiability analysis and the prior's weight");
-DEFINE_double(identify_confidence, 0.95, "confidence of the report's verdicts (two-sided normal k)");
 DEFINE_int32(max_iterations, 100, "Ceres iterations");
 
 namespace avs::app {
@@ -59,7 +58,7 @@ int RunIdentify() {
   ReportContext ctx;
   ctx.head = &head;
   ctx.units = input->head_file.units;
-  ctx.confidence = FLAGS_identify_confidence;
+  ctx.confidence = FLAGS_confidence;
   std::vector<std::string> inputs = input->inputs;
   if (!FLAGS_plans.empty()) {
     const io::PlanFile plans = io::LoadPlanFile(FLAGS_plans, head);
@@ -118,7 +117,7 @@ AVS_COMMAND("identify", "identify the as-built head (link errors, mounts, target
             "avs identify --dataset=datasets/triclops-sim --plans=datasets/plans/triclops-table1.yaml "
             "--plan=1 --out=triclops-as-built.yaml --json=identify.json",
             {"dataset", "out", "json", "plans", "plan", "threads", "progress", "estimate_intrinsics", "loss", "loss_scale", "jacobian",
-             "gauge", "assumed_pixel_noise", "identify_confidence", "max_iterations"},
+             "gauge", "assumed_pixel_noise", "confidence", "max_iterations"},
             RunIdentify);
 
 }  // namespace avs::app

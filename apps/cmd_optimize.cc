@@ -283,8 +283,8 @@ int Run() {
   ToleranceProblem problem, fine;
   {
     ProgressBar bar("gradients", FLAGS_progress);
-    problem = optimize::BuildProblem(head, opt_domain, *plan, FLAGS_threads, bar.Callback());
-    fine = optimize::BuildProblem(head, verification, *plan, FLAGS_threads, bar.Callback());
+    problem = optimize::BuildProblem(head, opt_domain, *plan, FLAGS_threads, bar.Callback("optimisation grid"));
+    fine = optimize::BuildProblem(head, verification, *plan, FLAGS_threads, bar.Callback("study grid"));
   }
   std::cout << "  optimisation grid: " << opt_domain.NumConfigurations() << " configurations x "
             << opt_domain.image_points.size() << " image point(s), " << problem.points.size() << " evaluated ("
@@ -539,6 +539,7 @@ int Run() {
       rk.relative *= ratios[k];
       rk.absolute_mm *= ratios[k];
       const OptimizeResult ck = optimize::OptimizeTolerances(problem, rk, options);
+      bar.Clear();  // the row goes on its own line, not onto the end of the bar
       const std::string rtext = req.absolute_mm == 0 ? Percent(rk.relative) : std::to_string(rk.absolute_mm) + " mm";
       if (!ck.feasible) {
         std::printf("  %14s %10s\n", rtext.c_str(), "infeasible");

@@ -2,8 +2,12 @@
 
 DEFINE_string(head, "", "head file (YAML), e.g. datasets/heads/triclops.yaml");
 DEFINE_string(plans, "", "tolerance-plan file (YAML), e.g. datasets/plans/triclops-table1.yaml");
-DEFINE_string(plan, "", "name of one plan in --plans (empty: every plan)");
-DEFINE_string(out, "", "output file");
+DEFINE_string(plan, "",
+              "name of one plan in --plans; may be left empty when the file holds a single plan (design: "
+              "empty studies every plan; optimize: empty takes the first plan with a free feature)");
+DEFINE_string(out, "",
+              "where to write the command's result: identify, the as-built head file; optimize, the plan file; "
+              "target, the board (.pdf, .svg or .png); simulate, the dataset folder (created); report, the HTML file");
 DEFINE_string(json, "", "write the results as JSON to this file");
 DEFINE_string(csv, "", "write per-configuration results as CSV to this file");
 DEFINE_int32(threads, 0, "worker threads (0: all cores); results do not depend on it");
@@ -11,6 +15,8 @@ DEFINE_uint64(seed, 1, "random seed (results are reproducible for a given seed)"
 DEFINE_string(dataset, "", "capture dataset folder (holding manifest.yaml) or manifest file");
 DEFINE_string(target, "", "AprilTag target file (YAML)");
 DEFINE_string(progress, "auto", "progress bar: auto (on a terminal), always, never");
+DEFINE_double(confidence, 0.95,
+              "confidence level of the verdicts, in (0, 1): k is the two-sided normal quantile (0.95: k = 1.96)");
 DEFINE_string(as_built, "", "as-built head file written by `avs identify`");
 DEFINE_string(model, "first-order", "error model: first-order (linear, M1..M4), eq20 (the paper's T + dT) or exact");
 DEFINE_string(mode, "paper",

@@ -14,6 +14,7 @@ DECLARE_string(dataset);
 DECLARE_string(target);
 DECLARE_string(progress);
 DECLARE_string(as_built);
+DECLARE_double(confidence);  // identify and check (identify once called it identify_confidence)
 // Design studies (avs design, avs optimize).
 DECLARE_string(model);
 DECLARE_string(mode);

@@ -1,13 +1,20 @@
-// avs: one executable, many subcommands (`avs help`).
+// avs: one executable, many subcommands (`avs help`, `avs --version`).
 #include <gflags/gflags.h>
 
 #include <algorithm>
+#include <charconv>
+#include <cstdlib>
 #include <cstring>
 #include <exception>
 #include <iostream>
+#include <list>
 #include <set>
 
 #include "apps/command.h"
+
+#ifndef AVS_VERSION
+#error "AVS_VERSION (the CMake project version) must be defined by the build"
+#endif
 
 namespace avs::app {
 
@@ -24,6 +31,83 @@ const Command* Find(const std::string& name) {
   return nullptr;
 }
 
+// Renamed flags: old name -> new name. The old name still works, with a warning, so scripts
+// written against an earlier release keep running.
+struct DeprecatedFlag {
+  const char* old_name;
+  const char* new_name;
+};
+constexpr DeprecatedFlag kDeprecatedFlags[] = {
+    {"identify_confidence", "confidence"},  // identify and check now share one name
+};
+
+const DeprecatedFlag* FindDeprecated(const std::string& name) {
+  for (const DeprecatedFlag& d : kDeprecatedFlags)
+    if (name == d.old_name) return &d;
+  return nullptr;
+}
+
+// Levenshtein distance, for "did you mean" (names are short: the O(n m) table is nothing).
+size_t EditDistance(const std::string& a, const std::string& b) {
+  std::vector<size_t> row(b.size() + 1);
+  for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (size_t i = 1; i <= a.size(); ++i) {
+    size_t diagonal = row[0];
+    row[0] = i;
+    for (size_t j = 1; j <= b.size(); ++j) {
+      const size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diagonal = up;
+    }
+  }
+  return row[b.size()];
+}
+
+// The closest candidates, if close enough to be a typo (at most a third of the word, at least 2
+// edits allowed; every candidate at the smallest distance), or the one candidate the word is a
+// prefix of; else "".
+std::string Closest(const std::string& word, const std::vector<std::string>& candidates) {
+  std::vector<std::string> best, prefixed;
+  size_t best_d = std::string::npos;
+  for (const std::string& c : candidates) {
+    const size_t d = EditDistance(word, c);
+    if (d < best_d) best_d = d, best.clear();
+    if (d == best_d) best.push_back(c);
+    if (word.size() >= 3 && c.rfind(word, 0) == 0) prefixed.push_back(c);
+  }
+  if (!(best_d <= std::max<size_t>(2, word.size() / 3) && best_d < word.size())) best = prefixed;
+  if (best.empty() || best.size() > 3) return "";
+  std::string out = best[0];
+  for (size_t k = 1; k < best.size(); ++k) out += (k + 1 == best.size() ? " or " : ", ") + best[k];
+  return out;
+}
+
+std::vector<std::string> CommandNames() {
+  std::vector<std::string> names{"help"};
+  for (const Command& c : Commands()) names.push_back(c.name);
+  return names;
+}
+
+std::string DidYouMean(const std::string& suggestion, const std::string& prefix) {
+  if (suggestion.empty()) return "";
+  std::string s = prefix + suggestion;
+  for (size_t at = s.find(", "); at != std::string::npos; at = s.find(", ", at + 2)) s.insert(at + 2, prefix);
+  for (size_t at = s.find(" or "); at != std::string::npos; at = s.find(" or ", at + 4)) s.insert(at + 4, prefix);
+  return "; did you mean " + s + "?";
+}
+
+// gflags prints a double's default with 17 significant digits (0.95 -> 0.94999999999999996):
+// print the shortest text that reads back as the same double.
+std::string ShortestDefault(const gflags::CommandLineFlagInfo& info) {
+  if (info.type != "double") return info.default_value;
+  char* end = nullptr;
+  const double v = std::strtod(info.default_value.c_str(), &end);
+  if (end == info.default_value.c_str()) return info.default_value;
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+
 void PrintOverview() {
   std::vector<const Command*> sorted;
   for (const Command& c : Commands()) sorted.push_back(&c);
@@ -34,8 +118,8 @@ void PrintOverview() {
     std::cout << "  " << c->name << std::string(std::max<size_t>(2, 12 - c->name.size()), ' ')
               << c->summary << "\n";
   }
-  std::cout << "\n`avs <command> --help` lists a command's flags, with an example.\n"
-               "Documentation: docs/README.md\n";
+  std::cout << "\n`avs <command> --help` lists a command's flags, with an example; `avs --version` the "
+               "version.\nDocumentation: docs/README.md in the source tree\n";
 }
 
 void PrintCommandHelp(const Command& c) {
@@ -43,8 +127,10 @@ void PrintCommandHelp(const Command& c) {
   for (const std::string& f : c.flags) {
     gflags::CommandLineFlagInfo info;
     if (!gflags::GetCommandLineFlagInfo(f.c_str(), &info)) continue;
-    std::cout << "  --" << info.name << " (" << info.type << ", default \"" << info.default_value
+    std::cout << "  --" << info.name << " (" << info.type << ", default \"" << ShortestDefault(info)
               << "\")\n      " << info.description << "\n";
+    for (const DeprecatedFlag& d : kDeprecatedFlags)
+      if (f == d.new_name) std::cout << "      (--" << d.old_name << ": the same flag's old name, deprecated)\n";
   }
   std::cout << "\nexample:\n  " << c.example << "\n";
 }
@@ -54,18 +140,29 @@ void PrintCommandHelp(const Command& c) {
 
 int main(int argc, char** argv) {
   using namespace avs::app;
+  if (argc >= 2 && (!std::strcmp(argv[1], "--version") || !std::strcmp(argv[1], "version"))) {
+    std::cout << "avs " << AVS_VERSION << "\n";
+    return kExitOk;
+  }
   if (argc < 2 || !std::strcmp(argv[1], "help") || !std::strcmp(argv[1], "--help") ||
       !std::strcmp(argv[1], "-h")) {
     if (argc >= 3 && Find(argv[2])) {
       PrintCommandHelp(*Find(argv[2]));
       return kExitOk;
     }
+    if (argc >= 3) {
+      std::cerr << "avs help: no command '" << argv[2] << "'" << DidYouMean(Closest(argv[2], CommandNames()), "")
+                << "\n\n";
+      PrintOverview();
+      return kExitBadInput;
+    }
     PrintOverview();
     return argc < 2 ? kExitBadInput : kExitOk;
   }
   const Command* cmd = Find(argv[1]);
   if (!cmd) {
-    std::cerr << "avs: unknown command '" << argv[1] << "' (try `avs help`)\n";
+    std::cerr << "avs: unknown command '" << argv[1] << "'" << DidYouMean(Closest(argv[1], CommandNames()), "")
+              << " (`avs help` lists the commands)\n";
     return kExitBadInput;
   }
   for (int i = 2; i < argc; ++i) {
@@ -78,6 +175,7 @@ int main(int argc, char** argv) {
   // Check every flag before gflags sees it (gflags exits on its own on an unknown flag): it must
   // exist and belong to this command.
   const std::set<std::string> allowed(cmd->flags.begin(), cmd->flags.end());
+  std::list<std::string> renamed;  // storage for rewritten arguments (argv points into it)
   for (int i = 2; i < argc; ++i) {
     std::string a = argv[i];
     if (a == "--") break;
@@ -89,6 +187,13 @@ int main(int argc, char** argv) {
     a = a.substr(a.rfind("--", 0) == 0 ? 2 : 1);
     std::string name = a.substr(0, a.find('='));
     for (char& ch : name) ch = ch == '-' ? '_' : ch;  // --estimate-intrinsics is --estimate_intrinsics
+    if (const DeprecatedFlag* d = FindDeprecated(name); d && allowed.count(d->new_name)) {
+      std::cerr << "avs " << cmd->name << ": --" << d->old_name << " is deprecated, use --" << d->new_name
+                << " (same meaning)\n";
+      name = d->new_name;
+      renamed.push_back("--" + name + (a.find('=') == std::string::npos ? "" : a.substr(a.find('='))));
+      argv[i] = renamed.back().data();
+    }
     gflags::CommandLineFlagInfo info;
     bool known = gflags::GetCommandLineFlagInfo(name.c_str(), &info);
     if (!known && name.rfind("no", 0) == 0) {  // --noflag for booleans
@@ -96,8 +201,8 @@ int main(int argc, char** argv) {
       if (known) name = name.substr(2);
     }
     if (!known || !allowed.count(name)) {
-      std::cerr << "avs " << cmd->name << ": --" << name << " is not a flag of this command (see `avs "
-                << cmd->name << " --help`)\n";
+      std::cerr << "avs " << cmd->name << ": --" << name << " is not a flag of this command"
+                << DidYouMean(Closest(name, cmd->flags), "--") << " (see `avs " << cmd->name << " --help`)\n";
       return kExitBadInput;
     }
     if (a.find('=') == std::string::npos && info.type != "bool") {
