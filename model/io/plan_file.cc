@@ -87,8 +87,9 @@ PlanFile ParsePlanFile(const YamlNode& root, const Head& head) {
   }
   if (auto c = root.Optional("cost")) {
     c->CheckKeys({"angle_reference_length_mm", "angular_cost_factor"});
-    proto.conversion.angle_reference_length_mm = (*c)["angle_reference_length_mm"].Positive();
-    proto.conversion.angular_cost_factor = (*c)["angular_cost_factor"].Positive();
+    // Each may be left out: the defaults are the paper's (1 mm, factor 1.5; model/cost_tolerance.h).
+    if (auto v = c->Optional("angle_reference_length_mm")) proto.conversion.angle_reference_length_mm = v->Positive();
+    if (auto v = c->Optional("angular_cost_factor")) proto.conversion.angular_cost_factor = v->Positive();
   }
   // Feature defaults: every parameter must say how it is priced.
   std::array<Feature, 4> defaults;
