@@ -100,6 +100,8 @@ int RunReport() {
   std::vector<std::string> args = {python, script.string(), "--title", FLAGS_title};
   if (!FLAGS_out.empty()) args.insert(args.end(), {"--out", FLAGS_out});
   if (!FLAGS_summary.empty()) args.insert(args.end(), {"--summary", FLAGS_summary});
+  if (FLAGS_out.empty() && !FLAGS_from.empty() && fs::exists(fs::path(FLAGS_from) / "report.html"))
+    args.insert(args.end(), {"--report-file", (fs::path(FLAGS_from) / "report.html").string()});
   size_t given = 0;
   for (const Input& in : inputs) {
     std::string path = in.flag;

@@ -138,6 +138,12 @@ void PrintCommandHelp(const Command& c) {
 }  // namespace
 }  // namespace avs::app
 
+// Start-up time: `avs help` and `avs --version` take about 0.2 s of CPU (0.5 s elapsed on a busy
+// 2-core machine), nearly all of it in the dynamic loader before main() runs: the executable links
+// OpenCV's imgcodecs, which pulls in GDAL and about 120 more shared libraries (162 in all).
+// Measured with perf stat: a program linking only libopencv_imgcodecs takes 170 ms CPU, one
+// linking only libopencv_core 16 ms. Keeping imgcodecs off the start-up path (decode images
+// through libpng, or load imgcodecs only in the commands that read images) is issue 15.
 int main(int argc, char** argv) {
   using namespace avs::app;
   if (argc >= 2 && (!std::strcmp(argv[1], "--version") || !std::strcmp(argv[1], "version"))) {

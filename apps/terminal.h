@@ -48,6 +48,7 @@ class ProgressBar {
     const int width = 30, filled = static_cast<int>(f * width);
     const double eta = f > 0 ? phase_elapsed * (1 - f) / f : 0;
     const std::string label = phase_name_.empty() ? label_ : label_ + ": " + phase_name_;
+    if (!shown_) std::fflush(stdout);  // what the command printed before comes before the bar
     std::fprintf(stderr, "\r%s [%s%s] %5.1f%% %zu/%zu  %.0fs left\033[K", label.c_str(),
                  std::string(filled, '#').c_str(), std::string(width - filled, '.').c_str(), 100 * f, done, total,
                  eta);

@@ -446,10 +446,11 @@ def missing(rep, what):
 
 
 def summary_section(rep, s):
-    if not s["lines"]:
+    lines = [l for l in s["lines"] if not l.startswith("report:")]
+    if not lines:
         return
     rep.h2("In brief", "summary")
-    rep.parts.append('<ul class="summary">' + "".join(f"<li>{html.escape(l)}</li>" for l in s["lines"]) + "</ul>")
+    rep.parts.append('<ul class="summary">' + "".join(f"<li>{html.escape(l)}</li>" for l in lines) + "</ul>")
     rep.p("Modes: <b>paper</b>, one head with every tolerance at its + limit (the paper's Section 6); <b>worst</b>, "
           "the sign combination that maximises the error at each configuration (a bound for every head within the "
           "tolerances, first order); <b>RSS</b>, root-sum-square stack; <b>MC</b>, Monte Carlo percentile. "
@@ -641,11 +642,12 @@ def identification_section(rep, identify, check, unit):
               + ", ".join(f"{n} {v}" for v, n in counts.items()) + " parameters; parts: "
               + ", ".join(f"{html.escape(p)} <b>{v}</b>" for p, v in parts.items()) + ".")
         if parts and all(v == "UNDETERMINED" for v in parts.values()):
-            rep.p("<b>The check is inconclusive</b>: no part can be declared PASS or FAIL. A part needs every one of "
-                  "its link errors decided; here some cannot be measured from these images at all (they move "
-                  "exactly like a camera mount or the target pose) and others are measured with an uncertainty "
-                  "k&sigma; too large against the tolerance. More joint positions or a second target pose "
-                  "would be needed, not a better solver.")
+            rep.p("<b>The check is inconclusive</b>: no part can be declared PASS or FAIL. A part PASSes only when "
+                  "every one of its link errors does and FAILs when one does; here none fails, and the others are "
+                  "of two kinds. Link errors that move exactly like a camera mount or the target pose (crosses "
+                  "below) cannot be measured from images of this kind at all: only knowing that mount or pose by "
+                  "other means would separate them. Link errors measured with &plusmn;k&sigma; wider than the "
+                  "tolerance need more, or better spread, joint positions.")
     unit_name, mm_per_unit = unit
     groups = [("angles", "deg", [l for l in lines if l["parameter"].startswith(ANGULAR)], 180 / math.pi),
               ("lengths", unit_name, [l for l in lines if not l["parameter"].startswith(ANGULAR)], 1 / mm_per_unit)]
@@ -806,6 +808,7 @@ def main(argv):
     ap.add_argument("--as-built-design")
     ap.add_argument("--as-built-csv")
     ap.add_argument("--png-dir")
+    ap.add_argument("--report-file", help="with --summary alone: the report the summary names")
     ap.add_argument("--title", default="avs report")
     a = ap.parse_args(argv)
     if not a.out and not a.summary:
@@ -814,9 +817,11 @@ def main(argv):
         design, optimize = load_json(a.design), load_json(a.optimize)
         identify, check, ab_design = load_json(a.identify), load_json(a.check), load_json(a.as_built_design)
         s = summarise(design, optimize, identify, check, ab_design)
+        report_path = a.out or a.report_file
+        if report_path:
+            s["report"] = report_path
+            s["lines"].append(label("report:") + report_path)
         if a.summary:
-            if a.out:
-                s["report"] = a.out
             print("\n".join(s["lines"]))
             write_summary(a.summary, s)
         if not a.out:
