@@ -9,6 +9,7 @@ set(AVS_COMMAND_SOURCES
   cmd_identify.cc
   cmd_kinematics.cc
   cmd_optimize.cc
+  cmd_report.cc
   cmd_simulate.cc
   cmd_target.cc
 )

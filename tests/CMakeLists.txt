@@ -71,6 +71,7 @@ if(AVS_BUILD_APPS)
       apps/design_cli_test.cc
       apps/main_job_test.cc
       apps/optimize_cli_test.cc
+      apps/terminal_test.cc
     LIBS avs_model avs_model_io avs_test_support nlohmann_json::nlohmann_json)
   add_dependencies(app_tests avs)
 endif()
