@@ -84,6 +84,7 @@ class Doc:
         return node
 
     def get(self, *keys, default=None):
+        """A field that may be absent: get("a", "b") is data["a"]["b"]; the default is by keyword only."""
         node = self.data
         for k in keys:
             try:
@@ -302,7 +303,7 @@ def summarise(design, optimize, identify, check, ab):
         paper, worst = mode_max(design, plan1, "paper"), mode_max(design, plan1, "worst")
         s["plan1"] = {"name": plan1["name"],
                       "max_relative_error_percent": design.need("max_relative_error_percent", obj=plan1),
-                      "headline_mode": design.get("mode", "paper"),
+                      "headline_mode": design.get("mode", default="paper"),
                       "paper_max_relative_error_percent": paper,
                       "worst_max_relative_error_percent": worst,
                       "relative_cost": design.need("relative_cost", obj=plan1)}
@@ -313,7 +314,7 @@ def summarise(design, optimize, identify, check, ab):
     if optimize:
         o = optimize.need("optimal")
         req = optimize.need("requirement")
-        mode = req.get("mode", optimize.get("mode", "paper"))
+        mode = req.get("mode", optimize.get("mode", default="paper"))
         err = optimize.need("error", "verification_grid_exact_percent", obj=o, where="optimal")
         s["optimal"] = {"cost": optimize.need("cost", obj=o, where="optimal"),
                         "max_relative_error_percent": err, "mode": mode,
@@ -346,7 +347,11 @@ def summarise(design, optimize, identify, check, ab):
         s["check"] = {"parameters": lc, "parts": pc, "any_fail": any_fail, "exit_status": 1 if any_fail else 0,
                       "confidence": check.get("confidence"), "inconclusive": inconclusive,
                       "undetermined_not_measurable": unmeasurable, "undetermined_too_uncertain": too_uncertain}
-        verdict = ("** a part FAILs **" if any_fail else "INCONCLUSIVE, every part UNDETERMINED" if inconclusive
+        trusted = check.get("trusted", default=True) is not False
+        s["check"]["trusted"] = trusted
+        verdict = ("** a part FAILs **" if any_fail else
+                   "NO VERDICT: the identification's noise model cannot be trusted" if not trusted else
+                   "INCONCLUSIVE, every part UNDETERMINED" if inconclusive
                    else "no part fails" + (f", {pc['UNDETERMINED']} part(s) UNDETERMINED" if pc["UNDETERMINED"] else ""))
         why = []
         if unmeasurable:
@@ -355,6 +360,8 @@ def summarise(design, optimize, identify, check, ab):
             k = check.get("k")
             why.append(f"{too_uncertain} measured, but ±kσ" + (f" (k = {k:.2f})" if isinstance(k, float) else "")
                        + " straddles the tolerance")
+        if not trusted:
+            why = []  # every verdict is UNDETERMINED for that one reason
         plan_name = check.get("plan") or (plan1["name"] if plan1 else None)
         conf = check.get("confidence")
         text.append(label(f"check (plan {plan_name}):" if plan_name else "check:") + f"{verdict}"
@@ -464,7 +471,7 @@ def fmt_mode(m):
 def design_section(rep, design, rows, norm):
     rep.h2("Design study: tolerance plans", "design")
     study, left = design.need("study"), design.need("left_out")
-    rep.p(f"Head <b>{html.escape(str(design.get('head', '?')))}</b>, error model <b>{html.escape(str(design.get('model')))}"
+    rep.p(f"Head <b>{html.escape(str(design.get('head', default='?')))}</b>, error model <b>{html.escape(str(design.get('model')))}"
           f"</b>; {html.escape(str(study.get('kind', 'study')))} of {study.get('configurations', '?')} configurations: "
           f"{left.get('evaluated', '?')} evaluated, {left.get('behind_camera', 0)} left out (the point behind a camera), "
           f"{left.get('degenerate', 0)} degenerate (parallel rays).")
@@ -641,7 +648,14 @@ def identification_section(rep, identify, check, unit):
         rep.p(f"Check at confidence {check.get('confidence')} (k = {k:.2f}): "
               + ", ".join(f"{n} {v}" for v, n in counts.items()) + " parameters; parts: "
               + ", ".join(f"{html.escape(p)} <b>{v}</b>" for p, v in parts.items()) + ".")
-        if parts and all(v == "UNDETERMINED" for v in parts.values()):
+        details = check.get("part_details", default=None)
+        if isinstance(details, list) and details:
+            rep.table(["part", "verdict", "why"], [[d.get("part", ""), d.get("verdict", ""), d.get("reason", "")]
+                                                   for d in details])
+        if check.get("trusted", default=True) is False:
+            rep.p("<b>No verdict</b>: the identification's noise model cannot be trusted ("
+                  + html.escape(str(check.get("noise", default=""))) + "), so no part is declared PASS or FAIL.")
+        elif parts and all(v == "UNDETERMINED" for v in parts.values()):
             rep.p("<b>The check is inconclusive</b>: no part can be declared PASS or FAIL. A part PASSes only when "
                   "every one of its link errors does and FAILs when one does; here none fails, and the others are "
                   "of two kinds. Link errors that move exactly like a camera mount or the target pose (crosses "

@@ -225,6 +225,30 @@ TEST(Report, SummaryIsWrittenWithMode0644AndNamesTheModes) {
   EXPECT_EQ(s["plan1"]["worst_max_relative_error_percent"].get<double>(), 28);
 }
 
+TEST(Report, TheSummarySaysWhyACheckIsInconclusive) {
+  const std::string dir = TempDir("report-check");
+  // Two link errors of one part: one not measurable (sigma null), one measured but too uncertain.
+  const std::string lines =
+      R"("lines": [{"part": "pan", "parameter": "dtheta[1]", "value": 0, "sigma": null, "tolerance": 0.01,
+                    "verdict": "UNDETERMINED"},
+                   {"part": "pan", "parameter": "dr[1]", "value": 0.1, "sigma": 0.1, "tolerance": 0.127,
+                    "verdict": "UNDETERMINED"}], "parts": {"pan": "UNDETERMINED"}, "any_fail": false, "k": 1.96,
+       "confidence": 0.95)";
+  Write(dir + "/check.json", "{\"schema_version\": 2, " + lines + "}");
+  CliResult r = RunAvs("report --from=" + dir + " --summary=" + dir + "/s.json");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("INCONCLUSIVE, every part UNDETERMINED"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("1 not measurable from these images"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("1 measured, but"), std::string::npos) << r.output;
+  // A check whose noise model is not trusted gives no verdict, and says that instead.
+  Write(dir + "/check.json", "{\"schema_version\": 2, \"trusted\": false, " + lines + "}");
+  r = RunAvs("report --from=" + dir + " --summary=" + dir + "/s.json");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("NO VERDICT: the identification's noise model cannot be trusted"), std::string::npos)
+      << r.output;
+  EXPECT_EQ(r.output.find("1 measured, but"), std::string::npos) << r.output;
+}
+
 TEST(Report, NoInputIsBadInput) {
   const std::string dir = TempDir("report-none");
   const CliResult r = RunAvs("report --out=" + dir + "/r.html");
