@@ -1,6 +1,7 @@
 #include "model/io/head_file.h"
 
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <set>
 
@@ -51,10 +52,25 @@ Eigen::Isometry3d ReadPose(const YamlNode& n, const FileUnits& units) {
 }
 
 std::string YamlQuote(const std::string& s) {
+  // Control characters are escaped too: YAML folds a raw line break in a quoted scalar into a
+  // space, so a name holding one would not read back. UTF-8 bytes pass through unchanged.
   std::string out = "\"";
   for (char c : s) {
-    if (c == '"' || c == '\\') out += '\\';
-    out += c;
+    const unsigned char u = static_cast<unsigned char>(c);
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (c == '\n') {
+      out += "\\n";
+    } else if (c == '\t') {
+      out += "\\t";
+    } else if (u < 0x20 || u == 0x7f) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\x%02x", u);
+      out += buf;
+    } else {
+      out += c;
+    }
   }
   return out + "\"";
 }
@@ -67,7 +83,72 @@ struct RawLink {
   YamlNode node;
 };
 
+// as_built.target: {pose: {rotation, translation}, sigma: {tx, ty, tz, rx, ry, rz}} in the file's
+// units; a σ key left out is a parameter the data could not determine.
+AsBuiltTarget ReadAsBuiltTarget(const YamlNode& n, const FileUnits& units) {
+  n.CheckKeys({"pose", "sigma"});
+  AsBuiltTarget t;
+  t.base_from_target = ReadPose(n["pose"], units);
+  if (auto s = n.Optional("sigma")) {
+    static const char* kKeys[6] = {"tx", "ty", "tz", "rx", "ry", "rz"};
+    s->CheckKeys({kKeys[0], kKeys[1], kKeys[2], kKeys[3], kKeys[4], kKeys[5]});
+    for (int i = 0; i < 6; ++i)
+      if (auto v = s->Optional(kKeys[i]))
+        t.sigma[i] = v->NonNegative() * (i < 3 ? units.length.millimetres : units.angle.radians);
+  }
+  return t;
+}
+
+// as_built.intrinsics: per camera {estimated, width, height, fx: {value, sigma}, ...}; pixels and
+// unitless coefficients (no file units apply). A held camera (estimated: false) has no σ.
+std::vector<AsBuiltIntrinsics> ReadAsBuiltIntrinsics(const YamlNode& n, const Head& head) {
+  std::vector<AsBuiltIntrinsics> out(head.num_cameras());
+  std::vector<bool> seen(head.num_cameras(), false);
+  for (const auto& [cname, cn] : n.Map()) {
+    const int c = head.FindCamera(cname);
+    if (c < 0) cn.Fail("unknown camera '" + cname + "'");
+    if (seen[c]) cn.Fail("camera '" + cname + "' given twice");
+    seen[c] = true;
+    cn.CheckKeys({"estimated", "width", "height", "fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3"});
+    AsBuiltIntrinsics& k = out[c];
+    k.estimated = cn["estimated"].Bool();
+    const long w = cn["width"].Int(), h = cn["height"].Int();
+    if (w < 1 || w > 100000) cn["width"].Fail("expected an image width of 1 to 100000 px");
+    if (h < 1 || h > 100000) cn["height"].Fail("expected an image height of 1 to 100000 px");
+    k.width = static_cast<int>(w), k.height = static_cast<int>(h);
+    for (int i = 0; i < kAsBuiltIntrinsicsSize; ++i) {
+      const YamlNode p = cn[AsBuiltIntrinsicsName(i)];
+      p.CheckKeys({"value", "sigma"});
+      k.values[i] = i < 2 ? p["value"].Positive() : p["value"].Double();
+      if (auto s = p.Optional("sigma")) {
+        if (!k.estimated) s->Fail("a held parameter (estimated: false) has no sigma");
+        k.sigma[i] = s->NonNegative();
+      }
+    }
+  }
+  for (int c = 0; c < head.num_cameras(); ++c)
+    if (!seen[c]) n.Fail("no intrinsics for camera '" + head.cameras()[c].name + "'");
+  return out;
+}
+
 }  // namespace
+
+const char* AsBuiltIntrinsicsName(int i) {
+  static const char* kNames[kAsBuiltIntrinsicsSize] = {"fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3"};
+  return i >= 0 && i < kAsBuiltIntrinsicsSize ? kNames[i] : "?";
+}
+
+Head HeadFile::ModelForUse() const {
+  if (!as_built) return head;
+  return head.WithErrors(as_built->link_errors, as_built->mounts);
+}
+
+std::string HeadFile::ModelDescription() const {
+  if (!as_built) return "head: " + path + " (nominal: it has no as_built block)";
+  return "head: " + path + " is an as-built head: nominal + identified link errors" +
+         (as_built->mounts.empty() ? std::string(" (mounts nominal)") : std::string(" + identified mounts")) +
+         (as_built->source.empty() ? std::string() : "; " + as_built->source);
+}
 
 SweepDomain ReadStudy(const YamlNode& study, const Head& head, const FileUnits& units) {
   study.CheckKeys({"image_points", "image_grid", "axes", "fixed", "path_steps", "kind"});
@@ -268,7 +349,7 @@ HeadFile ParseHeadFile(const YamlNode& root) {
   if (auto study = root.Optional("study")) out.study = ReadStudy(*study, out.head, units);
   if (auto ab = root.Optional("as_built")) {
     AsBuiltBlock b;
-    ab->CheckKeys({"source", "link_errors", "mounts", "covariance"});
+    ab->CheckKeys({"source", "link_errors", "mounts", "covariance", "target", "intrinsics"});
     const Head& head = out.head;
     b.link_errors = Eigen::VectorXd::Zero(head.num_errors());
     b.link_error_sigma = Eigen::VectorXd::Constant(head.num_errors(), std::nan(""));
@@ -296,6 +377,8 @@ HeadFile ParseHeadFile(const YamlNode& root) {
         b.mounts[c] = ReadPose(mn, units);
       }
     }
+    if (auto t = ab->Optional("target")) b.target = ReadAsBuiltTarget(*t, units);
+    if (auto in = ab->Optional("intrinsics")) b.intrinsics = ReadAsBuiltIntrinsics(*in, head);
     if (auto cov = ab->Optional("covariance")) {
       // Rows in internal units (rad, mm): the link errors (model/head.h order), optionally followed
       // by each camera's mount correction (tx, ty, tz, rx, ry, rz; right-multiplied, camera frame).

@@ -2,6 +2,8 @@
 // Head files (YAML, written by a person): see docs/head-files.md for every field, and
 // datasets/heads/triclops.yaml for a worked example. Units are declared in the file
 // (units: {length: in, angle: deg}) and converted to mm and rad here, once.
+#include <array>
+#include <cmath>
 #include <optional>
 #include <string>
 
@@ -11,14 +13,38 @@
 
 namespace avs::io {
 
+// The identified target pose of an as-built block: base_from_target = D(δ)·T₀ (calib/identify_cost.h),
+// σ of the 6 correction parameters δ = (tx, ty, tz mm; rx, ry, rz rad, angle-axis, base frame) at
+// the solution; NaN where the data could not determine one.
+struct AsBuiltTarget {
+  Eigen::Isometry3d base_from_target = Eigen::Isometry3d::Identity();
+  Eigen::Matrix<double, 6, 1> sigma = Eigen::Matrix<double, 6, 1>::Constant(std::nan(""));
+};
+
+// One camera's intrinsics as an identification used them. Plain arrays: model/io does not know
+// calib's CameraIntrinsics; the order is its ToArray order, OpenCV's
+// [fx, fy, cx, cy, k1, k2, p1, p2, k3] (px, px, px, px, unitless...).
+inline constexpr int kAsBuiltIntrinsicsSize = 9;
+const char* AsBuiltIntrinsicsName(int i);  // "fx", ..., "k3"
+struct AsBuiltIntrinsics {
+  bool estimated = false;   // false: held at the dataset's values (no σ)
+  int width = 0, height = 0;  // px
+  std::array<double, kAsBuiltIntrinsicsSize> values{};
+  std::array<double, kAsBuiltIntrinsicsSize> sigma{};  // NaN where not estimated or not determined
+  AsBuiltIntrinsics() { sigma.fill(std::nan("")); }
+};
+
 // An as-built head (written by `avs identify`): the nominal head plus identified link errors and
-// mounts, with their standard deviations and covariance. See docs/identification.md.
+// mounts, with their standard deviations and covariance, and the target pose and intrinsics the
+// identification found. See docs/identification.md and docs/validation.md.
 struct AsBuiltBlock {
   Eigen::VectorXd link_errors;        // link-error vector (rad, mm), model/head.h order
   Eigen::VectorXd link_error_sigma;   // σ of each; NaN where the data could not determine it
   std::vector<bool> determined;       // per link error: false = not determined by the data
   Eigen::MatrixXd covariance;         // of the link errors, optionally then the mounts (6 per camera); empty: none
   std::vector<Eigen::Isometry3d> mounts;  // identified link_from_camera per camera (empty: nominal)
+  std::optional<AsBuiltTarget> target;    // the identified target pose (absent in older files)
+  std::vector<AsBuiltIntrinsics> intrinsics;  // per head camera (empty: not recorded)
   std::string source;                 // what produced it (dataset, date)
 };
 
@@ -28,6 +54,13 @@ struct HeadFile {
   FileUnits units;
   std::optional<SweepDomain> study;    // the file's default design study, if it has one
   std::optional<AsBuiltBlock> as_built;
+
+  // The head every command uses (docs/validation.md, "the head-file rule"): a file with an
+  // as_built block means the as-built head, nominal + identified link errors + identified mounts;
+  // a file without one, the nominal head. Undetermined errors sit at the value they were held at.
+  Head ModelForUse() const;
+  // One line for the terminal: which of the two ModelForUse returned, and from where.
+  std::string ModelDescription() const;
 };
 
 // Throws InputError (file, line, field) for every mistake, IoError when unreadable.

@@ -14,6 +14,15 @@ std::string Num(double v) {
   return buf;
 }
 
+// A pose as ReadPose reads it: rotation matrix rows, translation in the file's length unit.
+void WritePose(std::ostringstream& s, const char* indent, const Eigen::Isometry3d& pose, const FileUnits& units) {
+  const Eigen::Matrix3d r = pose.linear();
+  const Eigen::Vector3d t = pose.translation() / units.length.millimetres;
+  s << indent << "rotation: {matrix: [";
+  for (int i = 0; i < 3; ++i)
+    s << (i ? ", " : "") << "[" << Num(r(i, 0)) << ", " << Num(r(i, 1)) << ", " << Num(r(i, 2)) << "]";
+  s << "]}\n" << indent << "translation: [" << Num(t.x()) << ", " << Num(t.y()) << ", " << Num(t.z()) << "]\n";
+}
 
 }  // namespace
 
@@ -39,12 +48,43 @@ std::string FormatAsBuiltBlock(const Head& head, const FileUnits& units, const A
   if (!b.mounts.empty()) {
     s << "  mounts:\n";
     for (int c = 0; c < head.num_cameras(); ++c) {
-      const Eigen::Matrix3d r = b.mounts[c].linear();
-      const Eigen::Vector3d t = b.mounts[c].translation() / units.length.millimetres;
-      s << "    " << YamlQuote(head.cameras()[c].name) << ":\n      rotation: {matrix: [";
-      for (int i = 0; i < 3; ++i)
-        s << (i ? ", " : "") << "[" << Num(r(i, 0)) << ", " << Num(r(i, 1)) << ", " << Num(r(i, 2)) << "]";
-      s << "]}\n      translation: [" << Num(t.x()) << ", " << Num(t.y()) << ", " << Num(t.z()) << "]\n";
+      s << "    " << YamlQuote(head.cameras()[c].name) << ":\n";
+      WritePose(s, "      ", b.mounts[c], units);
+    }
+  }
+  if (b.target) {
+    s << "  # base_from_target (the target frame in the base frame) as identified; sigma of its correction\n"
+         "  # D(t, w) left-multiplied, base frame: tx, ty, tz in " << units.length.name << ", rx, ry, rz in "
+      << units.angle.name << " (a key left out: not determined)\n";
+    s << "  target:\n    pose:\n";
+    WritePose(s, "      ", b.target->base_from_target, units);
+    s << "    sigma: {";
+    static const char* kKeys[6] = {"tx", "ty", "tz", "rx", "ry", "rz"};
+    bool first = true;
+    for (int i = 0; i < 6; ++i) {
+      if (!std::isfinite(b.target->sigma[i])) continue;
+      const double scale = i < 3 ? units.length.millimetres : units.angle.radians;
+      s << (first ? "" : ", ") << kKeys[i] << ": " << Num(b.target->sigma[i] / scale);
+      first = false;
+    }
+    s << "}\n";
+  }
+  if (!b.intrinsics.empty()) {
+    if (static_cast<int>(b.intrinsics.size()) != head.num_cameras())
+      throw std::invalid_argument("as-built block: intrinsics for every camera expected");
+    s << "  # Intrinsics the identification used, px (OpenCV's model); estimated: false = held at the\n"
+         "  # dataset's values (no sigma)\n";
+    s << "  intrinsics:\n";
+    for (int c = 0; c < head.num_cameras(); ++c) {
+      const AsBuiltIntrinsics& k = b.intrinsics[c];
+      s << "    " << YamlQuote(head.cameras()[c].name) << ":\n";
+      s << "      estimated: " << (k.estimated ? "true" : "false") << "\n";
+      s << "      width: " << k.width << "\n      height: " << k.height << "\n";
+      for (int i = 0; i < kAsBuiltIntrinsicsSize; ++i) {
+        s << "      " << AsBuiltIntrinsicsName(i) << ": {value: " << Num(k.values[i]);
+        if (k.estimated && std::isfinite(k.sigma[i])) s << ", sigma: " << Num(k.sigma[i]);
+        s << "}\n";
+      }
     }
   }
   if (b.covariance.size() > 0) {

@@ -1,0 +1,56 @@
+#include "calib/as_built_io.h"
+
+#include <cmath>
+
+namespace avs {
+
+CameraIntrinsics ToCameraIntrinsics(const io::AsBuiltIntrinsics& k) {
+  return CameraIntrinsics::FromArray(k.values.data(), k.width, k.height);
+}
+
+io::AsBuiltIntrinsics FromCameraIntrinsics(const CameraIntrinsics& k, bool estimated) {
+  io::AsBuiltIntrinsics out;
+  out.estimated = estimated;
+  out.width = k.width, out.height = k.height;
+  out.values = k.ToArray();
+  return out;
+}
+
+void AddTargetAndIntrinsics(const IdentificationResult& r, io::AsBuiltBlock* b) {
+  const IdentifyLayout& layout = r.layout;
+  io::AsBuiltTarget t;
+  t.base_from_target = r.base_from_target;
+  for (int i = 0; i < 6; ++i) {
+    const int k = layout.TargetOffset() + i;
+    const bool det = k < static_cast<int>(r.determined.size()) && r.determined[k] && k < r.sigma.size();
+    t.sigma[i] = det && std::isfinite(r.sigma[k]) ? r.sigma[k] : std::nan("");
+  }
+  b->target = t;
+  b->intrinsics.clear();
+  for (size_t c = 0; c < r.intrinsics.size(); ++c) {
+    io::AsBuiltIntrinsics k = FromCameraIntrinsics(r.intrinsics[c], layout.intrinsics);
+    if (layout.intrinsics) {
+      for (int i = 0; i < kIntrinsicsSize; ++i) {
+        const int p = layout.IntrinsicsOffset(static_cast<int>(c)) + i;
+        const bool det = p < static_cast<int>(r.determined.size()) && r.determined[p] && p < r.sigma.size();
+        k.sigma[i] = det && std::isfinite(r.sigma[p]) ? r.sigma[p] : std::nan("");
+      }
+    }
+    b->intrinsics.push_back(k);
+  }
+}
+
+std::vector<CameraIntrinsics> IntrinsicsForModel(const io::AsBuiltBlock& block,
+                                                 const std::vector<CameraIntrinsics>& dataset,
+                                                 std::vector<bool>* used_as_built) {
+  std::vector<CameraIntrinsics> out = dataset;
+  if (used_as_built) used_as_built->assign(dataset.size(), false);
+  for (size_t c = 0; c < out.size() && c < block.intrinsics.size(); ++c) {
+    if (!block.intrinsics[c].estimated) continue;
+    out[c] = ToCameraIntrinsics(block.intrinsics[c]);
+    if (used_as_built) (*used_as_built)[c] = true;
+  }
+  return out;
+}
+
+}  // namespace avs
