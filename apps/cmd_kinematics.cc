@@ -58,7 +58,9 @@ nlohmann::json Matrix(const Eigen::MatrixXd& m) {
 int Run() {
   if (FLAGS_head.empty()) throw std::runtime_error("--head is required");
   const io::HeadFile hf = io::LoadHeadFile(FLAGS_head);
-  const Head& head = hf.head;
+  // The head-file rule (io::HeadFile::ModelForUse): an as-built file means the as-built head.
+  const Head head = hf.ModelForUse();
+  std::cerr << "avs kinematics: " << hf.ModelDescription() << "\n";
   const Eigen::VectorXd q = ParseJoints(hf);
   KinematicsData data(head);
   ForwardKinematics(head, q, nullptr, &data);
@@ -98,7 +100,7 @@ int Run() {
                                         {"rows", {"dx_mm", "dy_mm", "dz_mm", "rx_rad", "ry_rad", "rz_rad"}},
                                         {"columns", columns}}}});
   }
-  const nlohmann::json out = {{"head", head.name()}, {"joints_" + hf.units.angle.name + "_or_" + hf.units.length.name, joints},
+  const nlohmann::json out = {{"head", head.name()}, {"model", hf.as_built ? "as-built" : "nominal"}, {"joints_" + hf.units.angle.name + "_or_" + hf.units.length.name, joints},
                               {"cameras", cams}};
   if (FLAGS_json.empty()) {
     std::cout << out.dump(2) << "\n";

@@ -18,6 +18,8 @@ int RunSimulate() {
     return kExitBadInput;
   }
   const calib::SimulationConfig config = calib::LoadSimulationConfig(FLAGS_sim_config);
+  if (config.head->as_built)  // the head-file rule (io::HeadFile::ModelForUse)
+    std::cout << "avs simulate: " << config.head->ModelDescription() << "; it is the true head of the simulation\n";
   ProgressBar bar("rendering", FLAGS_progress);
   const calib::SimulationResult r =
       calib::Simulate(config, FLAGS_seed, FLAGS_out, FLAGS_threads, bar.Callback());

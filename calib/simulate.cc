@@ -53,29 +53,39 @@ SimulationConfig LoadSimulationConfig(const std::string& path) {
   c.target_path = existing(root["target"]);
   c.target = LoadTargetFile(c.target_path);
 
-  const io::YamlNode ab = root["as_built"];
-  ab.CheckKeys({"plan_file", "plan", "head_file", "mount_rotation", "mount_translation"});
-  if (ab.Has("plan_file") == ab.Has("head_file"))
-    ab.Fail("give exactly one of plan_file (errors drawn within a plan's tolerances) or head_file (an as_built block)");
-  if (auto pf = ab.Optional("plan_file")) {
-    c.plan_path = existing(*pf);
-    const io::PlanFile plans = io::LoadPlanFile(c.plan_path, head);
-    c.plan_name = ab["plan"].String();
-    const TolerancePlan* plan = plans.Find(c.plan_name);
-    if (!plan) ab["plan"].Fail("no plan '" + c.plan_name + "' in " + c.plan_path);
-    c.tolerances = plan->ToleranceVector(head);
+  // The head-file rule (io::HeadFile::ModelForUse): a head file with an as_built block is the
+  // as-built head, so its link errors and mounts are the simulation's truth.
+  if (c.head->as_built) {
+    if (auto ab = root.Optional("as_built"))
+      ab->Fail("the head file " + c.head_path + " is an as-built head (it has an as_built block): its link errors "
+               "and mounts are the simulation's truth; remove this as_built block, or name the nominal head file");
+    c.link_errors = c.head->as_built->link_errors;
+    c.mounts = c.head->as_built->mounts;
   } else {
-    const io::YamlNode hf = ab["head_file"];
-    const io::HeadFile as_built = io::LoadHeadFile(existing(hf));
-    if (!as_built.as_built) hf.Fail("the head file has no as_built block");
-    if (as_built.head.num_errors() != head.num_errors() || as_built.head.num_cameras() != head.num_cameras())
-      hf.Fail("the head file describes a different head");
-    c.link_errors = as_built.as_built->link_errors;
-    c.mounts = as_built.as_built->mounts;
-    if (ab.Has("plan")) ab["plan"].Fail("'plan' goes with plan_file");
+    const io::YamlNode ab = root["as_built"];
+    ab.CheckKeys({"plan_file", "plan", "head_file", "mount_rotation", "mount_translation"});
+    if (ab.Has("plan_file") == ab.Has("head_file"))
+      ab.Fail("give exactly one of plan_file (errors drawn within a plan's tolerances) or head_file (an as_built block)");
+    if (auto pf = ab.Optional("plan_file")) {
+      c.plan_path = existing(*pf);
+      const io::PlanFile plans = io::LoadPlanFile(c.plan_path, head);
+      c.plan_name = ab["plan"].String();
+      const TolerancePlan* plan = plans.Find(c.plan_name);
+      if (!plan) ab["plan"].Fail("no plan '" + c.plan_name + "' in " + c.plan_path);
+      c.tolerances = plan->ToleranceVector(head);
+    } else {
+      const io::YamlNode hf = ab["head_file"];
+      const io::HeadFile as_built = io::LoadHeadFile(existing(hf));
+      if (!as_built.as_built) hf.Fail("the head file has no as_built block");
+      if (as_built.head.num_errors() != head.num_errors() || as_built.head.num_cameras() != head.num_cameras())
+        hf.Fail("the head file describes a different head");
+      c.link_errors = as_built.as_built->link_errors;
+      c.mounts = as_built.as_built->mounts;
+      if (ab.Has("plan")) ab["plan"].Fail("'plan' goes with plan_file");
+    }
+    if (auto m = ab.Optional("mount_rotation")) c.mount_rotation = m->NonNegative() * au;
+    if (auto m = ab.Optional("mount_translation")) c.mount_translation = m->NonNegative() * lu;
   }
-  if (auto m = ab.Optional("mount_rotation")) c.mount_rotation = m->NonNegative() * au;
-  if (auto m = ab.Optional("mount_translation")) c.mount_translation = m->NonNegative() * lu;
   c.base_from_target = io::ReadPose(root["base_from_target"], units);
 
   c.cameras.assign(head.num_cameras(), CameraIntrinsics{});
