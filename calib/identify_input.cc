@@ -1,6 +1,8 @@
 #include "calib/identify_input.h"
 
+#include <algorithm>
 #include <cstdio>
+#include <stdexcept>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -138,6 +140,29 @@ std::unique_ptr<IdentificationInput> LoadCaptureForIdentification(const std::str
     d.observations.push_back(o);
   }
   return in;
+}
+
+CaptureData SelectFrames(const CaptureData& data, const std::vector<int>& frames) {
+  CaptureData out;
+  out.head = data.head;
+  out.intrinsics = data.intrinsics;
+  std::vector<int> index(data.num_frames(), -1);
+  for (int f : frames) {
+    if (f < 0 || f >= data.num_frames()) throw std::out_of_range("SelectFrames: frame index out of range");
+    if (index[f] >= 0) throw std::invalid_argument("SelectFrames: frame " + data.FrameName(f) + " selected twice");
+    index[f] = out.num_frames();
+    out.frame_joints.push_back(data.frame_joints[f]);
+    out.frame_ids.push_back(data.FrameName(f));
+  }
+  for (const CornerObservation& o : data.observations) {
+    if (index[o.frame] < 0) continue;
+    out.observations.push_back(o);
+    out.observations.back().frame = index[o.frame];
+  }
+  // Keep frame order in the observation list (the identification does not need it; reports do).
+  std::stable_sort(out.observations.begin(), out.observations.end(),
+                   [](const CornerObservation& a, const CornerObservation& b) { return a.frame < b.frame; });
+  return out;
 }
 
 std::string FormatObservationsFile(const CaptureData& d, const std::string& head_path) {

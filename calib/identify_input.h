@@ -47,6 +47,10 @@ std::unique_ptr<IdentificationInput> LoadCaptureForIdentification(
 std::unique_ptr<IdentificationInput> ObservationsFromDetections(const calib::Dataset& dataset,
                                                                 const calib::DatasetDetections& detections);
 
+// The capture restricted to `frames` (indices into data, in the order given; each at most once):
+// frames renumbered 0.., their ids and observations kept. For held-out splits and folds.
+CaptureData SelectFrames(const CaptureData& data, const std::vector<int>& frames);
+
 // Writes `data` in the format above (for tests and tools); head_path as it should be written.
 std::string FormatObservationsFile(const CaptureData& data, const std::string& head_path);
 
