@@ -8,8 +8,10 @@
 #include "apps/flags.h"
 #include "apps/terminal.h"
 #include "calib/as_built.h"
+#include "calib/as_built_io.h"
 #include "calib/identify.h"
 #include "calib/identify_input.h"
+#include "calib/folds.h"
 #include "calib/identify_report.h"
 #include "model/io/atomic_file.h"
 #include "model/io/head_writer.h"
@@ -23,6 +25,8 @@ DEFINE_string(gauge, "fix", "directions the data cannot determine: fix (hold one
                             "or prior (a prior at the design tolerance of --plan on every link error)");
 DEFINE_double(assumed_pixel_noise, 0.3, "px per axis: for the pre-solve identifiability analysis and the prior's weight");
 DEFINE_int32(max_iterations, 100, "Ceres iterations");
+DEFINE_int32(folds, 0, "if >= 2: k-fold repeatability, the spread of every measured parameter over K fits "
+                       "(each on K-1 folds of the frames) against its sigma (calib/folds.h, docs/validation.md)");
 
 namespace avs::app {
 namespace {
@@ -78,6 +82,13 @@ int RunIdentify() {
   std::cout << FormatIdentificationReport(r, input->data, ctx);
   std::cout << "covariance: " << r.covariance_method << "\n";
   if (input->truth) std::cout << FormatTruthComparison(r, input->data, *input->truth, ctx);
+  std::optional<FoldsReport> folds;
+  if (FLAGS_folds != 0) {
+    ProgressBar fold_bar("folds", FLAGS_progress);
+    folds = RunFolds(input->data, opt, FLAGS_folds, r, fold_bar.Callback());
+    fold_bar.Finish();
+    std::cout << folds->Format();
+  }
   if (!FLAGS_json.empty()) {
     nlohmann::json j = nlohmann::json::parse(FormatIdentificationJson(r, input->data, ctx));
     j["covariance_method"] = r.covariance_method;
@@ -96,6 +107,7 @@ int RunIdentify() {
       j["truth_comparison"] = {{"lines", lines}, {"within_3_sigma", t.within_3_sigma},
                                {"determined", t.lines.size()}, {"max_abs_z", t.max_abs_z}, {"rms_z", t.rms_z}};
     }
+    if (folds) j["folds"] = nlohmann::json::parse(folds->Json());
     io::WriteFileAtomically(FLAGS_json, j.dump(2) + "\n", inputs);
   }
   if (!r.converged) {
@@ -105,7 +117,8 @@ int RunIdentify() {
   std::time_t now = std::time(nullptr);
   char date[32];
   std::strftime(date, sizeof date, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
-  const io::AsBuiltBlock block = MakeAsBuiltBlock(r, "avs identify --dataset " + FLAGS_dataset + " (" + date + ")");
+  io::AsBuiltBlock block = MakeAsBuiltBlock(r, "avs identify --dataset " + FLAGS_dataset + " (" + date + ")");
+  AddTargetAndIntrinsics(r, &block);  // target pose and intrinsics with σ (calib/as_built_io.h)
   io::WriteFileAtomically(FLAGS_out, io::FormatAsBuiltHeadFile(input->head_text, head, input->head_file.units, block), inputs);
   std::cout << "wrote " << FLAGS_out << (FLAGS_json.empty() ? "" : " and " + FLAGS_json) << "\n";
   return kExitOk;
@@ -117,7 +130,7 @@ AVS_COMMAND("identify", "identify the as-built head (link errors, mounts, target
             "avs identify --dataset=datasets/triclops-sim --plans=datasets/plans/triclops-table1.yaml "
             "--plan=1 --out=triclops-as-built.yaml --json=identify.json",
             {"dataset", "out", "json", "plans", "plan", "threads", "progress", "estimate_intrinsics", "loss", "loss_scale", "jacobian",
-             "gauge", "assumed_pixel_noise", "confidence", "max_iterations"},
+             "gauge", "assumed_pixel_noise", "confidence", "max_iterations", "folds"},
             RunIdentify);
 
 }  // namespace avs::app
