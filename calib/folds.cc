@@ -103,7 +103,12 @@ FoldsReport RunFolds(const CaptureData& data, const IdentifyOptions& options, in
     if (l.determined_folds == k) {
       mean /= k;
       double ss = 0;
-      for (double x : l.folds) ss += (x - mean) * (x - mean);
+      double far = -1;
+      for (int i = 0; i < k; ++i) {
+        const double d = std::abs(l.folds[i] - mean);
+        ss += d * d;
+        if (d > far) far = d, l.farthest_fold = i;
+      }
       l.spread = std::sqrt(ss / (k - 1));
       l.jackknife_sigma = l.spread * (k - 1) / std::sqrt(static_cast<double>(k));
       l.ratio = l.sigma > 0 ? l.jackknife_sigma / l.sigma : std::nan("");
@@ -125,15 +130,16 @@ std::string FoldsReport::Format() const {
     << " folds (frame f in fold f mod " << k << ")\n"
     << "  spread = sample sd of the " << k << " fold estimates; jackknife sigma = spread*(K-1)/sqrt(K);\n"
     << "  ratio = jackknife sigma / reported sigma, about 1 when the reported sigma is honest\n"
+    << "  farthest = the fold (1..K) whose estimate is farthest from the folds' mean\n"
     << "  (one ratio scatters by about +-" << static_cast<int>(std::lround(100 / std::sqrt(2.0 * (k - 1))))
     << "%; > 1 everywhere: the sigma are optimistic). docs/validation.md derives it.\n";
-  std::snprintf(buf, sizeof buf, "  %-22s %14s %12s %12s %12s %7s  %s\n", "parameter", "estimate", "sigma", "spread",
-                "jackknife", "ratio", "unit");
+  std::snprintf(buf, sizeof buf, "  %-22s %14s %12s %12s %12s %7s %8s  %s\n", "parameter", "estimate", "sigma", "spread",
+                "jackknife", "ratio", "farthest", "unit");
   s << buf;
   for (const FoldLine& l : lines) {
     if (std::isfinite(l.ratio))
-      std::snprintf(buf, sizeof buf, "  %-22s %14.6g %12.4g %12.4g %12.4g %7.2f  %s\n", l.label.c_str(), l.estimate,
-                    l.sigma, l.spread, l.jackknife_sigma, l.ratio, l.unit.c_str());
+      std::snprintf(buf, sizeof buf, "  %-22s %14.6g %12.4g %12.4g %12.4g %7.2f %8d  %s\n", l.label.c_str(), l.estimate,
+                    l.sigma, l.spread, l.jackknife_sigma, l.ratio, l.farthest_fold + 1, l.unit.c_str());
     else
       std::snprintf(buf, sizeof buf, "  %-22s %14.6g %12.4g  determined in %d of %d folds: no ratio  %s\n",
                     l.label.c_str(), l.estimate, l.sigma, l.determined_folds, k, l.unit.c_str());
@@ -154,7 +160,8 @@ std::string FoldsReport::Json() const {
     for (double x : l.folds) f.push_back(num(x));
     ls.push_back({{"parameter", l.label}, {"unit", l.unit}, {"estimate", l.estimate}, {"sigma", l.sigma},
                   {"folds", f}, {"determined_folds", l.determined_folds}, {"spread", num(l.spread)},
-                  {"jackknife_sigma", num(l.jackknife_sigma)}, {"ratio", num(l.ratio)}});
+                  {"jackknife_sigma", num(l.jackknife_sigma)}, {"ratio", num(l.ratio)},
+                  {"farthest_fold", l.farthest_fold >= 0 ? json(l.farthest_fold + 1) : json(nullptr)}});
   }
   json j = {{"k", k}, {"fold_frames", fold_frames}, {"fold_converged", fold_converged}, {"lines", ls},
             {"ratios", ratios}, {"rms_ratio", num(rms_ratio)}, {"max_ratio", max_ratio}, {"warnings", warnings},

@@ -36,6 +36,7 @@ struct FoldLine {
   double spread = 0;              // sample standard deviation over folds
   double jackknife_sigma = 0;     // spread·(K−1)/√K
   double ratio = 0;               // jackknife_sigma / sigma (NaN when not every fold determined it)
+  int farthest_fold = -1;         // the fold estimate farthest from the folds' mean (0-based)
 };
 
 struct FoldsReport {
