@@ -6,6 +6,7 @@ set(AVS_COMMAND_SOURCES
   cmd_check.cc
   cmd_design.cc
   cmd_detect.cc
+  cmd_evaluate.cc
   cmd_identify.cc
   cmd_kinematics.cc
   cmd_optimize.cc

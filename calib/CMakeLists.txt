@@ -3,10 +3,13 @@
 add_library(avs_calib
   apriltag_adapter.cc
   as_built.cc
+  as_built_io.cc
   board.cc
   camera_model.cc
   dataset.cc
   detection.cc
+  evaluate.cc
+  folds.cc
   identifiability.cc
   identify.cc
   identify_cost.cc
@@ -25,3 +28,7 @@ set_target_properties(avs_calib PROPERTIES EXPORT_NAME calib)
 target_link_libraries(avs_calib
   PUBLIC avs_model avs_model_io ${OpenCV_LIBS} Ceres::ceres
   PRIVATE apriltag::apriltag apriltag::apriltag-utils)
+# evaluate.cc and folds.cc write JSON reports. nlohmann-json is header-only and none of our
+# headers include it, so users of the installed library do not need it.
+find_package(nlohmann_json 3 REQUIRED)
+target_link_libraries(avs_calib PRIVATE $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)

@@ -35,6 +35,7 @@ set(MODEL_TEST_LIBS avs_model avs_optimize avs_test_support)
 if(AVS_BUILD_IO)
   # These read the shipped head and plan files.
   list(APPEND MODEL_TEST_SOURCES
+    model/as_built_block_test.cc
     model/head_file_test.cc
     model/optimize_test.cc
     model/sweep_test.cc
@@ -53,6 +54,8 @@ if(AVS_BUILD_APPS)
       calib/camera_model_test.cc
       calib/dataset_test.cc
       calib/detection_test.cc
+      calib/evaluate_test.cc
+      calib/folds_test.cc
       calib/identify_cost_test.cc
       calib/identify_dataset_test.cc
       calib/identify_io_test.cc
@@ -72,6 +75,7 @@ if(AVS_BUILD_APPS)
       apps/main_job_test.cc
       apps/optimize_cli_test.cc
       apps/terminal_test.cc
+      apps/validation_cli_test.cc
     LIBS avs_model avs_model_io avs_test_support nlohmann_json::nlohmann_json)
   add_dependencies(app_tests avs)
 endif()
