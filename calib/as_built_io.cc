@@ -4,6 +4,13 @@
 
 namespace avs {
 
+namespace {
+// σ of parameter i, NaN unless the identification measured it (its σ is NaN then too).
+double SigmaOf(const IdentificationResult& r, int i) {
+  return i < r.sigma.size() && std::isfinite(r.sigma[i]) ? r.sigma[i] : std::nan("");
+}
+}  // namespace
+
 CameraIntrinsics ToCameraIntrinsics(const io::AsBuiltIntrinsics& k) {
   return CameraIntrinsics::FromArray(k.values.data(), k.width, k.height);
 }
@@ -21,9 +28,7 @@ void AddTargetAndIntrinsics(const IdentificationResult& r, io::AsBuiltBlock* b) 
   io::AsBuiltTarget t;
   t.base_from_target = r.base_from_target;
   for (int i = 0; i < 6; ++i) {
-    const int k = layout.TargetOffset() + i;
-    const bool det = k < static_cast<int>(r.determined.size()) && r.determined[k] && k < r.sigma.size();
-    t.sigma[i] = det && std::isfinite(r.sigma[k]) ? r.sigma[k] : std::nan("");
+    t.sigma[i] = SigmaOf(r, layout.TargetOffset() + i);
   }
   b->target = t;
   b->intrinsics.clear();
@@ -31,9 +36,7 @@ void AddTargetAndIntrinsics(const IdentificationResult& r, io::AsBuiltBlock* b) 
     io::AsBuiltIntrinsics k = FromCameraIntrinsics(r.intrinsics[c], layout.intrinsics);
     if (layout.intrinsics) {
       for (int i = 0; i < kIntrinsicsSize; ++i) {
-        const int p = layout.IntrinsicsOffset(static_cast<int>(c)) + i;
-        const bool det = p < static_cast<int>(r.determined.size()) && r.determined[p] && p < r.sigma.size();
-        k.sigma[i] = det && std::isfinite(r.sigma[p]) ? r.sigma[p] : std::nan("");
+        k.sigma[i] = SigmaOf(r, layout.IntrinsicsOffset(static_cast<int>(c)) + i);
       }
     }
     b->intrinsics.push_back(k);

@@ -12,7 +12,7 @@ namespace avs {
 namespace {
 
 // The one place that reads an IdentificationResult here: per parameter, estimate and σ (NaN
-// where not determined).
+// where not measured: the result's σ is NaN there).
 struct Measured {
   std::vector<std::string> labels;
   Eigen::VectorXd estimate, sigma;
@@ -28,7 +28,7 @@ Measured MeasuredOf(const IdentificationResult& r, const Eigen::Isometry3d& refe
   m.estimate.segment<3>(t) = d.translation();
   m.estimate.segment<3>(t + 3) = aa.angle() * aa.axis();
   for (int i = 0; i < m.sigma.size(); ++i)
-    if (i >= static_cast<int>(r.determined.size()) || !r.determined[i]) m.sigma[i] = std::nan("");
+    if (!std::isfinite(m.sigma[i])) m.sigma[i] = std::nan("");
   return m;
 }
 
@@ -97,10 +97,10 @@ FoldsReport RunFolds(const CaptureData& data, const IdentifyOptions& options, in
     for (int i = 0; i < k; ++i) {
       const bool det = std::isfinite(fold[i].sigma[p]);
       l.folds.push_back(det ? fold[i].estimate[p] : std::nan(""));
-      if (det) ++l.determined_folds, mean += fold[i].estimate[p];
+      if (det) ++l.measured_folds, mean += fold[i].estimate[p];
     }
     l.ratio = l.spread = l.jackknife_sigma = std::nan("");
-    if (l.determined_folds == k) {
+    if (l.measured_folds == k) {
       mean /= k;
       double ss = 0;
       double far = -1;
@@ -141,8 +141,8 @@ std::string FoldsReport::Format() const {
       std::snprintf(buf, sizeof buf, "  %-22s %14.6g %12.4g %12.4g %12.4g %7.2f %8d  %s\n", l.label.c_str(), l.estimate,
                     l.sigma, l.spread, l.jackknife_sigma, l.ratio, l.farthest_fold + 1, l.unit.c_str());
     else
-      std::snprintf(buf, sizeof buf, "  %-22s %14.6g %12.4g  determined in %d of %d folds: no ratio  %s\n",
-                    l.label.c_str(), l.estimate, l.sigma, l.determined_folds, k, l.unit.c_str());
+      std::snprintf(buf, sizeof buf, "  %-22s %14.6g %12.4g  measured in %d of %d folds: no ratio  %s\n",
+                    l.label.c_str(), l.estimate, l.sigma, l.measured_folds, k, l.unit.c_str());
     s << buf;
   }
   std::snprintf(buf, sizeof buf, "  ratios: %d, RMS %.2f, max %.2f\n", ratios, rms_ratio, max_ratio);
@@ -159,7 +159,7 @@ std::string FoldsReport::Json() const {
     json f = json::array();
     for (double x : l.folds) f.push_back(num(x));
     ls.push_back({{"parameter", l.label}, {"unit", l.unit}, {"estimate", l.estimate}, {"sigma", l.sigma},
-                  {"folds", f}, {"determined_folds", l.determined_folds}, {"spread", num(l.spread)},
+                  {"folds", f}, {"measured_folds", l.measured_folds}, {"spread", num(l.spread)},
                   {"jackknife_sigma", num(l.jackknife_sigma)}, {"ratio", num(l.ratio)},
                   {"farthest_fold", l.farthest_fold >= 0 ? json(l.farthest_fold + 1) : json(nullptr)}});
   }

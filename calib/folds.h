@@ -32,7 +32,7 @@ struct FoldLine {
   std::string unit;               // of estimate, sigma, spread: "rad", "mm", "px", ""
   double estimate = 0, sigma = 0; // the full identification's
   std::vector<double> folds;      // per fold (NaN where the fold could not determine it)
-  int determined_folds = 0;
+  int measured_folds = 0;
   double spread = 0;              // sample standard deviation over folds
   double jackknife_sigma = 0;     // spread·(K−1)/√K
   double ratio = 0;               // jackknife_sigma / sigma (NaN when not every fold determined it)

@@ -67,7 +67,7 @@ TEST(Folds, HonestSigmaGiveRatiosNearOne) {
   std::printf("5 folds, %d ratios: RMS %.3f, max %.3f\n", rep.ratios, rep.rms_ratio, rep.max_ratio);
   for (const FoldLine& l : rep.lines) {
     EXPECT_EQ(l.folds.size(), 5u);
-    if (l.determined_folds == 5) {
+    if (l.measured_folds == 5) {
       EXPECT_TRUE(std::isfinite(l.ratio)) << l.label;
     }
   }
