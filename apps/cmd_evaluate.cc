@@ -5,7 +5,7 @@
 
 #include "apps/command.h"
 #include "apps/flags.h"
-#include "apps/terminal.h"
+#include "apps/support_capture.h"
 #include "calib/evaluate.h"
 #include "calib/identify_input.h"
 #include "model/io/atomic_file.h"
@@ -28,16 +28,10 @@ int RunEvaluate() {
   if (!(FLAGS_loss_scale > 0)) throw std::runtime_error("--loss_scale must be > 0 (px)");
   opt.loss_scale = FLAGS_loss_scale;
   const io::HeadFile hf = io::LoadHeadFile(FLAGS_head);
-  calib::DetectOptions detect;
-  detect.threads = FLAGS_threads;
-  ProgressBar bar("detecting", FLAGS_progress);
-  detect.progress = bar.Callback();
-  const auto input = LoadCaptureForIdentification(FLAGS_dataset, detect);
-  bar.Finish();
+  const auto input = LoadDatasetCapture();
   std::vector<std::string> inputs = input->inputs;
   inputs.push_back(FLAGS_head);
   io::CheckOutputsAreNotInputs({FLAGS_json}, inputs);
-  if (input->detection) std::cout << "detection: " << input->detection->BriefReport() << "\n";
   std::cout << hf.ModelDescription() << "\n";
   if (!hf.as_built)
     std::cout << "note: " << FLAGS_head << " has no as_built block: only the nominal head (and the truth, if any) is evaluated\n";

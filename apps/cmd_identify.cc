@@ -6,6 +6,7 @@
 
 #include "apps/command.h"
 #include "apps/flags.h"
+#include "apps/support_capture.h"
 #include "apps/terminal.h"
 #include "calib/as_built.h"
 #include "calib/as_built_io.h"
@@ -34,13 +35,7 @@ namespace {
 int RunIdentify() {
   if (FLAGS_dataset.empty()) throw std::runtime_error("--dataset is required");
   if (FLAGS_out.empty()) throw std::runtime_error("--out (the as-built head file to write) is required");
-  calib::DetectOptions detect;
-  detect.threads = FLAGS_threads;
-  ProgressBar bar("detecting", FLAGS_progress);
-  detect.progress = bar.Callback();
-  const auto input = LoadCaptureForIdentification(FLAGS_dataset, detect);
-  bar.Finish();
-  if (input->detection) std::cout << "detection: " << input->detection->BriefReport() << "\n";
+  const auto input = LoadDatasetCapture();
   const Head& head = input->head_file.head;
   IdentifyOptions opt;
   if (FLAGS_loss == "huber") opt.loss = LossKind::kHuber;
