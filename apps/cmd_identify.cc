@@ -73,6 +73,7 @@ int RunIdentify() {
     throw std::runtime_error("--gauge=prior needs --plans and --plan for the design tolerances");
   }
   io::CheckOutputsAreNotInputs({FLAGS_out, FLAGS_json}, inputs);
+  if (FLAGS_folds != 0) FoldFrames(input->data.num_frames(), FLAGS_folds);  // a bad K fails before the solve
   const IdentificationResult r = IdentifyHead(input->data, opt);
   std::cout << FormatIdentificationReport(r, input->data, ctx);
   std::cout << "covariance: " << r.covariance_method << "\n";
