@@ -60,7 +60,7 @@ int Run() {
   const io::HeadFile hf = io::LoadHeadFile(FLAGS_head);
   // The head-file rule (io::HeadFile::ModelForUse): an as-built file means the as-built head.
   const Head head = hf.ModelForUse();
-  std::cerr << "avs kinematics: " << hf.ModelDescription() << "\n";
+  if (hf.as_built) std::cerr << "avs kinematics: " << hf.ModelDescription() << "\n";
   const Eigen::VectorXd q = ParseJoints(hf);
   KinematicsData data(head);
   ForwardKinematics(head, q, nullptr, &data);

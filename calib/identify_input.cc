@@ -166,33 +166,29 @@ CaptureData SelectFrames(const CaptureData& data, const std::vector<int>& frames
 }
 
 std::string FormatObservationsFile(const CaptureData& d, const std::string& head_path) {
+  // Names through io::YamlQuote (any name reads back), numbers with 17 significant digits.
   const Head& head = *d.head;
   std::ostringstream s;
-  char buf[1024];
-  s << "head: \"" << head_path << "\"\nunits: {length: mm, angle: rad}\ncameras:\n";
+  s.precision(17);
+  s << "head: " << io::YamlQuote(head_path) << "\nunits: {length: mm, angle: rad}\ncameras:\n";
   for (int c = 0; c < head.num_cameras(); ++c) {
     const CameraIntrinsics& k = d.intrinsics[c];
-    std::snprintf(buf, sizeof buf,
-                  "  \"%s\": {width: %d, height: %d, fx: %.17g, fy: %.17g, cx: %.17g, cy: %.17g, k1: %.17g, k2: %.17g, "
-                  "p1: %.17g, p2: %.17g, k3: %.17g}\n",
-                  head.cameras()[c].name.c_str(), k.width, k.height, k.fx, k.fy, k.cx, k.cy, k.k1, k.k2, k.p1, k.p2, k.k3);
-    s << buf;
+    s << "  " << io::YamlQuote(head.cameras()[c].name) << ": {width: " << k.width << ", height: " << k.height
+      << ", fx: " << k.fx << ", fy: " << k.fy << ", cx: " << k.cx << ", cy: " << k.cy << ", k1: " << k.k1
+      << ", k2: " << k.k2 << ", p1: " << k.p1 << ", p2: " << k.p2 << ", k3: " << k.k3 << "}\n";
   }
   s << "frames:\n";
   for (int f = 0; f < d.num_frames(); ++f) {
-    s << "  - {id: \"" << d.FrameName(f) << "\", joints: {";
-    for (int j = 0; j < head.num_joints(); ++j) {
-      std::snprintf(buf, sizeof buf, "%s\"%s\": %.17g", j ? ", " : "", head.joints()[j].name.c_str(), d.frame_joints[f][j]);
-      s << buf;
-    }
+    s << "  - {id: " << io::YamlQuote(d.FrameName(f)) << ", joints: {";
+    for (int j = 0; j < head.num_joints(); ++j)
+      s << (j ? ", " : "") << io::YamlQuote(head.joints()[j].name) << ": " << d.frame_joints[f][j];
     s << "}}\n";
   }
   s << "observations:\n";
   for (const CornerObservation& o : d.observations) {
-    std::snprintf(buf, sizeof buf, "  - [%d, \"%s\", %d, %d, %.17g, %.17g, %.17g, %.17g, %.17g]\n", o.frame,
-                  head.cameras()[o.camera].name.c_str(), o.tag_id, o.corner, o.target_point.x(), o.target_point.y(),
-                  o.target_point.z(), o.pixel.x(), o.pixel.y());
-    s << buf;
+    s << "  - [" << o.frame << ", " << io::YamlQuote(head.cameras()[o.camera].name) << ", " << o.tag_id << ", "
+      << o.corner << ", " << o.target_point.x() << ", " << o.target_point.y() << ", " << o.target_point.z() << ", "
+      << o.pixel.x() << ", " << o.pixel.y() << "]\n";
   }
   return s.str();
 }
