@@ -4,7 +4,6 @@ add_library(avs_calib
   apriltag_adapter.cc
   as_built.cc
   board.cc
-  camera_model.cc
   dataset.cc
   detection.cc
   identifiability.cc

@@ -104,13 +104,7 @@ Dataset LoadDataset(const std::string& path) {
       d.image_size[c][i] = static_cast<int>(v);
     }
     if (auto in = cn.Optional("intrinsics")) {
-      in->CheckKeys({"fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3"});
-      double p[kIntrinsicsSize];
-      for (int i = 0; i < kIntrinsicsSize; ++i) p[i] = (*in)[IntrinsicsParameterName(i)].Double();
-      CameraIntrinsics k = CameraIntrinsics::FromArray(p, d.image_size[c][0], d.image_size[c][1]);
-      const std::string why = ValidateIntrinsics(k);
-      if (!why.empty()) in->Fail(why);
-      d.intrinsics[c] = k;
+      d.intrinsics[c] = ReadIntrinsics(*in, d.image_size[c][0], d.image_size[c][1]);
     }
   }
   for (int c = 0; c < nc; ++c)

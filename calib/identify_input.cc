@@ -5,6 +5,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "calib/lens.h"
 #include "calib/target.h"
 #include "model/io/input_error.h"
 
@@ -100,11 +101,7 @@ std::unique_ptr<IdentificationInput> LoadCaptureForIdentification(const std::str
   for (const auto& [name, cn] : root["cameras"].Map()) {
     const int c = head.FindCamera(name);
     if (c < 0) cn.Fail("unknown camera '" + name + "'");
-    cn.CheckKeys({"width", "height", "fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3"});
-    CameraIntrinsics& k = d.intrinsics[c];
-    k.width = static_cast<int>(cn["width"].Int()), k.height = static_cast<int>(cn["height"].Int());
-    k.fx = cn["fx"].Positive(), k.fy = cn["fy"].Positive(), k.cx = cn["cx"].Double(), k.cy = cn["cy"].Double();
-    k.k1 = cn["k1"].Double(), k.k2 = cn["k2"].Double(), k.p1 = cn["p1"].Double(), k.p2 = cn["p2"].Double(), k.k3 = cn["k3"].Double();
+    d.intrinsics[c] = calib::ReadIntrinsicsWithSize(cn);
     have[c] = true;
   }
   for (int c = 0; c < head.num_cameras(); ++c)

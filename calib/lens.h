@@ -1,11 +1,15 @@
 #pragma once
 // What rendering and file loading need beyond calib/camera_model.h (the projection itself):
 // the inverse of the lens distortion, the distortion's 2×2 Jacobian, parameter names for files,
-// and validation of intrinsics a person wrote.
+// and reading and validation of intrinsics a person wrote.
 #include <Eigen/Core>
 #include <string>
 
 #include "calib/camera_model.h"
+
+namespace avs::io {
+class YamlNode;
+}
 
 namespace avs::calib {
 
@@ -23,5 +27,12 @@ bool Undistort(const CameraIntrinsics& k, const Eigen::Vector2d& pixel, Eigen::V
 
 // Checks image size and focal lengths; "" when valid, else the reason.
 std::string ValidateIntrinsics(const CameraIntrinsics& k);
+
+// The one reader of an intrinsics map {fx, fy, cx, cy, k1, k2, p1, p2, k3} (px; k, p unitless),
+// for an image of width × height px: every key required, no other key, the result validated;
+// errors are InputErrors at the map's file and line.
+CameraIntrinsics ReadIntrinsics(const io::YamlNode& map, int width, int height);
+// The same map with the image size inside it: {width, height, fx, ..., k3}.
+CameraIntrinsics ReadIntrinsicsWithSize(const io::YamlNode& map);
 
 }  // namespace avs::calib

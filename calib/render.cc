@@ -7,7 +7,7 @@
 
 #include "calib/apriltag_adapter.h"
 #include "calib/lens.h"
-#include "calib/random.h"
+#include "model/random.h"
 
 namespace avs::calib {
 

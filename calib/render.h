@@ -2,7 +2,7 @@
 // Renders what a camera sees of a printed AprilTag target: supersampled area sampling through the
 // true lens distortion (every sample's pixel position is inverse-mapped through the distortion to
 // a ray, the ray cut with the board plane, the tag bitmap looked up), then optical blur, uneven
-// lighting and sensor noise. Deterministic: all randomness comes from calib/random.h keyed by
+// lighting and sensor noise. Deterministic: all randomness comes from model/random.h keyed by
 // (seed, frame, camera, pixel, sample), so threads cannot change a byte.
 #include <Eigen/Geometry>
 #include <cstdint>
@@ -27,6 +27,18 @@ struct RenderOptions {
 };
 // "" when valid, else the reason.
 std::string ValidateRenderOptions(const RenderOptions& o);
+
+// Stream ids of the simulator's counter-based draws (model/random.h), so that draws for
+// different purposes (here and in calib/simulate.cc) never share a key.
+enum RandomStream : uint64_t {
+  kStreamLinkErrors = 1,
+  kStreamMounts = 2,
+  kStreamCandidates = 3,
+  kStreamEncoder = 4,
+  kStreamJitter = 5,
+  kStreamNoise = 6,
+  kStreamLighting = 7,
+};
 
 struct RenderKey {
   uint64_t seed = 1;

@@ -10,11 +10,11 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "calib/lens.h"
-#include "calib/random.h"
 #include "model/io/atomic_file.h"
 #include "model/io/plan_file.h"
 #include "model/kinematics.h"
 #include "model/parallel.h"
+#include "model/random.h"
 
 namespace avs::calib {
 namespace fs = std::filesystem;
@@ -90,12 +90,7 @@ SimulationConfig LoadSimulationConfig(const std::string& path) {
     const std::vector<io::YamlNode> size = cn["image_size"].Sequence();
     if (size.size() != 2) cn["image_size"].Fail("expected [width, height] in px");
     const io::YamlNode in = cn["intrinsics"];
-    in.CheckKeys({"fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3"});
-    double p[kIntrinsicsSize];
-    for (int i = 0; i < kIntrinsicsSize; ++i) p[i] = in[IntrinsicsParameterName(i)].Double();
-    c.cameras[cam] = CameraIntrinsics::FromArray(p, static_cast<int>(size[0].Int()), static_cast<int>(size[1].Int()));
-    const std::string why = ValidateIntrinsics(c.cameras[cam]);
-    if (!why.empty()) cn.Fail(why);
+    c.cameras[cam] = ReadIntrinsics(in, static_cast<int>(size[0].Int()), static_cast<int>(size[1].Int()));
   }
   for (int cam = 0; cam < head.num_cameras(); ++cam)
     if (!seen[cam]) root["cameras"].Fail("camera '" + head.cameras()[cam].name + "' of the head is not listed");

@@ -34,18 +34,25 @@ struct DhParameters {
   double operator[](int i) const { return std::array<double, 4>{theta, d, r, alpha}[i]; }
 };
 
-// Eq. 1. Templated on the scalar so Ceres' autodiff can use the same formula.
+// Eq. 1 from the cosines and sines of θ and α, for callers that keep them (ForwardKinematics
+// reuses cos α, sin α in the Jacobian). The one place the matrix is written.
 template <typename T>
-Eigen::Matrix<T, 4, 4> DhMatrix(const T& theta, const T& d, const T& r, const T& alpha) {
-  using std::cos;
-  using std::sin;
-  const T ct = cos(theta), st = sin(theta), ca = cos(alpha), sa = sin(alpha);
+Eigen::Matrix<T, 4, 4> DhMatrixFromCosSin(const T& ct, const T& st, const T& d, const T& r, const T& ca,
+                                          const T& sa) {
   Eigen::Matrix<T, 4, 4> a;
   a << ct, -st * ca, st * sa, r * ct,  //
       st, ct * ca, -ct * sa, r * st,   //
       T(0), sa, ca, d,                 //
       T(0), T(0), T(0), T(1);
   return a;
+}
+
+// Eq. 1. Templated on the scalar so Ceres' autodiff can use the same formula.
+template <typename T>
+Eigen::Matrix<T, 4, 4> DhMatrix(const T& theta, const T& d, const T& r, const T& alpha) {
+  using std::cos;
+  using std::sin;
+  return DhMatrixFromCosSin<T>(cos(theta), sin(theta), d, r, cos(alpha), sin(alpha));
 }
 
 // Eq. 1 as a rigid transform (frame i-1 from frame i).

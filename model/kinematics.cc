@@ -10,10 +10,7 @@ void ForwardKinematics(const Head& head, const Eigen::VectorXd& q, const Eigen::
     const double ct = std::cos(p.theta), st = std::sin(p.theta);
     const double ca = std::cos(p.alpha), sa = std::sin(p.alpha);
     Eigen::Isometry3d a;  // eq. 1, with the cosines kept for the Jacobian
-    a.matrix() << ct, -st * ca, st * sa, p.r * ct,  //
-        st, ct * ca, -ct * sa, p.r * st,            //
-        0, sa, ca, p.d,                             //
-        0, 0, 0, 1;
+    a.matrix() = DhMatrixFromCosSin(ct, st, p.d, p.r, ca, sa);
     SetLinkFrame(data, i, p, ca, sa, parent < 0 ? a : data->base_from_link[parent] * a);
   }
 }
@@ -32,39 +29,6 @@ void ChainErrorJacobian(const Head& head, const KinematicsData& data, const std:
 void CameraErrorJacobian(const Head& head, const KinematicsData& data, int camera,
                          Eigen::Ref<Matrix6Xd> jacobian) {
   ChainErrorJacobian(head, data, head.chain(camera), BaseFromCamera(head, data, camera), jacobian);
-}
-
-WuMatrices ComputeWuMatrices(const Head& head, const KinematicsData& data, int camera) {
-  WuMatrices wu;
-  wu.links = head.chain(camera);
-  const int n = static_cast<int>(wu.links.size());
-  const int end = head.cameras()[camera].link;
-  Matrix6Xd jac(6, head.num_errors());
-  ChainErrorJacobian(head, data, wu.links, data.base_from_link[end], jac);
-  wu.m1.resize(3, n);
-  wu.m2.resize(3, n);
-  wu.m3.resize(3, n);
-  wu.m4.resize(3, n);
-  for (int j = 0; j < n; ++j) {
-    const int k = 4 * wu.links[j];
-    wu.m1.col(j) = jac.block<3, 1>(0, k + kTheta);
-    wu.m2.col(j) = jac.block<3, 1>(0, k + kD);
-    wu.m3.col(j) = jac.block<3, 1>(0, k + kR);
-    wu.m4.col(j) = jac.block<3, 1>(0, k + kAlpha);
-  }
-  return wu;
-}
-
-Vector6d EndLinkError(const WuMatrices& wu, const Eigen::VectorXd& errors) {
-  Vector6d e = Vector6d::Zero();
-  for (size_t j = 0; j < wu.links.size(); ++j) {
-    const int k = 4 * wu.links[j];
-    const double dth = errors[k + kTheta], dd = errors[k + kD], dr = errors[k + kR],
-                 dal = errors[k + kAlpha];
-    e.head<3>() += wu.m1.col(j) * dth + wu.m2.col(j) * dd + wu.m3.col(j) * dr + wu.m4.col(j) * dal;
-    e.tail<3>() += wu.m2.col(j) * dth + wu.m3.col(j) * dal;
-  }
-  return e;
 }
 
 Eigen::Matrix4d DifferentialTransform(const Eigen::Isometry3d& base_from_end,

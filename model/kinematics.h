@@ -96,18 +96,8 @@ void ChainErrorJacobian(const Head& head, const KinematicsData& data, const std:
 void CameraErrorJacobian(const Head& head, const KinematicsData& data, int camera,
                          Eigen::Ref<Matrix6Xd> jacobian);
 
-// M1..M4 of eq. 18 for one camera's chain, relative to the end link (the camera's link).
-// Column j belongs to link chain(camera)[j].
-struct WuMatrices {
-  std::vector<int> links;  // chain links, base to end
-  Eigen::Matrix3Xd m1, m2, m3, m4;
-};
-WuMatrices ComputeWuMatrices(const Head& head, const KinematicsData& data, int camera);
-
-// Eq. 18: (d^N; δ^N) of the end link for a full link-error vector.
-Vector6d EndLinkError(const WuMatrices& wu, const Eigen::VectorXd& errors);
-
-// Eq. 19: dT_N = T_N · Δ, Δ the differential transformation built from (d^N; δ^N).
+// Eq. 19: dT_N = T_N · Δ, Δ the differential transformation built from (d^N; δ^N) (eq. 18's
+// end-link error: ChainErrorJacobian for the end link's frame times the link errors).
 Eigen::Matrix4d DifferentialTransform(const Eigen::Isometry3d& base_from_end,
                                       const Vector6d& end_error);
 

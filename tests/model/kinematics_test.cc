@@ -57,9 +57,11 @@ TEST(Kinematics, CameraErrorJacobianMatchesFiniteDifferences) {
   RecordProperty("worst_relative_error", std::to_string(worst));
 }
 
-// Eq. 18's M1..M4 (end-link frame) against finite differences of the end link's pose,
-// parameter by parameter with the corrected pairing: d = M1 dθ + M2 dd + M3 dr + M4 dα,
-// δ = M2 dθ + M3 dα.
+// Eq. 18's M1..M4 in the end link's frame, as ChainErrorJacobian lays them out (the blocks the
+// sweeps and the identification use), against finite differences of the end link's pose,
+// parameter by parameter, with the corrected pairing: d = M1 dθ + M2 dd + M3 dr + M4 dα,
+// δ = M2 dθ + M3 dα. So the same M2 must appear as dθ's rotation and dd's translation, the same
+// M3 as dα's rotation and dr's translation, and dd, dr must not rotate the end link.
 TEST(Kinematics, WuMatricesMatchFiniteDifferences) {
   std::mt19937_64 rng(99);
   for (int trial = 0; trial < 20; ++trial) {
@@ -68,8 +70,10 @@ TEST(Kinematics, WuMatricesMatchFiniteDifferences) {
     KinematicsData data(head);
     ForwardKinematics(head, q, nullptr, &data);
     for (int c = 0; c < head.num_cameras(); ++c) {
-      const WuMatrices wu = ComputeWuMatrices(head, data, c);
       const int end = head.cameras()[c].link;
+      const std::vector<int>& links = head.chain(c);
+      Matrix6Xd jac(6, head.num_errors());
+      ChainErrorJacobian(head, data, links, data.base_from_link[end], jac);
       auto end_pose = [&](int k, double delta) {
         Eigen::VectorXd e = Eigen::VectorXd::Zero(head.num_errors());
         e[k] = delta;
@@ -77,8 +81,12 @@ TEST(Kinematics, WuMatricesMatchFiniteDifferences) {
         ForwardKinematics(head, q, &e, &d);
         return d.base_from_link[end];
       };
-      for (size_t j = 0; j < wu.links.size(); ++j) {
-        const int base = 4 * wu.links[j];
+      for (size_t j = 0; j < links.size(); ++j) {
+        const int base = 4 * links[j];
+        const Eigen::Vector3d m1 = jac.block<3, 1>(0, base + kTheta);
+        const Eigen::Vector3d m2 = jac.block<3, 1>(3, base + kTheta);
+        const Eigen::Vector3d m3 = jac.block<3, 1>(3, base + kAlpha);
+        const Eigen::Vector3d m4 = jac.block<3, 1>(0, base + kAlpha);
         const double h = 1e-6;
         auto fd = [&](int p) {
           return CentralTwist(data.base_from_link[end], end_pose(base + p, h), end_pose(base + p, -h), h);
@@ -87,14 +95,19 @@ TEST(Kinematics, WuMatricesMatchFiniteDifferences) {
         auto check = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b, const char* what) {
           EXPECT_LT((a - b).norm(), 1e-7 * std::max(1.0, b.norm())) << what << " link " << j;
         };
-        check(wu.m1.col(j), dth.head<3>(), "M1 (dθ → d)");
-        check(wu.m2.col(j), dth.tail<3>(), "M2 (dθ → δ)");
-        check(wu.m2.col(j), dd.head<3>(), "M2 (dd → d)");
+        check(m1, dth.head<3>(), "M1 (dθ → d)");
+        check(m2, dth.tail<3>(), "M2 (dθ → δ)");
+        check(m2, dd.head<3>(), "M2 (dd → d)");
+        check(jac.block<3, 1>(3, base + kD), dd.tail<3>(), "dd → δ");
         check(Eigen::Vector3d::Zero(), dd.tail<3>(), "dd → δ");
-        check(wu.m3.col(j), dr.head<3>(), "M3 (dr → d)");
+        check(m3, dr.head<3>(), "M3 (dr → d)");
+        check(jac.block<3, 1>(3, base + kR), dr.tail<3>(), "dr → δ");
         check(Eigen::Vector3d::Zero(), dr.tail<3>(), "dr → δ");
-        check(wu.m4.col(j), dal.head<3>(), "M4 (dα → d)");
-        check(wu.m3.col(j), dal.tail<3>(), "M3 (dα → δ)");
+        check(m4, dal.head<3>(), "M4 (dα → d)");
+        check(m3, dal.tail<3>(), "M3 (dα → δ)");
+        // The pairing inside the production blocks themselves.
+        check(jac.block<3, 1>(0, base + kD), m2, "dd's translation is dθ's rotation (M2)");
+        check(jac.block<3, 1>(0, base + kR), m3, "dr's translation is dα's rotation (M3)");
       }
     }
   }
@@ -111,14 +124,15 @@ TEST(Kinematics, FirstOrderPoseConvergesQuadratically) {
     ForwardKinematics(head, q, nullptr, &nominal);
     const int c = 0;
     const int end = head.cameras()[c].link;
-    const WuMatrices wu = ComputeWuMatrices(head, nominal, c);
+    Matrix6Xd jac(6, head.num_errors());  // eq. 18 in the end link's frame
+    ChainErrorJacobian(head, nominal, head.chain(c), nominal.base_from_link[end], jac);
     auto residual = [&](double scale) {
       const Eigen::VectorXd es = scale * e;
       KinematicsData exact(head);
       ForwardKinematics(head, q, &es, &exact);
-      const Eigen::Matrix4d tr = FirstOrderPose(nominal.base_from_link[end], EndLinkError(wu, es));
+      const Eigen::Matrix4d tr = FirstOrderPose(nominal.base_from_link[end], jac * es);
       // dT itself against the exact difference
-      const Eigen::Matrix4d dt = DifferentialTransform(nominal.base_from_link[end], EndLinkError(wu, es));
+      const Eigen::Matrix4d dt = DifferentialTransform(nominal.base_from_link[end], jac * es);
       const Eigen::Matrix4d exact_dt = exact.base_from_link[end].matrix() - nominal.base_from_link[end].matrix();
       EXPECT_LT((dt - exact_dt).norm(), 0.05 * exact_dt.norm() + 1e-12);
       return (tr - exact.base_from_link[end].matrix()).norm();
