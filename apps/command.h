@@ -29,6 +29,7 @@ inline constexpr int kExitOk = 0;
 inline constexpr int kExitFailure = 1;     // the job ran and found a failure (e.g. a part FAILs)
 inline constexpr int kExitBadInput = 2;    // bad flags or input files
 inline constexpr int kExitNoConvergence = 3;
+inline constexpr int kExitInternalError = 4;  // a bug in avs, not the input (apps/exit_status.h)
 
 }  // namespace avs::app
 

@@ -11,6 +11,7 @@
 #include <set>
 
 #include "apps/command.h"
+#include "apps/exit_status.h"
 
 #ifndef AVS_VERSION
 #error "AVS_VERSION (the CMake project version) must be defined by the build"
@@ -226,8 +227,7 @@ int main(int argc, char** argv) {
   gflags::ParseCommandLineNonHelpFlags(&sub_argc, &sub_argv, /*remove_flags=*/true);
   try {
     return cmd->run();
-  } catch (const std::exception& e) {
-    std::cerr << "avs " << cmd->name << ": error: " << e.what() << "\n";
-    return kExitBadInput;
+  } catch (...) {
+    return ExitStatusOfException(cmd->name, std::cerr);  // 2 bad input, 4 internal error
   }
 }

@@ -15,6 +15,9 @@
 #include <opencv2/imgcodecs.hpp>
 #include <stdexcept>
 
+#include <cerrno>
+#include <cstring>
+
 namespace avs::calib {
 namespace {
 
@@ -125,8 +128,21 @@ struct AprilTagDetector::Impl {
 
 AprilTagDetector::AprilTagDetector(const std::string& family, const AprilTagSettings& s)
     : impl_(std::make_unique<Impl>(family)) {
+  // libapriltag reports a failed family only by errno and a message on stderr (3.3: EINVAL above
+  // 3 corrected bits, ENOMEM when the decode table does not fit), leaving the family without its
+  // decode table, and detection would then read a null table. So: the range first, then both
+  // signs of failure.
+  if (s.max_hamming < 0 || s.max_hamming > 3)
+    throw std::invalid_argument("max_hamming must be 0 to 3 (bits corrected), got " + std::to_string(s.max_hamming));
   impl_->detector = apriltag_detector_create();
+  if (!impl_->detector) throw std::runtime_error("libapriltag could not create a detector");
+  errno = 0;
   apriltag_detector_add_family_bits(impl_->detector, impl_->family.get(), s.max_hamming);
+  if (errno != 0 || !impl_->family.get()->impl)
+    throw std::runtime_error("libapriltag could not add family " + family + " with max_hamming " +
+                             std::to_string(s.max_hamming) + ": " +
+                             (errno == ENOMEM ? "out of memory for its decode table (use fewer bits)"
+                                              : std::string(std::strerror(errno ? errno : EINVAL))));
   impl_->detector->quad_decimate = static_cast<float>(s.quad_decimate);
   impl_->detector->quad_sigma = static_cast<float>(s.quad_sigma);
   impl_->detector->refine_edges = s.refine_edges;

@@ -27,8 +27,11 @@ void ParallelFor(size_t n, int threads, size_t chunk, Body&& body, const Progres
   chunk = std::max<size_t>(1, chunk);
   const size_t chunks = (n + chunk - 1) / chunk;
   std::atomic<size_t> next{0}, done{0};
+  // The first exception, written under the mutex; `failed` is what other threads may poll
+  // (the progress loop reads it while workers run, so it must not be `failure` itself).
   std::exception_ptr failure;
   std::mutex failure_mutex;
+  std::atomic<bool> failed{false};
   auto worker = [&](int t) {
     for (;;) {
       const size_t c = next.fetch_add(1);
@@ -39,6 +42,7 @@ void ParallelFor(size_t n, int threads, size_t chunk, Body&& body, const Progres
       } catch (...) {
         std::lock_guard<std::mutex> lock(failure_mutex);
         if (!failure) failure = std::current_exception();
+        failed = true;
         next = chunks;
       }
       done.fetch_add(end - begin);
@@ -50,7 +54,7 @@ void ParallelFor(size_t n, int threads, size_t chunk, Body&& body, const Progres
   if (progress && used > 1) {
     // The calling thread reports; worker 0 runs on it only when single-threaded.
     pool.emplace_back(worker, 0);
-    while (done.load() < n && !failure) {
+    while (done.load() < n && !failed.load()) {
       progress(done.load(), n);
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
