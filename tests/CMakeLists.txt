@@ -28,6 +28,7 @@ set(MODEL_TEST_SOURCES
   model/cost_tolerance_test.cc
   model/dh_test.cc
   model/kinematics_test.cc
+  model/parallel_test.cc
   model/triangulation_test.cc
   model/worst_case_test.cc
 )
@@ -48,6 +49,7 @@ avs_add_test(model_tests SOURCES ${MODEL_TEST_SOURCES} LIBS ${MODEL_TEST_LIBS})
 if(AVS_BUILD_APPS)
   avs_add_test(calib_tests
     SOURCES
+      calib/apriltag_adapter_test.cc
       calib/apriltag_photos_test.cc
       calib/board_test.cc
       calib/camera_model_test.cc
@@ -69,6 +71,7 @@ if(AVS_BUILD_APPS)
   avs_add_test(app_tests
     SOURCES
       apps/design_cli_test.cc
+      apps/exit_status_test.cc
       apps/main_job_test.cc
       apps/optimize_cli_test.cc
       apps/terminal_test.cc

@@ -8,6 +8,8 @@
 #include <sstream>
 #include <string>
 
+#include "temp_dir.h"
+
 namespace avs::testing {
 
 struct CliResult {
@@ -38,10 +40,7 @@ inline std::string ReadFile(const std::string& path) {
   return ss.str();
 }
 
-inline std::string TempDir(const std::string& name) {
-  const std::string dir = "/tmp/avs-test-" + name + "-" + std::to_string(::getpid());
-  std::system(("rm -rf " + dir + " && mkdir -p " + dir).c_str());
-  return dir;
-}
+// A new, empty, uniquely named folder (tests/temp_dir.h).
+inline std::string TempDir(const std::string& name) { return UniqueTempDir("test-" + name); }
 
 }  // namespace avs::testing

@@ -1,12 +1,15 @@
 // The README's main job (apps/run-main) on the shipped data, as a user runs it: every step runs,
 // the report holds every section with a real plot, and the printed summary (out/summary.json)
-// agrees with the commands' JSON outputs. Takes a few minutes (the optimisation dominates).
+// agrees with the commands' JSON outputs. Hermetic: it runs the avs binary under test
+// (AVS_BIN=..., so no package install and no build of the source tree's build/), and nothing is
+// written outside its temporary folder. A minute or more (the optimisation dominates): label slow.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <array>
 #include <cstdio>
+#include <filesystem>
 #include <map>
 #include <nlohmann/json.hpp>
 
@@ -23,7 +26,8 @@ struct MainJob {
 MainJob RunMainJob() {
   MainJob j;
   j.dir = TempDir("main-job");
-  const CliResult r = RunCommand(std::string("cd ") + AVS_SOURCE_DIR + " && apps/run-main " + j.dir + "/out");
+  const CliResult r = RunCommand(std::string("cd ") + AVS_SOURCE_DIR + " && AVS_BIN=" + AVS_BINARY +
+                                 " apps/run-main " + j.dir + "/out");
   j.status = r.status;
   j.output = r.output;
   return j;
@@ -153,12 +157,29 @@ void SummaryMatchesTheJsonOutputs(const MainJob& j) {
   for (const auto& l : s["lines"]) EXPECT_NE(j.output.find(l.get<std::string>()), std::string::npos) << l;
 }
 
-// One test, one run of the main job (it builds in the source tree's build/ and writes the dataset's
-// detection cache, so two runs must not overlap: separate tests would be separate processes under
-// ctest -j).
-TEST(MainJob, RunsOnTheShippedData) {
+void WritesNothingIntoTheSourceTree(const MainJob& j) {
+  // The detections cache is a real file in the output folder, beside the symlinked manifest.
+  const std::filesystem::path cache = j.dir + "/out/triclops-sim/detections.yaml";
+  EXPECT_TRUE(std::filesystem::is_regular_file(std::filesystem::symlink_status(cache))) << cache;
+  EXPECT_EQ(j.output.find("Building CXX"), std::string::npos) << "run-main built avs";
+}
+
+// One test, one run of the main job (several minutes of work shared by the checks below).
+TEST(MainJobSlow, RunsOnTheShippedData) {
+  const auto dataset = std::filesystem::path(AVS_SOURCE_DIR) / "datasets/triclops-sim";
+  const auto before = std::filesystem::exists(dataset / "detections.yaml")
+                          ? std::filesystem::last_write_time(dataset / "detections.yaml")
+                          : std::filesystem::file_time_type::min();
   const MainJob j = RunMainJob();
   ASSERT_EQ(j.status, 0) << j.output;
+  {
+    SCOPED_TRACE("WritesNothingIntoTheSourceTree");
+    WritesNothingIntoTheSourceTree(j);
+    const auto after = std::filesystem::exists(dataset / "detections.yaml")
+                           ? std::filesystem::last_write_time(dataset / "detections.yaml")
+                           : std::filesystem::file_time_type::min();
+    EXPECT_TRUE(before == after) << "datasets/triclops-sim/detections.yaml was written";
+  }
   {
     SCOPED_TRACE("RunsAndWritesEveryOutput");
     RunsAndWritesEveryOutput(j);

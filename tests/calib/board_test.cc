@@ -1,7 +1,9 @@
 // Printable boards: exact physical size, every tag where the target file says.
 #include <gtest/gtest.h>
 
+#include <cstdint>
 #include <map>
+#include <optional>
 #include <regex>
 
 #include "calib/apriltag_adapter.h"
@@ -16,13 +18,43 @@ Target Small() {
   return t;
 }
 
+struct PngResolution {
+  uint32_t x_per_unit = 0, y_per_unit = 0;
+  int unit = -1;
+};
+
+uint32_t BigEndian32(const std::string& s, size_t at) {
+  uint32_t v = 0;
+  for (size_t i = 0; i < 4; ++i) v = (v << 8) | static_cast<uint8_t>(s[at + i]);
+  return v;
+}
+
+// Walks the PNG's chunks (length, type, data, CRC) to pHYs, wherever the encoder put it.
+std::optional<PngResolution> ReadPhys(const std::string& png) {
+  if (png.size() < 8 || png.compare(0, 8, "\x89PNG\r\n\x1a\n") != 0) return std::nullopt;
+  for (size_t at = 8; at + 12 <= png.size();) {
+    const uint32_t length = BigEndian32(png, at);
+    const std::string type = png.substr(at + 4, 4);
+    if (at + 12 + length > png.size()) return std::nullopt;
+    if (type == "pHYs" && length == 9)
+      return PngResolution{BigEndian32(png, at + 8), BigEndian32(png, at + 12), static_cast<uint8_t>(png[at + 16])};
+    if (type == "IEND") break;
+    at += 12 + length;
+  }
+  return std::nullopt;
+}
+
 TEST(Board, PngHasEveryTagAtItsPlace) {
   const Target t = Small();
   const double dpi = 150;
   const std::string png = BoardPng(t, "test", dpi);
-  // pHYs: 150 dpi = 5906 px/m.
-  ASSERT_GT(png.size(), 50u);
-  EXPECT_EQ(png.substr(37, 4), "pHYs");
+  // The printed size comes from the pHYs chunk: 150 dpi = 150 / 0.0254 m = 5905.5 → 5906 px/m
+  // on both axes, unit byte 1 (metre).
+  const std::optional<PngResolution> res = ReadPhys(png);
+  ASSERT_TRUE(res) << "no pHYs chunk";
+  EXPECT_EQ(res->x_per_unit, 5906u);
+  EXPECT_EQ(res->y_per_unit, 5906u);
+  EXPECT_EQ(res->unit, 1);
   const cv::Mat img = DecodeGrayImage(png);
   ASSERT_FALSE(img.empty());
   const BoardPage page = LayoutBoard(t);

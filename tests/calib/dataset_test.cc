@@ -12,6 +12,7 @@
 #include "calib/detection.h"
 #include "model/io/input_error.h"
 #include "model/kinematics.h"
+#include "temp_dir.h"
 
 namespace avs::calib {
 namespace {
@@ -139,8 +140,7 @@ TEST(ShippedDataset, DetectionAgreesWithTruth) {
 class ManifestErrors : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::path(::testing::TempDir()) / ("avs_manifest_" + std::to_string(::getpid()));
-    fs::create_directories(dir_);
+    dir_ = avs::testing::UniqueTempDir("manifest");
     for (const char* f : {"head.yaml", "target.yaml"}) fs::copy_file(fs::path(kShipped) / f, dir_ / f, fs::copy_options::overwrite_existing);
   }
   void TearDown() override { fs::remove_all(dir_); }

@@ -4,16 +4,13 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
-#include <unistd.h>
+
+#include "temp_dir.h"
 
 namespace avs::calib::testing_support {
 
-inline std::string MakeTempDir(const std::string& name) {
-  const std::filesystem::path p = std::filesystem::path(::testing::TempDir()) / (name + "_" + std::to_string(::getpid()));
-  std::filesystem::remove_all(p);
-  std::filesystem::create_directories(p);
-  return p.string();
-}
+// A new, empty, uniquely named folder (tests/temp_dir.h).
+inline std::string MakeTempDir(const std::string& name) { return avs::testing::UniqueTempDir(name); }
 
 // Writes small.yaml (simulation) and board.yaml (target) into dir; returns the config path.
 inline std::string WriteSmallConfig(const std::string& dir, int frames = 4) {

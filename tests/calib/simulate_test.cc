@@ -1,11 +1,14 @@
 // avs simulate: same bytes on every run and thread count, and the shipped dataset regenerates
-// exactly from its documented command.
+// (same pixels) from its documented command.
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <set>
 #include <fstream>
 #include <sstream>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include "calib/simulate.h"
 #include "model/io/input_error.h"
@@ -24,15 +27,36 @@ std::string Bytes(const fs::path& p) {
   return s.str();
 }
 
-// Every regular file under a, compared with the same path under b.
-void ExpectSameFiles(const fs::path& a, const fs::path& b, const std::set<std::string>& skip = {}) {
+// Decoded pixels of two images: same size and type, and no pixel more than `max_diff` grey
+// levels apart. What an image shows, not how an encoder (libpng, zlib version, options)
+// happened to compress it.
+void ExpectSamePixels(const fs::path& a, const fs::path& b, int max_diff) {
+  const cv::Mat ia = cv::imread(a.string(), cv::IMREAD_UNCHANGED), ib = cv::imread(b.string(), cv::IMREAD_UNCHANGED);
+  ASSERT_FALSE(ia.empty()) << a;
+  ASSERT_FALSE(ib.empty()) << b;
+  ASSERT_EQ(ia.size(), ib.size()) << a;
+  ASSERT_EQ(ia.type(), ib.type()) << a;
+  cv::Mat diff;
+  cv::absdiff(ia, ib, diff);
+  double worst = 0;
+  cv::minMaxLoc(diff.reshape(1), nullptr, &worst);
+  EXPECT_LE(worst, max_diff) << a << ": " << cv::countNonZero(diff.reshape(1)) << " pixels differ";
+}
+
+// Every regular file under a, compared with the same path under b: images by their decoded
+// pixels (to within max_pixel_diff grey levels), other files byte for byte.
+void ExpectSameFiles(const fs::path& a, const fs::path& b, const std::set<std::string>& skip = {},
+                     int max_pixel_diff = 0) {
   int n = 0;
   for (const auto& e : fs::recursive_directory_iterator(a)) {
     if (!e.is_regular_file()) continue;
     const fs::path rel = fs::relative(e.path(), a);
     if (skip.count(rel.string())) continue;
     ASSERT_TRUE(fs::exists(b / rel)) << rel;
-    EXPECT_TRUE(Bytes(e.path()) == Bytes(b / rel)) << rel << " differs";
+    if (rel.extension() == ".png" || rel.extension() == ".jpg")
+      ExpectSamePixels(e.path(), b / rel, max_pixel_diff);
+    else
+      EXPECT_TRUE(Bytes(e.path()) == Bytes(b / rel)) << rel << " differs";
     ++n;
   }
   EXPECT_GT(n, 3);
@@ -59,16 +83,17 @@ TEST(Simulate, SameBytesOnEveryRunAndThreadCount) {
 
 // The documented regeneration command of datasets/triclops-sim, run into a temporary folder:
 //   avs simulate --sim_config=datasets/triclops-sim/simulation.yaml --seed=1 --out=<dir>
-// Every shipped file (manifest, head and target copies, 90 images) must come back byte for
-// byte. detections.yaml (a cache), README.md, .gitignore and simulation.yaml are not written by
-// simulate.
-TEST(Simulate, ShippedDatasetRegeneratesExactly) {
+// Every shipped file must come back: the manifest, head and target copies byte for byte, the 90
+// images pixel for pixel (within one grey level, for another machine's libm rounding a sample
+// the other way; not their PNG bytes, which depend on the encoder). detections.yaml (a cache),
+// README.md, .gitignore and simulation.yaml are not written by simulate. ~15 s: slow.
+TEST(SimulateSlow, ShippedDatasetRegenerates) {
   const std::string src = std::string(AVS_SOURCE_DIR) + "/datasets/triclops-sim";
   const std::string dir = MakeTempDir("avs_sim_shipped");
   const std::string cmd = std::string(AVS_BINARY) + " simulate --sim_config=" + src +
                           "/simulation.yaml --seed=1 --threads=2 --progress=never --out=" + dir + " > /dev/null";
   ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
-  ExpectSameFiles(dir, src);
+  ExpectSameFiles(dir, src, {}, /*max_pixel_diff=*/1);
   // And nothing shipped is missing from the regenerated set.
   for (const auto& e : fs::recursive_directory_iterator(src)) {
     if (!e.is_regular_file()) continue;
@@ -105,7 +130,7 @@ TEST(Simulate, ConfigMistakesNameFileLineAndField) {
   };
   expect("plan: \"1\"", "plan: \"9\"", "as_built.plan", "no plan '9'");
   expect("frames: 4", "frames: many", "frames", "expected");
-  expect("fx: 450,", "fx: -450,", "cameras[0]", "fx and fy must be positive");
+  expect("fx: 450,", "fx: -450,", "cameras[0].intrinsics", "fx and fy must be positive");
   expect("name: right", "name: middle", "cameras[1].name", "unknown camera 'middle'");
   expect("supersample: 2", "supersample: 40", "render", "supersample");
   fs::remove_all(dir);

@@ -54,7 +54,8 @@ TEST(Target, ReportsMistakes) {
   ExpectError("rows: 2\ncols: 3\nunits: {length: mm}\ntag_size: 4\n", 1, "spacing", "missing");
   ExpectError("rows: two\ncols: 3\nunits: {length: mm}\ntag_size: 4\nspacing: 1\n", 1, "rows", "expected");
   ExpectError("rows: 2\ncols: 3\nunits: {length: furlong}\ntag_size: 4\nspacing: 1\n", 3, "units.length", "unknown length unit");
-  ExpectError("rows: 2\ncols: 3\nunits: {length: mm}\ntag_size: -4\nspacing: 1\n", 4, "tag_size", "");
+  ExpectError("rows: 2\ncols: 3\nunits: {length: mm}\ntag_size: -4\nspacing: 1\n", 4, "tag_size",
+              "must be greater than zero, got -4");
   ExpectError("rows: 2\ncols: 3\nunits: {length: mm}\ntag_size: 40\nspacing: 1\n", 5, "spacing", "white borders");
   ExpectError("rows: 30\ncols: 30\nunits: {length: mm}\ntag_size: 40\nspacing: 10\n", 1, "", "do not fit");
   ExpectError("rows: 2\ncols: 3\nunits: {length: mm}\ntag_size: 4\nspacing: 1\ncolour: red\n", 6, "colour", "unknown field");

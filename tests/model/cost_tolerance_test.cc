@@ -23,17 +23,18 @@ TEST(CostTolerance, AverageOfTable2) {
   EXPECT_NEAR(avg->delta_b, 0.203, 1e-12);
 }
 
-// Hand-computed values: 0.005 in = 0.127 mm → 2.0425·e^(−16.83·0.1395) + 1.095;
-// 0.8° = 0.0139626 rad → as 0.0139626 mm: 2.0425·e^(−16.83·0.0264626) + 1.095 = 2.40347...
+// Values worked by hand (a calculator, not avs), A·e^(k(δ − δ0)) + g0 with Table 2's rows:
+//   average, 0.005 in = 0.127 mm:  2.0425·e^(−16.83·0.1395) + 1.095           = 1.2902234552
+//   average, 0.8° = 0.0139626340 rad, costed as a length: δ − δ0 = 0.0264626340,
+//            2.0425·e^(−16.83·0.0264626340) + 1.095                         = 2.4034044493
+//   hole, 0.05 mm:  1.8·e^(−20.08·(0.05 + 0.025)) + 1.55 = 1.8·e^(−1.506) + 1.55 = 1.9492316975
+// (Plan 1's total, 14.7 in the paper, is checked against Section 6.2 in triclops_test.cc.)
 TEST(CostTolerance, ExponentialHandComputed) {
   const CostModel& avg = *FindTable2CostModel("average");
-  EXPECT_NEAR(EvaluateCost(avg, 0.127).cost, 2.0425 * std::exp(-16.83 * 0.1395) + 1.095, 1e-12);
-  EXPECT_NEAR(EvaluateCost(avg, 0.127).cost, 1.29032, 1e-4);
-  EXPECT_NEAR(EvaluateCost(avg, DegToRad(0.8)).cost, 2.40347, 1e-4);
-  // Plan 1 by hand: 3 parts × (1.5 × 2.40347 + 1.29032) = 14.687 → "14.7".
-  EXPECT_NEAR(3 * (1.5 * 2.40347 + 1.29032), 14.687, 1e-3);
+  EXPECT_NEAR(EvaluateCost(avg, 0.127).cost, 1.2902234552, 1e-9);
+  EXPECT_NEAR(EvaluateCost(avg, DegToRad(0.8)).cost, 2.4034044493, 1e-9);
   const CostModel& hole = *FindTable2CostModel("hole");
-  EXPECT_NEAR(EvaluateCost(hole, 0.05).cost, 1.8 * std::exp(-20.08 * 0.075) + 1.55, 1e-12);
+  EXPECT_NEAR(EvaluateCost(hole, 0.05).cost, 1.9492316975, 1e-9);
 }
 
 TEST(CostTolerance, EconomicRangeIsFlagged) {

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include "fd.h"
 #include "model/depth_error.h"
 #include "model/units.h"
@@ -125,7 +127,12 @@ TEST(DepthError, GradientMatchesExactModel) {
       const Eigen::Vector3d pp = PointWithErrors(head, q, uv, ep, ErrorModel::kExact, &ws).point;
       const Eigen::Vector3d pm = PointWithErrors(head, q, uv, em, ErrorModel::kExact, &ws).point;
       const Eigen::Vector3d fd = (pp - pm) / (2 * h);
-      EXPECT_LT((g.col(k) - fd).norm(), 1e-7 * std::max(1.0, g.norm())) << head.ErrorLabel(k);
+      // Per column: relative to that column's size, plus the central difference's rounding
+      // floor (a few ulps of the point, divided by h), never the whole matrix's norm, which let
+      // an error in a small column (dd, dr: ~1) hide behind the large angular ones (~|P|).
+      const double tol = 1e-7 * std::max(1.0, fd.norm()) +
+                         10 * std::numeric_limits<double>::epsilon() * nominal.point.norm() / h;
+      EXPECT_LT((g.col(k) - fd).norm(), tol) << head.ErrorLabel(k);
     }
     const Eigen::VectorXd e = RandomErrors(head, &rng, 0.004, 0.2);
     auto gap = [&](double s, ErrorModel m) {
