@@ -5,7 +5,6 @@ add_library(avs_calib
   as_built.cc
   as_built_io.cc
   board.cc
-  camera_model.cc
   dataset.cc
   detection.cc
   evaluate.cc
