@@ -62,7 +62,8 @@ int Run() {
   const HeadlineMode mode = ParseHeadlineMode(FLAGS_mode);
   SweepOptions options;
   options.model = model;
-  options.worst = true;
+  // The exact worst-sign search is most of a sweep's work: only when the worst mode is asked for.
+  options.worst = mode == HeadlineMode::kWorst;
   options.monte_carlo = MonteCarloFromFlags();
   options.threads = FLAGS_threads;
 
@@ -77,15 +78,16 @@ int Run() {
   const std::vector<std::string> inputs = {FLAGS_head, FLAGS_plans, FLAGS_as_built};
   io::CheckOutputsAreNotInputs({FLAGS_json, FLAGS_csv}, inputs);
 
-  const size_t n_eval = domain.NumConfigurations() * domain.image_points.size();
+  const size_t n_eval = domain.NumConfigurations() * domain.NumPoints();
   std::cout << "avs design: " << hf.head.name() << ", " << selected.size() << " plan(s), "
             << (domain.kind == SweepDomain::Kind::kGrid ? "grid" : "simultaneous path") << " of "
-            << domain.NumConfigurations() << " configurations x " << domain.image_points.size()
-            << " image point(s), model " << ErrorModelName(model) << ", headline mode " << HeadlineModeName(mode)
+            << domain.NumConfigurations() << " configurations x " << domain.NumPoints() << " "
+            << StudyPointKindName(domain.point_kind) << " point(s), model " << ErrorModelName(model) << ", headline mode " << HeadlineModeName(mode)
             << ", Monte Carlo " << options.monte_carlo.samples << " samples ("
             << FLAGS_mc_distribution << ", p" << options.monte_carlo.percentile << ", seed " << FLAGS_seed << ")\n";
 
   std::vector<PlanOutcome> outcomes;
+  std::vector<std::string> warnings;
   for (const TolerancePlan* plan : selected) {
     ProgressBar bar("plan " + plan->name, FLAGS_progress);
     SweepInput in;
@@ -93,17 +95,24 @@ int Run() {
     in.tolerances = in.fixed_errors;
     options.progress = bar.Callback("sweep");
     PlanOutcome o{plan, RunSweep(hf.head, domain, in, options), ComputePlanCost(*plan), {}};
+    if (outcomes.empty()) {
+      bar.Finish();
+      const std::string w = EnforceCoverage(hf, domain, o.sweep.coverage, "avs design");
+      if (!w.empty()) warnings.push_back(w);
+    }
     o.sensitivity = RankSensitivity(hf.head, domain, *plan, FLAGS_threads, bar.Callback("sensitivity"));
     bar.Finish();
     outcomes.push_back(std::move(o));
   }
 
-  nlohmann::json out = {{"command", "design"},
+  nlohmann::json out = {{"schema_version", kStudySchemaVersion},
+                        {"command", "design"},
                         {"head", hf.head.name()},
                         {"head_file", hf.path},
                         {"plans_file", FLAGS_plans},
                         {"model", ErrorModelName(model)},
                         {"mode", HeadlineModeName(mode)},
+                        {"metric", ErrorMetricName(domain.metric)},
                         {"study", StudyJson(hf, domain)},
                         {"monte_carlo", {{"samples", options.monte_carlo.samples},
                                          {"distribution", FLAGS_mc_distribution},
@@ -111,23 +120,27 @@ int Run() {
                                          {"seed", FLAGS_seed}}}};
   if (!outcomes.empty()) {
     const SweepResult& first = outcomes.front().sweep;
-    std::cout << "  left out: " << first.behind << " with the point behind a camera, " << first.degenerate
-              << " degenerate (parallel rays); " << first.valid << " evaluated\n\n";
-    out["left_out"] = {{"behind_camera", first.behind}, {"degenerate", first.degenerate}, {"evaluated", first.valid}};
+    const Coverage& c = first.coverage;
+    std::cout << "  evaluated " << c.valid << " of " << c.total << "; left out: " << c.behind
+              << " with the point behind a camera, " << c.degenerate << " degenerate (parallel rays or no gaze), "
+              << c.not_visible << " outside the field of view, " << c.outside_depth << " outside the depth range\n"
+              << "  errors stated as " << MetricDescription(hf, domain) << "\n\n";
+    out["left_out"] = {{"behind_camera", c.behind}, {"degenerate", c.degenerate}, {"not_visible", c.not_visible},
+                       {"outside_depth_range", c.outside_depth}, {"evaluated", c.valid}, {"total", c.total}};
     std::printf("%-6s %10s %10s %10s %10s  %-32s %9s %7s  %s\n", "plan", "paper", "worst", "RSS",
                 ("MC p" + std::to_string(static_cast<int>(options.monte_carlo.percentile))).c_str(),
                 "where the headline max occurs", "range", "cost", "flags");
     nlohmann::json plans_json = nlohmann::json::array();
     for (const PlanOutcome& o : outcomes) {
       const ModeSummary& h = Headline(o.sweep, mode);
-      const ConfigurationRecord& at = o.sweep.records[h.argmax_rel];
+      const ConfigurationRecord& at = o.sweep.records[MetricArgmax(h, domain)];
+      auto cell = [&](const ModeSummary& m) { return m.present ? FormatMetric(hf, domain, MetricMax(m, domain)) : "-"; };
       std::string flags;
       if (o.cost.rough) flags += std::to_string(o.cost.rough) + " rough ";
       if (o.cost.too_tight) flags += std::to_string(o.cost.too_tight) + " too tight";
       std::printf("%-6s %10s %10s %10s %10s  %-32s %6.2f %s %7.1f  %s\n", o.plan->name.c_str(),
-                  Percent(o.sweep.fixed.max_rel).c_str(), Percent(o.sweep.worst.max_rel).c_str(),
-                  Percent(o.sweep.rss.max_rel).c_str(),
-                  o.sweep.monte_carlo.present ? Percent(o.sweep.monte_carlo.max_rel).c_str() : "-",
+                  cell(o.sweep.fixed).c_str(), cell(o.sweep.worst).c_str(), cell(o.sweep.rss).c_str(),
+                  cell(o.sweep.monte_carlo).c_str(),
                   DescribeConfiguration(hf, domain, at.configuration).c_str(),
                   at.Range() / hf.units.length.millimetres, hf.units.length.name.c_str(), o.cost.total,
                   flags.c_str());
@@ -141,6 +154,8 @@ int Run() {
                             {"description", o.plan->description},
                             {"max_relative_error_percent", 100 * h.max_rel},
                             {"max_abs_error_mm", h.max_abs},
+                            {"max_error_in_metric", MetricMax(h, domain)},
+                            {"worst_against_depth", DepthProfileJson(hf, DepthProfile(o.sweep, HeadlineValue(mode)))},
                             {"at_max", ConfigurationJson(hf, domain, at.configuration)},
                             {"range_at_max_mm", at.Range()},
                             {"relative_cost", o.cost.total},
@@ -159,7 +174,28 @@ int Run() {
               << (model == ErrorModel::kFirstOrder ? "exact maximum of the linear model"
                                                    : "first-order worst signs evaluated with the " +
                                                          std::string(ErrorModelName(model)) + " model, not a bound")
-              << "); RSS: root-sum-square stack; MC: Monte Carlo percentile of |E|. Relative errors |E|/|P^N|.\n";
+              << (options.worst ? "" : "; not computed: give --mode worst")
+              << "); RSS: root-sum-square stack; MC: Monte Carlo percentile of |E|. Errors: "
+              << MetricDescription(hf, domain) << ".\n";
+    // The headline mode against depth (the maximum alone depends on the grid and the nearest point).
+    for (const PlanOutcome& o : outcomes) {
+      const std::vector<DepthBin> bins = DepthProfile(o.sweep, HeadlineValue(mode));
+      std::cout << "\nplan " << o.plan->name << ", " << HeadlineModeName(mode) << " mode, worst case against depth |P^N| ("
+                << hf.units.length.name << "):\n";
+      std::printf("  %21s %8s %14s %12s\n", "depth", "points", "max |E|", "max |E|/|P|");
+      const double lu = hf.units.length.millimetres;
+      for (const DepthBin& b : bins) {
+        if (b.count == 0) continue;
+        char range[48], abs_e[32];
+        std::snprintf(range, sizeof range, "%.4g - %.4g", b.min_range / lu, b.max_range / lu);
+        std::snprintf(abs_e, sizeof abs_e, "%.4g %s", b.max_abs / lu, hf.units.length.name.c_str());
+        std::printf("  %21s %8zu %14s %12s\n", range, b.count, abs_e, Percent(b.max_rel).c_str());
+      }
+      if (outcomes.size() > 3 && &o - &outcomes.front() == 0) {
+        std::cout << "  (other plans: see worst_against_depth in the JSON)\n";
+        break;
+      }
+    }
 
     // Sensitivity of one plan.
     const PlanOutcome* s = &outcomes.front();
@@ -194,6 +230,8 @@ int Run() {
     SweepInput unc;
     unc.true_head = &built;
     const SweepResult uncompensated = RunSweep(hf.head, domain, unc, o);
+    const std::string w = EnforceCoverage(hf, domain, uncompensated.coverage, "avs design (as built)");
+    if (!w.empty()) warnings.push_back(w);
     // Compensated: the identified model is used; what remains is its uncertainty (link errors and
     // mounts from the covariance). Undetermined parameters are directions the images cannot see:
     // the identification moved them into a mount or the target pose, so the compensated model
@@ -234,6 +272,7 @@ int Run() {
                        {"covariance_includes_mounts", with_mounts}};
   }
 
+  out["warnings"] = warnings;
   if (!FLAGS_json.empty()) io::WriteFileAtomically(FLAGS_json, out.dump(2) + "\n", inputs);
   if (!FLAGS_csv.empty()) {
     std::string csv;
@@ -249,9 +288,9 @@ int Run() {
   if (!outcomes.empty()) {
     const PlanOutcome* best = &outcomes.front();
     for (const PlanOutcome& o : outcomes)
-      if (Headline(o.sweep, mode).max_rel < Headline(best->sweep, mode).max_rel) best = &o;
+      if (MetricMax(Headline(o.sweep, mode), domain) < MetricMax(Headline(best->sweep, mode), domain)) best = &o;
     std::cout << "; lowest " << HeadlineModeName(mode) << " max error: plan " << best->plan->name << " "
-              << Percent(Headline(best->sweep, mode).max_rel);
+              << FormatMetric(hf, domain, MetricMax(Headline(best->sweep, mode), domain));
   }
   if (!FLAGS_json.empty()) std::cout << "; JSON " << FLAGS_json;
   if (!FLAGS_csv.empty()) std::cout << "; CSV " << FLAGS_csv;
@@ -265,7 +304,8 @@ AVS_COMMAND("design", "depth-error study of tolerance plans: max errors, where, 
             "avs design --head datasets/heads/triclops.yaml --plans datasets/plans/triclops-table1.yaml "
             "--mode paper --model first-order --json design.json",
             {"head", "plans", "plan", "mode", "model", "json", "csv", "threads", "seed", "progress", "steps",
-             "path_steps", "image_point", "mc_samples", "mc_distribution", "mc_percentile", "sensitivity_plan",
+             "path_steps", "image_point", "gaze_distances", "workspace_points", "field_of_view", "depth_range",
+             "metric", "working_distance", "mc_samples", "mc_distribution", "mc_percentile", "sensitivity_plan",
              "as_built"},
             Run);
 

@@ -105,7 +105,7 @@ double SweepRatio(const SweepResult& r, HeadlineMode mode, const Requirement& re
   double worst = 0;
   for (size_t i = 0; i < r.records.size(); ++i) {
     const ConfigurationRecord& rec = r.records[i];
-    if (rec.status != TriangulationStatus::kOk) continue;
+    if (rec.status != PointStatus::kOk) continue;
     const double e = mode == HeadlineMode::kPaper ? rec.fixed_error.norm()
                      : mode == HeadlineMode::kWorst ? rec.worst
                                                     : rec.mc_percentile;
@@ -287,8 +287,10 @@ int Run() {
     fine = optimize::BuildProblem(head, verification, *plan, FLAGS_threads, bar.Callback("study grid"));
   }
   std::cout << "  optimisation grid: " << opt_domain.NumConfigurations() << " configurations x "
-            << opt_domain.image_points.size() << " image point(s), " << problem.points.size() << " evaluated ("
-            << problem.behind << " behind a camera, " << problem.degenerate << " degenerate left out)\n"
+            << opt_domain.NumPoints() << " " << StudyPointKindName(opt_domain.point_kind) << " point(s), "
+            << problem.points.size() << " evaluated (" << problem.coverage.behind << " behind a camera, "
+            << problem.coverage.degenerate << " degenerate, " << problem.coverage.not_visible << " not visible, "
+            << problem.coverage.outside_depth << " outside the depth range left out)\n"
             << "  verification grid: " << verification.NumConfigurations() << " configurations, " << fine.points.size()
             << " evaluated, first-order and exact models\n"
             << "  variables:\n";
@@ -461,7 +463,7 @@ int Run() {
                   bp.ratio, bp.multiplier);
     binding.push_back({{"at", ConfigurationJson(hf, dom, pt.configuration)},
                        {"grid", bp.point < coarse_points ? "optimisation" : "study (added)"},
-                       {"image_point", pt.image_point},
+                       {"point", pt.point},
                        {"range_mm", pt.range},
                        {"ratio", bp.ratio},
                        {"multiplier", bp.multiplier}});

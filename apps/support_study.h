@@ -21,6 +21,13 @@ HeadlineMode ParseHeadlineMode(const std::string& s);  // --mode
 const char* HeadlineModeName(HeadlineMode m);
 MonteCarloOptions MonteCarloFromFlags();
 
+// The per-record value of the headline mode (|E| of the fixed errors, worst, MC percentile or RSS).
+double (*HeadlineValue(HeadlineMode m))(const ConfigurationRecord&);
+
+// The version of every JSON the report reads (design.json, optimize.json). 2: task-space study
+// points, the metric, coverage by reason, worst case against depth.
+inline constexpr int kStudySchemaVersion = 2;
+
 // The summary of the chosen headline mode (statistical: Monte Carlo, or RSS without samples).
 const ModeSummary& Headline(const SweepResult& r, HeadlineMode m);
 
@@ -33,6 +40,18 @@ nlohmann::json StudyJson(const io::HeadFile& hf, const SweepDomain& d);
 std::string FeatureLabel(const TolerancePlan& plan, int part, int parameter);  // "dalpha[vergence]"
 double ToFileUnits(const io::FileUnits& u, int parameter, double value);       // rad/mm → file units
 const std::string& FileUnitName(const io::FileUnits& u, int parameter);
+
+// A value in the study's metric (MetricMax): "1.23 %" (relative), "0.0123 in" (absolute, the
+// head file's length unit), "1.23 % of 600 mm" (working distance; in the head's unit).
+std::string FormatMetric(const io::HeadFile& hf, const SweepDomain& d, double value);
+// What the metric's numbers are: "|E|/|P^N|", "|E| (in)", "|E|/D, D = 600 mm".
+std::string MetricDescription(const io::HeadFile& hf, const SweepDomain& d);
+// The coverage check (model/sweep.h CheckCoverage): throws std::runtime_error when nothing was
+// evaluated, prints a loud warning to stderr (and returns it) when a large share was left out.
+std::string EnforceCoverage(const io::HeadFile& hf, const SweepDomain& d, const Coverage& coverage,
+                            const std::string& what);
+// JSON of the worst case against depth (DepthProfile), lengths in the head's unit.
+nlohmann::json DepthProfileJson(const io::HeadFile& hf, const std::vector<DepthBin>& bins);
 
 // Per-configuration CSV of a sweep (one row per configuration and image point).
 std::string SweepCsv(const io::HeadFile& hf, const SweepDomain& d, const SweepResult& r,

@@ -15,12 +15,25 @@
 
 #include "model/head.h"
 #include "model/kinematics.h"
+#include "model/sweep_domain.h"
 #include "model/triangulation.h"
 
 namespace avs {
 
 enum class ErrorModel { kFirstOrder, kEq20, kExact };
 const char* ErrorModelName(ErrorModel m);  // "first-order", "eq20", "exact"
+
+// Why a study point is (not) evaluated at a configuration.
+enum class PointStatus {
+  kOk,
+  kDegenerate,          // the rays are parallel (parallel rig in image mode, one camera, coincident
+                        // cameras) or the gaze is undefined (optical axes cancel)
+  kBehindCamera,        // the point is behind (or on the centre plane of) a camera
+  kNotVisible,          // outside a camera's stated field of view
+  kOutsideDepthRange,   // |P^N| outside the study's depth range
+};
+const char* PointStatusName(PointStatus s);  // "ok", "degenerate", "behind", "not-visible", "outside-depth-range"
+PointStatus ToPointStatus(TriangulationStatus s);
 
 // Per-thread buffers, sized from the head.
 struct DepthErrorWorkspace {
@@ -31,6 +44,7 @@ struct DepthErrorWorkspace {
   std::vector<Matrix36d> triangulation_jacobians;
   Matrix6Xd camera_jacobian;
   Eigen::Matrix3Xd gradient;  // G, 3 × num_errors
+  std::vector<Eigen::Vector2d> image_points;  // per camera: the study point's (u, v), mm
 };
 
 // Nominal point P^N and gradient G at joints q, the image point uv (mm) the same in every camera.
@@ -40,14 +54,30 @@ Triangulation NominalPointAndGradient(const Head& head, const Eigen::VectorXd& q
                                       const Eigen::Vector2d& uv, DepthErrorWorkspace* ws,
                                       bool with_gradient = true);
 
-// The point P of the erroneous head under kEq20 or kExact (for kFirstOrder use P^N + G·e).
-// Requires ws->nominal from NominalPointAndGradient at the same q (kEq20 builds on it).
+// Study point `point` of the domain (any StudyPointKind) at joints q: P^N, and G when
+// with_gradient and the status is kOk. Task-space points are projected into each camera with the
+// nominal poses and checked for visibility (sweep_domain.h); the depth range is applied to P^N.
+// On return ws->image_points holds every camera's image point (for PointWithErrors), ws->nominal
+// the nominal link frames. `tri` receives the triangulation (its status is kOk only if the
+// returned status is).
+PointStatus NominalStudyPoint(const Head& head, const SweepDomain& domain, size_t point,
+                              const Eigen::VectorXd& q, DepthErrorWorkspace* ws, bool with_gradient,
+                              Triangulation* tri);
+
+// The point P of the erroneous head under kEq20 or kExact, triangulated from the image points
+// in ws->image_points (set by NominalStudyPoint or the uv overload). kFirstOrder is P^N + G·e
+// (no re-triangulation): asking for it here throws std::invalid_argument.
+// Requires ws->nominal from NominalPointAndGradient / NominalStudyPoint at the same q (kEq20
+// builds on it).
+Triangulation PointWithErrors(const Head& head, const Eigen::VectorXd& q, const Eigen::VectorXd& errors,
+                              ErrorModel model, DepthErrorWorkspace* ws);
+// The same with the image point uv in every camera.
 Triangulation PointWithErrors(const Head& head, const Eigen::VectorXd& q, const Eigen::Vector2d& uv,
                               const Eigen::VectorXd& errors, ErrorModel model,
                               DepthErrorWorkspace* ws);
 
-// Nominal camera views at q (the rigid poses), e.g. for callers that triangulate other points.
-void NominalViews(const Head& head, const KinematicsData& data, const Eigen::Vector2d& uv,
-                  std::vector<CameraView>* views);
+// Camera views at the link frames `data` (the rigid poses), camera c seeing image_points[c].
+void CameraViews(const Head& head, const KinematicsData& data, const Eigen::Vector2d* image_points,
+                 std::vector<CameraView>* views);
 
 }  // namespace avs

@@ -39,7 +39,7 @@ SensitivityResult RankSensitivity(const Head& head, const SweepDomain& domain,
         f.tolerance.push_back(plan.parts[p].features[q].tolerance);
       }
   const int nf = static_cast<int>(f.part.size());
-  const size_t n_img = domain.image_points.size();
+  const size_t n_img = domain.NumPoints();
   const size_t total = domain.NumConfigurations() * n_img;
   const auto grid = domain.Grid();
   threads = ResolveThreads(threads);
@@ -62,8 +62,8 @@ SensitivityResult RankSensitivity(const Head& head, const SweepDomain& domain,
         Partial& acc = partial[t];
         for (size_t i = begin; i < end; ++i) {
           domain.Configuration(i / n_img, grid, &axis, &q);
-          const Triangulation tri = NominalPointAndGradient(head, q, domain.image_points[i % n_img], &ws[t]);
-          if (tri.status != TriangulationStatus::kOk) continue;
+          Triangulation tri;
+          if (NominalStudyPoint(head, domain, i % n_img, q, &ws[t], true, &tri) != PointStatus::kOk) continue;
           Generators(ws[t].gradient, plan, f, &gen);
           const Eigen::Vector3d e = gen.rowwise().sum();
           const double range = tri.point.norm();
@@ -92,11 +92,12 @@ SensitivityResult RankSensitivity(const Head& head, const SweepDomain& domain,
   if (all.peak < 0) return out;
   out.max_relative = all.peak;
   out.argmax_configuration = all.argmax / n_img;
-  out.argmax_image_point = all.argmax % n_img;
+  out.argmax_point = all.argmax % n_img;
   // Shares at the peak.
   Eigen::VectorXd axis, q;
   domain.Configuration(out.argmax_configuration, grid, &axis, &q);
-  const Triangulation tri = NominalPointAndGradient(head, q, domain.image_points[out.argmax_image_point], &ws[0]);
+  Triangulation tri;
+  NominalStudyPoint(head, domain, out.argmax_point, q, &ws[0], true, &tri);
   Eigen::Matrix3Xd gen;
   Generators(ws[0].gradient, plan, f, &gen);
   const Eigen::Vector3d e = gen.rowwise().sum();

@@ -30,7 +30,7 @@ struct FeatureSensitivity {
 
 struct SensitivityResult {
   double max_relative = 0;     // the peak of |E|/|P^N| (first order, + signs)
-  size_t argmax_configuration = 0, argmax_image_point = 0;
+  size_t argmax_configuration = 0, argmax_point = 0;  // configuration, study point
   std::vector<FeatureSensitivity> ranking;  // by share, descending
 };
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 #include <stdexcept>
 
 #include "model/parallel.h"
@@ -34,28 +35,33 @@ double Percentile(std::vector<double>* v, double pct) {
 void Evaluate(const Head& head, const SweepDomain& domain, const SweepInput& in,
               const SweepOptions& opt, const std::vector<std::vector<double>>& grid, size_t index,
               ThreadState* st, ConfigurationRecord* rec) {
-  const size_t n_img = domain.image_points.size();
-  const size_t config = index / n_img, image = index % n_img;
+  const size_t n_points = domain.NumPoints();
+  const size_t config = index / n_points, point = index % n_points;
   rec->configuration = static_cast<uint32_t>(config);
-  rec->image_point = static_cast<uint32_t>(image);
+  rec->point = static_cast<uint32_t>(point);
   domain.Configuration(config, grid, &st->axis_values, &st->joints);
-  const Eigen::Vector2d& uv = domain.image_points[image];
   // The exact and eq20 models need the gradient only for worst signs, RSS and covariance.
   const bool need_gradient = opt.model == ErrorModel::kFirstOrder || in.tolerances.size() || in.covariance.size();
-  const Triangulation nominal = NominalPointAndGradient(head, st->joints, uv, &st->ws, need_gradient);
-  rec->status = nominal.status;
-  if (nominal.status != TriangulationStatus::kOk) return;
+  Triangulation nominal;
+  rec->status = NominalStudyPoint(head, domain, point, st->joints, &st->ws, need_gradient, &nominal);
+  if (rec->status != PointStatus::kOk) return;
   rec->nominal_point = nominal.point;
   const Eigen::Matrix3Xd& g = st->ws.gradient;
   auto error_of = [&](const Eigen::VectorXd& e) -> Eigen::Vector3d {
     if (opt.model == ErrorModel::kFirstOrder) return g * e;
-    return PointWithErrors(head, st->joints, uv, e, opt.model, &st->ws).point - nominal.point;
+    return PointWithErrors(head, st->joints, e, opt.model, &st->ws).point - nominal.point;
   };
   if (in.fixed_errors.size()) rec->fixed_error = error_of(in.fixed_errors);
   if (in.true_head) {
+    // The real head sees the nominal head's image points; its own rays give P.
     ForwardKinematics(*in.true_head, st->joints, nullptr, &st->true_ws.nominal);
-    NominalViews(*in.true_head, st->true_ws.nominal, uv, &st->true_ws.views);
+    CameraViews(*in.true_head, st->true_ws.nominal, st->ws.image_points.data(), &st->true_ws.views);
     const Triangulation real = Triangulate(st->true_ws.views.data(), in.true_head->num_cameras());
+    if (real.status != TriangulationStatus::kOk) {
+      // The built head's rays do not give a point where the nominal head's do: not evaluable.
+      rec->status = ToPointStatus(real.status);
+      return;
+    }
     rec->fixed_error = real.point - nominal.point;
   }
   if (in.tolerances.size()) {
@@ -72,7 +78,7 @@ void Evaluate(const Head& head, const SweepDomain& domain, const SweepInput& in,
       }
     }
     if (opt.monte_carlo.samples > 0) {
-      SplitMix64 rng(opt.monte_carlo.seed, config, image);
+      SplitMix64 rng(opt.monte_carlo.seed, config, point);
       st->samples.resize(opt.monte_carlo.samples);
       st->errors.resize(t.size());
       double sum = 0;
@@ -109,16 +115,95 @@ void Evaluate(const Head& head, const SweepDomain& domain, const SweepInput& in,
 
 }  // namespace
 
+void Coverage::Count(PointStatus s) {
+  ++total;
+  switch (s) {
+    case PointStatus::kOk: ++valid; break;
+    case PointStatus::kBehindCamera: ++behind; break;
+    case PointStatus::kDegenerate: ++degenerate; break;
+    case PointStatus::kNotVisible: ++not_visible; break;
+    case PointStatus::kOutsideDepthRange: ++outside_depth; break;
+  }
+}
+
+CoverageVerdict CheckCoverage(const Coverage& c, const SweepDomain& domain, const Head& head, double max_left_out) {
+  CoverageVerdict v;
+  const size_t left_out = c.total - c.valid;
+  if (c.total == 0 || (left_out <= max_left_out * c.total && c.valid > 0)) return v;
+  v.error = c.valid == 0;
+  v.warning = !v.error;
+  std::ostringstream os;
+  os << (v.error ? "nothing evaluated" : "a large share of the study left out") << ": " << left_out << " of "
+     << c.total << " study points (" << std::lround(100.0 * left_out / std::max<size_t>(1, c.total)) << " %) — "
+     << c.degenerate << " degenerate (parallel rays or no gaze), " << c.behind << " behind a camera, "
+     << c.not_visible << " outside the field of view, " << c.outside_depth << " outside the depth range";
+  if (head.num_cameras() < 2) {
+    os << ". The head has " << head.num_cameras() << " camera(s): triangulation needs two or more";
+  } else if (c.degenerate * 2 > left_out && domain.point_kind == StudyPointKind::kImage) {
+    os << ". The study uses the paper's image points (the same (u, v) in every camera), whose rays do not meet "
+          "on a head with parallel or diverging optical axes: study task-space points instead (study "
+          "'workspace_points' / 'workspace_grid' or 'gaze_distances'; flags --gaze_distances, --workspace_points)";
+  } else if (c.degenerate * 2 > left_out) {
+    os << ". The cameras' centres coincide or the rays are parallel: the head cannot triangulate these points";
+  } else if (c.not_visible * 2 > left_out) {
+    os << ". Widen the field of view or move the points into it";
+  } else if (c.behind * 2 > left_out && domain.point_kind == StudyPointKind::kImage) {
+    os << ". The image point's rays meet behind the cameras at these configurations (diverging optical axes, "
+          "e.g. outward vergence)";
+  } else if (c.behind * 2 > left_out) {
+    os << ". The points lie behind the cameras at these configurations: check the points' frame (the base "
+          "frame) and the cameras' mounts (the optical axis is +z)";
+  }
+  v.message = os.str();
+  return v;
+}
+
+std::vector<DepthBin> DepthProfile(const SweepResult& r, double (*value)(const ConfigurationRecord&), int bins) {
+  double lo = INFINITY, hi = -INFINITY;
+  for (const ConfigurationRecord& rec : r.records)
+    if (rec.status == PointStatus::kOk) lo = std::min(lo, rec.Range()), hi = std::max(hi, rec.Range());
+  if (!(hi >= lo) || bins < 1) return {};
+  std::vector<DepthBin> out(bins);
+  const double width = (hi - lo) / bins;
+  for (int b = 0; b < bins; ++b) {
+    out[b].min_range = lo + b * width;
+    out[b].max_range = b + 1 == bins ? hi : lo + (b + 1) * width;
+  }
+  for (const ConfigurationRecord& rec : r.records) {
+    if (rec.status != PointStatus::kOk) continue;
+    const int b = width > 0 ? std::min(bins - 1, static_cast<int>((rec.Range() - lo) / width)) : 0;
+    DepthBin& bin = out[b];
+    ++bin.count;
+    const double a = value(rec);
+    bin.max_abs = std::max(bin.max_abs, a);
+    bin.max_rel = std::max(bin.max_rel, a / rec.Range());
+  }
+  return out;
+}
+
+double MetricMax(const ModeSummary& s, const SweepDomain& d) {
+  switch (d.metric) {
+    case ErrorMetric::kRelative: return s.max_rel;
+    case ErrorMetric::kAbsolute: return s.max_abs;
+    case ErrorMetric::kWorkingDistance: return s.max_abs / d.working_distance;
+  }
+  return s.max_rel;
+}
+
+size_t MetricArgmax(const ModeSummary& s, const SweepDomain& d) {
+  return d.metric == ErrorMetric::kRelative ? s.argmax_rel : s.argmax_abs;
+}
+
 ModeSummary Summarise(const SweepResult& r, double (*value)(const ConfigurationRecord&)) {
   ModeSummary s;
   s.present = true;
   std::vector<double> abs_v, rel_v;
-  abs_v.reserve(r.valid);
-  rel_v.reserve(r.valid);
+  abs_v.reserve(r.coverage.valid);
+  rel_v.reserve(r.coverage.valid);
   double best_abs = -1, best_rel = -1;
   for (size_t i = 0; i < r.records.size(); ++i) {
     const ConfigurationRecord& rec = r.records[i];
-    if (rec.status != TriangulationStatus::kOk) continue;
+    if (rec.status != PointStatus::kOk) continue;
     const double a = value(rec), rel = a / rec.Range();
     abs_v.push_back(a);
     rel_v.push_back(rel);
@@ -149,7 +234,8 @@ SweepResult RunSweep(const Head& head, const SweepDomain& domain, const SweepInp
   if (input.covariance.size() && !((input.covariance.rows() == n || input.covariance.rows() == nm) &&
                                    input.covariance.cols() == input.covariance.rows()))
     throw std::invalid_argument("covariance has the wrong size");
-  if (domain.image_points.empty()) throw std::invalid_argument("the study has no image point");
+  if (domain.NumPoints() == 0)
+    throw std::invalid_argument(std::string("the study has no ") + StudyPointKindName(domain.point_kind) + " point");
   if (domain.base_joints.size() != head.num_joints())
     throw std::invalid_argument("the study's joint vector does not match the head");
   if (input.true_head && (input.true_head->num_links() != head.num_links() ||
@@ -159,7 +245,7 @@ SweepResult RunSweep(const Head& head, const SweepDomain& domain, const SweepInp
 
   SweepResult result;
   result.model = options.model;
-  const size_t total = domain.NumConfigurations() * domain.image_points.size();
+  const size_t total = domain.NumConfigurations() * domain.NumPoints();
   result.records.resize(total);
   const std::vector<std::vector<double>> grid = domain.Grid();
   const int threads = ResolveThreads(options.threads);
@@ -174,13 +260,7 @@ SweepResult RunSweep(const Head& head, const SweepDomain& domain, const SweepInp
       },
       options.progress);
 
-  for (const ConfigurationRecord& r : result.records) {
-    switch (r.status) {
-      case TriangulationStatus::kOk: ++result.valid; break;
-      case TriangulationStatus::kBehindCamera: ++result.behind; break;
-      case TriangulationStatus::kDegenerate: ++result.degenerate; break;
-    }
-  }
+  for (const ConfigurationRecord& r : result.records) result.coverage.Count(r.status);
   if (input.fixed_errors.size() || input.true_head)
     result.fixed = Summarise(result, [](const ConfigurationRecord& r) { return r.fixed_error.norm(); });
   if (input.tolerances.size()) {

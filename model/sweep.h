@@ -13,8 +13,9 @@
 //                configuration the mean, a percentile and the maximum over the samples.
 //   covariance   for errors with a covariance Σ (an identified head): rms |E| = sqrt(tr(G Σ Gᵀ)).
 //
-// The relative error is |E| / |P^N| (P^N from the base-frame origin). Configurations whose
-// triangulation is degenerate or whose point is behind a camera are counted and left out.
+// The relative error is |E| / |P^N| (P^N from the base-frame origin). Study points (sweep_domain.h)
+// that are degenerate, behind a camera, outside the field of view or outside the depth range are
+// counted by reason and left out; CheckCoverage says when that leaves a study meaningless.
 // Results are written per configuration, by index, so they do not depend on the thread count.
 #include <Eigen/Core>
 #include <cstdint>
@@ -58,8 +59,8 @@ struct SweepOptions {
 
 struct ConfigurationRecord {
   uint32_t configuration = 0;  // index into the domain
-  uint32_t image_point = 0;    // index into domain.image_points
-  TriangulationStatus status = TriangulationStatus::kOk;
+  uint32_t point = 0;          // index of the study point (SweepDomain::NumPoints)
+  PointStatus status = PointStatus::kOk;
   Eigen::Vector3d nominal_point = Eigen::Vector3d::Zero();  // P^N, mm
   Eigen::Vector3d fixed_error = Eigen::Vector3d::Zero();    // E of the fixed mode, mm
   double worst = 0;        // mm
@@ -80,14 +81,46 @@ struct ModeSummary {
 };
 inline constexpr double kSummaryPercentiles[4] = {50, 90, 95, 99};
 
+// How many study points were left out and why (per configuration × point).
+struct Coverage {
+  size_t total = 0, valid = 0, behind = 0, degenerate = 0, not_visible = 0, outside_depth = 0;
+  void Count(PointStatus s);
+};
+
 struct SweepResult {
   ErrorModel model = ErrorModel::kFirstOrder;
-  std::vector<ConfigurationRecord> records;  // configuration-major, then image point
-  size_t valid = 0, behind = 0, degenerate = 0;
+  std::vector<ConfigurationRecord> records;  // configuration-major, then study point
+  Coverage coverage;
   ModeSummary fixed, worst, rss, monte_carlo, covariance;
 };
 
-// Runs the sweep. Throws std::invalid_argument for vectors of the wrong size.
+// A study that evaluates nothing is an error; one that leaves out a large share is a warning.
+// Both name the reasons (counts of each) and, for an image-mode study on a head whose rays do
+// not meet, the remedy (task-space points). `max_left_out` is the share above which to warn.
+struct CoverageVerdict {
+  bool error = false;    // nothing evaluated
+  bool warning = false;  // more than max_left_out left out
+  std::string message;   // empty when neither
+};
+CoverageVerdict CheckCoverage(const Coverage& coverage, const SweepDomain& domain, const Head& head,
+                              double max_left_out = 0.25);
+
+// The largest error against depth |P^N|: `bins` equal intervals between the smallest and the
+// largest range of the evaluated points (empty bins have count 0).
+struct DepthBin {
+  double min_range = 0, max_range = 0;  // mm
+  size_t count = 0;
+  double max_abs = 0, max_rel = 0;      // mm, fraction of |P^N|
+};
+std::vector<DepthBin> DepthProfile(const SweepResult& result, double (*value)(const ConfigurationRecord&),
+                                   int bins = 8);
+
+// A summary's maximum in the study's metric (sweep_domain.h): a fraction of |P^N| (relative), mm
+// (absolute) or a fraction of the working distance; and the record where it occurs.
+double MetricMax(const ModeSummary& s, const SweepDomain& domain);
+size_t MetricArgmax(const ModeSummary& s, const SweepDomain& domain);
+
+// Runs the sweep. Throws std::invalid_argument for vectors of the wrong size or an empty study.
 SweepResult RunSweep(const Head& head, const SweepDomain& domain, const SweepInput& input,
                      const SweepOptions& options);
 

@@ -4,6 +4,33 @@
 
 namespace avs {
 
+const char* StudyPointKindName(StudyPointKind k) {
+  switch (k) {
+    case StudyPointKind::kImage: return "image";
+    case StudyPointKind::kWorkspace: return "workspace";
+    case StudyPointKind::kGaze: return "gaze";
+  }
+  return "?";
+}
+
+const char* ErrorMetricName(ErrorMetric m) {
+  switch (m) {
+    case ErrorMetric::kRelative: return "relative";
+    case ErrorMetric::kAbsolute: return "absolute";
+    case ErrorMetric::kWorkingDistance: return "working-distance";
+  }
+  return "?";
+}
+
+size_t SweepDomain::NumPoints() const {
+  switch (point_kind) {
+    case StudyPointKind::kImage: return image_points.size();
+    case StudyPointKind::kWorkspace: return workspace_points.size();
+    case StudyPointKind::kGaze: return gaze_distances.size();
+  }
+  return 0;
+}
+
 std::vector<double> SweepDomain::AxisValues(const SweepAxis& a) {
   std::vector<double> v;
   if (!(a.step > 0) || a.upper < a.lower) return {a.lower};

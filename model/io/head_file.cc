@@ -151,13 +151,31 @@ std::string HeadFile::ModelDescription() const {
 }
 
 SweepDomain ReadStudy(const YamlNode& study, const Head& head, const FileUnits& units) {
-  study.CheckKeys({"image_points", "image_grid", "axes", "fixed", "path_steps", "kind"});
+  study.CheckKeys({"image_points", "image_grid", "workspace_points", "workspace_grid", "gaze_distances",
+                   "field_of_view", "depth_range", "metric", "axes", "fixed", "path_steps", "kind"});
   SweepDomain d;
   d.base_joints = Eigen::VectorXd::Zero(head.num_joints());
   const double lu = units.length.millimetres, au = units.angle.radians;
-  // Image points.
-  if (study.Has("image_points") == study.Has("image_grid"))
-    study.Fail("give exactly one of image_points (a list of [u, v]) or image_grid");
+  // [min, max, count] → count values from min to max (length unit).
+  auto range = [&](const YamlNode& n) {
+    const std::vector<YamlNode> r = n.Sequence();
+    if (r.size() != 3) n.Fail("expected [min, max, count]");
+    const double lo = r[0].Double() * lu, hi = r[1].Double() * lu;
+    const long count = r[2].Int();
+    if (hi < lo) n.Fail("min above max");
+    if (count < 1 || count > 1000) r[2].Fail("count must be 1 to 1000");
+    std::vector<double> v;
+    for (long i = 0; i < count; ++i) v.push_back(count == 1 ? lo : lo + (hi - lo) * i / (count - 1));
+    return v;
+  };
+  // Study points: exactly one kind.
+  const char* kinds[] = {"image_points", "image_grid", "workspace_points", "workspace_grid", "gaze_distances"};
+  int given = 0;
+  for (const char* k : kinds) given += study.Has(k) ? 1 : 0;
+  if (given != 1)
+    study.Fail("give exactly one kind of study point: image_points or image_grid (the paper's (u, v) in every "
+               "camera), workspace_points or workspace_grid (base-frame points), or gaze_distances (along the "
+               "cyclopean ray)");
   if (auto pts = study.Optional("image_points")) {
     for (const YamlNode& p : pts->Sequence()) {
       const std::vector<YamlNode> uv = p.Sequence();
@@ -165,22 +183,60 @@ SweepDomain ReadStudy(const YamlNode& study, const Head& head, const FileUnits& 
       d.image_points.emplace_back(uv[0].Double() * lu, uv[1].Double() * lu);
     }
     if (d.image_points.empty()) pts->Fail("at least one image point is needed");
+  } else if (auto g = study.Optional("image_grid")) {
+    g->CheckKeys({"u", "v"});
+    for (double u : range((*g)["u"]))
+      for (double v : range((*g)["v"])) d.image_points.emplace_back(u, v);
+  } else if (auto w = study.Optional("workspace_points")) {
+    d.point_kind = StudyPointKind::kWorkspace;
+    for (const YamlNode& p : w->Sequence()) d.workspace_points.push_back(ReadVector3(p, lu));
+    if (d.workspace_points.empty()) w->Fail("at least one point is needed");
+  } else if (auto wg = study.Optional("workspace_grid")) {
+    d.point_kind = StudyPointKind::kWorkspace;
+    wg->CheckKeys({"x", "y", "z"});
+    const std::vector<double> xs = range((*wg)["x"]), ys = range((*wg)["y"]), zs = range((*wg)["z"]);
+    if (xs.size() * ys.size() * zs.size() > 1000000) wg->Fail("more than 1000000 points");
+    for (double x : xs)
+      for (double y : ys)
+        for (double z : zs) d.workspace_points.emplace_back(x, y, z);
   } else {
-    const YamlNode g = study["image_grid"];
-    g.CheckKeys({"u", "v"});
-    auto range = [&](const YamlNode& n) {
-      const std::vector<YamlNode> r = n.Sequence();
-      if (r.size() != 3) n.Fail("expected [min, max, count]");
-      const double lo = r[0].Double() * lu, hi = r[1].Double() * lu;
-      const long count = r[2].Int();
-      if (hi < lo) n.Fail("min above max");
-      if (count < 1 || count > 1000) r[2].Fail("count must be 1 to 1000");
-      std::vector<double> v;
-      for (long i = 0; i < count; ++i) v.push_back(count == 1 ? lo : lo + (hi - lo) * i / (count - 1));
-      return v;
-    };
-    for (double u : range(g["u"]))
-      for (double v : range(g["v"])) d.image_points.emplace_back(u, v);
+    const YamlNode gd = study["gaze_distances"];
+    d.point_kind = StudyPointKind::kGaze;
+    for (const YamlNode& v : gd.Sequence()) d.gaze_distances.push_back(v.Positive() * lu);
+    if (d.gaze_distances.empty()) gd.Fail("at least one distance is needed");
+  }
+  if (auto fov = study.Optional("field_of_view")) {
+    if (d.point_kind == StudyPointKind::kImage)
+      fov->Fail("a field of view applies to task-space points (workspace_*, gaze_distances); image points are "
+                "on the image plane already");
+    const std::vector<YamlNode> h = fov->Sequence();
+    if (h.size() != 2) fov->Fail("expected [half-angle x, half-angle y] (angle unit)");
+    d.half_angle_x = h[0].Positive() * au;
+    d.half_angle_y = h[1].Positive() * au;
+    if (d.half_angle_x >= M_PI / 2 || d.half_angle_y >= M_PI / 2) fov->Fail("half-angles must be below 90 degrees");
+  }
+  if (auto dr = study.Optional("depth_range")) {
+    const std::vector<YamlNode> r = dr->Sequence();
+    if (r.size() != 2) dr->Fail("expected [min, max] (length unit; max 0: no upper limit)");
+    d.min_range = r[0].Double() * lu;
+    d.max_range = r[1].Double() * lu;
+    if (d.min_range < 0 || d.max_range < 0) dr->Fail("ranges must not be negative");
+    if (d.max_range > 0 && d.max_range <= d.min_range) dr->Fail("max must be above min");
+  }
+  if (auto m = study.Optional("metric")) {
+    if (m->IsMap()) {
+      m->CheckKeys({"working_distance"});
+      d.metric = ErrorMetric::kWorkingDistance;
+      d.working_distance = (*m)["working_distance"].Positive() * lu;
+    } else {
+      const std::string s = m->String();
+      if (s == "relative")
+        d.metric = ErrorMetric::kRelative;
+      else if (s == "absolute")
+        d.metric = ErrorMetric::kAbsolute;
+      else
+        m->Fail("expected relative, absolute or {working_distance: D}, got '" + s + "'");
+    }
   }
   if (auto k = study.Optional("kind")) {
     const std::string s = k->String();

@@ -161,37 +161,33 @@ ToleranceProblem BuildProblem(const Head& head, const SweepDomain& domain, const
                               int threads, const ProgressFn& progress) {
   ToleranceProblem out;
   BuildVariables(head, plan, &out);
-  const size_t n_img = domain.image_points.size();
+  const size_t n_img = domain.NumPoints();
   const size_t total = domain.NumConfigurations() * n_img;
   const auto grid = domain.Grid();
   threads = ResolveThreads(threads);
   std::vector<DepthErrorWorkspace> ws;
   for (int t = 0; t < threads; ++t) ws.emplace_back(head);
   std::vector<EvaluationPoint> all(total);
-  std::vector<TriangulationStatus> status(total);
+  std::vector<PointStatus> status(total);
   ParallelFor(
       total, threads, 256,
       [&](size_t begin, size_t end, int t) {
         Eigen::VectorXd axis, q;
         for (size_t i = begin; i < end; ++i) {
           domain.Configuration(i / n_img, grid, &axis, &q);
-          const Triangulation tri = NominalPointAndGradient(head, q, domain.image_points[i % n_img], &ws[t]);
-          status[i] = tri.status;
-          if (tri.status != TriangulationStatus::kOk) continue;
+          Triangulation tri;
+          status[i] = NominalStudyPoint(head, domain, i % n_img, q, &ws[t], true, &tri);
+          if (status[i] != PointStatus::kOk) continue;
           all[i].configuration = static_cast<uint32_t>(i / n_img);
-          all[i].image_point = static_cast<uint32_t>(i % n_img);
+          all[i].point = static_cast<uint32_t>(i % n_img);
           all[i].range = tri.point.norm();
           all[i].gradient = ws[t].gradient;
         }
       },
       progress);
   for (size_t i = 0; i < total; ++i) {
-    if (status[i] == TriangulationStatus::kOk)
-      out.points.push_back(std::move(all[i]));
-    else if (status[i] == TriangulationStatus::kBehindCamera)
-      ++out.behind;
-    else
-      ++out.degenerate;
+    out.coverage.Count(status[i]);
+    if (status[i] == PointStatus::kOk) out.points.push_back(std::move(all[i]));
   }
   return out;
 }

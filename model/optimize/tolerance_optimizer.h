@@ -34,6 +34,7 @@
 
 #include "model/head.h"
 #include "model/progress.h"
+#include "model/sweep.h"
 #include "model/sweep_domain.h"
 #include "model/tolerance_plan.h"
 
@@ -63,7 +64,7 @@ struct ToleranceVariable {
 };
 
 struct EvaluationPoint {
-  uint32_t configuration = 0, image_point = 0;
+  uint32_t configuration = 0, point = 0;  // configuration and study point of the domain
   double range = 0;            // |P^N|, mm
   Eigen::Matrix3Xd gradient;   // G = ∂P/∂e at the point, 3 × num_errors
 };
@@ -74,7 +75,7 @@ struct ToleranceProblem {
   std::vector<int> variable_of_error;     // per link-error entry: its variable, or -1 (fixed)
   Eigen::VectorXd fixed_tolerances;       // per entry: the plan's tolerance (0 for free entries)
   std::vector<EvaluationPoint> points;
-  size_t behind = 0, degenerate = 0;      // left out of the optimisation domain
+  Coverage coverage;                      // of the domain: what was left out and why
 
   int num_variables() const { return static_cast<int>(variables.size()); }
   // The link-error tolerance vector (model/head.h order) for variable values x.

@@ -5,6 +5,7 @@
 #include "model/io/head_file.h"
 #include "model/io/plan_file.h"
 #include "model/units.h"
+#include "tests/model/random_head.h"
 
 namespace avs {
 namespace {
@@ -72,8 +73,9 @@ TEST(Sweep, ResultsDoNotDependOnThreads) {
   EXPECT_EQ(one.monte_carlo.max_rel, two.monte_carlo.max_rel);
 }
 
-// Mode relations that must hold at every configuration: |E_paper| ≤ worst ≤ Σ|g_k t_k|, and a
-// Monte Carlo sample can never beat the exact worst case of the linear model.
+// Mode relations that must hold at every configuration: |E_paper| ≤ worst ≤ Σ|g_k t_k|,
+// RSS ≤ worst (RSS² is the mean of |Σ s_k g_k t_k|² over random signs, never above the maximum),
+// and a Monte Carlo sample can never beat the exact worst case of the linear model.
 TEST(Sweep, ModesAreOrdered) {
   Study s;
   const SweepDomain d = s.Coarse();
@@ -83,12 +85,21 @@ TEST(Sweep, ModesAreOrdered) {
   SweepOptions o;
   o.monte_carlo.samples = 50;
   const SweepResult r = RunSweep(s.hf.head, d, in, o);
-  ASSERT_GT(r.valid, 50u);
+  ASSERT_GT(r.coverage.valid, 50u);
+  DepthErrorWorkspace ws(s.hf.head);
+  Eigen::VectorXd axis, q;
   for (const ConfigurationRecord& rec : r.records) {
-    if (rec.status != TriangulationStatus::kOk) continue;
+    if (rec.status != PointStatus::kOk) continue;
+    // Σ_k |g_k t_k| from the gradient, summed here column by column.
+    d.Configuration(rec.configuration, &axis, &q);
+    Triangulation tri;
+    ASSERT_EQ(NominalStudyPoint(s.hf.head, d, rec.point, q, &ws, true, &tri), PointStatus::kOk);
+    double sum_of_norms = 0;
+    for (int k = 0; k < ws.gradient.cols(); ++k) sum_of_norms += (ws.gradient.col(k) * in.tolerances[k]).norm();
     EXPECT_LE(rec.fixed_error.norm(), rec.worst * (1 + 1e-12));
+    EXPECT_LE(rec.rss, rec.worst * (1 + 1e-12));
+    EXPECT_LE(rec.worst, sum_of_norms * (1 + 1e-12));
     EXPECT_LE(rec.mc_max, rec.worst * (1 + 1e-12));
-    EXPECT_LE(rec.rss, rec.worst * std::sqrt(static_cast<double>(in.tolerances.size())) + 1e-12);
   }
 }
 
@@ -108,7 +119,7 @@ TEST(Sweep, FirstOrderMinusExactIsSecondOrder) {
     const SweepResult ex = RunSweep(s.hf.head, d, in, o);
     double gap = 0;
     for (size_t i = 0; i < lin.records.size(); ++i)
-      if (lin.records[i].status == TriangulationStatus::kOk)
+      if (lin.records[i].status == PointStatus::kOk)
         gap = std::max(gap, (lin.records[i].fixed_error - ex.records[i].fixed_error).norm());
     return gap;
   };
@@ -130,9 +141,265 @@ TEST(Sweep, TrueHeadEqualsExactErrors) {
   o.worst = false;
   const SweepResult ra = RunSweep(s.hf.head, d, a, o), rb = RunSweep(s.hf.head, d, b, o);
   for (size_t i = 0; i < ra.records.size(); ++i)
-    if (ra.records[i].status == TriangulationStatus::kOk) {
+    if (ra.records[i].status == PointStatus::kOk) {
       EXPECT_LT((ra.records[i].fixed_error - rb.records[i].fixed_error).norm(), 1e-9);
     }
+}
+
+
+// ---- Task-space study points (issue 11 §1) ----
+
+io::HeadFile ParallelHead() { return io::LoadHeadFile("datasets/heads/parallel-pan-tilt.yaml"); }
+
+// One configuration of the head file's study: every axis held at `value` (rad).
+SweepDomain AtOneConfiguration(SweepDomain d, double value = 0) {
+  for (SweepAxis& a : d.axes) a.lower = a.upper = value;
+  return d;
+}
+
+Eigen::Vector3d CameraCentre(const Head& head, const Eigen::VectorXd& q, int c) {
+  KinematicsData data(head);
+  ForwardKinematics(head, q, nullptr, &data);
+  return BaseFromCamera(head, data, c).translation();
+}
+
+// The paper's image-point study cannot triangulate a parallel rig: an error naming the remedy.
+TEST(TaskSpaceStudy, ParallelRigImagePointsAreAnErrorNamingTheRemedy) {
+  const io::HeadFile hf = ParallelHead();
+  SweepDomain d = *hf.study;
+  d.point_kind = StudyPointKind::kImage;
+  d.image_points = {Eigen::Vector2d::Zero()};
+  d.half_angle_x = d.half_angle_y = 0;
+  SweepInput in;
+  in.fixed_errors = Eigen::VectorXd::Constant(hf.head.num_errors(), 1e-4);
+  const SweepResult r = RunSweep(hf.head, d, in, {});
+  EXPECT_EQ(r.coverage.valid, 0u);
+  EXPECT_EQ(r.coverage.degenerate, r.coverage.total);
+  const CoverageVerdict v = CheckCoverage(r.coverage, d, hf.head);
+  EXPECT_TRUE(v.error);
+  EXPECT_NE(v.message.find("nothing evaluated"), std::string::npos) << v.message;
+  EXPECT_NE(v.message.find("gaze_distances"), std::string::npos) << v.message;
+}
+
+// A baseline error of a parallel rig against the closed-form stereo formula. The right camera
+// moves by δ along the baseline (dd of link "right": d is along the tilt axis, which carries the
+// baseline). With the image points fixed, Z = f·b/disparity becomes Z·(b + δ)/b, and a point on
+// the cyclopean ray at depth Z moves δ/2 along the baseline: E = (δ/2)·ê_b + (Z·δ/b)·ê_gaze,
+// exactly (linear in δ), so first-order, eq20 and exact models all give it.
+TEST(TaskSpaceStudy, ParallelRigBaselineErrorMatchesTheStereoFormula) {
+  const io::HeadFile hf = ParallelHead();
+  const Head& head = hf.head;
+  const double b = 120, delta = 0.05;
+  for (double angle : {0.0, DegToRad(20)}) {
+    SweepDomain d = AtOneConfiguration(*hf.study, angle);
+    d.gaze_distances = {300, 1000, 2400};
+    Eigen::VectorXd e = Eigen::VectorXd::Zero(head.num_errors());
+    e[4 * head.FindLink("right") + kD] = delta;
+    Eigen::VectorXd axis, q;
+    d.Configuration(0, &axis, &q);
+    const Eigen::Vector3d left = CameraCentre(head, q, 0), right = CameraCentre(head, q, 1);
+    ASSERT_NEAR((right - left).norm(), b, 1e-9);
+    const Eigen::Vector3d eb = (right - left).normalized();
+    for (ErrorModel m : {ErrorModel::kFirstOrder, ErrorModel::kEq20, ErrorModel::kExact}) {
+      SweepInput in;
+      in.fixed_errors = e;
+      SweepOptions o;
+      o.model = m;
+      o.worst = false;
+      const SweepResult r = RunSweep(head, d, in, o);
+      ASSERT_EQ(r.coverage.valid, 3u);
+      for (const ConfigurationRecord& rec : r.records) {
+        const double z = d.gaze_distances[rec.point];
+        const Eigen::Vector3d centre = (left + right) / 2;
+        EXPECT_NEAR((rec.nominal_point - centre).norm(), z, 1e-9 * z);
+        const Eigen::Vector3d gaze = (rec.nominal_point - centre).normalized();
+        EXPECT_NEAR(gaze.dot(eb), 0, 1e-12);
+        const Eigen::Vector3d expected = delta / 2 * eb + z * delta / b * gaze;
+        EXPECT_NEAR((rec.fixed_error - expected).norm(), 0, 1e-9 * expected.norm())
+            << ErrorModelName(m) << " Z " << z << " got " << rec.fixed_error.transpose() << " expected "
+            << expected.transpose();
+      }
+    }
+  }
+}
+
+// A verging head (TRICLOPS, in task-space mode): the same baseline error, against the two rays
+// intersected by hand. At tilt 0 both optical axes, the baseline and the cyclopean ray lie in one
+// plane, so the left ray L + t·l and the shifted right ray R + δ·ê_b + s·r meet: solve the 2 × 2
+// system [l, −r]·(t, s) = R + δ·ê_b − L in that plane (Cramer's rule).
+TEST(TaskSpaceStudy, VergingHeadBaselineErrorMatchesTheRayIntersection) {
+  const io::HeadFile hf = io::LoadHeadFile("datasets/heads/triclops.yaml");
+  const Head& head = hf.head;
+  const double delta = 0.01 * 25.4;
+  for (double vergence : {DegToRad(2), DegToRad(10), DegToRad(30)}) {
+    SweepDomain d = *hf.study;
+    d.axes[0].lower = d.axes[0].upper = 0;
+    d.axes[1].lower = d.axes[1].upper = vergence;
+    d.point_kind = StudyPointKind::kGaze;
+    d.gaze_distances = {100, 300, 600};
+    Eigen::VectorXd axis, q;
+    d.Configuration(0, &axis, &q);
+    const Eigen::Vector3d L = CameraCentre(head, q, 0), R = CameraCentre(head, q, 1);
+    const Eigen::Vector3d eb = (R - L).normalized();
+    Eigen::VectorXd e = Eigen::VectorXd::Zero(head.num_errors());
+    e[4 * head.FindLink("2R") + kD] = delta;  // d of 2R is along the tilt axis: the baseline
+    SweepInput in;
+    in.fixed_errors = e;
+    SweepOptions o;
+    o.worst = false;
+    const SweepResult r = RunSweep(head, d, in, o);
+    ASSERT_EQ(r.coverage.valid, 3u) << "vergence " << vergence;
+    for (const ConfigurationRecord& rec : r.records) {
+      const Eigen::Vector3d X = rec.nominal_point;
+      const Eigen::Vector3d l = (X - L).normalized(), rr = (X - R).normalized();
+      // In-plane coordinates: ê_b and the in-plane normal to it.
+      const Eigen::Vector3d n = l.cross(rr).normalized(), ey = n.cross(eb);
+      auto p2 = [&](const Eigen::Vector3d& v) { return Eigen::Vector2d(v.dot(eb), v.dot(ey)); };
+      const Eigen::Vector2d a = p2(l), c = p2(-rr), rhs = p2(R + delta * eb - L);
+      const double det = a.x() * c.y() - a.y() * c.x();
+      const double t = (rhs.x() * c.y() - rhs.y() * c.x()) / det;
+      const Eigen::Vector3d P = L + t * l;
+      const Eigen::Vector3d expected = P - X;
+      // First order against the exact intersection: they differ by O(δ²).
+      EXPECT_NEAR((rec.fixed_error - expected).norm(), 0, 2e-3 * expected.norm())
+          << "vergence " << vergence << " point " << rec.point << ": " << rec.fixed_error.transpose() << " vs "
+          << expected.transpose();
+      EXPECT_GT(expected.norm(), delta / 2);
+    }
+  }
+}
+
+// A head of another shape (random tree, prismatic joints, three cameras) in gaze mode: the
+// first-order error against the exact perturbed kinematics re-triangulated, O(|e|²) apart.
+TEST(TaskSpaceStudy, RandomHeadsFirstOrderAgreesWithExactToSecondOrder) {
+  std::mt19937_64 rng(7);
+  int studied = 0;
+  for (int trial = 0; trial < 12 && studied < 4; ++trial) {
+    testing::RandomHeadOptions ho;
+    ho.cameras = 2 + trial % 2;
+    const Head head = testing::RandomHead(&rng, ho);
+    SweepDomain d;
+    d.base_joints = testing::RandomJoints(head, &rng);
+    d.point_kind = StudyPointKind::kGaze;
+    d.gaze_distances = {400, 1500};
+    const Eigen::VectorXd e = testing::RandomErrors(head, &rng, 1e-4, 0.005);
+    auto gap = [&](double scale) {
+      SweepInput in;
+      in.fixed_errors = scale * e;
+      SweepOptions lin, ex;
+      lin.worst = ex.worst = false;
+      ex.model = ErrorModel::kExact;
+      const SweepResult a = RunSweep(head, d, in, lin), b = RunSweep(head, d, in, ex);
+      double worst = 0, size = 0;
+      for (size_t i = 0; i < a.records.size(); ++i) {
+        if (a.records[i].status != PointStatus::kOk) continue;
+        worst = std::max(worst, (a.records[i].fixed_error - b.records[i].fixed_error).norm());
+        size = std::max(size, b.records[i].fixed_error.norm());
+      }
+      return std::make_pair(worst, size);
+    };
+    SweepInput probe;
+    probe.fixed_errors = e;
+    const SweepResult r = RunSweep(head, d, probe, {});
+    if (r.coverage.valid < 2) continue;  // the random mounts look away from each other
+    ++studied;
+    const auto [g1, s1] = gap(1);
+    const auto [g2, s2] = gap(0.5);
+    EXPECT_GT(s1, 0);
+    EXPECT_LT(g1, 0.05 * s1) << "trial " << trial << " gap " << g1 << " size " << s1 << " half " << g2;
+    EXPECT_NEAR(g2 / g1, 0.25, 0.08) << "trial " << trial << " gap " << g1 << " size " << s1;
+  }
+  EXPECT_GE(studied, 2);
+}
+
+// Visibility: in front of every camera and inside the stated half-angles, checked here with the
+// angles computed by hand for the parallel rig at pan = tilt = 0 (cameras at x = ±60 mm along the
+// baseline, looking along the gaze).
+TEST(TaskSpaceStudy, VisibilityUsesTheStatedFieldOfView) {
+  const io::HeadFile hf = ParallelHead();
+  SweepDomain d = AtOneConfiguration(*hf.study);
+  Eigen::VectorXd axis, q;
+  d.Configuration(0, &axis, &q);
+  const Eigen::Vector3d L = CameraCentre(hf.head, q, 0), R = CameraCentre(hf.head, q, 1);
+  const Eigen::Vector3d c = (L + R) / 2, eb = (R - L).normalized();
+  KinematicsData data(hf.head);
+  ForwardKinematics(hf.head, q, nullptr, &data);
+  const Eigen::Vector3d gaze = BaseFromCamera(hf.head, data, 0).linear().col(2);
+  d.point_kind = StudyPointKind::kWorkspace;
+  const double z = 500, half = DegToRad(30);
+  // Lateral offsets: the left camera sees x + 60 at angle atan((x + 60)/z).
+  const double inside = z * std::tan(half) - 60 - 1, outside = z * std::tan(half) - 60 + 1;
+  d.workspace_points = {c + z * gaze + inside * eb, c + z * gaze + outside * eb, c - z * gaze};
+  d.half_angle_x = half;
+  d.half_angle_y = DegToRad(22.5);
+  const SweepResult r = RunSweep(hf.head, d, SweepInput{Eigen::VectorXd::Zero(hf.head.num_errors())}, {});
+  ASSERT_EQ(r.records.size(), 3u);
+  EXPECT_EQ(r.records[0].status, PointStatus::kOk);
+  EXPECT_EQ(r.records[1].status, PointStatus::kNotVisible);
+  EXPECT_EQ(r.records[2].status, PointStatus::kBehindCamera);
+  EXPECT_NEAR((r.records[0].nominal_point - d.workspace_points[0]).norm(), 0, 1e-9);
+  // Depth range: the first point's |P^N| is outside [0, 100 mm].
+  d.max_range = 100;
+  const SweepResult near = RunSweep(hf.head, d, SweepInput{Eigen::VectorXd::Zero(hf.head.num_errors())}, {});
+  EXPECT_EQ(near.records[0].status, PointStatus::kOutsideDepthRange);
+  EXPECT_EQ(near.coverage.outside_depth, 1u);
+}
+
+// Degenerate heads: one camera, two coincident cameras. Nothing evaluated, an error that says why.
+TEST(TaskSpaceStudy, DegenerateHeadsAreErrors) {
+  const io::HeadFile hf = ParallelHead();
+  const Head& h = hf.head;
+  Camera twin = h.cameras()[0];
+  twin.name = "twin";
+  const Head one("one", h.joints(), h.links(), {h.cameras()[0]});
+  const Head coincident("coincident", h.joints(), h.links(), {h.cameras()[0], twin});
+  for (const Head* head : {&one, &coincident}) {
+    SweepInput in;
+    in.fixed_errors = Eigen::VectorXd::Constant(head->num_errors(), 1e-4);
+    const SweepResult r = RunSweep(*head, *hf.study, in, {});
+    EXPECT_EQ(r.coverage.valid, 0u) << head->name();
+    const CoverageVerdict v = CheckCoverage(r.coverage, *hf.study, *head);
+    EXPECT_TRUE(v.error) << head->name();
+    EXPECT_NE(v.message.find(head == &one ? "1 camera(s)" : "coincide"), std::string::npos) << v.message;
+  }
+}
+
+// A large share left out is a warning, not silence.
+TEST(TaskSpaceStudy, LargeShareLeftOutIsAWarning) {
+  const io::HeadFile hf = ParallelHead();
+  SweepDomain d = *hf.study;
+  d.half_angle_x = d.half_angle_y = DegToRad(2);  // only the gaze points near the axis... none at ±60 mm
+  d.gaze_distances = {300, 20000};
+  const SweepResult r = RunSweep(hf.head, d, SweepInput{Eigen::VectorXd::Zero(hf.head.num_errors())}, {});
+  const CoverageVerdict v = CheckCoverage(r.coverage, d, hf.head);
+  EXPECT_GT(r.coverage.valid, 0u);
+  EXPECT_TRUE(v.warning);
+  EXPECT_NE(v.message.find("field of view"), std::string::npos) << v.message;
+}
+
+// The worst case against depth: every evaluated point in one bin, the bins' maximum the summary's.
+TEST(TaskSpaceStudy, DepthProfileCoversEveryPoint) {
+  const io::HeadFile hf = ParallelHead();
+  SweepInput in;
+  in.fixed_errors = Eigen::VectorXd::Constant(hf.head.num_errors(), 1e-4);
+  const SweepResult r = RunSweep(hf.head, *hf.study, in, {});
+  auto value = [](const ConfigurationRecord& rec) { return rec.fixed_error.norm(); };
+  const std::vector<DepthBin> bins = DepthProfile(r, value, 5);
+  size_t count = 0;
+  double max_abs = 0, max_rel = 0;
+  for (const DepthBin& b : bins) count += b.count, max_abs = std::max(max_abs, b.max_abs), max_rel = std::max(max_rel, b.max_rel);
+  EXPECT_EQ(count, r.coverage.valid);
+  EXPECT_DOUBLE_EQ(max_abs, r.fixed.max_abs);
+  EXPECT_DOUBLE_EQ(max_rel, r.fixed.max_rel);
+}
+
+TEST(DepthError, FirstOrderIsNotARetriangulation) {
+  const io::HeadFile hf = ParallelHead();
+  DepthErrorWorkspace ws(hf.head);
+  const Eigen::VectorXd q = Eigen::VectorXd::Zero(hf.head.num_joints());
+  EXPECT_THROW(PointWithErrors(hf.head, q, Eigen::Vector2d::Zero(), Eigen::VectorXd::Zero(hf.head.num_errors()),
+                               ErrorModel::kFirstOrder, &ws),
+               std::invalid_argument);
 }
 
 }  // namespace

@@ -25,7 +25,7 @@ struct Triclops : ::testing::Test {
     o.model = model;
     o.worst = false;
     const SweepResult r = RunSweep(head_file.head, domain, in, o);
-    EXPECT_GT(r.valid, 100u);
+    EXPECT_GT(r.coverage.valid, 100u);
     return 100 * r.fixed.max_rel;
   }
   io::HeadFile head_file{"", Head("x", {}, {{"l", -1, -1, {}}}, {{"c", 0, Eigen::Isometry3d::Identity(), 1}}), {}, {}, {}};
