@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstdio>
 #include <iostream>
+#include <memory>
+#include <optional>
 #include <sstream>
 #include <unistd.h>
 
@@ -17,6 +19,7 @@
 #include "apps/terminal.h"
 #include "model/io/atomic_file.h"
 #include "model/io/plan_file.h"
+#include "model/optimize/plan_search.h"
 #include "model/optimize/tolerance_optimizer.h"
 #include "model/units.h"
 
@@ -31,13 +34,15 @@ DEFINE_string(optimize_steps, "",
               "verification uses the study's grid (with --steps)");
 DEFINE_int32(curve_points, 6, "points of the cost-versus-accuracy curve (0: none)");
 DEFINE_string(curve_png, "", "also plot the curve to this PNG (runs /usr/bin/python3 with matplotlib)");
+DEFINE_string(round_steps, "auto",
+              "round the optimal tolerances down to multiples a drawing can carry, in the plan file's units: "
+              "angle=STEP,length=STEP, 'auto' (0.01 deg or 0.0001 rad; 0.0001 in or 0.001 mm) or 'none'; the "
+              "rounded plan is the one verified and written");
 
 namespace avs::app {
 namespace {
 
-// Verification accepts error / requirement up to this (the worst mode's cutting planes stop at a
-// relative violation of 1e-7; the convex solves are accurate to about 1e-8).
-constexpr double kAccept = 1 + 1e-6;
+constexpr double kAccept = optimize::kAcceptRatio;
 
 using optimize::OptimizeResult;
 using optimize::Requirement;
@@ -85,59 +90,48 @@ struct RequirementSpec {
   double at_range_mm = 0; // '...@range'
 };
 
-// Max of |E| / bound over a first-order problem (its own points).
-double MaxRatio(const ToleranceProblem& p, const Requirement& req, const Eigen::VectorXd& t, int threads,
-                size_t* argmax = nullptr) {
-  const std::vector<double> e = optimize::PointErrors(p, req, t, threads);
-  double worst = 0;
-  for (size_t i = 0; i < e.size(); ++i) {
-    const double r = e[i] / req.Bound(p.points[i].range);
-    if (r > worst) {
-      worst = r;
-      if (argmax) *argmax = i;
-    }
-  }
-  return worst;
+optimize::RequirementMode ModeOf(HeadlineMode m) { return ToRequirementMode(m); }
+
+MonteCarloOptions VerificationMonteCarlo(HeadlineMode mode) {
+  MonteCarloOptions mc = MonteCarloFromFlags();
+  if (mode == HeadlineMode::kStatistical && mc.samples == 0)
+    throw std::runtime_error("--mc_samples: the statistical mode is verified by Monte Carlo; give samples > 0");
+  return mc;
 }
 
-// The same in a full sweep (any model): max over records of the mode's |E| / bound.
-double SweepRatio(const SweepResult& r, HeadlineMode mode, const Requirement& req, size_t* argmax = nullptr) {
-  double worst = 0;
-  for (size_t i = 0; i < r.records.size(); ++i) {
-    const ConfigurationRecord& rec = r.records[i];
-    if (rec.status != PointStatus::kOk) continue;
-    const double e = mode == HeadlineMode::kPaper ? rec.fixed_error.norm()
-                     : mode == HeadlineMode::kWorst ? rec.worst
-                                                    : rec.mc_percentile;
-    const double ratio = e / req.Bound(rec.Range());
-    if (ratio > worst) {
-      worst = ratio;
-      if (argmax) *argmax = i;
-    }
-  }
-  return worst;
-}
-
-// A sweep of one plan's tolerances in the mode: paper (+ signs), worst, or Monte Carlo (normal,
-// σ = t/3, the requirement's confidence as percentile).
+// A sweep of one plan's tolerances in the mode, with a progress bar.
 SweepResult Verify(const Head& head, const SweepDomain& domain, const Eigen::VectorXd& t, HeadlineMode mode,
                    ErrorModel model, const std::string& label) {
   ProgressBar bar(label, FLAGS_progress);
-  SweepInput in;
-  SweepOptions o;
-  o.model = model;
-  o.threads = FLAGS_threads;
-  o.progress = bar.Callback();
-  o.worst = mode == HeadlineMode::kWorst;
-  if (mode == HeadlineMode::kPaper) in.fixed_errors = t;
-  in.tolerances = t;
-  if (mode == HeadlineMode::kStatistical) {
-    o.monte_carlo = MonteCarloFromFlags();
-    o.monte_carlo.distribution = MonteCarloOptions::Distribution::kNormal;
-    if (o.monte_carlo.samples == 0) throw std::runtime_error("--mc_samples: the statistical mode is verified by Monte Carlo; give samples > 0");
-  }
-  SweepResult r = RunSweep(head, domain, in, o);
+  SweepResult r = optimize::ModeSweep(head, domain, t, ModeOf(mode), model, VerificationMonteCarlo(mode), FLAGS_threads,
+                                      bar.Callback());
   bar.Finish();
+  return r;
+}
+
+// --round_steps: "auto" (by the plan file's units), "none", or angle=STEP,length=STEP in the plan
+// file's units.
+optimize::Rounding RoundingFromFlags(const io::FileUnits& u) {
+  optimize::Rounding r;
+  const std::string& f = FLAGS_round_steps;
+  if (f == "none") return r;
+  if (f == "auto" || f.empty()) {
+    const std::string& a = u.angle.name;
+    const std::string& l = u.length.name;
+    r.angle_step = a == "deg" ? 0.01 * u.angle.radians : a == "rad" ? 1e-4 : 0;
+    r.length_step = l == "in" ? 1e-4 * u.length.millimetres : l == "mm" ? 1e-3 : l == "m" ? 1e-6 * 1000 : 0;
+    return r;
+  }
+  std::stringstream ss(f);
+  for (std::string item; std::getline(ss, item, ',');) {
+    const size_t eq = item.find('=');
+    const std::string key = item.substr(0, eq);
+    const auto v = eq == std::string::npos ? std::nullopt : io::ParseDouble(item.substr(eq + 1));
+    if (!v || !(*v > 0) || (key != "angle" && key != "length"))
+      throw std::runtime_error("--round_steps: expected auto, none or angle=STEP,length=STEP (plan file units), got '" +
+                               item + "'");
+    (key == "angle" ? r.angle_step : r.length_step) = *v * (key == "angle" ? u.angle.radians : u.length.millimetres);
+  }
   return r;
 }
 
@@ -253,7 +247,7 @@ int Run() {
     Requirement probe = req;
     probe.relative = 1;
     const SweepResult r = Verify(head, verification, ref->ToleranceVector(head), mode, model, "plan " + ref->name);
-    req.relative = SweepRatio(r, mode, probe);
+    req.relative = optimize::SweepRatio(r, ModeOf(mode), probe);
   } else if (!rs.empty() && rs.back() == '%') {
     req.relative = ParseValue(rs.substr(0, rs.size() - 1), "a percentage") / 100;
   } else if (const size_t at = rs.find('@'); at != std::string::npos) {
@@ -279,21 +273,35 @@ int Run() {
                                                   ErrorModelName(model) + " model, study grid)")
             << "\n";
 
-  // The optimisation problem (first order, coarse grid) and, for first-order checks, the fine grid.
-  ToleranceProblem problem, fine;
-  {
-    ProgressBar bar("gradients", FLAGS_progress);
-    problem = optimize::BuildProblem(head, opt_domain, *plan, FLAGS_threads, bar.Callback("optimisation grid"));
-    fine = optimize::BuildProblem(head, verification, *plan, FLAGS_threads, bar.Callback("study grid"));
-  }
+  // The search (model/optimize/plan_search.h): optimise on the coarse grid, verify the rounded plan
+  // on the study grid, refine and correct until it holds.
+  optimize::PlanSearchOptions search_options;
+  search_options.model = model;
+  search_options.monte_carlo = VerificationMonteCarlo(mode);
+  search_options.optimize.threads = FLAGS_threads;
+  search_options.rounding = RoundingFromFlags(plans.units);
+  ProgressBar bar("search", FLAGS_progress);
+  search_options.log = [&](const std::string& line) {
+    bar.Clear();  // the line goes on its own line, not onto the end of the bar
+    std::cout << "  verification " << line << "\n" << std::flush;
+  };
+  search_options.progress_for = [&](const std::string& label) { return bar.Callback(label); };
+  optimize::PlanSearchResult search =
+      optimize::FindVerifiedPlan(head, opt_domain, verification, *plan, req, search_options);
+  bar.Finish();
+  const ToleranceProblem& problem = search.problem;
+  const ToleranceProblem& fine = search.study;
+  const OptimizeResult& res = search.optimum;
   std::cout << "  optimisation grid: " << opt_domain.NumConfigurations() << " configurations x "
             << opt_domain.NumPoints() << " " << StudyPointKindName(opt_domain.point_kind) << " point(s), "
-            << problem.points.size() << " evaluated (" << problem.coverage.behind << " behind a camera, "
+            << search.coarse_points << " evaluated (" << problem.coverage.behind << " behind a camera, "
             << problem.coverage.degenerate << " degenerate, " << problem.coverage.not_visible << " not visible, "
             << problem.coverage.outside_depth << " outside the depth range left out)\n"
             << "  verification grid: " << verification.NumConfigurations() << " configurations, " << fine.points.size()
             << " evaluated, first-order and exact models\n"
             << "  variables:\n";
+  EnforceCoverage(hf, verification, fine.coverage, "avs optimize (verification grid)");
+  EnforceCoverage(hf, opt_domain, problem.coverage, "avs optimize (optimisation grid)");
   for (const optimize::ToleranceVariable& v : problem.variables) {
     std::string feats;
     for (const auto& [part, q] : v.features) feats += (feats.empty() ? "" : ", ") + FeatureLabel(*plan, part, q);
@@ -302,12 +310,8 @@ int Run() {
                 v.priced ? (v.NumBranches() > 1 ? ", fine or rough" : "") : ", unpriced: held at its upper bound",
                 "");
   }
-  if (problem.variables.empty()) throw std::runtime_error(plan->name + ": no free feature to optimise");
-
-  optimize::OptimizeOptions options;
-  options.threads = FLAGS_threads;
-  OptimizeResult res = optimize::OptimizeTolerances(problem, req, options);
-  nlohmann::json out = {{"command", "optimize"},
+  nlohmann::json out = {{"schema_version", kStudySchemaVersion},
+                        {"command", "optimize"},
                         {"head", head.name()},
                         {"head_file", hf.path},
                         {"plans_file", FLAGS_plans},
@@ -353,60 +357,29 @@ int Run() {
     return kExitFailure;
   }
 
-  // Verification on the study's grid; tighten the optimisation requirement if it finds a violation.
-  Requirement opt_req = req;
-  double fine_first = 0, fine_model = 0, fine_exact = 0;
-  size_t argmax_exact = 0;
-  const size_t coarse_points = problem.points.size();  // later points come from the study grid
-  int tightenings = 0, refinements = 0;
-  size_t added_points = 0;
-  SweepResult exact_sweep;
-  for (;;) {
-    const Eigen::VectorXd t = problem.Tolerances(res.x);
-    fine_first = mode == HeadlineMode::kStatistical ? 0 : MaxRatio(fine, req, t, FLAGS_threads);
-    exact_sweep = Verify(head, verification, t, mode, ErrorModel::kExact, "verify (exact)");
-    fine_exact = SweepRatio(exact_sweep, mode, req, &argmax_exact);
-    if (mode == HeadlineMode::kStatistical) fine_first = MaxRatio(fine, req, t, FLAGS_threads);
-    fine_model = model == ErrorModel::kExact ? fine_exact
-                 : model == ErrorModel::kFirstOrder && mode != HeadlineMode::kStatistical
-                     ? fine_first
-                     : SweepRatio(Verify(head, verification, t, mode, model, "verify"), mode, req);
-    const double worst = std::max({fine_first, fine_model, fine_exact});
-    if (worst <= kAccept || tightenings + refinements >= 6) break;
-    if (fine_first > kAccept) {
-      // The coarse grid missed configurations: add the study-grid points that violate the
-      // requirement (first order) to the optimisation points and solve again.
-      const std::vector<double> e = optimize::PointErrors(fine, opt_req, t, FLAGS_threads);
-      size_t added = 0;
-      for (size_t i = 0; i < e.size(); ++i)
-        if (e[i] > opt_req.Bound(fine.points[i].range) * (1 + 1e-7)) problem.points.push_back(fine.points[i]), ++added;
-      ++refinements;
-      added_points += added;
-      std::cout << "  verification: " << worst << " x the requirement on the study grid; adding its " << added
-                << " violating configurations to the optimisation grid and solving again\n";
-    } else {
-      // Only the exact (or --model) model exceeds it: tighten by the violation.
-      ++tightenings;
-      const double shrink = (1 - 1e-4) / worst;
-      opt_req.relative *= shrink;
-      opt_req.absolute_mm *= shrink;
-      std::cout << "  verification: " << worst << " x the requirement on the study grid (" << ErrorModelName(ErrorModel::kExact)
-                << " model); re-optimising with the requirement tightened to " << describe_req(opt_req) << "\n";
-    }
-    res = optimize::OptimizeTolerances(problem, opt_req, options);
-    if (!res.feasible) throw std::runtime_error("the tightened requirement is infeasible: the requirement is at the edge of what the ranges allow");
-  }
-  const bool verified = std::max({fine_first, fine_model, fine_exact}) <= kAccept;
-  const TolerancePlan optimal = problem.PlanWith(res.x, plan->name + "-optimal",
+  const optimize::Verification& ver = search.verification;
+  const double fine_first = ver.first_order, fine_model = ver.model, fine_exact = ver.exact;
+  const bool verified = search.verified;
+  const TolerancePlan optimal = problem.PlanWith(search.x, plan->name + "-optimal",
                                                  "cheapest plan for " + describe_req(req) + " (" + HeadlineModeName(mode) + " mode)");
-  const double opt_ratio = MaxRatio(problem, req, problem.Tolerances(res.x), FLAGS_threads);
+  const double opt_ratio = optimize::MaxRatio(problem, req, problem.Tolerances(search.x), FLAGS_threads);
+  // Errors as a fraction (relative requirement) or in mm (absolute): the `*_percent` / `*_mm` JSON
+  // fields; null when the requirement mixes both (the ratio is then the figure).
+  auto percent_of = [&](double ratio) -> nlohmann::json {
+    if (req.absolute_mm == 0) return 100 * ratio * req.relative;
+    return nullptr;
+  };
+  auto mm_of = [&](double ratio) -> nlohmann::json {
+    if (req.relative == 0) return ratio * req.absolute_mm;
+    return nullptr;
+  };
 
   // Report.
   const double scale_to_req = req.absolute_mm > 0 && req.relative == 0 ? req.absolute_mm : 100 * req.relative;
   const std::string req_unit = req.absolute_mm > 0 && req.relative == 0 ? "mm" : "percentage point";
-  const double dcost_dreq = res.dcost_dscale * (opt_req.relative + opt_req.absolute_mm) /
-                            (req.relative + req.absolute_mm) / scale_to_req;
-  std::cout << "\noptimal plan (cost " << res.cost << ", global lower bound " << res.lower_bound << ", " << res.nodes
+  const double dcost_dreq = res.dcost_dscale / scale_to_req;
+  std::cout << "\noptimal plan (cost " << search.cost << " rounded to drawing steps, " << res.cost
+            << " as computed; global lower bound " << res.lower_bound << ", " << res.nodes
             << " branch-and-bound nodes, " << res.convex_solves << " convex solves"
             << (mode == HeadlineMode::kWorst ? ", " + std::to_string(res.cuts) + " cuts" : "") << "):\n";
   std::printf("  %-20s %12s %8s %-6s %12s %14s %14s\n", "variable", "tolerance", "", "branch", "cost", "d cost/d tol",
@@ -418,14 +391,15 @@ int Run() {
     const double u = v.angular ? hf.units.angle.radians : hf.units.length.millimetres;
     const std::string bound = r.at_lower ? "branch lower" : r.at_upper ? "branch upper" : "";
     const double shadow = r.at_lower ? r.multiplier_lower * u : r.at_upper ? r.multiplier_upper * u : 0;
-    std::printf("  %-20s %12.5g %-8s %-6s %12.4f %14.4g %14.4g %s\n", v.label.c_str(), ToUnit(hf.units, v, r.value),
+    std::printf("  %-20s %12.5g %-8s %-6s %12.4f %14.4g %14.4g %s\n", v.label.c_str(), ToUnit(hf.units, v, search.x[j]),
                 VariableUnit(hf.units, v).c_str(), !v.priced ? "-" : r.rough ? "rough" : "fine", r.cost,
                 r.cost_slope * u, shadow, bound.empty() ? "" : ("(at " + bound + " bound)").c_str());
     nlohmann::json feats = nlohmann::json::array();
     for (const auto& [part, q] : v.features) feats.push_back(FeatureLabel(*plan, part, q));
     tol_json.push_back({{"variable", v.label},
                         {"features", feats},
-                        {"value", ToUnit(hf.units, v, r.value)},
+                        {"value", ToUnit(hf.units, v, search.x[j])},
+                        {"computed_value", ToUnit(hf.units, v, r.value)},
                         {"unit", VariableUnit(hf.units, v)},
                         {"lower", ToUnit(hf.units, v, v.lower)},
                         {"upper", ToUnit(hf.units, v, v.upper)},
@@ -444,12 +418,12 @@ int Run() {
             << "  error / requirement: optimisation grid (first order) " << opt_ratio << "; study grid: first order "
             << fine_first << ", exact " << fine_exact;
   if (model != ErrorModel::kFirstOrder && model != ErrorModel::kExact) std::cout << ", " << ErrorModelName(model) << " " << fine_model;
-  std::cout << (verified ? "  (verified)" : "  (VIOLATED after tightening)") << "\n";
-  if (refinements)
-    std::cout << "  " << added_points << " study-grid configurations were added to the optimisation points ("
-              << refinements << " refinement(s)); they are now " << problem.points.size() << "\n";
-  if (tightenings) std::cout << "  the optimisation requirement was tightened " << tightenings << " time(s) to " << describe_req(opt_req) << "\n";
-  const ConfigurationRecord& at = exact_sweep.records[argmax_exact];
+  std::cout << (verified ? "  (verified)" : "  (NOT VERIFIED)") << "\n";
+  std::cout << "  " << search.rounds << " verification round(s): " << search.added_points
+            << " study-grid point(s) added to the optimisation points (" << search.refinements << " refinement(s), "
+            << search.corrected_points << " bound correction(s) where the exact model exceeds the first order); "
+            << problem.points.size() << " points now\n";
+  const ConfigurationRecord& at = ver.exact_sweep.records[ver.argmax_exact];
   std::cout << "  exact maximum at " << DescribeConfiguration(hf, verification, at.configuration) << "\n";
 
   std::cout << "  binding configurations (optimisation grid, by multiplier):\n";
@@ -457,12 +431,13 @@ int Run() {
   for (size_t b = 0; b < res.binding.size(); ++b) {
     const optimize::BindingPoint& bp = res.binding[b];
     const optimize::EvaluationPoint& pt = problem.points[bp.point];
-    const SweepDomain& dom = bp.point < coarse_points ? opt_domain : verification;
+    const SweepDomain& dom = bp.point < search.coarse_points ? opt_domain : verification;
     if (b < 8)
       std::printf("    %-40s ratio %.6f  multiplier %.4g\n", DescribeConfiguration(hf, dom, pt.configuration).c_str(),
                   bp.ratio, bp.multiplier);
     binding.push_back({{"at", ConfigurationJson(hf, dom, pt.configuration)},
-                       {"grid", bp.point < coarse_points ? "optimisation" : "study (added)"},
+                       {"grid", bp.point < search.coarse_points ? "optimisation" : "study (added)"},
+                       {"bound_scale", pt.bound_scale},
                        {"point", pt.point},
                        {"range_mm", pt.range},
                        {"ratio", bp.ratio},
@@ -471,7 +446,7 @@ int Run() {
   if (res.binding.size() > 8) std::cout << "    ... " << res.binding.size() - 8 << " more in the JSON\n";
 
   out["feasible"] = true;
-  out["optimal"] = {{"cost", res.cost},
+  out["optimal"] = {{"cost", search.cost},
                     {"lower_bound", res.lower_bound},
                     {"certificate", {{"duality_gap", res.duality_gap},
                                      {"kkt_residual", res.kkt_residual},
@@ -484,17 +459,25 @@ int Run() {
                                {"verification_grid_first_order_ratio", fine_first},
                                {"verification_grid_model_ratio", fine_model},
                                {"verification_grid_exact_ratio", fine_exact},
-                               {"optimisation_grid_first_order_percent", 100 * opt_ratio * req.relative},
-                               {"verification_grid_first_order_percent", 100 * fine_first * req.relative},
-                               {"verification_grid_exact_percent", 100 * fine_exact * req.relative},
+                               {"optimisation_grid_first_order_percent", percent_of(opt_ratio)},
+                               {"verification_grid_first_order_percent", percent_of(fine_first)},
+                               {"verification_grid_exact_percent", percent_of(fine_exact)},
+                               {"optimisation_grid_first_order_mm", mm_of(opt_ratio)},
+                               {"verification_grid_first_order_mm", mm_of(fine_first)},
+                               {"verification_grid_exact_mm", mm_of(fine_exact)},
                                {"exact_max_at", ConfigurationJson(hf, verification, at.configuration)},
                                {"verified", verified},
-                               {"tightenings", tightenings},
-                               {"refinements", refinements},
-                               {"added_configurations", added_points},
+                               {"rounds", search.rounds},
+                               {"refinements", search.refinements},
+                               {"corrections", search.corrections},
+                               {"corrected_points", search.corrected_points},
+                               {"added_configurations", search.added_points},
                                {"optimisation_points", problem.points.size()},
-                               {"optimised_requirement_percent", 100 * opt_req.relative},
-                               {"optimised_requirement_absolute_mm", opt_req.absolute_mm}}},
+                               {"rounding", {{"angle_step", search_options.rounding.angle_step / hf.units.angle.radians},
+                                             {"angle_unit", hf.units.angle.name},
+                                             {"length_step", search_options.rounding.length_step / hf.units.length.millimetres},
+                                             {"length_unit", hf.units.length.name}}},
+                               {"cost_as_computed", res.cost}}},
                     {"tolerances", tol_json},
                     {"dcost_drequirement", dcost_dreq},
                     {"dcost_drequirement_unit", "cost per " + req_unit},
@@ -511,73 +494,81 @@ int Run() {
                   req.absolute_mm == 0 ? Percent(ratio * req.relative).c_str() : (std::to_string(ratio) + " x").c_str(),
                   meets ? "yes" : "no");
       cmp.push_back({{"plan", name}, {"cost", cost}, {"ratio", ratio},
-                     {"max_relative_error_percent", 100 * ratio * req.relative}, {"meets", meets}});
+                     {"max_relative_error_percent", percent_of(ratio)}, {"max_error_mm", mm_of(ratio)}, {"meets", meets}});
     };
-    row(optimal.name, res.cost, fine_model);
+    row(optimal.name, search.cost, fine_model);
     for (const TolerancePlan& p : compare->plans)
       row(p.name, ComputePlanCost(p).total,
-          SweepRatio(Verify(head, verification, p.ToleranceVector(head), mode, model, "plan " + p.name), mode, req));
+          optimize::SweepRatio(Verify(head, verification, p.ToleranceVector(head), mode, model, "plan " + p.name),
+                               ModeOf(mode), req));
   }
   out["comparison"] = cmp;
 
   // Cost-versus-accuracy curve: from just above the best reachable to the cheapest plan's error.
   nlohmann::json curve = nlohmann::json::array();
   if (FLAGS_curve_points > 0) {
-    Eigen::VectorXd hi(problem.num_variables());
-    for (int j = 0; j < problem.num_variables(); ++j) hi[j] = problem.variables[j].upper;
-    const double r_lo = res.best_ratio * 1.01;
-    const double r_hi = std::max(r_lo * 1.5, std::min(MaxRatio(problem, req, problem.Tolerances(hi), FLAGS_threads), 3.0));
-    std::vector<double> ratios;
-    for (int k = 0; k < FLAGS_curve_points; ++k)
-      ratios.push_back(FLAGS_curve_points == 1 ? 1.0 : r_lo * std::pow(r_hi / r_lo, double(k) / (FLAGS_curve_points - 1)));
-    ratios.push_back(1.0);
-    std::sort(ratios.begin(), ratios.end());
-    std::cout << "\ncost-accuracy curve (optimisation grid, first order; study-grid first-order check):\n";
+    const std::vector<double> scales =
+        optimize::CurveScales(problem, req, res.best_ratio, FLAGS_curve_points, FLAGS_threads);
+    std::vector<optimize::CurvePoint> points;
+    {
+      ProgressBar bar("curve", FLAGS_progress);
+      points = optimize::CostAccuracyCurve(problem, fine, req, scales, search_options.optimize, bar.Callback());
+      bar.Finish();
+    }
+    std::cout << "\ncost-accuracy curve (optimisation grid, first order, unrounded; study-grid first-order check):\n";
     std::printf("  %14s %10s %14s %14s  %s\n", "requirement", "cost", "error (opt)", "error (study)", "rough / at upper");
-    ProgressBar bar("curve", FLAGS_progress);
-    for (size_t k = 0; k < ratios.size(); ++k) {
-      bar.Update(k, ratios.size());
+    for (const optimize::CurvePoint& c : points) {
       Requirement rk = req;
-      rk.relative *= ratios[k];
-      rk.absolute_mm *= ratios[k];
-      const OptimizeResult ck = optimize::OptimizeTolerances(problem, rk, options);
-      bar.Clear();  // the row goes on its own line, not onto the end of the bar
+      rk.relative *= c.scale;
+      rk.absolute_mm *= c.scale;
       const std::string rtext = req.absolute_mm == 0 ? Percent(rk.relative) : std::to_string(rk.absolute_mm) + " mm";
-      if (!ck.feasible) {
+      if (!c.feasible) {
         std::printf("  %14s %10s\n", rtext.c_str(), "infeasible");
-        curve.push_back({{"requirement_percent", 100 * rk.relative}, {"requirement_absolute_mm", rk.absolute_mm},
-                         {"feasible", false}});
+        curve.push_back({{"requirement_percent", req.absolute_mm == 0 ? nlohmann::json(100 * rk.relative) : nullptr},
+                         {"requirement_absolute_mm", rk.absolute_mm}, {"feasible", false}});
         continue;
       }
-      const Eigen::VectorXd tk = problem.Tolerances(ck.x);
-      const double eo = MaxRatio(problem, rk, tk, FLAGS_threads), ef = MaxRatio(fine, rk, tk, FLAGS_threads);
+      const double eo = c.ratio_optimisation, ef = c.ratio_study;
       std::string rough;
       nlohmann::json tj = nlohmann::json::object();
       for (int j = 0; j < problem.num_variables(); ++j) {
         const auto& v = problem.variables[j];
-        if (ck.variables[j].rough || ck.variables[j].at_upper) rough += (rough.empty() ? "" : " ") + v.label;
-        tj[v.label + "_" + VariableUnit(hf.units, v)] = ToUnit(hf.units, v, ck.x[j]);
+        if (c.optimum.variables[j].rough || c.optimum.variables[j].at_upper) rough += (rough.empty() ? "" : " ") + v.label;
+        tj[v.label + "_" + VariableUnit(hf.units, v)] = ToUnit(hf.units, v, c.optimum.x[j]);
       }
-      std::printf("  %14s %10.4f %14s %14s  %s\n", rtext.c_str(), ck.cost,
-                  req.absolute_mm == 0 ? Percent(eo * rk.relative).c_str() : std::to_string(eo).c_str(),
-                  req.absolute_mm == 0 ? Percent(ef * rk.relative).c_str() : std::to_string(ef).c_str(), rough.c_str());
-      curve.push_back({{"requirement_percent", 100 * rk.relative},
+      auto shown = [&](double ratio) {
+        return req.absolute_mm == 0 ? Percent(ratio * rk.relative) : std::to_string(ratio * rk.absolute_mm) + " mm";
+      };
+      std::printf("  %14s %10.4f %14s %14s  %s\n", rtext.c_str(), c.optimum.cost, shown(eo).c_str(), shown(ef).c_str(),
+                  rough.c_str());
+      auto pct = [&](double ratio) -> nlohmann::json {
+        return req.absolute_mm == 0 ? nlohmann::json(100 * ratio * rk.relative) : nullptr;
+      };
+      auto mm = [&](double ratio) -> nlohmann::json {
+        return req.relative == 0 ? nlohmann::json(ratio * rk.absolute_mm) : nullptr;
+      };
+      curve.push_back({{"requirement_percent", req.absolute_mm == 0 ? nlohmann::json(100 * rk.relative) : nullptr},
                        {"requirement_absolute_mm", rk.absolute_mm},
                        {"feasible", true},
-                       {"cost", ck.cost},
-                       {"lower_bound", ck.lower_bound},
+                       {"cost", c.optimum.cost},
+                       {"lower_bound", c.optimum.lower_bound},
                        {"error_optimisation_grid_ratio", eo},
                        {"error_verification_grid_first_order_ratio", ef},
-                       {"error_optimisation_grid_percent", 100 * eo * rk.relative},
-                       {"error_verification_grid_first_order_percent", 100 * ef * rk.relative},
-                       {"dcost_dscale", ck.dcost_dscale},
+                       {"error_optimisation_grid_percent", pct(eo)},
+                       {"error_verification_grid_first_order_percent", pct(ef)},
+                       {"error_optimisation_grid_mm", mm(eo)},
+                       {"error_verification_grid_first_order_mm", mm(ef)},
+                       {"dcost_dscale", c.optimum.dcost_dscale},
                        {"tolerances", tj}});
     }
-    bar.Finish();
   }
   out["curve"] = curve;
 
-  if (!FLAGS_out.empty()) {
+  out["verified"] = verified;
+  if (!FLAGS_out.empty() && !verified) {
+    std::cout << "\n  NOT VERIFIED after " << search.rounds << " round(s): the plan does not meet the requirement on "
+              << "the study grid, so no plan file is written (" << FLAGS_out << ")\n";
+  } else if (!FLAGS_out.empty()) {
     const std::string header = "Written by avs optimize: the cheapest plan for " + describe_req(req) + " in the " +
                                HeadlineModeName(mode) + " mode (" + FLAGS_head + ", " + FLAGS_plans + ", plan " +
                                plan->name + ").\nCost " + std::to_string(res.cost) + "; exact model on the study grid: " +
@@ -587,9 +578,9 @@ int Run() {
   }
   if (!FLAGS_json.empty()) io::WriteFileAtomically(FLAGS_json, out.dump(2) + "\n", inputs);
   if (!FLAGS_curve_png.empty() && !curve.empty()) PlotCurve(curve, req.absolute_mm == 0, mode, head.name());
-  std::cout << "\navs optimize: cost " << res.cost << " for " << describe_req(req) << " (" << HeadlineModeName(mode)
+  std::cout << "\navs optimize: cost " << search.cost << " for " << describe_req(req) << " (" << HeadlineModeName(mode)
             << " mode); exact error on the study grid " << fine_exact << " x the requirement"
-            << (verified ? "" : " (VIOLATED)") << (FLAGS_out.empty() ? "" : "; plan " + FLAGS_out)
+            << (verified ? "" : " (VIOLATED)") << (FLAGS_out.empty() || !verified ? "" : "; plan " + FLAGS_out)
             << (FLAGS_json.empty() ? "" : "; JSON " + FLAGS_json) << "\n";
   return verified ? kExitOk : kExitFailure;
 }
@@ -601,7 +592,8 @@ AVS_COMMAND("optimize", "the cheapest tolerance plan that meets a depth-accuracy
             "--compare datasets/plans/triclops-table1.yaml --requirement plan:1 --mode paper "
             "--optimize_steps tilt=2,vergence=2 --out optimal.yaml --json optimize.json",
             {"head", "plans", "plan", "mode", "model", "requirement", "compare", "optimize_steps", "curve_points",
-             "curve_png", "out", "json", "threads", "seed", "progress", "steps", "image_point", "mc_samples",
+             "curve_png", "round_steps", "out", "json", "threads", "seed", "progress", "steps", "image_point",
+             "gaze_distances", "workspace_points", "field_of_view", "depth_range", "mc_samples",
              "mc_percentile"},
             Run);
 

@@ -237,7 +237,7 @@ class Optimizer {
       if (!p.plan.parts[l.part].features[l.parameter].free) fixed_cost_ += l.total;
     // Static constraints of the paper and statistical modes; the worst mode builds cuts.
     bounds_.resize(p.points.size());
-    for (size_t i = 0; i < p.points.size(); ++i) bounds_[i] = req_.Bound(p.points[i].range);
+    for (size_t i = 0; i < p.points.size(); ++i) bounds_[i] = req_.Bound(p.points[i].range) * p.points[i].bound_scale;
     if (req_.mode == RequirementMode::kWorst) {
       cuts_.resize(p.points.size());
       return;

@@ -25,7 +25,7 @@
 //   worst        max over signs |Σ_e s_e g_e t_e| ≤ r_i    (= max over unit u of Σ_e |u·g_e| t_e,
 //                                                          enforced by supporting cuts)
 //   statistical  k·sqrt(Σ_e |g_e|² t_e²) ≤ r_i            (k times the RSS stack)
-// where r_i = relative·|P^N_i| + absolute. All three are convex in t.
+// where r_i = (relative·|P^N_i| + absolute) · bound_scale_i. All three are convex in t.
 #include <Eigen/Core>
 #include <cstdint>
 #include <string>
@@ -67,6 +67,10 @@ struct EvaluationPoint {
   uint32_t configuration = 0, point = 0;  // configuration and study point of the domain
   double range = 0;            // |P^N|, mm
   Eigen::Matrix3Xd gradient;   // G = ∂P/∂e at the point, 3 × num_errors
+  // The first-order constraint at this point is error ≤ bound_scale · r_i. Verification sets it
+  // below 1 where the exact (or another) model exceeds the first-order error, so that the
+  // first-order optimum meets the requirement in that model (optimize/plan_search.h).
+  double bound_scale = 1;
 };
 
 struct ToleranceProblem {
