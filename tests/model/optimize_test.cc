@@ -14,6 +14,7 @@
 #include "model/io/head_file.h"
 #include "model/io/plan_file.h"
 #include "model/optimize/barrier.h"
+#include "model/optimize/plan_search.h"
 #include "model/optimize/tolerance_optimizer.h"
 #include "model/units.h"
 
@@ -249,6 +250,87 @@ TEST_F(SmallProblems, TiesAndUnpricedFeatures) {
   plan.parts[0].features[kR].free = true;
   plan.parts[0].features[kR].tie = "angles";
   EXPECT_THROW(BuildVariables(hf.head, plan, &p), std::invalid_argument);
+}
+
+
+// ---- The verified plan search (plan_search.h; issue 11 §2) ----
+
+struct TriclopsSearch {
+  io::HeadFile hf = io::LoadHeadFile("datasets/heads/triclops.yaml");
+  io::PlanFile plans = io::LoadPlanFile("datasets/plans/triclops-optimize.yaml", hf.head);
+  SweepDomain Grid(double tilt_deg, double vergence_deg) const {
+    SweepDomain d = *hf.study;
+    d.axes[0].step = DegToRad(tilt_deg);
+    d.axes[1].step = DegToRad(vergence_deg);
+    return d;
+  }
+};
+
+// Worst mode, 50 %: the exact model exceeds the first order near parallel rays, which made the
+// old loop end VIOLATED. The search must end verified, and the plan it returns must hold when
+// swept here, independently of the search's own bookkeeping, with every tolerance a multiple of
+// its drawing step (or, where its machining branch holds none, the computed value).
+TEST(PlanSearch, WorstModeConvergesAndTheRoundedPlanHolds) {
+  TriclopsSearch s;
+  const SweepDomain coarse = s.Grid(8, 8), study = s.Grid(4, 4);
+  Requirement req;
+  req.mode = RequirementMode::kWorst;
+  req.relative = 0.5;
+  PlanSearchOptions o;
+  o.rounding.angle_step = DegToRad(0.01);
+  o.rounding.length_step = 0.0001 * 25.4;
+  const PlanSearchResult r = FindVerifiedPlan(s.hf.head, coarse, study, *s.plans.Find("table1-structure"), req, o);
+  ASSERT_TRUE(r.feasible);
+  ASSERT_TRUE(r.verified) << "after " << r.rounds << " rounds: " << r.verification.Worst();
+  const Eigen::VectorXd t = r.problem.Tolerances(r.x);
+  for (ErrorModel m : {ErrorModel::kFirstOrder, ErrorModel::kExact}) {
+    SweepInput in;
+    in.tolerances = t;
+    SweepOptions so;
+    so.model = m;
+    const SweepResult sweep = RunSweep(s.hf.head, study, in, so);
+    double worst = 0;
+    for (const ConfigurationRecord& rec : sweep.records)
+      if (rec.status == PointStatus::kOk) worst = std::max(worst, rec.worst / (0.5 * rec.nominal_point.norm()));
+    EXPECT_LE(worst, kAcceptRatio) << ErrorModelName(m);
+  }
+  for (int j = 0; j < r.problem.num_variables(); ++j) {
+    const ToleranceVariable& v = r.problem.variables[j];
+    const double step = v.angular ? o.rounding.angle_step : o.rounding.length_step;
+    const double k = r.x[j] / step;
+    const bool on_step = std::abs(k - std::round(k)) < 1e-6;
+    EXPECT_TRUE(on_step || r.x[j] == r.optimum.x[j]) << v.label << " " << r.x[j];
+    EXPECT_GE(r.x[j], v.lower * (1 - 1e-12)) << v.label;
+    EXPECT_LE(r.x[j], v.upper * (1 + 1e-12)) << v.label;
+  }
+  EXPECT_NEAR(r.cost, r.problem.Cost(r.x), 1e-12);
+}
+
+// Rounding by hand: down to the step inside the branch; up to the next step when down would
+// leave the branch; the value itself when the branch holds no multiple.
+TEST(PlanSearch, RoundingStaysInTheBranch) {
+  ToleranceProblem p;
+  ToleranceVariable v;
+  v.angular = false;
+  v.lower = 0.01;
+  v.upper = 1.0;
+  v.points = {0.01, 0.2, 1.0};  // fine [0.01, 0.2], rough [0.2, 1.0]
+  p.variables = {v, v, v};
+  OptimizeResult opt;
+  opt.x = Eigen::Vector3d(0.0537, 0.2, 0.2003);
+  opt.variables.resize(3);
+  opt.variables[0].branch = 0;
+  opt.variables[1].branch = 1;  // at the rough branch's lower end
+  opt.variables[2].branch = 1;
+  Rounding r;
+  r.length_step = 0.03;
+  const Eigen::VectorXd x = RoundTolerances(p, opt, r);
+  EXPECT_NEAR(x[0], 0.03, 1e-12);   // 0.0537 → 0.03
+  EXPECT_NEAR(x[1], 0.21, 1e-12);   // 0.18 would leave [0.2, 1]: up to 0.21
+  EXPECT_NEAR(x[2], 0.21, 1e-12);
+  r.length_step = 2.0;               // no multiple of 2 in either branch
+  const Eigen::VectorXd y = RoundTolerances(p, opt, r);
+  EXPECT_EQ(y[0], 0.0537);
 }
 
 }  // namespace
