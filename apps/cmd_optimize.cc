@@ -347,7 +347,9 @@ int Run() {
     }
     out["feasible"] = false;
     out["best_reachable"] = {{"ratio_to_requirement", res.best_ratio},
-                             {"max_relative_error_percent", 100 * res.best_ratio * req.relative},
+                             {"max_relative_error_percent",
+                              req.absolute_mm == 0 ? nlohmann::json(100 * res.best_ratio * req.relative) : nullptr},
+                             {"max_error_mm", req.relative == 0 ? nlohmann::json(res.best_ratio * req.absolute_mm) : nullptr},
                              {"cost", problem.Cost(res.best_x)},
                              {"tolerances", best}};
     (void)tb;

@@ -78,5 +78,38 @@ TEST(KinematicsCli, LabelledJacobian) {
   EXPECT_EQ(RunAvs("kinematics " + kHead + " --joints tilt=99").status, 2);  // outside the limits
 }
 
+// Issue 11: the parallel pan-tilt rig. The paper's image point cannot triangulate it: an error
+// naming why and the remedy, exit 2, not "0.00 %" and exit 0. Its own task-space study works.
+const std::string kParallel =
+    "design --head datasets/heads/parallel-pan-tilt.yaml --plans datasets/plans/parallel-pan-tilt.yaml "
+    "--mc_samples 0 ";
+
+TEST(DesignCli, ParallelRigImagePointIsAnErrorNamingTheRemedy) {
+  const CliResult r = RunAvs(kParallel + "--image_point 0,0");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("nothing evaluated"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("--gaze_distances"), std::string::npos) << r.output;
+}
+
+TEST(DesignCli, ParallelRigTaskSpaceStudy) {
+  const std::string dir = TempDir("parallel");
+  const CliResult r = RunAvs(kParallel + "--json " + dir + "/d.json");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const nlohmann::json j = nlohmann::json::parse(ReadFile(dir + "/d.json"));
+  EXPECT_EQ(j["schema_version"].get<int>(), 2);
+  EXPECT_EQ(j["metric"], "absolute");
+  EXPECT_EQ(j["study"]["points"], "gaze");
+  EXPECT_EQ(j["left_out"]["evaluated"].get<size_t>(), 49u * 4u);
+  const auto& plan = j["plans"][0];
+  EXPECT_GT(plan["max_abs_error_mm"].get<double>(), 0);
+  EXPECT_TRUE(plan["modes"]["worst"].is_null());  // paper mode: no worst-sign search
+  EXPECT_EQ(plan["worst_against_depth"].size(), 8u);
+  // A field of view that leaves most points out is a loud warning, in the output and the JSON.
+  const CliResult w = RunAvs(kParallel + "--field_of_view 2,2 --json " + dir + "/w.json");
+  ASSERT_EQ(w.status, 0) << w.output;
+  EXPECT_NE(w.output.find("WARNING"), std::string::npos) << w.output;
+  EXPECT_EQ(nlohmann::json::parse(ReadFile(dir + "/w.json"))["warnings"].size(), 1u);
+}
+
 }  // namespace
 }  // namespace avs::testing

@@ -39,5 +39,18 @@ TEST(OptimizeCli, BadRequirementIsExitTwo) {
   EXPECT_EQ(RunAvs(kArgs + "--requirement plan:nope").status, 2);
 }
 
+// Issue 10 defect 11: an absolute requirement states errors in mm, not as 0 %.
+TEST(OptimizeCli, AbsoluteRequirementReportsMillimetres) {
+  const std::string dir = TempDir("optimize-abs");
+  const CliResult r = RunAvs(kArgs + "--requirement 25mm --json " + dir + "/opt.json");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const nlohmann::json j = nlohmann::json::parse(ReadFile(dir + "/opt.json"));
+  EXPECT_EQ(j["schema_version"].get<int>(), 2);
+  const auto& e = j["optimal"]["error"];
+  EXPECT_TRUE(e["verification_grid_exact_percent"].is_null());
+  EXPECT_NEAR(e["verification_grid_exact_mm"].get<double>(), 25 * e["verification_grid_exact_ratio"].get<double>(), 1e-9);
+  EXPECT_LE(e["verification_grid_exact_mm"].get<double>(), 25 * (1 + 1e-6));
+}
+
 }  // namespace
 }  // namespace avs::testing
