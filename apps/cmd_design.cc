@@ -8,6 +8,7 @@
 
 #include "apps/command.h"
 #include "apps/flags.h"
+#include "apps/study_json.h"
 #include "apps/support_study.h"
 #include "apps/terminal.h"
 #include "model/io/atomic_file.h"
@@ -59,11 +60,11 @@ int Run() {
     throw std::runtime_error(FLAGS_as_built + ": no as_built block (write one with `avs identify`)");
   const SweepDomain domain = StudyFromFlags(hf);
   const ErrorModel model = ParseErrorModel(FLAGS_model);
-  const HeadlineMode mode = ParseHeadlineMode(FLAGS_mode);
+  const StudyMode mode = ParseStudyMode(FLAGS_mode);
   SweepOptions options;
   options.model = model;
   // The exact worst-sign search is most of a sweep's work: only when the worst mode is asked for.
-  options.worst = mode == HeadlineMode::kWorst;
+  options.worst = mode == StudyMode::kWorst;
   options.monte_carlo = MonteCarloFromFlags();
   options.threads = FLAGS_threads;
 
@@ -82,7 +83,7 @@ int Run() {
   std::cout << "avs design: " << hf.head.name() << ", " << selected.size() << " plan(s), "
             << (domain.kind == SweepDomain::Kind::kGrid ? "grid" : "simultaneous path") << " of "
             << domain.NumConfigurations() << " configurations x " << domain.NumPoints() << " "
-            << StudyPointKindName(domain.point_kind) << " point(s), model " << ErrorModelName(model) << ", headline mode " << HeadlineModeName(mode)
+            << StudyPointKindName(domain.point_kind) << " point(s), model " << ErrorModelName(model) << ", headline mode " << StudyModeName(mode)
             << ", Monte Carlo " << options.monte_carlo.samples << " samples ("
             << FLAGS_mc_distribution << ", p" << options.monte_carlo.percentile << ", seed " << FLAGS_seed << ")\n";
 
@@ -111,7 +112,7 @@ int Run() {
                         {"head_file", hf.path},
                         {"plans_file", FLAGS_plans},
                         {"model", ErrorModelName(model)},
-                        {"mode", HeadlineModeName(mode)},
+                        {"mode", StudyModeName(mode)},
                         {"metric", ErrorMetricName(domain.metric)},
                         {"study", StudyJson(hf, domain)},
                         {"monte_carlo", {{"samples", options.monte_carlo.samples},
@@ -136,7 +137,7 @@ int Run() {
       const ConfigurationRecord& at = o.sweep.records[MetricArgmax(h, domain)];
       auto cell = [&](const ModeSummary& m) { return m.present ? FormatMetric(hf, domain, MetricMax(m, domain)) : "-"; };
       std::string flags;
-      if (o.cost.rough) flags += std::to_string(o.cost.rough) + " rough ";
+      if (o.cost.rough_features) flags += std::to_string(o.cost.rough_features) + " rough ";
       if (o.cost.too_tight) flags += std::to_string(o.cost.too_tight) + " too tight";
       std::printf("%-6s %10s %10s %10s %10s  %-32s %6.2f %s %7.1f  %s\n", o.plan->name.c_str(),
                   cell(o.sweep.fixed).c_str(), cell(o.sweep.worst).c_str(), cell(o.sweep.rss).c_str(),
@@ -160,7 +161,7 @@ int Run() {
                             {"range_at_max_mm", at.Range()},
                             {"relative_cost", o.cost.total},
                             {"cost_lines", cost_lines},
-                            {"rough_features", o.cost.rough},
+                            {"rough_features", o.cost.rough_features},
                             {"too_tight_features", o.cost.too_tight},
                             {"modes", {{"paper", SummaryJson(hf, domain, o.sweep, o.sweep.fixed)},
                                        {"worst", SummaryJson(hf, domain, o.sweep, o.sweep.worst)},
@@ -180,7 +181,7 @@ int Run() {
     // The headline mode against depth (the maximum alone depends on the grid and the nearest point).
     for (const PlanOutcome& o : outcomes) {
       const std::vector<DepthBin> bins = DepthProfile(o.sweep, HeadlineValue(mode));
-      std::cout << "\nplan " << o.plan->name << ", " << HeadlineModeName(mode) << " mode, worst case against depth |P^N| ("
+      std::cout << "\nplan " << o.plan->name << ", " << StudyModeName(mode) << " mode, worst case against depth |P^N| ("
                 << hf.units.length.name << "):\n";
       std::printf("  %21s %8s %14s %12s\n", "depth", "points", "max |E|", "max |E|/|P|");
       const double lu = hf.units.length.millimetres;
@@ -289,7 +290,7 @@ int Run() {
     const PlanOutcome* best = &outcomes.front();
     for (const PlanOutcome& o : outcomes)
       if (MetricMax(Headline(o.sweep, mode), domain) < MetricMax(Headline(best->sweep, mode), domain)) best = &o;
-    std::cout << "; lowest " << HeadlineModeName(mode) << " max error: plan " << best->plan->name << " "
+    std::cout << "; lowest " << StudyModeName(mode) << " max error: plan " << best->plan->name << " "
               << FormatMetric(hf, domain, MetricMax(Headline(best->sweep, mode), domain));
   }
   if (!FLAGS_json.empty()) std::cout << "; JSON " << FLAGS_json;

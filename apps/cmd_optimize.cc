@@ -15,6 +15,7 @@
 #include "model/io/parse_number.h"
 #include "model/statistics.h"
 #include "apps/flags.h"
+#include "apps/study_json.h"
 #include "apps/support_study.h"
 #include "apps/terminal.h"
 #include "model/io/atomic_file.h"
@@ -46,22 +47,12 @@ constexpr double kAccept = optimize::kAcceptRatio;
 
 using optimize::OptimizeResult;
 using optimize::Requirement;
-using optimize::RequirementMode;
 using optimize::ToleranceProblem;
 
 std::string Percent(double fraction, int precision = 3) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.*f %%", precision, 100 * fraction);
   return buf;
-}
-
-RequirementMode ToRequirementMode(HeadlineMode m) {
-  switch (m) {
-    case HeadlineMode::kPaper: return RequirementMode::kPaper;
-    case HeadlineMode::kWorst: return RequirementMode::kWorst;
-    case HeadlineMode::kStatistical: return RequirementMode::kStatistical;
-  }
-  return RequirementMode::kPaper;
 }
 
 double ParseValue(const std::string& s, const std::string& what) {
@@ -90,20 +81,19 @@ struct RequirementSpec {
   double at_range_mm = 0; // '...@range'
 };
 
-optimize::RequirementMode ModeOf(HeadlineMode m) { return ToRequirementMode(m); }
 
-MonteCarloOptions VerificationMonteCarlo(HeadlineMode mode) {
+MonteCarloOptions VerificationMonteCarlo(StudyMode mode) {
   MonteCarloOptions mc = MonteCarloFromFlags();
-  if (mode == HeadlineMode::kStatistical && mc.samples == 0)
+  if (mode == StudyMode::kStatistical && mc.samples == 0)
     throw std::runtime_error("--mc_samples: the statistical mode is verified by Monte Carlo; give samples > 0");
   return mc;
 }
 
 // A sweep of one plan's tolerances in the mode, with a progress bar.
-SweepResult Verify(const Head& head, const SweepDomain& domain, const Eigen::VectorXd& t, HeadlineMode mode,
+SweepResult Verify(const Head& head, const SweepDomain& domain, const Eigen::VectorXd& t, StudyMode mode,
                    ErrorModel model, const std::string& label) {
   ProgressBar bar(label, FLAGS_progress);
-  SweepResult r = optimize::ModeSweep(head, domain, t, ModeOf(mode), model, VerificationMonteCarlo(mode), FLAGS_threads,
+  SweepResult r = optimize::ModeSweep(head, domain, t, mode, model, VerificationMonteCarlo(mode), FLAGS_threads,
                                       bar.Callback());
   bar.Finish();
   return r;
@@ -165,7 +155,7 @@ SweepDomain OptimisationDomain(const io::HeadFile& hf, const SweepDomain& verifi
 
 // The curve as a PNG through /usr/bin/python3 and matplotlib (optional; the table and the JSON
 // are the results). Written to a temporary name and renamed, so the PNG appears whole or not at all.
-void PlotCurve(const nlohmann::json& curve, bool relative, HeadlineMode mode, const std::string& head) {
+void PlotCurve(const nlohmann::json& curve, bool relative, StudyMode mode, const std::string& head) {
   char script_path[] = "/tmp/avs-curve-XXXXXX";
   const int fd = mkstemp(script_path);
   if (fd < 0) throw std::runtime_error("--curve_png: cannot create a temporary script");
@@ -177,7 +167,7 @@ void PlotCurve(const nlohmann::json& curve, bool relative, HeadlineMode mode, co
      << " else p['requirement_absolute_mm'] for p in c]\n"
         "plt.plot(x, [p['cost'] for p in c], 'o-')\n"
         "plt.xlabel('requirement: max "
-     << (relative ? "relative depth error (%)" : "depth error (mm)") << ", " << HeadlineModeName(mode)
+     << (relative ? "relative depth error (%)" : "depth error (mm)") << ", " << StudyModeName(mode)
      << " mode')\nplt.ylabel('relative cost (Table 2 model)')\nplt.grid(True)\n"
         "plt.title('"
      << head << ": cheapest tolerance plan vs accuracy')\n"
@@ -211,7 +201,7 @@ int Run() {
     throw std::runtime_error("--path_steps: avs optimize needs a grid (the requirement holds over the whole domain)");
   const SweepDomain opt_domain = OptimisationDomain(hf, verification);
   const ErrorModel model = ParseErrorModel(FLAGS_model);
-  const HeadlineMode mode = ParseHeadlineMode(FLAGS_mode);
+  const StudyMode mode = ParseStudyMode(FLAGS_mode);
   const io::PlanFile plans = io::LoadPlanFile(FLAGS_plans, head);
   std::optional<io::PlanFile> compare;
   if (!FLAGS_compare.empty()) compare = io::LoadPlanFile(FLAGS_compare, head);
@@ -232,9 +222,9 @@ int Run() {
   RequirementSpec spec;
   spec.text = FLAGS_requirement;
   Requirement& req = spec.requirement;
-  req.mode = ToRequirementMode(mode);
+  req.mode = mode;
   const double confidence = FLAGS_mc_percentile / 100;
-  if (mode == HeadlineMode::kStatistical) {
+  if (mode == StudyMode::kStatistical) {
     if (!(confidence > 0 && confidence < 1)) throw std::runtime_error("--mc_percentile: the confidence must be in (0, 100)");
     req.statistical_factor = TwoSidedNormalQuantile(confidence) / 3;
   }
@@ -247,7 +237,7 @@ int Run() {
     Requirement probe = req;
     probe.relative = 1;
     const SweepResult r = Verify(head, verification, ref->ToleranceVector(head), mode, model, "plan " + ref->name);
-    req.relative = optimize::SweepRatio(r, ModeOf(mode), probe);
+    req.relative = optimize::SweepRatio(r, mode, probe);
   } else if (!rs.empty() && rs.back() == '%') {
     req.relative = ParseValue(rs.substr(0, rs.size() - 1), "a percentage") / 100;
   } else if (const size_t at = rs.find('@'); at != std::string::npos) {
@@ -264,8 +254,8 @@ int Run() {
   };
 
   std::cout << "avs optimize: " << head.name() << ", plan '" << plan->name << "' of " << FLAGS_plans << ", mode "
-            << HeadlineModeName(mode);
-  if (mode == HeadlineMode::kStatistical)
+            << StudyModeName(mode);
+  if (mode == StudyMode::kStatistical)
     std::cout << " (k = " << req.statistical_factor << " x RSS: normal errors, sigma = t/3, " << FLAGS_mc_percentile
               << " % confidence)";
   std::cout << ", requirement " << describe_req(req)
@@ -316,16 +306,16 @@ int Run() {
                         {"head_file", hf.path},
                         {"plans_file", FLAGS_plans},
                         {"plan", plan->name},
-                        {"mode", HeadlineModeName(mode)},
+                        {"mode", StudyModeName(mode)},
                         {"model", ErrorModelName(model)},
                         {"requirement", {{"text", spec.text},
-                                         {"mode", HeadlineModeName(mode)},
+                                         {"mode", StudyModeName(mode)},
                                          {"relative_percent", 100 * req.relative},
                                          {"absolute_mm", req.absolute_mm},
                                          {"at_range_mm", spec.at_range_mm},
                                          {"from_plan", spec.from_plan},
-                                         {"statistical_factor", mode == HeadlineMode::kStatistical ? req.statistical_factor : 0.0},
-                                         {"confidence_percent", mode == HeadlineMode::kStatistical ? FLAGS_mc_percentile : 0.0}}},
+                                         {"statistical_factor", mode == StudyMode::kStatistical ? req.statistical_factor : 0.0},
+                                         {"confidence_percent", mode == StudyMode::kStatistical ? FLAGS_mc_percentile : 0.0}}},
                         {"optimisation_grid", StudyJson(hf, opt_domain)},
                         {"verification_grid", StudyJson(hf, verification)}};
   out["optimisation_grid"]["evaluated"] = problem.points.size();
@@ -363,7 +353,7 @@ int Run() {
   const double fine_first = ver.first_order, fine_model = ver.model, fine_exact = ver.exact;
   const bool verified = search.verified;
   const TolerancePlan optimal = problem.PlanWith(search.x, plan->name + "-optimal",
-                                                 "cheapest plan for " + describe_req(req) + " (" + HeadlineModeName(mode) + " mode)");
+                                                 "cheapest plan for " + describe_req(req) + " (" + StudyModeName(mode) + " mode)");
   const double opt_ratio = optimize::MaxRatio(problem, req, problem.Tolerances(search.x), FLAGS_threads);
   // Errors as a fraction (relative requirement) or in mm (absolute): the `*_percent` / `*_mm` JSON
   // fields; null when the requirement mixes both (the ratio is then the figure).
@@ -383,7 +373,7 @@ int Run() {
   std::cout << "\noptimal plan (cost " << search.cost << " rounded to drawing steps, " << res.cost
             << " as computed; global lower bound " << res.lower_bound << ", " << res.nodes
             << " branch-and-bound nodes, " << res.convex_solves << " convex solves"
-            << (mode == HeadlineMode::kWorst ? ", " + std::to_string(res.cuts) + " cuts" : "") << "):\n";
+            << (mode == StudyMode::kWorst ? ", " + std::to_string(res.cuts) + " cuts" : "") << "):\n";
   std::printf("  %-20s %12s %8s %-6s %12s %14s %14s\n", "variable", "tolerance", "", "branch", "cost", "d cost/d tol",
               "shadow price");
   nlohmann::json tol_json = nlohmann::json::array();
@@ -394,7 +384,7 @@ int Run() {
     const std::string bound = r.at_lower ? "branch lower" : r.at_upper ? "branch upper" : "";
     const double shadow = r.at_lower ? r.multiplier_lower * u : r.at_upper ? r.multiplier_upper * u : 0;
     std::printf("  %-20s %12.5g %-8s %-6s %12.4f %14.4g %14.4g %s\n", v.label.c_str(), ToUnit(hf.units, v, search.x[j]),
-                VariableUnit(hf.units, v).c_str(), !v.priced ? "-" : r.rough ? "rough" : "fine", r.cost,
+                VariableUnit(hf.units, v).c_str(), !v.priced ? "-" : r.rough_branch ? "rough" : "fine", r.cost,
                 r.cost_slope * u, shadow, bound.empty() ? "" : ("(at " + bound + " bound)").c_str());
     nlohmann::json feats = nlohmann::json::array();
     for (const auto& [part, q] : v.features) feats.push_back(FeatureLabel(*plan, part, q));
@@ -406,7 +396,7 @@ int Run() {
                         {"lower", ToUnit(hf.units, v, v.lower)},
                         {"upper", ToUnit(hf.units, v, v.upper)},
                         {"priced", v.priced},
-                        {"branch", !v.priced ? "unpriced" : r.rough ? "rough" : "fine"},
+                        {"branch", !v.priced ? "unpriced" : r.rough_branch ? "rough" : "fine"},
                         {"cost", r.cost},
                         {"cost_slope_per_unit", r.cost_slope * u},
                         {"multiplier_lower_per_unit", r.multiplier_lower * u},
@@ -488,7 +478,7 @@ int Run() {
   // Comparison with other plans (e.g. Table 1), same mode, model and study grid.
   nlohmann::json cmp = nlohmann::json::array();
   if (compare) {
-    std::cout << "\ncomparison (" << HeadlineModeName(mode) << " mode, " << ErrorModelName(model) << " model, study grid):\n";
+    std::cout << "\ncomparison (" << StudyModeName(mode) << " mode, " << ErrorModelName(model) << " model, study grid):\n";
     std::printf("  %-16s %10s %14s  %s\n", "plan", "cost", "max error", "meets the requirement");
     auto row = [&](const std::string& name, double cost, double ratio) {
       const bool meets = ratio <= kAccept;
@@ -502,7 +492,7 @@ int Run() {
     for (const TolerancePlan& p : compare->plans)
       row(p.name, ComputePlanCost(p).total,
           optimize::SweepRatio(Verify(head, verification, p.ToleranceVector(head), mode, model, "plan " + p.name),
-                               ModeOf(mode), req));
+                               mode, req));
   }
   out["comparison"] = cmp;
 
@@ -535,7 +525,7 @@ int Run() {
       nlohmann::json tj = nlohmann::json::object();
       for (int j = 0; j < problem.num_variables(); ++j) {
         const auto& v = problem.variables[j];
-        if (c.optimum.variables[j].rough || c.optimum.variables[j].at_upper) rough += (rough.empty() ? "" : " ") + v.label;
+        if (c.optimum.variables[j].rough_branch || c.optimum.variables[j].at_upper) rough += (rough.empty() ? "" : " ") + v.label;
         tj[v.label + "_" + VariableUnit(hf.units, v)] = ToUnit(hf.units, v, c.optimum.x[j]);
       }
       auto shown = [&](double ratio) {
@@ -572,7 +562,7 @@ int Run() {
               << "the study grid, so no plan file is written (" << FLAGS_out << ")\n";
   } else if (!FLAGS_out.empty()) {
     const std::string header = "Written by avs optimize: the cheapest plan for " + describe_req(req) + " in the " +
-                               HeadlineModeName(mode) + " mode (" + FLAGS_head + ", " + FLAGS_plans + ", plan " +
+                               StudyModeName(mode) + " mode (" + FLAGS_head + ", " + FLAGS_plans + ", plan " +
                                plan->name + ").\nCost " + std::to_string(res.cost) + "; exact model on the study grid: " +
                                std::to_string(fine_exact) + " x the requirement.";
     io::WriteFileAtomically(FLAGS_out, io::FormatPlanFile({optimal}, head, plans.units, header), inputs);
@@ -580,7 +570,7 @@ int Run() {
   }
   if (!FLAGS_json.empty()) io::WriteFileAtomically(FLAGS_json, out.dump(2) + "\n", inputs);
   if (!FLAGS_curve_png.empty() && !curve.empty()) PlotCurve(curve, req.absolute_mm == 0, mode, head.name());
-  std::cout << "\navs optimize: cost " << search.cost << " for " << describe_req(req) << " (" << HeadlineModeName(mode)
+  std::cout << "\navs optimize: cost " << search.cost << " for " << describe_req(req) << " (" << StudyModeName(mode)
             << " mode); exact error on the study grid " << fine_exact << " x the requirement"
             << (verified ? "" : " (VIOLATED)") << (FLAGS_out.empty() || !verified ? "" : "; plan " + FLAGS_out)
             << (FLAGS_json.empty() ? "" : "; JSON " + FLAGS_json) << "\n";

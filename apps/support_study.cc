@@ -1,3 +1,4 @@
+#include "apps/study_json.h"
 #include "apps/support_study.h"
 
 #include <cmath>
@@ -143,21 +144,13 @@ ErrorModel ParseErrorModel(const std::string& s) {
   throw std::runtime_error("--model: expected first-order, eq20 or exact, got '" + s + "'");
 }
 
-HeadlineMode ParseHeadlineMode(const std::string& s) {
-  if (s == "paper") return HeadlineMode::kPaper;
-  if (s == "worst") return HeadlineMode::kWorst;
-  if (s == "statistical") return HeadlineMode::kStatistical;
+StudyMode ParseStudyMode(const std::string& s) {
+  if (s == "paper") return StudyMode::kPaper;
+  if (s == "worst") return StudyMode::kWorst;
+  if (s == "statistical") return StudyMode::kStatistical;
   throw std::runtime_error("--mode: expected paper, worst or statistical, got '" + s + "'");
 }
 
-const char* HeadlineModeName(HeadlineMode m) {
-  switch (m) {
-    case HeadlineMode::kPaper: return "paper";
-    case HeadlineMode::kWorst: return "worst";
-    case HeadlineMode::kStatistical: return "statistical";
-  }
-  return "?";
-}
 
 MonteCarloOptions MonteCarloFromFlags() {
   MonteCarloOptions mc;
@@ -176,20 +169,20 @@ MonteCarloOptions MonteCarloFromFlags() {
   return mc;
 }
 
-const ModeSummary& Headline(const SweepResult& r, HeadlineMode m) {
+const ModeSummary& Headline(const SweepResult& r, StudyMode m) {
   switch (m) {
-    case HeadlineMode::kPaper: return r.fixed;
-    case HeadlineMode::kWorst: return r.worst;
-    case HeadlineMode::kStatistical: return r.monte_carlo.present ? r.monte_carlo : r.rss;
+    case StudyMode::kPaper: return r.fixed;
+    case StudyMode::kWorst: return r.worst;
+    case StudyMode::kStatistical: return r.monte_carlo.present ? r.monte_carlo : r.rss;
   }
   return r.fixed;
 }
 
-double (*HeadlineValue(HeadlineMode m))(const ConfigurationRecord&) {
+double (*HeadlineValue(StudyMode m))(const ConfigurationRecord&) {
   switch (m) {
-    case HeadlineMode::kPaper: return [](const ConfigurationRecord& r) { return r.fixed_error.norm(); };
-    case HeadlineMode::kWorst: return [](const ConfigurationRecord& r) { return r.worst; };
-    case HeadlineMode::kStatistical: break;
+    case StudyMode::kPaper: return [](const ConfigurationRecord& r) { return r.fixed_error.norm(); };
+    case StudyMode::kWorst: return [](const ConfigurationRecord& r) { return r.worst; };
+    case StudyMode::kStatistical: break;
   }
   return [](const ConfigurationRecord& r) { return r.mc_percentile > 0 ? r.mc_percentile : r.rss; };
 }

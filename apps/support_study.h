@@ -1,7 +1,7 @@
 #pragma once
 // Shared by the design-study commands (design, optimize, main): the study from the head file
-// with flag overrides, option parsing with clear errors, and JSON/text formatting of results.
-#include <nlohmann/json.hpp>
+// with flag overrides, option parsing with clear errors, and text formatting of results (JSON:
+// apps/study_json.h, so that this header does not carry nlohmann).
 #include <string>
 
 #include "model/io/head_file.h"
@@ -16,27 +16,21 @@ namespace avs::app {
 SweepDomain StudyFromFlags(const io::HeadFile& head_file);
 
 ErrorModel ParseErrorModel(const std::string& s);   // --model
-enum class HeadlineMode { kPaper, kWorst, kStatistical };
-HeadlineMode ParseHeadlineMode(const std::string& s);  // --mode
-const char* HeadlineModeName(HeadlineMode m);
+StudyMode ParseStudyMode(const std::string& s);  // --mode
 MonteCarloOptions MonteCarloFromFlags();
 
 // The per-record value of the headline mode (|E| of the fixed errors, worst, MC percentile or RSS).
-double (*HeadlineValue(HeadlineMode m))(const ConfigurationRecord&);
+double (*HeadlineValue(StudyMode m))(const ConfigurationRecord&);
 
 // The version of every JSON the report reads (design.json, optimize.json). 2: task-space study
 // points, the metric, coverage by reason, worst case against depth.
 inline constexpr int kStudySchemaVersion = 2;
 
 // The summary of the chosen headline mode (statistical: Monte Carlo, or RSS without samples).
-const ModeSummary& Headline(const SweepResult& r, HeadlineMode m);
+const ModeSummary& Headline(const SweepResult& r, StudyMode m);
 
 // Display helpers: axis values in the head file's units ("tilt -9.8 deg, vergence 44 deg").
 std::string DescribeConfiguration(const io::HeadFile& hf, const SweepDomain& d, size_t configuration);
-nlohmann::json ConfigurationJson(const io::HeadFile& hf, const SweepDomain& d, size_t configuration);
-nlohmann::json SummaryJson(const io::HeadFile& hf, const SweepDomain& d, const SweepResult& r,
-                           const ModeSummary& s);
-nlohmann::json StudyJson(const io::HeadFile& hf, const SweepDomain& d);
 std::string FeatureLabel(const TolerancePlan& plan, int part, int parameter);  // "dalpha[vergence]"
 double ToFileUnits(const io::FileUnits& u, int parameter, double value);       // rad/mm → file units
 const std::string& FileUnitName(const io::FileUnits& u, int parameter);
@@ -50,8 +44,6 @@ std::string MetricDescription(const io::HeadFile& hf, const SweepDomain& d);
 // evaluated, prints a loud warning to stderr (and returns it) when a large share was left out.
 std::string EnforceCoverage(const io::HeadFile& hf, const SweepDomain& d, const Coverage& coverage,
                             const std::string& what);
-// JSON of the worst case against depth (DepthProfile), lengths in the head's unit.
-nlohmann::json DepthProfileJson(const io::HeadFile& hf, const std::vector<DepthBin>& bins);
 
 // Per-configuration CSV of a sweep (one row per configuration and image point).
 std::string SweepCsv(const io::HeadFile& hf, const SweepDomain& d, const SweepResult& r,

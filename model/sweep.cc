@@ -115,6 +115,15 @@ void Evaluate(const Head& head, const SweepDomain& domain, const SweepInput& in,
 
 }  // namespace
 
+const char* StudyModeName(StudyMode m) {
+  switch (m) {
+    case StudyMode::kPaper: return "paper";
+    case StudyMode::kWorst: return "worst";
+    case StudyMode::kStatistical: return "statistical";
+  }
+  return "?";
+}
+
 void Coverage::Count(PointStatus s) {
   ++total;
   switch (s) {

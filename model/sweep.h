@@ -29,6 +29,12 @@
 
 namespace avs {
 
+// How a study states its headline error, one name everywhere (design's and optimize's --mode, the
+// optimiser's requirement): paper (every tolerance at + sign, the `fixed` mode below), worst
+// (the worst signs per configuration), statistical (RSS / Monte Carlo).
+enum class StudyMode { kPaper, kWorst, kStatistical };
+const char* StudyModeName(StudyMode m);  // "paper", "worst", "statistical"
+
 struct SweepInput {
   Eigen::VectorXd fixed_errors;  // signed link errors for the fixed mode (empty: skip)
   // Alternatively, for the fixed mode: the real head (e.g. as built, mounts included), whose

@@ -43,7 +43,7 @@ PlanCost ComputePlanCost(const TolerancePlan& plan) {
       line.cost = FeatureCostAt(plan, f, p, f.tolerance, &line.length_mm);
       line.total = line.cost.cost * part.quantity;
       out.total += line.total;
-      if (line.cost.region == CostRegion::kRough) ++out.rough;
+      if (line.cost.region == CostRegion::kRough) ++out.rough_features;
       if (line.cost.region == CostRegion::kTooTight) ++out.too_tight;
       out.lines.push_back(line);
     }

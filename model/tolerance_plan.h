@@ -21,8 +21,9 @@ struct Feature {
   bool free = false;
   std::string tie;             // features with the same non-empty tie share one value
   // For optimisers: the loosest tolerance rough machining holds (rad or mm; no fine-machining
-  // cost). 0: none given (the optimiser's upper bound is then the cost model's δb).
-  double rough = 0;
+  // cost; the plan file's `rough:`). 0: none given (the optimiser's upper bound is then the cost
+  // model's δb).
+  double rough_tolerance = 0;
 };
 
 struct PlanPart {
@@ -55,7 +56,7 @@ struct FeatureCostLine {
 struct PlanCost {
   double total = 0;
   std::vector<FeatureCostLine> lines;  // manufacturing features only
-  int rough = 0, too_tight = 0;        // counts of flagged features
+  int rough_features = 0, too_tight = 0;  // counts: features at or above δb (rough machining), below δa
 };
 
 // Throws std::invalid_argument when a feature names a cost model the plan does not have.

@@ -64,7 +64,7 @@ void ReadFeatureSettings(const YamlNode& n, Feature* f, const TolerancePlan& pla
   if (auto m = n.Optional("manufacturing")) f->manufacturing = m->Bool();
   if (auto fr = n.Optional("free")) f->free = fr->Bool();
   if (auto t = n.Optional("tie")) f->tie = t->String();
-  if (auto r = n.Optional("rough")) f->rough = r->Positive() * unit;
+  if (auto r = n.Optional("rough")) f->rough_tolerance = r->Positive() * unit;
 }
 
 }  // namespace
@@ -201,7 +201,7 @@ std::string FormatPlanFile(const std::vector<TolerancePlan>& plans, const Head& 
       << ", manufacturing: " << (f.manufacturing ? "true" : "false");
     if (f.free) s << ", free: true";
     if (!f.tie.empty()) s << ", tie: " << f.tie;
-    if (f.rough > 0) s << ", rough: " << f.rough / (DhIsAngular(p) ? units.angle.radians : units.length.millimetres);
+    if (f.rough_tolerance > 0) s << ", rough: " << f.rough_tolerance / (DhIsAngular(p) ? units.angle.radians : units.length.millimetres);
     s << "}";
     return s.str();
   };

@@ -25,17 +25,17 @@ Eigen::VectorXd RoundTolerances(const ToleranceProblem& p, const OptimizeResult&
   return out;
 }
 
-SweepResult ModeSweep(const Head& head, const SweepDomain& domain, const Eigen::VectorXd& t, RequirementMode mode,
+SweepResult ModeSweep(const Head& head, const SweepDomain& domain, const Eigen::VectorXd& t, StudyMode mode,
                       ErrorModel model, const MonteCarloOptions& monte_carlo, int threads, const ProgressFn& progress) {
   SweepInput in;
   SweepOptions o;
   o.model = model;
   o.threads = threads;
   o.progress = progress;
-  o.worst = mode == RequirementMode::kWorst;
-  if (mode == RequirementMode::kPaper) in.fixed_errors = t;
+  o.worst = mode == StudyMode::kWorst;
+  if (mode == StudyMode::kPaper) in.fixed_errors = t;
   in.tolerances = t;
-  if (mode == RequirementMode::kStatistical) {
+  if (mode == StudyMode::kStatistical) {
     o.monte_carlo = monte_carlo;
     o.monte_carlo.distribution = MonteCarloOptions::Distribution::kNormal;
     if (o.monte_carlo.samples <= 0)
@@ -44,16 +44,16 @@ SweepResult ModeSweep(const Head& head, const SweepDomain& domain, const Eigen::
   return RunSweep(head, domain, in, o);
 }
 
-double ModeError(const ConfigurationRecord& rec, RequirementMode mode) {
+double ModeError(const ConfigurationRecord& rec, StudyMode mode) {
   switch (mode) {
-    case RequirementMode::kPaper: return rec.fixed_error.norm();
-    case RequirementMode::kWorst: return rec.worst;
-    case RequirementMode::kStatistical: return rec.mc_percentile;
+    case StudyMode::kPaper: return rec.fixed_error.norm();
+    case StudyMode::kWorst: return rec.worst;
+    case StudyMode::kStatistical: return rec.mc_percentile;
   }
   return 0;
 }
 
-double SweepRatio(const SweepResult& r, RequirementMode mode, const Requirement& req, size_t* argmax) {
+double SweepRatio(const SweepResult& r, StudyMode mode, const Requirement& req, size_t* argmax) {
   double worst = 0;
   for (size_t i = 0; i < r.records.size(); ++i) {
     const ConfigurationRecord& rec = r.records[i];
@@ -133,7 +133,7 @@ PlanSearchResult FindVerifiedPlan(const Head& head, const SweepDomain& optimisat
     v.exact = SweepRatio(v.exact_sweep, req.mode, req, &v.argmax_exact);
     SweepResult model_sweep;
     const bool own_model_sweep = o.model == ErrorModel::kEq20 ||
-                                 (o.model == ErrorModel::kFirstOrder && req.mode == RequirementMode::kStatistical);
+                                 (o.model == ErrorModel::kFirstOrder && req.mode == StudyMode::kStatistical);
     if (own_model_sweep) {
       model_sweep = ModeSweep(head, study, t, req.mode, o.model, o.monte_carlo, threads, Progress(o, "verify"));
       v.model = SweepRatio(model_sweep, req.mode, req);

@@ -43,13 +43,13 @@ Eigen::VectorXd RoundTolerances(const ToleranceProblem& problem, const OptimizeR
 // A sweep of link-error tolerances t in the mode: paper (+ signs), worst, or statistical (Monte
 // Carlo with normal errors, σ = t/3, the given percentile). The worst-sign search runs only in the
 // worst mode.
-SweepResult ModeSweep(const Head& head, const SweepDomain& domain, const Eigen::VectorXd& t, RequirementMode mode,
+SweepResult ModeSweep(const Head& head, const SweepDomain& domain, const Eigen::VectorXd& t, StudyMode mode,
                       ErrorModel model, const MonteCarloOptions& monte_carlo, int threads,
                       const ProgressFn& progress = {});
 // The mode's per-record error (mm): |E| of the + signs, worst, or the Monte Carlo percentile.
-double ModeError(const ConfigurationRecord& record, RequirementMode mode);
+double ModeError(const ConfigurationRecord& record, StudyMode mode);
 // max over evaluated records of ModeError / requirement bound (argmax: its record index).
-double SweepRatio(const SweepResult& result, RequirementMode mode, const Requirement& requirement,
+double SweepRatio(const SweepResult& result, StudyMode mode, const Requirement& requirement,
                   size_t* argmax = nullptr);
 // max over the problem's points of the first-order error / requirement bound (bound_scale ignored).
 double MaxRatio(const ToleranceProblem& problem, const Requirement& requirement, const Eigen::VectorXd& tolerances,

@@ -13,14 +13,6 @@
 
 namespace avs::optimize {
 
-const char* RequirementModeName(RequirementMode m) {
-  switch (m) {
-    case RequirementMode::kPaper: return "paper";
-    case RequirementMode::kWorst: return "worst";
-    case RequirementMode::kStatistical: return "statistical";
-  }
-  return "?";
-}
 
 namespace {
 
@@ -127,7 +119,7 @@ void BuildVariables(const Head& head, const TolerancePlan& plan, ToleranceProble
     std::vector<double> breaks;
     for (const auto& [p, q] : v.features) {
       const Feature& f = plan.parts[p].features[q];
-      if (f.rough > 0) rough = std::min(rough, f.rough);
+      if (f.rough_tolerance > 0) rough = std::min(rough, f.rough_tolerance);
       if (!Priced(f)) continue;
       const CostModel* m = plan.FindCostModel(f.cost_model);
       if (!m) throw std::invalid_argument(Label(plan, p, q) + ": unknown cost model '" + f.cost_model + "'");
@@ -194,9 +186,9 @@ ToleranceProblem BuildProblem(const Head& head, const SweepDomain& domain, const
 
 double PointError(const EvaluationPoint& pt, const Requirement& req, const Eigen::VectorXd& t) {
   switch (req.mode) {
-    case RequirementMode::kPaper: return (pt.gradient * t).norm();
-    case RequirementMode::kWorst: return MaxNormOverSigns(pt.gradient * t.asDiagonal()).norm;
-    case RequirementMode::kStatistical:
+    case StudyMode::kPaper: return (pt.gradient * t).norm();
+    case StudyMode::kWorst: return MaxNormOverSigns(pt.gradient * t.asDiagonal()).norm;
+    case StudyMode::kStatistical:
       return req.statistical_factor * std::sqrt(pt.gradient.colwise().squaredNorm().dot(t.cwiseAbs2()));
   }
   return 0;
@@ -238,7 +230,7 @@ class Optimizer {
     // Static constraints of the paper and statistical modes; the worst mode builds cuts.
     bounds_.resize(p.points.size());
     for (size_t i = 0; i < p.points.size(); ++i) bounds_[i] = req_.Bound(p.points[i].range) * p.points[i].bound_scale;
-    if (req_.mode == RequirementMode::kWorst) {
+    if (req_.mode == StudyMode::kWorst) {
       cuts_.resize(p.points.size());
       return;
     }
@@ -246,7 +238,7 @@ class Optimizer {
       const Eigen::Matrix3Xd& G = p.points[i].gradient;
       ConvexConstraint c;
       c.r = bounds_[i];
-      if (req_.mode == RequirementMode::kPaper) {
+      if (req_.mode == StudyMode::kPaper) {
         c.A = Eigen::MatrixXd::Zero(3, n_);
         c.b = G * p.fixed_tolerances;
         for (int e = 0; e < ne; ++e)
@@ -344,7 +336,7 @@ class Optimizer {
     for (int j = 0; j < n_; ++j) bp.lower[j] = boxes[j].lower, bp.upper[j] = boxes[j].upper;
     bp.cost = [&boxes](int j, double x, double* f, double* df, double* d2f) { BoxCost(boxes[j], x, f, df, d2f); };
     NodeSolve out;
-    if (req_.mode != RequirementMode::kWorst) {
+    if (req_.mode != StudyMode::kWorst) {
       bp.constraints = static_;
       out.owner.resize(static_.size());
       for (size_t i = 0; i < static_.size(); ++i) out.owner[i] = static_cast<int>(i);
@@ -368,7 +360,7 @@ class Optimizer {
     std::vector<double> ratios;
     for (int round = 0;; ++round) {
       NodeSolve s = SolveConvex(boxes, phase1_only);
-      if (req_.mode != RequirementMode::kWorst) return s;
+      if (req_.mode != StudyMode::kWorst) return s;
       if (!phase1_only && !s.r.feasible) return s;  // infeasible under an outer approximation: truly so
       const double worst = MaxRatio(s.r.x, &ratios);
       // Phase I minimises max h; linear h = ratio − 1.
@@ -395,7 +387,7 @@ OptimizeResult Optimizer::Run() {
   OptimizeResult out;
   std::vector<double> ratios;
   std::vector<int> root(n_, -1);
-  if (req_.mode == RequirementMode::kWorst) {
+  if (req_.mode == StudyMode::kWorst) {
     // Seed every point with the cuts at the loosest and the tightest tolerances.
     Eigen::VectorXd lo(n_), hi(n_);
     for (int j = 0; j < n_; ++j) lo[j] = p_.variables[j].lower, hi[j] = p_.variables[j].upper;
@@ -482,7 +474,7 @@ OptimizeResult Optimizer::Run() {
   std::vector<double> point_lambda(p_.points.size(), 0);
   const std::vector<ConvexConstraint>* cons = nullptr;
   std::vector<ConvexConstraint> worst_cons;
-  if (req_.mode == RequirementMode::kWorst) {
+  if (req_.mode == StudyMode::kWorst) {
     for (const auto& cs : cuts_)
       for (const ConvexConstraint& c : cs) worst_cons.push_back(c);
     cons = &worst_cons;
@@ -512,7 +504,7 @@ OptimizeResult Optimizer::Run() {
     r.branch = branch[j];
     double d2;
     BoxCost(boxes[j], best[j], &r.cost, &r.cost_slope, &d2);
-    r.rough = boxes[j].fine.empty() && v.priced;
+    r.rough_branch = boxes[j].fine.empty() && v.priced;
     if (s.r.feasible) r.multiplier_lower = s.r.lambda_lower[j], r.multiplier_upper = s.r.lambda_upper[j];
     const double tol = 1e-6 * std::max(boxes[j].upper - boxes[j].lower, 1e-12 * std::max(1.0, v.upper));
     r.at_lower = best[j] <= boxes[j].lower + tol;

@@ -40,11 +40,9 @@
 
 namespace avs::optimize {
 
-enum class RequirementMode { kPaper, kWorst, kStatistical };
-const char* RequirementModeName(RequirementMode m);  // "paper", "worst", "statistical"
 
 struct Requirement {
-  RequirementMode mode = RequirementMode::kPaper;
+  StudyMode mode = StudyMode::kPaper;
   double relative = 0;            // fraction of the range |P^N|
   double absolute_mm = 0;         // mm, added to the relative part
   double statistical_factor = 1;  // k of the statistical mode (e.g. z_p / 3 for σ = t/3)
@@ -125,7 +123,7 @@ struct BindingPoint {
 struct VariableReport {
   double value = 0;          // rad or mm
   int branch = 0;            // index into points: [points[b], points[b+1]]
-  bool rough = false;        // every priced feature at or above its δb (no fine-machining cost)
+  bool rough_branch = false; // every priced feature at or above its δb (no fine-machining cost)
   double cost = 0;           // its features' cost at value
   double cost_slope = 0;     // d cost / d value (per rad or mm; ≤ 0)
   // The bounds of its branch (points[branch], points[branch + 1]): whether the value sits on one,

@@ -73,7 +73,7 @@ struct SmallProblems : ::testing::Test {
     TolerancePlan p = *plans.Find("1");
     for (auto [part, q] : features) {
       p.parts[part].features[q].free = true;
-      if (!DhIsAngular(q)) p.parts[part].features[q].rough = 0.05 * kMillimetresPerInch;
+      if (!DhIsAngular(q)) p.parts[part].features[q].rough_tolerance = 0.05 * kMillimetresPerInch;
     }
     return p;
   }
@@ -151,7 +151,7 @@ void CheckAgainstBruteForce(const ToleranceProblem& p, const Requirement& req, i
 }
 
 // A requirement at `fraction` of plan 1's maximum in the mode (plan 1 lies in every range).
-Requirement FractionOfPlan1(const Head& head, const ToleranceProblem& p, RequirementMode mode, double fraction) {
+Requirement FractionOfPlan1(const Head& head, const ToleranceProblem& p, StudyMode mode, double fraction) {
   Requirement req;
   req.mode = mode;
   req.statistical_factor = 1.96 / 3;
@@ -169,7 +169,7 @@ TEST_F(SmallProblems, PaperModeTwoAnglesMatchesGridSearch) {
   const ToleranceProblem p = BuildProblem(hf.head, domain, Free({{1, kAlpha}, {2, kAlpha}}), 1);
   ASSERT_EQ(p.num_variables(), 2);
   ASSERT_GT(p.points.size(), 20u);
-  const Requirement req = FractionOfPlan1(hf.head, p, RequirementMode::kPaper, 0.97);
+  const Requirement req = FractionOfPlan1(hf.head, p, StudyMode::kPaper, 0.97);
   const OptimizeResult r = OptimizeTolerances(p, req);
   ASSERT_TRUE(r.feasible);
   double best = std::numeric_limits<double>::infinity();
@@ -203,21 +203,21 @@ TEST_F(SmallProblems, WorstModeAngleAndRoughLengthMatchesBruteForce) {
   const ToleranceProblem p = BuildProblem(hf.head, domain, Free({{2, kAlpha}, {1, kR}}), 1);
   ASSERT_EQ(p.num_variables(), 2);
   ASSERT_EQ(p.variables[1].NumBranches(), 2);  // fine [δa, δb], rough [δb, 0.05 in]
-  CheckAgainstBruteForce(p, FractionOfPlan1(hf.head, p, RequirementMode::kWorst, 0.98), 30);
+  CheckAgainstBruteForce(p, FractionOfPlan1(hf.head, p, StudyMode::kWorst, 0.98), 30);
 }
 
 // Statistical (RSS) mode, three angles.
 TEST_F(SmallProblems, StatisticalModeThreeAnglesMatchesBruteForce) {
   const ToleranceProblem p = BuildProblem(hf.head, domain, Free({{0, kAlpha}, {1, kAlpha}, {2, kAlpha}}), 1);
   ASSERT_EQ(p.num_variables(), 3);
-  CheckAgainstBruteForce(p, FractionOfPlan1(hf.head, p, RequirementMode::kStatistical, 0.97), 40);
+  CheckAgainstBruteForce(p, FractionOfPlan1(hf.head, p, StudyMode::kStatistical, 0.97), 40);
 }
 
 // A requirement below what the tightest economic tolerances give: no solve failure, the best
 // reachable error instead.
 TEST_F(SmallProblems, InfeasibleRequirementGivesBestReachable) {
   const ToleranceProblem p = BuildProblem(hf.head, domain, Free({{1, kAlpha}, {2, kAlpha}}), 1);
-  Requirement req = FractionOfPlan1(hf.head, p, RequirementMode::kWorst, 0.01);
+  Requirement req = FractionOfPlan1(hf.head, p, StudyMode::kWorst, 0.01);
   const OptimizeResult r = OptimizeTolerances(p, req);
   EXPECT_FALSE(r.feasible);
   EXPECT_GT(r.best_ratio, 1);
@@ -240,7 +240,7 @@ TEST_F(SmallProblems, TiesAndUnpricedFeatures) {
   EXPECT_EQ(p.variables[0].features.size(), 2u);
   plan.parts[0].features[kTheta].free = true;  // dθ: no manufacturing cost
   EXPECT_THROW(BuildVariables(hf.head, plan, &p), std::invalid_argument);
-  plan.parts[0].features[kTheta].rough = DegToRad(1);
+  plan.parts[0].features[kTheta].rough_tolerance = DegToRad(1);
   BuildVariables(hf.head, plan, &p);
   ASSERT_EQ(p.num_variables(), 2);
   EXPECT_EQ(p.variables[0].label, "dtheta[pan]");
@@ -274,7 +274,7 @@ TEST(PlanSearch, WorstModeConvergesAndTheRoundedPlanHolds) {
   TriclopsSearch s;
   const SweepDomain coarse = s.Grid(8, 8), study = s.Grid(4, 4);
   Requirement req;
-  req.mode = RequirementMode::kWorst;
+  req.mode = StudyMode::kWorst;
   req.relative = 0.5;
   PlanSearchOptions o;
   o.rounding.angle_step = DegToRad(0.01);

@@ -149,6 +149,12 @@ TEST(Sweep, TrueHeadEqualsExactErrors) {
 
 // ---- Task-space study points (issue 11 §1) ----
 
+SweepInput ZeroErrors(const Head& head) {
+  SweepInput in;
+  in.fixed_errors = Eigen::VectorXd::Zero(head.num_errors());
+  return in;
+}
+
 io::HeadFile ParallelHead() { return io::LoadHeadFile("datasets/heads/parallel-pan-tilt.yaml"); }
 
 // One configuration of the head file's study: every axis held at `value` (rad).
@@ -332,7 +338,7 @@ TEST(TaskSpaceStudy, VisibilityUsesTheStatedFieldOfView) {
   d.workspace_points = {c + z * gaze + inside * eb, c + z * gaze + outside * eb, c - z * gaze};
   d.half_angle_x = half;
   d.half_angle_y = DegToRad(22.5);
-  const SweepResult r = RunSweep(hf.head, d, SweepInput{Eigen::VectorXd::Zero(hf.head.num_errors())}, {});
+  const SweepResult r = RunSweep(hf.head, d, ZeroErrors(hf.head), {});
   ASSERT_EQ(r.records.size(), 3u);
   EXPECT_EQ(r.records[0].status, PointStatus::kOk);
   EXPECT_EQ(r.records[1].status, PointStatus::kNotVisible);
@@ -340,7 +346,7 @@ TEST(TaskSpaceStudy, VisibilityUsesTheStatedFieldOfView) {
   EXPECT_NEAR((r.records[0].nominal_point - d.workspace_points[0]).norm(), 0, 1e-9);
   // Depth range: the first point's |P^N| is outside [0, 100 mm].
   d.max_range = 100;
-  const SweepResult near = RunSweep(hf.head, d, SweepInput{Eigen::VectorXd::Zero(hf.head.num_errors())}, {});
+  const SweepResult near = RunSweep(hf.head, d, ZeroErrors(hf.head), {});
   EXPECT_EQ(near.records[0].status, PointStatus::kOutsideDepthRange);
   EXPECT_EQ(near.coverage.outside_depth, 1u);
 }
@@ -370,7 +376,7 @@ TEST(TaskSpaceStudy, LargeShareLeftOutIsAWarning) {
   SweepDomain d = *hf.study;
   d.half_angle_x = d.half_angle_y = DegToRad(2);  // only the gaze points near the axis... none at ±60 mm
   d.gaze_distances = {300, 20000};
-  const SweepResult r = RunSweep(hf.head, d, SweepInput{Eigen::VectorXd::Zero(hf.head.num_errors())}, {});
+  const SweepResult r = RunSweep(hf.head, d, ZeroErrors(hf.head), {});
   const CoverageVerdict v = CheckCoverage(r.coverage, d, hf.head);
   EXPECT_GT(r.coverage.valid, 0u);
   EXPECT_TRUE(v.warning);

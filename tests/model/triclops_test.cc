@@ -40,8 +40,8 @@ TEST_F(Triclops, RelativeCostsMatchThePaper) {
     EXPECT_NEAR(c.total, expected[i], 0.05) << "plan " << plans.plans[i].name;
   }
   // Plans 5 and 6: their length tolerances are above δb (rough machining, flagged).
-  EXPECT_EQ(ComputePlanCost(plans.plans[4]).rough, 3);
-  EXPECT_EQ(ComputePlanCost(plans.plans[0]).rough, 0);
+  EXPECT_EQ(ComputePlanCost(plans.plans[4]).rough_features, 3);
+  EXPECT_EQ(ComputePlanCost(plans.plans[0]).rough_features, 0);
 }
 
 // Fig. 5 (a)-(c): maximum relative errors 6.5 %, 5.3 %, 5.8 %; the issue allows 0.3 points.
