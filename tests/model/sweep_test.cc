@@ -408,5 +408,33 @@ TEST(DepthError, FirstOrderIsNotARetriangulation) {
                std::invalid_argument);
 }
 
+// The study block's task-space syntax, units converted once on load (head-file units: mm, deg).
+TEST(TaskSpaceStudy, ReadStudyConvertsUnitsAndRejectsMixedPoints) {
+  const io::HeadFile hf = ParallelHead();
+  const SweepDomain& d = *hf.study;
+  EXPECT_EQ(d.point_kind, StudyPointKind::kGaze);
+  ASSERT_EQ(d.gaze_distances.size(), 4u);
+  EXPECT_DOUBLE_EQ(d.gaze_distances[1], 600);
+  EXPECT_NEAR(d.half_angle_x, 30 * M_PI / 180, 1e-15);
+  EXPECT_EQ(d.metric, ErrorMetric::kAbsolute);
+  const io::FileUnits inches = io::ParseHeadFile(io::YamlNode::LoadFile("datasets/heads/triclops.yaml")).units;
+  auto read = [&](const std::string& text) {
+    return io::ReadStudy(io::YamlNode::LoadString(text, "study.yaml"), hf.head, inches);
+  };
+  const std::string axes = "axes: [{name: pan, joints: {pan: 1}, step: 10}, {name: tilt, joints: {tilt: 1}, step: 10}]\n";
+  const SweepDomain g = read("workspace_grid: {x: [-1, 1, 3], y: [0, 0, 1], z: [10, 20, 2]}\n"
+                             "depth_range: [5, 30]\nmetric: {working_distance: 12}\n" + axes);
+  ASSERT_EQ(g.workspace_points.size(), 6u);
+  EXPECT_NEAR(g.workspace_points[5].x(), 25.4, 1e-12);
+  EXPECT_NEAR(g.workspace_points[5].z(), 20 * 25.4, 1e-12);
+  EXPECT_NEAR(g.min_range, 5 * 25.4, 1e-12);
+  EXPECT_EQ(g.metric, ErrorMetric::kWorkingDistance);
+  EXPECT_NEAR(g.working_distance, 12 * 25.4, 1e-12);
+  EXPECT_THROW(read("gaze_distances: [10]\nimage_points: [[0, 0]]\n" + axes), io::InputError);
+  EXPECT_THROW(read("image_points: [[0, 0]]\nfield_of_view: [10, 10]\n" + axes), io::InputError);
+  EXPECT_THROW(read("gaze_distances: [-1]\n" + axes), io::InputError);
+  EXPECT_THROW(read("gaze_distances: [10]\ndepth_range: [30, 5]\n" + axes), io::InputError);
+}
+
 }  // namespace
 }  // namespace avs
