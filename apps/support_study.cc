@@ -342,7 +342,7 @@ std::string SweepCsv(const io::HeadFile& hf, const SweepDomain& d, const SweepRe
                      const std::string& plan_name) {
   std::ostringstream os;
   os.precision(9);
-  os << "plan,configuration,point";
+  os << "plan,configuration,image_point";  // the study point index (any kind); the report reads this name
   for (const SweepAxis& a : d.axes) os << "," << a.name << "_" << (a.angular ? hf.units.angle.name : hf.units.length.name);
   os << ",status,px_mm,py_mm,pz_mm,range_mm,fixed_ex_mm,fixed_ey_mm,fixed_ez_mm,fixed_abs_mm,fixed_rel,"
         "worst_abs_mm,rss_abs_mm,mc_mean_mm,mc_percentile_mm,mc_max_mm,covariance_rms_mm\n";

@@ -28,7 +28,7 @@ TEST(DesignCli, WritesJsonWithThePaperFields) {
   // The summary line names the best plan; the CSV has a header and one row per configuration.
   EXPECT_NE(r.output.find("avs design: 6 plan(s)"), std::string::npos);
   const std::string csv = ReadFile(dir + "/d.csv");
-  EXPECT_EQ(csv.rfind("plan,configuration,point,tilt_deg,vergence_deg,status", 0), 0u);
+  EXPECT_EQ(csv.rfind("plan,configuration,image_point,tilt_deg,vergence_deg,status", 0), 0u);
   const size_t rows = std::count(csv.begin(), csv.end(), '\n') - 1;
   EXPECT_EQ(rows, 6u * j["study"]["configurations"].get<size_t>());
 }

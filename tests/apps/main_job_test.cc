@@ -50,7 +50,7 @@ void AsBuiltCsvHoldsTheUncompensatedAndCompensatedSweeps(const MainJob& j) {
   std::istringstream in(csv);
   std::string line;
   std::getline(in, line);
-  EXPECT_EQ(line.rfind("plan,configuration,point,tilt_deg,vergence_deg,status", 0), 0u);
+  EXPECT_EQ(line.rfind("plan,configuration,image_point,tilt_deg,vergence_deg,status", 0), 0u);
   while (std::getline(in, line)) ++rows[line.substr(0, line.find("\","))];
   EXPECT_EQ(rows["\"1"], configurations);
   EXPECT_EQ(rows["\"as-built (uncompensated)"], configurations);
