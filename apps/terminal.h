@@ -10,6 +10,7 @@
 // one label: Callback("sweep") starts a phase; a callback whose count falls back to zero
 // without a new phase name is shown as the next numbered pass ("pass 2").
 #include <chrono>
+#include <stdexcept>
 #include <cstdio>
 #include <string>
 #include <unistd.h>
@@ -24,7 +25,10 @@ class ProgressBar {
   ProgressBar(std::string label, const std::string& mode)
       : label_(std::move(label)),
         enabled_(mode == "always" || (mode == "auto" && isatty(STDERR_FILENO))),
-        start_(std::chrono::steady_clock::now()) {}
+        start_(std::chrono::steady_clock::now()) {
+    if (mode != "auto" && mode != "always" && mode != "never")  // an enumerated flag is validated
+      throw std::runtime_error("--progress: expected auto, always or never, got '" + mode + "'");
+  }
   ~ProgressBar() { Finish(); }
   ProgressBar(const ProgressBar&) = delete;
   ProgressBar& operator=(const ProgressBar&) = delete;

@@ -12,12 +12,6 @@
 namespace avs::calib {
 namespace fs = std::filesystem;
 
-std::string ExactNumber(double v) {
-  char buf[64];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
-}
-
 std::string Dataset::ImagePath(int frame, int camera) const {
   return (fs::path(dir) / frames[frame].images[camera]).string();
 }
@@ -43,9 +37,7 @@ Eigen::VectorXd ReadJoints(const io::YamlNode& n, const Head& head, const io::Fi
   for (const auto& [name, value] : n.Map()) {
     const int j = head.FindJoint(name);
     if (j < 0) value.Fail(where + "unknown joint '" + name + "' (the head has: " + JointList(head) + ")");
-    const double scale = head.joints()[j].type == JointType::kRevolute ? units.angle.radians : units.length.millimetres;
-    q[j] = value.Double() * scale;
-    if (!std::isfinite(q[j])) value.Fail(where + "not a finite number");
+    q[j] = value.Quantity(units, head.joints()[j].type == JointType::kRevolute);
   }
   for (int j = 0; j < head.num_joints(); ++j)
     if (std::isnan(q[j])) n.Fail(where + "joint '" + head.joints()[j].name + "' is missing");
@@ -99,9 +91,7 @@ Dataset LoadDataset(const std::string& path) {
     const std::vector<io::YamlNode> size = cn["image_size"].Sequence();
     if (size.size() != 2) cn["image_size"].Fail("expected [width, height] in px");
     for (int i = 0; i < 2; ++i) {
-      const long v = size[i].Int();
-      if (v < 1 || v > 100000) size[i].Fail("expected 1 to 100000 px");
-      d.image_size[c][i] = static_cast<int>(v);
+      d.image_size[c][i] = size[i].Int(1, 100000);
     }
     if (auto in = cn.Optional("intrinsics")) {
       d.intrinsics[c] = ReadIntrinsics(*in, d.image_size[c][0], d.image_size[c][1]);
@@ -144,8 +134,7 @@ Dataset LoadDataset(const std::string& path) {
       have_link[l] = true;
       errs.CheckKeys({"dtheta", "dd", "dr", "dalpha"});
       for (int p = 0; p < 4; ++p)
-        t.link_errors[4 * l + p] =
-            errs[DhErrorName(p)].Double() * (DhIsAngular(p) ? units.angle.radians : units.length.millimetres);
+        t.link_errors[4 * l + p] = errs[DhErrorName(p)].Quantity(units, DhIsAngular(p));
     }
     for (int l = 0; l < head.num_links(); ++l)
       if (!have_link[l]) (*gt)["link_errors"].Fail("link '" + head.links()[l].name + "' is missing");
@@ -161,7 +150,7 @@ Dataset LoadDataset(const std::string& path) {
       if (!have_mount[c]) (*gt)["mounts"].Fail("camera '" + head.cameras()[c].name + "' is missing");
     t.base_from_target = io::ReadPose((*gt)["base_from_target"], units);
     t.pixel_noise_sigma = (*gt)["pixel_noise_sigma"].NonNegative();
-    t.encoder_noise_sigma = (*gt)["encoder_noise_sigma"].NonNegative() * units.angle.radians;
+    t.encoder_noise_sigma = (*gt)["encoder_noise_sigma"].Angle(units, io::Sign::kNonNegative);
     const io::YamlNode gframes = (*gt)["frames"];
     const std::vector<io::YamlNode> gf = gframes.Sequence();
     if (gf.size() != d.frames.size())
@@ -183,7 +172,7 @@ Dataset LoadDataset(const std::string& path) {
           tc.corner = static_cast<int>(v[1].Int());
           if (!d.target.HasTag(tc.tag_id)) v[0].Fail("frame '" + id + "': tag " + std::to_string(tc.tag_id) + " is not on the target");
           if (tc.corner < 0 || tc.corner > 3) v[1].Fail("frame '" + id + "': corner must be 0 to 3");
-          tc.pixel = Eigen::Vector2d(v[2].Double(), v[3].Double());
+          tc.pixel = Eigen::Vector2d(v[2].Scaled(1, io::kMaxPixels, "px"), v[3].Scaled(1, io::kMaxPixels, "px"));
           per_cam[c].push_back(tc);
         }
       }

@@ -11,6 +11,7 @@
 #include "calib/camera_model.h"
 #include "calib/target.h"
 #include "model/io/head_file.h"
+#include "model/io/parse_number.h"
 
 namespace avs::calib {
 
@@ -68,7 +69,7 @@ Dataset LoadDataset(const std::string& path);
 std::string FormatManifest(const Dataset& d, const std::string& head_path, const std::string& target_path,
                            const std::string& header_comment);
 
-// Shortest text that reads back as exactly v.
-std::string ExactNumber(double v);
+// Shortest text that reads back as exactly v (the one number format: model/io/parse_number.h).
+using io::ExactNumber;
 
 }  // namespace avs::calib

@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "calib/apriltag_adapter.h"
+#include "model/io/parse_number.h"
 #include "model/io/yaml_node.h"
 
 namespace avs::calib {
@@ -24,8 +25,10 @@ std::string ValidateTarget(const Target& t) {
   }
   if (t.rows < 1 || t.cols < 1) return "rows and cols must be at least 1";
   if (!(t.tag_size_mm > 0)) return "tag_size must be positive";
-  if (t.first_id < 0 || t.first_id + t.num_tags() > fam->num_codes)
-    return "ids " + std::to_string(t.first_id) + ".." + std::to_string(t.first_id + t.num_tags() - 1) +
+  // In 64 bits: first_id near INT_MAX must not overflow (it is refused, not wrapped).
+  const long long first = t.first_id, last = first + static_cast<long long>(t.rows) * t.cols - 1;
+  if (first < 0 || last >= fam->num_codes)
+    return "ids " + std::to_string(first) + ".." + std::to_string(last) +
            " do not fit in " + t.family + " (ids 0.." + std::to_string(fam->num_codes - 1) + ")";
   const double cell = t.tag_size_mm / fam->width_at_border;
   const double quiet = cell * (fam->total_width - fam->width_at_border);  // both halves
@@ -59,18 +62,11 @@ Target ParseTarget(const io::YamlNode& root) {
   const auto lu = ParseLengthUnit(un);
   if (!lu) units["length"].Fail("unknown length unit '" + un + "' (mm, cm, m, in, um)");
   t.unit = *lu;
-  const long rows = root["rows"].Int(), cols = root["cols"].Int();
-  if (rows < 1 || rows > 1000) root["rows"].Fail("expected 1 to 1000");
-  if (cols < 1 || cols > 1000) root["cols"].Fail("expected 1 to 1000");
-  t.rows = static_cast<int>(rows);
-  t.cols = static_cast<int>(cols);
-  t.tag_size_mm = root["tag_size"].Positive() * lu->millimetres;
-  t.spacing_mm = root["spacing"].NonNegative() * lu->millimetres;
-  if (auto f = root.Optional("first_id")) {
-    const long id = f->Int();
-    if (id < 0) f->Fail("must not be negative");
-    t.first_id = static_cast<int>(id);
-  }
+  t.rows = root["rows"].Int(1, 1000);
+  t.cols = root["cols"].Int(1, 1000);
+  t.tag_size_mm = root["tag_size"].Scaled(lu->millimetres, io::kMaxLengthMm, "mm", io::Sign::kPositive);
+  t.spacing_mm = root["spacing"].Scaled(lu->millimetres, io::kMaxLengthMm, "mm", io::Sign::kNonNegative);
+  if (auto f = root.Optional("first_id")) t.first_id = f->Int(0, 2147483647);
   const std::string why = ValidateTarget(t);
   if (!why.empty()) {
     if (why.find("spacing") != std::string::npos) root["spacing"].Fail(why);
@@ -80,11 +76,7 @@ Target ParseTarget(const io::YamlNode& root) {
   return t;
 }
 
-std::string Number(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.10g", v);
-  return buf;
-}
+std::string Number(double v) { return io::ExactNumber(v); }
 
 }  // namespace
 

@@ -35,7 +35,7 @@ struct Target {
   double pitch_mm() const { return tag_size_mm + spacing_mm; }
   // first_id .. first_id + rows·cols - 1, in row-major order.
   std::vector<int> TagIds() const;
-  bool HasTag(int tag_id) const { return tag_id >= first_id && tag_id < first_id + num_tags(); }
+  bool HasTag(int tag_id) const { return tag_id >= first_id && tag_id - first_id < num_tags(); }
   // Extent of all detection squares: [0, width] x [0, height] in the target frame.
   double width_mm() const { return cols * tag_size_mm + (cols - 1) * spacing_mm; }
   double height_mm() const { return rows * tag_size_mm + (rows - 1) * spacing_mm; }

@@ -10,7 +10,9 @@ namespace avs::io {
 Eigen::Vector3d ReadVector3(const YamlNode& node, double scale) {
   const std::vector<YamlNode> v = node.Sequence();
   if (v.size() != 3) node.Fail("expected a list of 3 numbers, got " + std::to_string(v.size()));
-  return Eigen::Vector3d(v[0].Double(), v[1].Double(), v[2].Double()) * scale;
+  Eigen::Vector3d out;
+  for (int i = 0; i < 3; ++i) out[i] = scale == 1.0 ? v[i].Double() : v[i].Scaled(scale, kMaxLengthMm, "mm");
+  return out;
 }
 
 Eigen::Matrix3d ReadRotation(const YamlNode& node, const FileUnits& units) {
@@ -29,7 +31,9 @@ Eigen::Matrix3d ReadRotation(const YamlNode& node, const FileUnits& units) {
     Eigen::JacobiSVD<Eigen::Matrix3d> svd(r, Eigen::ComputeFullU | Eigen::ComputeFullV);
     r = svd.matrixU() * svd.matrixV().transpose();
   } else if (rpy) {
-    const Eigen::Vector3d a = ReadVector3(*rpy, units.angle.radians);
+    const std::vector<YamlNode> v = rpy->Sequence();
+    if (v.size() != 3) rpy->Fail("expected a list of 3 numbers, got " + std::to_string(v.size()));
+    const Eigen::Vector3d a(v[0].Angle(units), v[1].Angle(units), v[2].Angle(units));
     r = (Eigen::AngleAxisd(a.z(), Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(a.y(), Eigen::Vector3d::UnitY()) *
          Eigen::AngleAxisd(a.x(), Eigen::Vector3d::UnitX()))
             .toRotationMatrix();
@@ -38,7 +42,8 @@ Eigen::Matrix3d ReadRotation(const YamlNode& node, const FileUnits& units) {
     if (v.size() != 4) aa->Fail("expected [x, y, z, angle]");
     Eigen::Vector3d axis(v[0].Double(), v[1].Double(), v[2].Double());
     if (!(axis.norm() > 0)) aa->Fail("the axis must not be zero");
-    r = Eigen::AngleAxisd(v[3].Double() * units.angle.radians, axis.normalized()).toRotationMatrix();
+    if (!std::isfinite(axis.norm())) aa->Fail("the axis is too long to normalise");
+    r = Eigen::AngleAxisd(v[3].Angle(units), axis.normalized()).toRotationMatrix();
   }
   return r;
 }
@@ -268,9 +273,9 @@ HeadFile ParseHeadFile(const YamlNode& root) {
       j.type = JointType::kPrismatic;
     else
       jn["type"].Fail("expected revolute or prismatic, got '" + type + "'");
-    const double scale = j.type == JointType::kRevolute ? au : lu;
-    j.lower = jn["min"].Double() * scale;
-    j.upper = jn["max"].Double() * scale;
+    const bool angular = j.type == JointType::kRevolute;
+    j.lower = jn["min"].Quantity(units, angular);
+    j.upper = jn["max"].Quantity(units, angular);
     if (j.lower > j.upper) jn.Fail("joint limits reversed: min is above max");
     joint_index[j.name] = static_cast<int>(joints.size());
     joints.push_back(j);
@@ -293,10 +298,10 @@ HeadFile ParseHeadFile(const YamlNode& root) {
       if (it == joint_index.end()) ln["joint"].Fail("unknown joint '" + jn + "' (or 'none' for a fixed link)");
       r.link.joint = it->second;
     }
-    r.link.nominal.theta = ln["theta"].Double() * au;
-    r.link.nominal.d = ln["d"].Double() * lu;
-    r.link.nominal.r = ln["r"].Double() * lu;
-    r.link.nominal.alpha = ln["alpha"].Double() * au;
+    r.link.nominal.theta = ln["theta"].Angle(units);
+    r.link.nominal.d = ln["d"].Length(units);
+    r.link.nominal.r = ln["r"].Length(units);
+    r.link.nominal.alpha = ln["alpha"].Angle(units);
     raw_index[r.link.name] = static_cast<int>(raw.size());
     raw.push_back(r);
   }
@@ -338,7 +343,13 @@ HeadFile ParseHeadFile(const YamlNode& root) {
     auto it = raw_index.find(ln);
     if (it == raw_index.end()) cn["link"].Fail("unknown link '" + ln + "'");
     c.link = new_index[it->second];
-    c.focal_length = cn["focal_length"].Positive() * lu;
+    {
+      const YamlNode f = cn["focal_length"];
+      c.focal_length = f.Length(units, Sign::kPositive);
+      if (c.focal_length < kMinFocalLengthMm || c.focal_length > kMaxFocalLengthMm)
+        f.Fail("a focal length must be 0.001 mm to 100 m (docs/limits.md), got " + Excerpt(f.String()) + " " +
+               units.length.name);
+    }
     c.link_from_camera = ReadPose(cn["mount"], units);
     cameras.push_back(c);
   }

@@ -77,7 +77,8 @@ Eigen::Vector3d ReadVector3(const YamlNode& node, double scale);
 // A pose written as {rotation: {...as ReadRotation...}, translation: [x, y, z]} (length unit).
 Eigen::Isometry3d ReadPose(const YamlNode& node, const FileUnits& units);
 
-// A string as a double-quoted YAML scalar (quotes and backslashes escaped).
+// The one YAML quoting helper: a string as a double-quoted YAML scalar that reads back as itself
+// (quotes, backslashes and control characters escaped).
 std::string YamlQuote(const std::string& s);
 
 }  // namespace avs::io

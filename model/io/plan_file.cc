@@ -1,7 +1,9 @@
 #include "model/io/plan_file.h"
 
+#include "model/io/head_file.h"
+#include "model/io/parse_number.h"
+
 #include <cmath>
-#include <iomanip>
 #include <map>
 #include <set>
 #include <sstream>
@@ -29,7 +31,7 @@ CostModel ReadCostModel(const YamlNode& n) {
   if (FindTable2CostModel(m.name)) n["name"].Fail("'" + m.name + "' is a built-in Table 2 model; choose another name");
   const std::string unit_name = n["unit"].String();
   const auto unit = ParseLengthUnit(unit_name);
-  if (!unit) n["unit"].Fail("unknown length unit '" + unit_name + "'");
+  if (!unit) n["unit"].Fail("unknown length unit '" + Excerpt(unit_name) + "'");
   const double u = unit->millimetres;
   const std::string type = n["type"].String();
   if (type == "exponential") {
@@ -46,14 +48,16 @@ CostModel ReadCostModel(const YamlNode& n) {
   } else {
     n["type"].Fail("expected exponential, reciprocal or reciprocal_square, got '" + type + "'");
   }
-  m.delta_a = n["delta_a"].Positive() * u;
-  m.delta_b = n["delta_b"].Positive() * u;
+  m.delta_a = n["delta_a"].Scaled(u, kMaxLengthMm, "mm", Sign::kPositive);
+  m.delta_b = n["delta_b"].Scaled(u, kMaxLengthMm, "mm", Sign::kPositive);
+  for (double v : {m.A, m.k, m.delta0, m.g0, m.a, m.b})
+    if (!std::isfinite(v)) n.Fail("a coefficient is out of range once converted to mm");
   if (!(m.delta_a < m.delta_b)) n.Fail("delta_a must be below delta_b");
   return m;
 }
 
 // unit: the size of one file unit of this parameter (rad or mm), for `rough`.
-void ReadFeatureSettings(const YamlNode& n, Feature* f, const TolerancePlan& plan, double unit) {
+void ReadFeatureSettings(const YamlNode& n, Feature* f, const TolerancePlan& plan, double unit, bool angular) {
   n.CheckKeys({"cost_model", "manufacturing", "free", "tie", "rough"});
   if (auto c = n.Optional("cost_model")) {
     f->cost_model = c->String() == "none" ? "" : c->String();
@@ -64,7 +68,9 @@ void ReadFeatureSettings(const YamlNode& n, Feature* f, const TolerancePlan& pla
   if (auto m = n.Optional("manufacturing")) f->manufacturing = m->Bool();
   if (auto fr = n.Optional("free")) f->free = fr->Bool();
   if (auto t = n.Optional("tie")) f->tie = t->String();
-  if (auto r = n.Optional("rough")) f->rough = r->Positive() * unit;
+  if (auto r = n.Optional("rough")) {
+    f->rough = r->Scaled(unit, angular ? kMaxAngleToleranceRad : kMaxLengthMm, angular ? "rad" : "mm", Sign::kPositive);
+  }
 }
 
 }  // namespace
@@ -88,8 +94,10 @@ PlanFile ParsePlanFile(const YamlNode& root, const Head& head) {
   if (auto c = root.Optional("cost")) {
     c->CheckKeys({"angle_reference_length_mm", "angular_cost_factor"});
     // Each may be left out: the defaults are the paper's (1 mm, factor 1.5; model/cost_tolerance.h).
-    if (auto v = c->Optional("angle_reference_length_mm")) proto.conversion.angle_reference_length_mm = v->Positive();
-    if (auto v = c->Optional("angular_cost_factor")) proto.conversion.angular_cost_factor = v->Positive();
+    if (auto v = c->Optional("angle_reference_length_mm"))
+      proto.conversion.angle_reference_length_mm = v->Scaled(1, kMaxLengthMm, "mm", Sign::kPositive);
+    if (auto v = c->Optional("angular_cost_factor"))
+      proto.conversion.angular_cost_factor = v->Scaled(1, 1e6, "(a factor)", Sign::kPositive);
   }
   // Feature defaults: every parameter must say how it is priced.
   std::array<Feature, 4> defaults;
@@ -99,7 +107,7 @@ PlanFile ParsePlanFile(const YamlNode& root, const Head& head) {
     const YamlNode f = features[DhErrorName(p)];
     if (!f.Has("cost_model") || !f.Has("manufacturing"))
       f.Fail("each feature needs cost_model (a model name or none) and manufacturing (true/false)");
-    ReadFeatureSettings(f, &defaults[p], proto, DhIsAngular(p) ? au : lu);
+    ReadFeatureSettings(f, &defaults[p], proto, DhIsAngular(p) ? au : lu, DhIsAngular(p));
   }
   // Parts.
   std::vector<PlanPart> parts;
@@ -119,9 +127,7 @@ PlanFile ParsePlanFile(const YamlNode& root, const Head& head) {
     }
     if (part.links.empty()) pn["links"].Fail("a part needs at least one link");
     if (auto q = pn.Optional("quantity")) {
-      const long n = q->Int();
-      if (n < 1) q->Fail("quantity must be at least 1");
-      part.quantity = static_cast<int>(n);
+      part.quantity = q->Int(1, 1000000);
     }
     part.features = defaults;
     part_index[part.name] = static_cast<int>(parts.size());
@@ -146,7 +152,7 @@ PlanFile ParsePlanFile(const YamlNode& root, const Head& head) {
       tol.CheckKeys({"dtheta", "dd", "dr", "dalpha"});
       for (int p = 0; p < 4; ++p) {
         const YamlNode v = tol[DhErrorName(p)];
-        plan.parts[it->second].features[p].tolerance = v.NonNegative() * (DhIsAngular(p) ? au : lu);
+        plan.parts[it->second].features[p].tolerance = v.Tolerance(out.units, DhIsAngular(p));
       }
     }
     for (size_t i = 0; i < parts.size(); ++i)
@@ -158,7 +164,7 @@ PlanFile ParsePlanFile(const YamlNode& root, const Head& head) {
         for (const auto& [param, settings] : per.Map()) {
           const int p = DhIndexByName(param);
           if (p < 0) settings.Fail("unknown parameter '" + param + "' (expected dtheta, dd, dr or dalpha)");
-          ReadFeatureSettings(settings, &plan.parts[it->second].features[p], plan, DhIsAngular(p) ? au : lu);
+          ReadFeatureSettings(settings, &plan.parts[it->second].features[p], plan, DhIsAngular(p) ? au : lu, DhIsAngular(p));
         }
       }
     }
@@ -175,33 +181,34 @@ PlanFile LoadPlanFile(const std::string& path, const Head& head) {
 std::string FormatPlanFile(const std::vector<TolerancePlan>& plans, const Head& head,
                            const FileUnits& units, const std::string& header_comment) {
   std::ostringstream os;
-  os << std::setprecision(10);
+  const auto N = [](double v) { return ExactNumber(v); };
+  const auto Q = [](const std::string& t) { return YamlQuote(t); };
   std::istringstream hc(header_comment);
   for (std::string line; std::getline(hc, line);) os << "# " << line << "\n";
   os << "units: {length: " << units.length.name << ", angle: " << units.angle.name << "}\n";
   const TolerancePlan& first = plans.front();
-  os << "cost: {angle_reference_length_mm: " << first.conversion.angle_reference_length_mm
-     << ", angular_cost_factor: " << first.conversion.angular_cost_factor << "}\n";
+  os << "cost: {angle_reference_length_mm: " << N(first.conversion.angle_reference_length_mm)
+     << ", angular_cost_factor: " << N(first.conversion.angular_cost_factor) << "}\n";
   bool any_custom = false;
   for (const CostModel& m : first.cost_models) {
     if (FindTable2CostModel(m.name)) continue;
     if (!any_custom) os << "cost_models:\n";
     any_custom = true;
-    os << "  - {name: " << m.name << ", unit: mm, ";
+    os << "  - {name: " << Q(m.name) << ", unit: mm, ";
     if (m.kind == CostModel::Kind::kExponential)
-      os << "type: exponential, A: " << m.A << ", k: " << m.k << ", delta0: " << m.delta0 << ", g0: " << m.g0;
+      os << "type: exponential, A: " << N(m.A) << ", k: " << N(m.k) << ", delta0: " << N(m.delta0) << ", g0: " << N(m.g0);
     else
       os << "type: " << (m.kind == CostModel::Kind::kReciprocal ? "reciprocal" : "reciprocal_square")
-         << ", a: " << m.a << ", b: " << m.b;
-    os << ", delta_a: " << m.delta_a << ", delta_b: " << m.delta_b << "}\n";
+         << ", a: " << N(m.a) << ", b: " << N(m.b);
+    os << ", delta_a: " << N(m.delta_a) << ", delta_b: " << N(m.delta_b) << "}\n";
   }
   auto feature_settings = [&units](const Feature& f, int p) {
     std::ostringstream s;
-    s << "{cost_model: " << (f.cost_model.empty() ? "none" : f.cost_model)
+    s << "{cost_model: " << (f.cost_model.empty() ? "none" : YamlQuote(f.cost_model))
       << ", manufacturing: " << (f.manufacturing ? "true" : "false");
     if (f.free) s << ", free: true";
-    if (!f.tie.empty()) s << ", tie: " << f.tie;
-    if (f.rough > 0) s << ", rough: " << f.rough / (DhIsAngular(p) ? units.angle.radians : units.length.millimetres);
+    if (!f.tie.empty()) s << ", tie: " << YamlQuote(f.tie);
+    if (f.rough > 0) s << ", rough: " << ExactNumber(f.rough / (DhIsAngular(p) ? units.angle.radians : units.length.millimetres));
     s << "}";
     return s.str();
   };
@@ -210,27 +217,27 @@ std::string FormatPlanFile(const std::vector<TolerancePlan>& plans, const Head& 
     os << "  " << DhErrorName(p) << ": " << feature_settings(first.parts.front().features[p], p) << "\n";
   os << "parts:\n";
   for (const PlanPart& part : first.parts) {
-    os << "  - {name: \"" << part.name << "\", links: [";
+    os << "  - {name: " << Q(part.name) << ", links: [";
     for (size_t i = 0; i < part.links.size(); ++i)
-      os << (i ? ", " : "") << "\"" << head.links()[part.links[i]].name << "\"";
+      os << (i ? ", " : "") << Q(head.links()[part.links[i]].name);
     os << "], quantity: " << part.quantity << "}\n";
   }
   os << "plans:\n";
   for (const TolerancePlan& plan : plans) {
-    os << "  - name: \"" << plan.name << "\"\n";
-    if (!plan.description.empty()) os << "    description: \"" << plan.description << "\"\n";
+    os << "  - name: " << Q(plan.name) << "\n";
+    if (!plan.description.empty()) os << "    description: " << Q(plan.description) << "\n";
     os << "    tolerances:\n";
     for (const PlanPart& part : plan.parts) {
-      os << "      \"" << part.name << "\": {";
+      os << "      " << Q(part.name) << ": {";
       for (int p = 0; p < 4; ++p) {
         const double scale = DhIsAngular(p) ? units.angle.radians : units.length.millimetres;
-        os << (p ? ", " : "") << DhErrorName(p) << ": " << part.features[p].tolerance / scale;
+        os << (p ? ", " : "") << DhErrorName(p) << ": " << N(part.features[p].tolerance / scale);
       }
       os << "}\n";
     }
     os << "    features:\n";
     for (const PlanPart& part : plan.parts) {
-      os << "      \"" << part.name << "\":\n";
+      os << "      " << Q(part.name) << ":\n";
       for (int p = 0; p < 4; ++p) os << "        " << DhErrorName(p) << ": " << feature_settings(part.features[p], p) << "\n";
     }
   }

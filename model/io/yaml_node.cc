@@ -1,53 +1,243 @@
 #include "model/io/yaml_node.h"
 
-#include "model/io/parse_number.h"
+#include <yaml-cpp/yaml.h>
 
 #include <cmath>
-#include <fstream>
-#include <sstream>
+#include <cstdio>
+#include <unordered_map>
+
+#include "model/io/input_file.h"
+#include "model/io/parse_number.h"
 
 namespace avs::io {
 
-YamlNode YamlNode::LoadFile(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw IoError(path + ": cannot open file");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return LoadString(ss.str(), path);
+namespace detail {
+
+struct Node {
+  enum class Kind { kNull, kScalar, kSequence, kMap } kind = Kind::kNull;
+  int line = 1;                 // 1-based
+  std::string scalar;           // kScalar
+  std::vector<Node> children;   // kSequence, kMap (values)
+  std::vector<std::string> keys;  // kMap, parallel to children
+  std::vector<int> key_lines;     // kMap
+};
+
+struct Tree {
+  std::string file;
+  Node root;
+};
+
+}  // namespace detail
+
+namespace {
+
+using detail::Node;
+
+// The first byte at which `s` stops being valid UTF-8 (s.size() when it is valid).
+size_t FirstInvalidUtf8(const std::string& s) {
+  const auto* p = reinterpret_cast<const unsigned char*>(s.data());
+  const size_t n = s.size();
+  size_t i = 0;
+  while (i < n) {
+    const unsigned char c = p[i];
+    size_t len;
+    unsigned min;
+    if (c < 0x80) {
+      ++i;
+      continue;
+    } else if ((c & 0xE0) == 0xC0) {
+      len = 2, min = 0x80;
+    } else if ((c & 0xF0) == 0xE0) {
+      len = 3, min = 0x800;
+    } else if ((c & 0xF8) == 0xF0) {
+      len = 4, min = 0x10000;
+    } else {
+      return i;
+    }
+    if (i + len > n) return i;
+    unsigned cp = c & (0x7F >> len);
+    for (size_t k = 1; k < len; ++k) {
+      if ((p[i + k] & 0xC0) != 0x80) return i;
+      cp = (cp << 6) | (p[i + k] & 0x3F);
+    }
+    if (cp < min || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF)) return i;
+    i += len;
+  }
+  return n;
 }
 
-YamlNode YamlNode::LoadString(const std::string& text, const std::string& name) {
-  try {
-    YAML::Node root = YAML::Load(text);
-    if (!root || root.IsNull()) throw InputError(name, 1, "", "the file is empty");
-    return YamlNode(root, name, "", 1);
-  } catch (const YAML::ParserException& e) {
-    throw InputError(name, e.mark.line + 1, "", "YAML syntax error: " + e.msg);
+// Converts yaml-cpp's tree into ours, enforcing the file-wide rules (header comment).
+class Converter {
+ public:
+  Converter(const std::string& file, size_t max_nodes) : file_(file), max_nodes_(max_nodes) {}
+
+  void Convert(const YAML::Node& in, Node* out, const std::string& path, int fallback_line, int depth) {
+    if (++count_ > max_nodes_)
+      throw InputError(file_, fallback_line, path,
+                       "the file expands to more than " + std::to_string(max_nodes_) +
+                           " values (aliases repeated too often?)");
+    if (depth > 256) throw InputError(file_, fallback_line, path, "nested more than 256 levels deep");
+    out->line = in.Mark().line >= 0 ? in.Mark().line + 1 : fallback_line;
+    switch (in.Type()) {
+      case YAML::NodeType::Undefined:
+      case YAML::NodeType::Null:
+        out->kind = Node::Kind::kNull;
+        out->line = fallback_line;  // yaml-cpp marks an empty value at the next token
+        return;
+      case YAML::NodeType::Scalar:
+        out->kind = Node::Kind::kScalar;
+        out->scalar = in.Scalar();
+        CheckText(out->scalar, out->line, path);
+        return;
+      case YAML::NodeType::Sequence: {
+        out->kind = Node::Kind::kSequence;
+        out->children.reserve(in.size());
+        size_t i = 0;
+        for (const YAML::Node& child : in) {
+          out->children.emplace_back();
+          Convert(child, &out->children.back(), path + "[" + std::to_string(i++) + "]", out->line, depth + 1);
+        }
+        return;
+      }
+      case YAML::NodeType::Map: {
+        out->kind = Node::Kind::kMap;
+        std::unordered_map<std::string, int> seen;
+        for (const auto& kv : in) {
+          const int key_line = kv.first.Mark().line >= 0 ? kv.first.Mark().line + 1 : out->line;
+          if (!kv.first.IsScalar())
+            throw InputError(file_, key_line, path, "a key must be plain text, not a list or a map");
+          const std::string key = kv.first.Scalar();
+          const std::string child_path = path.empty() ? key : path + "." + key;
+          CheckText(key, key_line, path.empty() ? "" : path);
+          const auto [it, fresh] = seen.emplace(key, key_line);
+          if (!fresh)
+            throw InputError(file_, key_line, child_path,
+                             "duplicate key (first given at line " + std::to_string(it->second) +
+                                 "; a key may appear once)");
+          out->keys.push_back(key);
+          out->key_lines.push_back(key_line);
+          out->children.emplace_back();
+          Convert(kv.second, &out->children.back(), child_path, key_line, depth + 1);
+        }
+        return;
+      }
+    }
   }
+
+ private:
+  void CheckText(const std::string& s, int line, const std::string& path) const {
+    const size_t bad = FirstInvalidUtf8(s);
+    if (bad != s.size())
+      throw InputError(file_, line, path,
+                       "text is not valid UTF-8 (byte " + std::to_string(bad + 1) + " of '" + Excerpt(s) + "')");
+  }
+
+  const std::string& file_;
+  size_t max_nodes_;
+  size_t count_ = 0;
+};
+
+std::string Join(std::initializer_list<const char*> allowed) {
+  std::string list;
+  for (const char* a : allowed) list += std::string(list.empty() ? "" : ", ") + a;
+  return list;
+}
+
+// Shortest text for a limit in messages.
+std::string Num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+}  // namespace
+
+std::string Excerpt(const std::string& text, size_t max_chars) {
+  std::string out;
+  size_t i = 0, chars = 0;
+  while (i < text.size() && chars < max_chars) {
+    const unsigned char c = static_cast<unsigned char>(text[i]);
+    if (c < 0x80) {
+      out += (c < 0x20 || c == 0x7F) ? '?' : static_cast<char>(c);
+      ++i;
+    } else {
+      const std::string rest = text.substr(i, 4);
+      size_t len = (c & 0xE0) == 0xC0 ? 2 : (c & 0xF0) == 0xE0 ? 3 : (c & 0xF8) == 0xF0 ? 4 : 1;
+      if (len > 1 && len <= rest.size() && FirstInvalidUtf8(rest.substr(0, len)) == len)
+        out += rest.substr(0, len);
+      else
+        out += '?', len = 1;
+      i += len;
+    }
+    ++chars;
+  }
+  if (i < text.size()) out += "...";
+  return out;
+}
+
+YamlNode YamlNode::LoadFile(const std::string& path) { return LoadString(ReadInputFile(path), path); }
+
+YamlNode YamlNode::LoadString(const std::string& text, const std::string& name) {
+  auto tree = std::make_shared<detail::Tree>();
+  tree->file = name;
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    // e.msg is yaml-cpp's short description ("illegal map value"); e.what() would repeat the mark.
+    throw InputError(name, e.mark.line >= 0 ? e.mark.line + 1 : 1, "", "YAML syntax error: " + e.msg);
+  }
+  if (!root || root.IsNull()) throw InputError(name, 1, "", "the file is empty");
+  try {
+    // Aliases may repeat a node; a bound proportional to the text keeps a tiny file from
+    // expanding without limit, while every file a person writes is far below it.
+    Converter(name, 64 * text.size() + 4096).Convert(root, &tree->root, "", 1, 0);
+  } catch (const YAML::Exception& e) {
+    throw InputError(name, e.mark.line >= 0 ? e.mark.line + 1 : 1, "", "YAML error: " + e.msg);
+  }
+  const detail::Node* node = &tree->root;
+  return YamlNode(std::move(tree), node, "", 1);
+}
+
+const std::string& YamlNode::file() const { return tree_->file; }
+
+int YamlNode::line() const { return node_ ? node_->line : line_hint_; }
+
+bool YamlNode::IsMap() const { return node_ && node_->kind == Node::Kind::kMap; }
+bool YamlNode::IsSequence() const { return node_ && node_->kind == Node::Kind::kSequence; }
+bool YamlNode::IsScalar() const { return node_ && node_->kind == Node::Kind::kScalar; }
+bool YamlNode::IsNull() const { return !node_ || node_->kind == Node::Kind::kNull; }
+
+const std::string& YamlNode::Scalar() const {
+  static const std::string empty;
+  return IsScalar() ? node_->scalar : empty;
 }
 
 std::string YamlNode::Child(const std::string& key) const {
   return path_.empty() ? key : path_ + "." + key;
 }
 
-void YamlNode::Fail(const std::string& message) const { throw InputError(file_, line(), path_, message); }
+void YamlNode::Fail(const std::string& message) const { throw InputError(file(), line(), path_, message); }
 
 std::string YamlNode::Describe() const {
-  if (!node_ || node_.IsNull()) return "nothing";
-  if (node_.IsScalar()) return "'" + node_.Scalar() + "'";
-  if (node_.IsSequence()) return "a list";
+  if (IsNull()) return "nothing";
+  if (IsScalar()) return "'" + Excerpt(node_->scalar) + "'";
+  if (IsSequence()) return "a list";
   return "a map";
 }
 
 bool YamlNode::Has(const std::string& key) const {
-  return node_.IsMap() && node_[key].IsDefined();
+  if (!IsMap()) return false;
+  for (const std::string& k : node_->keys)
+    if (k == key) return true;
+  return false;
 }
 
 YamlNode YamlNode::operator[](const std::string& key) const {
-  if (!node_.IsMap()) Fail("expected a map with the field '" + key + "', got " + Describe());
-  const YAML::Node child = node_[key];
-  if (!child.IsDefined()) throw InputError(file_, line(), Child(key), "missing required field");
-  return YamlNode(child, file_, Child(key), line());
+  if (!IsMap()) Fail("expected a map with the field '" + Excerpt(key) + "', got " + Describe());
+  for (size_t i = 0; i < node_->keys.size(); ++i)
+    if (node_->keys[i] == key) return YamlNode(tree_, &node_->children[i], Child(key), node_->key_lines[i]);
+  throw InputError(file(), line(), Child(key), "missing required field");
 }
 
 std::optional<YamlNode> YamlNode::Optional(const std::string& key) const {
@@ -56,75 +246,126 @@ std::optional<YamlNode> YamlNode::Optional(const std::string& key) const {
 }
 
 void YamlNode::CheckKeys(std::initializer_list<const char*> allowed) const {
-  if (!node_.IsMap()) Fail("expected a map, got " + Describe());
-  for (const auto& kv : node_) {
-    const std::string key = kv.first.as<std::string>();
+  if (!IsMap()) Fail("expected a map, got " + Describe());
+  for (size_t i = 0; i < node_->keys.size(); ++i) {
+    const std::string& key = node_->keys[i];
     bool ok = false;
     for (const char* a : allowed) ok = ok || key == a;
-    if (!ok) {
-      std::string list;
-      for (const char* a : allowed) list += std::string(list.empty() ? "" : ", ") + a;
-      throw InputError(file_, kv.first.Mark().line + 1, Child(key),
-                       "unknown field (expected one of: " + list + ")");
-    }
+    if (!ok)
+      throw InputError(file(), node_->key_lines[i], Child(Excerpt(key)),
+                       "unknown field (expected one of: " + Join(allowed) + ")");
   }
 }
 
 std::vector<YamlNode> YamlNode::Sequence() const {
-  if (!node_.IsSequence()) Fail("expected a list, got " + Describe());
+  if (!IsSequence()) Fail("expected a list, got " + Describe());
   std::vector<YamlNode> out;
-  int i = 0;
-  for (const auto& n : node_) out.push_back(YamlNode(n, file_, path_ + "[" + std::to_string(i++) + "]", line()));
+  out.reserve(node_->children.size());
+  for (size_t i = 0; i < node_->children.size(); ++i)
+    out.push_back(YamlNode(tree_, &node_->children[i], path_ + "[" + std::to_string(i) + "]", line()));
   return out;
 }
 
 std::vector<std::pair<std::string, YamlNode>> YamlNode::Map() const {
-  if (!node_.IsMap()) Fail("expected a map, got " + Describe());
+  if (!IsMap()) Fail("expected a map, got " + Describe());
   std::vector<std::pair<std::string, YamlNode>> out;
-  for (const auto& kv : node_) {
-    const std::string key = kv.first.as<std::string>();
-    out.emplace_back(key, YamlNode(kv.second, file_, Child(key), kv.first.Mark().line + 1));
-  }
+  out.reserve(node_->children.size());
+  for (size_t i = 0; i < node_->children.size(); ++i)
+    out.emplace_back(node_->keys[i],
+                     YamlNode(tree_, &node_->children[i], Child(node_->keys[i]), node_->key_lines[i]));
   return out;
 }
 
 std::string YamlNode::String() const {
-  if (!node_.IsScalar()) Fail("expected text, got " + Describe());
-  return node_.Scalar();
+  if (!IsScalar()) Fail("expected text, got " + Describe());
+  return node_->scalar;
 }
 
 double YamlNode::Double() const {
-  if (!node_.IsScalar()) Fail("expected a number, got " + Describe());
-  const auto v = ParseDouble(node_.Scalar());
-  if (!v) Fail("expected a number, got '" + node_.Scalar() + "'");
+  if (!IsScalar()) Fail("expected a number, got " + Describe());
+  std::string why;
+  const auto v = ParseDouble(node_->scalar, &why);
+  if (!v) Fail(why + ", got '" + Excerpt(node_->scalar) + "'");
+  return *v;
+}
+
+long long YamlNode::Long() const {
+  if (!IsScalar()) Fail("expected an integer, got " + Describe());
+  std::string why;
+  const auto v = ParseInteger(node_->scalar, &why);
+  if (!v) Fail(why + ", got '" + Excerpt(node_->scalar) + "'");
   return *v;
 }
 
 long YamlNode::Int() const {
-  if (!node_.IsScalar()) Fail("expected an integer, got " + Describe());
-  const auto v = ParseInteger(node_.Scalar());
-  if (!v) Fail("expected an integer, got '" + node_.Scalar() + "'");
-  return *v;
+  const long long v = Long();
+  if (v < -2147483648LL || v > 2147483647LL)
+    Fail("integer out of range (expected -2147483648 to 2147483647), got " + Excerpt(node_->scalar));
+  return static_cast<long>(v);
+}
+
+int YamlNode::Int(long lo, long hi) const {
+  const long long v = Long();
+  if (v < lo || v > hi)
+    Fail("expected an integer from " + std::to_string(lo) + " to " + std::to_string(hi) + ", got " +
+         Excerpt(node_->scalar));
+  return static_cast<int>(v);
 }
 
 bool YamlNode::Bool() const {
-  if (!node_.IsScalar()) Fail("expected true or false, got " + Describe());
-  const std::string& s = node_.Scalar();
+  if (!IsScalar()) Fail("expected true or false, got " + Describe());
+  const std::string& s = node_->scalar;
   if (s == "true" || s == "yes") return true;
   if (s == "false" || s == "no") return false;
-  Fail("expected true or false, got '" + s + "'");
+  Fail("expected true or false, got '" + Excerpt(s) + "'");
 }
 
 double YamlNode::Positive() const {
   const double v = Double();
-  if (!(v > 0)) Fail("must be greater than zero, got " + node_.Scalar());
+  if (!(v > 0)) Fail("must be greater than zero, got " + Excerpt(node_->scalar));
   return v;
 }
 
 double YamlNode::NonNegative() const {
   const double v = Double();
-  if (v < 0) Fail("must not be negative, got " + node_.Scalar());
+  if (v < 0) Fail("must not be negative, got " + Excerpt(node_->scalar));
   return v;
+}
+
+double YamlNode::InRange(double lo, double hi) const {
+  const double v = Double();
+  if (!(v >= lo && v <= hi)) Fail("expected " + Num(lo) + " to " + Num(hi) + ", got " + Excerpt(node_->scalar));
+  return v;
+}
+
+double YamlNode::Scaled(double scale, double max_abs, const char* unit, Sign sign) const {
+  const double raw = Double();
+  if (sign == Sign::kPositive && !(raw > 0)) Fail("must be greater than zero, got " + Excerpt(node_->scalar));
+  if (sign == Sign::kNonNegative && raw < 0) Fail("must not be negative, got " + Excerpt(node_->scalar));
+  const double v = raw * scale;
+  if (!std::isfinite(v) || std::abs(v) > max_abs)
+    Fail("out of range: " + Excerpt(node_->scalar) + " is beyond the limit of " + Num(max_abs) + " " + unit +
+         " (docs/limits.md)");
+  if (sign == Sign::kPositive && !(v > 0))
+    Fail("too small: " + Excerpt(node_->scalar) + " is zero once converted to " + unit);
+  return v;
+}
+
+double YamlNode::Length(const FileUnits& u, Sign sign) const {
+  return Scaled(u.length.millimetres, kMaxLengthMm, "mm", sign);
+}
+
+double YamlNode::Angle(const FileUnits& u, Sign sign) const {
+  return Scaled(u.angle.radians, kMaxAngleRad, "rad", sign);
+}
+
+double YamlNode::Quantity(const FileUnits& u, bool angular, Sign sign) const {
+  return angular ? Angle(u, sign) : Length(u, sign);
+}
+
+double YamlNode::Tolerance(const FileUnits& u, bool angular) const {
+  return angular ? Scaled(u.angle.radians, kMaxAngleToleranceRad, "rad", Sign::kNonNegative)
+                 : Scaled(u.length.millimetres, kMaxLengthMm, "mm", Sign::kNonNegative);
 }
 
 FileUnits ReadUnits(const YamlNode& root) {
@@ -132,9 +373,9 @@ FileUnits ReadUnits(const YamlNode& root) {
   units.CheckKeys({"length", "angle"});
   const YamlNode l = units["length"], a = units["angle"];
   const auto length = ParseLengthUnit(l.String());
-  if (!length) l.Fail("unknown length unit '" + l.String() + "' (expected mm, cm, m, um or in)");
+  if (!length) l.Fail("unknown length unit '" + Excerpt(l.String()) + "' (expected mm, cm, m, um or in)");
   const auto angle = ParseAngleUnit(a.String());
-  if (!angle) a.Fail("unknown angle unit '" + a.String() + "' (expected deg, rad, mrad, arcmin or arcsec)");
+  if (!angle) a.Fail("unknown angle unit '" + Excerpt(a.String()) + "' (expected deg, rad, mrad, arcmin or arcsec)");
   return {*length, *angle};
 }
 

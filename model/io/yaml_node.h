@@ -1,10 +1,17 @@
 #pragma once
-// A thin layer over yaml-cpp that remembers where each node came from (file, line, field path),
-// so that every loader error can say exactly what is wrong and where. Loaders ask for what they
-// need; nothing has a silent default, and unknown keys are errors (a typo is not ignored).
-#include <yaml-cpp/yaml.h>
-
+// The one validation layer for files a person writes (head, plan, target, dataset, simulation,
+// observation and detection files). The text is parsed once by yaml-cpp and converted into our
+// own tree, which is where every file-wide rule is enforced, before any loader sees a value:
+//  - a duplicate key is an error naming both lines (yaml-cpp would silently keep the first);
+//  - every key and text value is valid UTF-8;
+//  - aliases may not expand the file beyond a bound (a "billion laughs" file is refused);
+//  - yaml-cpp's own exception text never reaches the user.
+// Loaders then ask for what they need; nothing has a silent default, unknown keys are errors, a
+// number is parsed strictly (model/io/parse_number.h), an integer is range-checked in the type
+// it is stored in, and a quantity is converted to mm or rad once, refused when the conversion
+// overflows or leaves the physical limits below (docs/limits.md).
 #include <initializer_list>
+#include <memory>
 #include <optional>
 #include <string>
 #include <utility>
@@ -15,20 +22,41 @@
 
 namespace avs::io {
 
+// Physical limits of anything a file may describe (internal units; docs/limits.md). They are far
+// beyond any real head and far below where double arithmetic loses meaning, so a typo
+// (`d: 1e307`, a length in µm written as m) is caught at load with the field named.
+inline constexpr double kMaxLengthMm = 1e6;        // 1 km: any length, position or tolerance
+inline constexpr double kMaxAngleRad = 1e3;        // ~160 turns: any angle (multi-turn joints)
+inline constexpr double kMaxAngleToleranceRad = 3.2;  // a little above pi: an angular tolerance
+inline constexpr double kMinFocalLengthMm = 1e-3;  // 1 µm
+inline constexpr double kMaxFocalLengthMm = 1e5;   // 100 m
+inline constexpr double kMaxPixels = 1e6;          // any pixel coordinate, |u|, |v|
+
+// Where a number may lie relative to zero.
+enum class Sign { kAny, kPositive, kNonNegative };
+
+struct FileUnits;
+
+namespace detail {
+struct Tree;
+struct Node;
+}  // namespace detail
+
 class YamlNode {
  public:
-  // Parses a file; a syntax error becomes an InputError with its line.
+  // Parses a file (a regular file only: see ReadInputFile); a syntax error becomes an InputError
+  // with its line, an unreadable file an IoError.
   static YamlNode LoadFile(const std::string& path);
   static YamlNode LoadString(const std::string& text, const std::string& name);
 
-  const std::string& file() const { return file_; }
+  const std::string& file() const;
   const std::string& path() const { return path_; }
-  int line() const { return node_.Mark().line >= 0 ? node_.Mark().line + 1 : line_hint_; }
+  int line() const;
 
-  bool IsMap() const { return node_.IsMap(); }
-  bool IsSequence() const { return node_.IsSequence(); }
-  bool IsScalar() const { return node_.IsScalar(); }
-  bool IsNull() const { return !node_ || node_.IsNull(); }
+  bool IsMap() const;
+  bool IsSequence() const;
+  bool IsScalar() const;
+  bool IsNull() const;
 
   bool Has(const std::string& key) const;
   // Required member: a missing key is reported at this node's line.
@@ -42,27 +70,50 @@ class YamlNode {
 
   std::string String() const;
   double Double() const;
+  // An integer that fits in an int (the type every loader stores): 2147483648 is an error, never
+  // a truncated value. Returned as long for callers that compare before narrowing.
   long Int() const;
+  // An integer in [lo, hi] (the message names the range).
+  int Int(long lo, long hi) const;
+  // Any 64-bit integer.
+  long long Long() const;
   bool Bool() const;
   // A number that must be > 0 (or >= 0).
   double Positive() const;
   double NonNegative() const;
+  // A number in [lo, hi] (no unit conversion).
+  double InRange(double lo, double hi) const;
+
+  // Quantities: the number times the file's unit, in mm or rad, refused when the result is not
+  // finite or beyond kMaxLengthMm / kMaxAngleRad (or has the wrong sign).
+  double Length(const FileUnits& units, Sign sign = Sign::kAny) const;
+  double Angle(const FileUnits& units, Sign sign = Sign::kAny) const;
+  double Quantity(const FileUnits& units, bool angular, Sign sign = Sign::kAny) const;
+  // A tolerance (>= 0): lengths up to kMaxLengthMm, angles up to kMaxAngleToleranceRad.
+  double Tolerance(const FileUnits& units, bool angular) const;
+  // A number times `scale`, refused unless finite, |result| <= max_abs and of the given sign;
+  // `unit` names the internal unit in messages.
+  double Scaled(double scale, double max_abs, const char* unit, Sign sign = Sign::kAny) const;
 
   [[noreturn]] void Fail(const std::string& message) const;
 
-  const YAML::Node& raw() const { return node_; }
-
  private:
-  YamlNode(YAML::Node node, std::string file, std::string path, int line_hint)
-      : node_(std::move(node)), file_(std::move(file)), path_(std::move(path)), line_hint_(line_hint) {}
+  YamlNode(std::shared_ptr<const detail::Tree> tree, const detail::Node* node, std::string path, int line_hint)
+      : tree_(std::move(tree)), node_(node), path_(std::move(path)), line_hint_(line_hint) {}
   std::string Child(const std::string& key) const;
   std::string Describe() const;
+  const std::string& Scalar() const;
 
-  YAML::Node node_;
-  std::string file_;
+  std::shared_ptr<const detail::Tree> tree_;
+  const detail::Node* node_ = nullptr;  // null: an absent node
   std::string path_;
   int line_hint_ = 0;
 };
+
+// A short, printable excerpt of text from a file, for messages: at most `max_chars` characters,
+// control characters and invalid UTF-8 shown as '?', "..." when cut. A message never echoes a
+// whole foreign file (`--head /etc/passwd`).
+std::string Excerpt(const std::string& text, size_t max_chars = 40);
 
 // units: {length: in, angle: deg} — both required where a file holds lengths and angles.
 struct FileUnits {

@@ -2,6 +2,8 @@
 #include "model/io/head_file.h"
 
 #include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 
 #include "model/io/plan_file.h"
@@ -166,6 +168,94 @@ TEST(PlanFile, RoundTrip) {
     EXPECT_LT((back.plans[i].ToleranceVector(hf.head) - pf.plans[i].ToleranceVector(hf.head)).norm(), 1e-12);
     EXPECT_NEAR(ComputePlanCost(back.plans[i]).total, ComputePlanCost(pf.plans[i]).total, 1e-9);
   }
+}
+
+// ---- issue 16: one validation layer (duplicates, ranges, unit overflow, names) ---------------
+
+TEST(HeadFile, DuplicateKeyNamesBothLines) {
+  // yaml-cpp alone keeps the first `alpha` silently.
+  ExpectError(Replace(kHead, "alpha: 90}", "alpha: 90,\n      alpha: 0}"), 8, "links[0].alpha", "first given at line 7");
+}
+TEST(HeadFile, SecondLinksBlockIsADuplicate) {
+  ExpectError(std::string(kHead) + "links: []\n", 16, "links", "duplicate key (first given at line 6");
+}
+TEST(HeadFile, LengthOverflowingOnUnitConversion) {
+  // 1e307 in = 2.5e308 mm: infinite once converted; refused with the field named.
+  ExpectError(Replace(Replace(kHead, "length: mm", "length: in"), "d: 10,", "d: 1e307,"), 7, "links[0].d", "out of range");
+}
+TEST(HeadFile, FocalLengthBeyondPhysicalLimit) {
+  ExpectError(Replace(kHead, "focal_length: 8", "focal_length: 1e308"), 12, "cameras[0].focal_length", "out of range");
+  ExpectError(Replace(kHead, "focal_length: 8", "focal_length: 1e-9"), 12, "cameras[0].focal_length", "0.001 mm to 100 m");
+}
+TEST(HeadFile, SubnormalIsANumber) {
+  const HeadFile hf = Parse(Replace(kHead, "theta: 0, d: 10", "theta: 0, d: 4.9e-324"));  // mm: no conversion
+  EXPECT_EQ(hf.head.links()[0].nominal.d, 4.9e-324);
+}
+TEST(HeadFile, InvalidUtf8NameRefusedAtLoad) {
+  ExpectError(Replace(kHead, "name: two-link", "name: two-\xff-link"), 1, "name", "not valid UTF-8");
+}
+TEST(HeadFile, ForeignFileIsNotEchoed) {
+  try {
+    Parse("root:x:0:0:root:/root:/bin/bash\ndaemon:x:1:1:daemon:/usr/sbin:/usr/sbin/nologin\nbin:x:2:2:bin:/bin:/usr/sbin/nologin\n");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_LT(std::string(e.what()).size(), 120u) << e.what();
+    EXPECT_EQ(std::string(e.what()).find("nologin"), std::string::npos) << e.what();
+  }
+}
+TEST(HeadFile, NotARegularFile) {
+  EXPECT_THROW(LoadHeadFile("/tmp"), IoError);
+  EXPECT_THROW(LoadHeadFile("/dev/zero"), IoError);
+  const std::string fifo = "/tmp/avs-head-fifo-" + std::to_string(::getpid());
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  EXPECT_THROW(LoadHeadFile(fifo), IoError);  // and does not block
+  ::unlink(fifo.c_str());
+}
+TEST(HeadFile, AliasBombRefused) {
+  std::string t = "a: &a [x, x, x, x, x, x, x, x, x, x]\n";
+  for (char c = 'b'; c <= 'k'; ++c) {
+    const std::string p(1, static_cast<char>(c - 1));
+    t += std::string(1, c) + ": &" + std::string(1, c) + " [*" + p + ", *" + p + ", *" + p + ", *" + p + ", *" + p +
+         ", *" + p + ", *" + p + ", *" + p + ", *" + p + ", *" + p + "]\n";
+  }
+  try {
+    YamlNode::LoadString(t, "bomb.yaml");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("aliases"), std::string::npos) << e.what();
+  }
+}
+
+TEST(PlanFile, QuantityBeyondIntIsRefusedNotTruncated) {
+  for (const char* q : {"2147483648", "4294967296", "1000000000000000000"})
+    ExpectPlanError(Replace(kPlans, "quantity: 2", std::string("quantity: ") + q), 9, "parts[1].quantity", "expected an integer from 1");
+}
+TEST(PlanFile, ToleranceBeyondPhysicalLimit) {
+  ExpectPlanError(Replace(kPlans, "base: {dtheta: 0.1, dd: 0.05", "base: {dtheta: 0.1, dd: 1e307"), 13, "plans[0].tolerances.base.dd", "out of range");
+  ExpectPlanError(Replace(kPlans, "base: {dtheta: 0.1", "base: {dtheta: 1e307"), 13, "plans[0].tolerances.base.dtheta", "out of range");
+}
+TEST(PlanFile, DuplicatePartEntry) {
+  ExpectPlanError(Replace(kPlans, "      arm: {dtheta: 0.1, dd: 0.05, dr: 0.05, dalpha: 0.1}\n",
+                          "      arm: {dtheta: 0.1, dd: 0.05, dr: 0.05, dalpha: 0.1}\n      arm: {dtheta: 0.2, dd: 0.05, dr: 0.05, dalpha: 0.1}\n"),
+                  15, "plans[0].tolerances.arm", "first given at line 14");
+}
+// Names with quotes, colons, backslashes, tabs and unicode, and numbers at full precision,
+// read back as themselves (issue 10, defect 3).
+TEST(PlanFile, NamesAndNumbersRoundTrip) {
+  const HeadFile hf = Parse(kHead);
+  PlanFile pf = ParsePlanFile(YamlNode::LoadString(kPlans, "p.yaml"), hf.head);
+  TolerancePlan plan = pf.plans[0];
+  plan.name = "plan \"A\": v2 \\ tab\there";
+  plan.description = "naïve: 'quoted' \"double\" # not a comment\nsecond line";
+  plan.parts[0].name = "base: \"x\"";
+  plan.parts[0].features[1].tolerance = 0.1 + 1e-13;  // needs 17 significant digits
+  const std::string text = FormatPlanFile({plan}, hf.head, pf.units, "round trip");
+  const PlanFile back = ParsePlanFile(YamlNode::LoadString(text, "rt.yaml"), hf.head);
+  ASSERT_EQ(back.plans.size(), 1u);
+  EXPECT_EQ(back.plans[0].name, plan.name);
+  EXPECT_EQ(back.plans[0].description, plan.description);
+  EXPECT_EQ(back.plans[0].parts[0].name, plan.parts[0].name);
+  EXPECT_EQ(back.plans[0].parts[0].features[1].tolerance, plan.parts[0].features[1].tolerance);
 }
 
 }  // namespace
