@@ -8,6 +8,7 @@
 
 #include "apps/command.h"
 #include "apps/flags.h"
+#include "model/budget.h"
 #include "apps/support_study.h"
 #include "apps/terminal.h"
 #include "model/io/atomic_file.h"
@@ -75,8 +76,12 @@ int Run() {
     if (selected.empty()) throw std::runtime_error("--plan: no plan named '" + FLAGS_plan + "' in " + FLAGS_plans);
   }
   const std::vector<std::string> inputs = {FLAGS_head, FLAGS_plans, FLAGS_as_built};
-  io::CheckOutputsAreNotInputs({FLAGS_json, FLAGS_csv}, inputs);
+  io::OutputSet outputs(inputs);  // every output or none (model/io/atomic_file.h)
+  outputs.Check(FLAGS_json);
+  outputs.Check(FLAGS_csv);
 
+  CheckBudget(EstimateSweep(domain, selected.size() + (hf.as_built ? 1 : 0), options.monte_carlo.samples, "the study"),
+              FLAGS_allow_large);  // model/budget.h: before anything is built
   const size_t n_eval = domain.NumConfigurations() * domain.image_points.size();
   std::cout << "avs design: " << hf.head.name() << ", " << selected.size() << " plan(s), "
             << (domain.kind == SweepDomain::Kind::kGrid ? "grid" : "simultaneous path") << " of "
@@ -234,7 +239,7 @@ int Run() {
                        {"covariance_includes_mounts", with_mounts}};
   }
 
-  if (!FLAGS_json.empty()) io::WriteFileAtomically(FLAGS_json, out.dump(2) + "\n", inputs);
+  if (!FLAGS_json.empty()) outputs.Stage(FLAGS_json, out.dump(2) + "\n");
   if (!FLAGS_csv.empty()) {
     std::string csv;
     for (size_t i = 0; i < outcomes.size(); ++i) {
@@ -243,8 +248,9 @@ int Run() {
       csv += part;
     }
     if (!as_built_csv.empty()) csv += csv.empty() ? as_built_csv : as_built_csv.substr(as_built_csv.find('\n') + 1);
-    io::WriteFileAtomically(FLAGS_csv, csv, inputs);
+    outputs.Stage(FLAGS_csv, csv);
   }
+  outputs.Commit();
   std::cout << "\navs design: " << outcomes.size() << " plan(s) over " << n_eval << " evaluations";
   if (!outcomes.empty()) {
     const PlanOutcome* best = &outcomes.front();
@@ -266,7 +272,7 @@ AVS_COMMAND("design", "depth-error study of tolerance plans: max errors, where, 
             "--mode paper --model first-order --json design.json",
             {"head", "plans", "plan", "mode", "model", "json", "csv", "threads", "seed", "progress", "steps",
              "path_steps", "image_point", "mc_samples", "mc_distribution", "mc_percentile", "sensitivity_plan",
-             "as_built"},
+             "as_built", "allow_large"},
             Run);
 
 }  // namespace avs::app

@@ -72,7 +72,9 @@ int RunIdentify() {
   } else if (opt.gauge == GaugeMode::kPrior) {
     throw std::runtime_error("--gauge=prior needs --plans and --plan for the design tolerances");
   }
-  io::CheckOutputsAreNotInputs({FLAGS_out, FLAGS_json}, inputs);
+  io::OutputSet outputs(inputs);  // every output or none (model/io/atomic_file.h)
+  outputs.Check(FLAGS_out);
+  outputs.Check(FLAGS_json);
   if (FLAGS_folds != 0) FoldFrames(input->data.num_frames(), FLAGS_folds);  // a bad K fails before the solve
   const IdentificationResult r = IdentifyHead(input->data, opt);
   std::cout << FormatIdentificationReport(r, input->data, ctx);
@@ -104,10 +106,10 @@ int RunIdentify() {
                                {"determined", t.lines.size()}, {"max_abs_z", t.max_abs_z}, {"rms_z", t.rms_z}};
     }
     if (folds) j["folds"] = nlohmann::json::parse(folds->Json());
-    io::WriteFileAtomically(FLAGS_json, j.dump(2) + "\n", inputs);
+    outputs.Stage(FLAGS_json, j.dump(2) + "\n");
   }
   if (!r.converged) {
-    std::cerr << "avs identify: the solve did not converge (" << r.summary.message << "); " << FLAGS_out << " not written\n";
+    std::cerr << "avs identify: the solve did not converge (" << r.summary.message << "); nothing written\n";
     return kExitNoConvergence;
   }
   std::time_t now = std::time(nullptr);
@@ -115,7 +117,8 @@ int RunIdentify() {
   std::strftime(date, sizeof date, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
   io::AsBuiltBlock block = MakeAsBuiltBlock(r, "avs identify --dataset " + FLAGS_dataset + " (" + date + ")");
   AddTargetAndIntrinsics(r, &block);  // target pose and intrinsics with σ (calib/as_built_io.h)
-  io::WriteFileAtomically(FLAGS_out, io::FormatAsBuiltHeadFile(input->head_text, head, input->head_file.units, block), inputs);
+  outputs.Stage(FLAGS_out, io::FormatAsBuiltHeadFile(input->head_text, head, input->head_file.units, block));
+  outputs.Commit();
   std::cout << "wrote " << FLAGS_out << (FLAGS_json.empty() ? "" : " and " + FLAGS_json) << "\n";
   return kExitOk;
 }

@@ -1,5 +1,7 @@
 #include "calib/detection.h"
 
+#include <charconv>
+
 #include <algorithm>
 #include <chrono>
 #include <cinttypes>
@@ -10,6 +12,7 @@
 #include <sstream>
 
 #include "model/io/atomic_file.h"
+#include "model/io/head_file.h"
 #include "model/io/yaml_node.h"
 #include "model/parallel.h"
 
@@ -77,44 +80,66 @@ std::string SettingsText(const AprilTagSettings& s) {
          ", max_hamming: " + std::to_string(s.max_hamming) + "}";
 }
 
+// What a detection depends on besides the image bytes: the tag family, the ids on the board
+// (tags off the target are dropped) and the detector settings.
+std::string TargetKey(const Target& t) {
+  return "{family: " + io::YamlQuote(t.family) + ", rows: " + std::to_string(t.rows) + ", cols: " + std::to_string(t.cols) +
+         ", first_id: " + std::to_string(t.first_id) + "}";
+}
+
 struct CachedImage {
   uint64_t size = 0, fnv1a = 0;
+  int width = 0, height = 0;
   std::vector<TagDetection> tags;
   std::vector<DroppedTag> dropped;
 };
 
 // Parses a cache file: entries by image path. Throws io::InputError when malformed.
-std::map<std::string, CachedImage> ParseCache(const io::YamlNode& root, std::string* family, AprilTagSettings* settings) {
-  root.CheckKeys({"format", "family", "settings", "pixel_convention", "images"});
+std::map<std::string, CachedImage> ParseCache(const io::YamlNode& root, std::string* family, AprilTagSettings* settings,
+                                              Target* target) {
+  root.CheckKeys({"format", "family", "target", "settings", "pixel_convention", "images"});
   if (root["format"].String() != kDetectionsFormat)
-    root["format"].Fail("expected '" + std::string(kDetectionsFormat) + "'");
+    root["format"].Fail("expected '" + std::string(kDetectionsFormat) + "' (a cache of an older avs is recomputed)");
   *family = root["family"].String();
+  {
+    const io::YamlNode t = root["target"];
+    t.CheckKeys({"family", "rows", "cols", "first_id"});
+    target->family = t["family"].String();
+    target->rows = t["rows"].Int(1, 1000);
+    target->cols = t["cols"].Int(1, 1000);
+    target->first_id = t["first_id"].Int(0, 2147483647);
+  }
   const io::YamlNode s = root["settings"];
   s.CheckKeys({"quad_decimate", "quad_sigma", "refine_edges", "decode_sharpening", "max_hamming"});
   settings->quad_decimate = s["quad_decimate"].Double();
   settings->quad_sigma = s["quad_sigma"].Double();
   settings->refine_edges = s["refine_edges"].Bool();
   settings->decode_sharpening = s["decode_sharpening"].Double();
-  settings->max_hamming = static_cast<int>(s["max_hamming"].Int());
+  settings->max_hamming = s["max_hamming"].Int(0, 3);
   std::map<std::string, CachedImage> out;
   for (const io::YamlNode& im : root["images"].Sequence()) {
-    im.CheckKeys({"path", "frame", "camera", "size", "fnv1a", "tags", "dropped"});
+    im.CheckKeys({"path", "frame", "camera", "size", "image_size", "fnv1a", "tags", "dropped"});
     CachedImage c;
-    c.size = static_cast<uint64_t>(im["size"].Int());
+    const long long bytes = im["size"].Long();
+    if (bytes < 0) im["size"].Fail("must not be negative");
+    c.size = static_cast<uint64_t>(bytes);
+    const std::vector<io::YamlNode> wh = im["image_size"].Sequence();
+    if (wh.size() != 2) im["image_size"].Fail("expected [width, height] in px");
+    c.width = wh[0].Int(1, 100000), c.height = wh[1].Int(1, 100000);
     const std::string h = im["fnv1a"].String();
-    try {
-      c.fnv1a = std::stoull(h, nullptr, 16);
-    } catch (...) {
+    const char* hb = h.data() + (h.rfind("0x", 0) == 0 ? 2 : 0);
+    const auto parsed = std::from_chars(hb, h.data() + h.size(), c.fnv1a, 16);
+    if (parsed.ec != std::errc() || parsed.ptr != h.data() + h.size() || hb == h.data() + h.size())
       im["fnv1a"].Fail("expected a hexadecimal hash");
-    }
     for (const io::YamlNode& t : im["tags"].Sequence()) {
       const std::vector<io::YamlNode> v = t.Sequence();
       if (v.size() != 11) t.Fail("expected [id, hamming, decision_margin, x0, y0, x1, y1, x2, y2, x3, y3]");
       TagDetection d;
-      d.tag_id = static_cast<int>(v[0].Int());
-      d.hamming = static_cast<int>(v[1].Int());
+      d.tag_id = v[0].Int(0, 2147483647);
+      d.hamming = v[1].Int(0, 3);
       d.decision_margin = v[2].Double();
-      for (int k = 0; k < 4; ++k) d.corners[k] = Eigen::Vector2d(v[3 + 2 * k].Double(), v[4 + 2 * k].Double());
+      for (int k = 0; k < 4; ++k)
+        d.corners[k] = Eigen::Vector2d(v[3 + 2 * k].Scaled(1, io::kMaxPixels, "px"), v[4 + 2 * k].Scaled(1, io::kMaxPixels, "px"));
       c.tags.push_back(d);
     }
     for (const io::YamlNode& t : im["dropped"].Sequence()) {
@@ -135,16 +160,18 @@ std::string FormatCache(const Dataset& d, const DatasetDetections& r) {
     << "# corner order of calib/target.h TagCorners.\n"
     << "format: " << kDetectionsFormat << "\n"
     << "pixel_convention: opencv (pixel centres at integer coordinates; libapriltag's corners minus 0.5)\n"
-    << "family: " << d.target.family << "\n"
+    << "family: " << io::YamlQuote(d.target.family) << "\n"
+    << "target: " << TargetKey(d.target) << "\n"
     << "settings: " << SettingsText(r.settings) << "\n"
     << "images:\n";
   for (const auto& frame : r.images) {
     for (const ImageDetections& im : frame) {
       if (im.status != ImageStatus::kOk) continue;  // problems are re-checked on every run
-      s << "  - path: \"" << im.path << "\"\n"
-        << "    frame: \"" << d.frames[im.frame].id << "\"\n"
-        << "    camera: \"" << d.model().cameras()[im.camera].name << "\"\n"
+      s << "  - path: " << io::YamlQuote(im.path) << "\n"
+        << "    frame: " << io::YamlQuote(d.frames[im.frame].id) << "\n"
+        << "    camera: " << io::YamlQuote(d.model().cameras()[im.camera].name) << "\n"
         << "    size: " << im.size << "\n"
+        << "    image_size: [" << im.width << ", " << im.height << "]\n"
         << "    fnv1a: \"" << Hex(im.fnv1a) << "\"\n"
         << "    tags:" << (im.tags.empty() ? " []" : "") << "\n";
       for (const TagDetection& t : im.tags) {
@@ -153,7 +180,7 @@ std::string FormatCache(const Dataset& d, const DatasetDetections& r) {
         s << "]\n";
       }
       s << "    dropped:" << (im.dropped.empty() ? " []" : "") << "\n";
-      for (const DroppedTag& t : im.dropped) s << "      - [" << t.tag_id << ", \"" << t.reason << "\"]\n";
+      for (const DroppedTag& t : im.dropped) s << "      - [" << t.tag_id << ", " << io::YamlQuote(t.reason) << "]\n";
     }
   }
   return s.str();
@@ -186,9 +213,12 @@ DatasetDetections DetectDataset(const Dataset& d, const DetectOptions& o) {
     try {
       std::string family;
       AprilTagSettings settings;
-      auto parsed = ParseCache(io::YamlNode::LoadFile(r.cache_path), &family, &settings);
-      if (family == d.target.family && settings == o.detector) cache = std::move(parsed);
-      else cache_note = r.cache_path + ": cache made with another family or detector settings; not used";
+      Target target;
+      auto parsed = ParseCache(io::YamlNode::LoadFile(r.cache_path), &family, &settings, &target);
+      if (family == d.target.family && settings == o.detector && TargetKey(target) == TargetKey(d.target))
+        cache = std::move(parsed);
+      else
+        cache_note = r.cache_path + ": cache made with another target or detector settings; not used";
     } catch (const std::exception& e) {
       cache_note = std::string("cache not used: ") + e.what();
     }
@@ -228,7 +258,10 @@ DatasetDetections DetectDataset(const Dataset& d, const DetectOptions& o) {
           im.size = bytes.size();
           im.fnv1a = Fnv1a64(bytes);
           auto hit = cache.find(im.path);
-          if (hit != cache.end() && hit->second.size == im.size && hit->second.fnv1a == im.fnv1a) {
+          // The decoded size is part of the key: the manifest's image_size is checked on a hit too.
+          if (hit != cache.end() && hit->second.size == im.size && hit->second.fnv1a == im.fnv1a &&
+              hit->second.width == d.image_size[c][0] && hit->second.height == d.image_size[c][1]) {
+            im.width = hit->second.width, im.height = hit->second.height;
             im.tags = hit->second.tags;
             im.dropped = hit->second.dropped;
             im.from_cache = true;
@@ -240,6 +273,7 @@ DatasetDetections DetectDataset(const Dataset& d, const DetectOptions& o) {
             im.message = where + "not a readable image (corrupt or of an unknown format)";
             continue;
           }
+          im.width = gray.cols, im.height = gray.rows;
           if (gray.cols != d.image_size[c][0] || gray.rows != d.image_size[c][1]) {
             im.status = ImageStatus::kWrongSize;
             im.message = where + "is " + std::to_string(gray.cols) + "x" + std::to_string(gray.rows) +
@@ -286,7 +320,10 @@ DatasetDetections DetectDataset(const Dataset& d, const DetectOptions& o) {
 DatasetDetections LoadDetections(const std::string& path, const Dataset& d) {
   std::string family;
   DatasetDetections r;
-  const auto cache = ParseCache(io::YamlNode::LoadFile(path), &family, &r.settings);
+  Target target;
+  const auto cache = ParseCache(io::YamlNode::LoadFile(path), &family, &r.settings, &target);
+  if (family != d.target.family || TargetKey(target) != TargetKey(d.target))
+    throw io::InputError(path, 1, "target", "detections made for another target than " + d.target.path);
   r.cache_path = path;
   const int nc = d.model().num_cameras();
   r.images.assign(d.frames.size(), std::vector<ImageDetections>(nc));
@@ -302,6 +339,14 @@ DatasetDetections LoadDetections(const std::string& path, const Dataset& d) {
       }
       im.from_cache = true;
       im.size = it->second.size, im.fnv1a = it->second.fnv1a;
+      im.width = it->second.width, im.height = it->second.height;
+      if (im.width != d.image_size[c][0] || im.height != d.image_size[c][1]) {
+        im.status = ImageStatus::kWrongSize;
+        im.message = path + ": '" + im.path + "' was " + std::to_string(im.width) + "x" + std::to_string(im.height) +
+                     " px when detected; the manifest says " + std::to_string(d.image_size[c][0]) + "x" +
+                     std::to_string(d.image_size[c][1]);
+        continue;
+      }
       im.tags = it->second.tags, im.dropped = it->second.dropped;
     }
   }

@@ -15,7 +15,9 @@
 namespace avs::calib {
 
 inline constexpr const char* kDetectionsName = "detections.yaml";
-inline constexpr const char* kDetectionsFormat = "avs-detections-1";
+// -2: keyed also on each image's decoded size and on the target's layout (ids on the board), so
+// a cache is never reused for a manifest or target it was not computed from.
+inline constexpr const char* kDetectionsFormat = "avs-detections-2";
 
 struct TagDetection {
   int tag_id = -1;
@@ -41,6 +43,7 @@ struct ImageDetections {
   bool from_cache = false;
   uint64_t size = 0;         // bytes of the image file
   uint64_t fnv1a = 0;        // 64-bit FNV-1a of its bytes
+  int width = 0, height = 0; // decoded size, px (0 when not decoded)
   std::vector<TagDetection> tags;  // kept detections, sorted by tag id
   std::vector<DroppedTag> dropped;
 };
@@ -69,7 +72,7 @@ struct DetectOptions {
     return s;
   }();
   int threads = 0;          // 0: all cores; results do not depend on it
-  bool read_cache = true;   // reuse cached results of unchanged images (same size and FNV-1a, same settings)
+  bool read_cache = true;   // reuse cached results of unchanged images (same bytes, size in px, settings and target)
   bool write_cache = true;  // write detections.yaml beside the manifest (atomically)
   ProgressFn progress;
 };

@@ -11,6 +11,7 @@
 
 #include "calib/lens.h"
 #include "model/io/atomic_file.h"
+#include "model/io/input_file.h"
 #include "model/io/plan_file.h"
 #include "model/kinematics.h"
 #include "model/parallel.h"
@@ -18,18 +19,6 @@
 
 namespace avs::calib {
 namespace fs = std::filesystem;
-
-namespace {
-
-std::string ReadBytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw io::IoError(path + ": cannot open file");
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-}  // namespace
 
 SimulationConfig LoadSimulationConfig(const std::string& path) {
   const io::YamlNode root = io::YamlNode::LoadFile(path);
@@ -39,7 +28,6 @@ SimulationConfig LoadSimulationConfig(const std::string& path) {
   c.path = path;
   const fs::path dir = fs::path(path).parent_path();
   const io::FileUnits units = io::ReadUnits(root);
-  const double lu = units.length.millimetres, au = units.angle.radians;
   if (auto d = root.Optional("description")) c.description = d->String();
   const auto existing = [&](const io::YamlNode& n) {
     const std::string p = (dir / n.String()).string();
@@ -100,14 +88,12 @@ SimulationConfig LoadSimulationConfig(const std::string& path) {
     const std::vector<io::YamlNode> size = cn["image_size"].Sequence();
     if (size.size() != 2) cn["image_size"].Fail("expected [width, height] in px");
     const io::YamlNode in = cn["intrinsics"];
-    c.cameras[cam] = ReadIntrinsics(in, static_cast<int>(size[0].Int()), static_cast<int>(size[1].Int()));
+    c.cameras[cam] = ReadIntrinsics(in, size[0].Int(1, 100000), size[1].Int(1, 100000));
   }
   for (int cam = 0; cam < head.num_cameras(); ++cam)
     if (!seen[cam]) root["cameras"].Fail("camera '" + head.cameras()[cam].name + "' of the head is not listed");
 
-  const long frames = root["frames"].Int();
-  if (frames < 1 || frames > 10000) root["frames"].Fail("expected 1 to 10000");
-  c.frames = static_cast<int>(frames);
+  c.frames = root["frames"].Int(1, 10000);
   if (auto sel = root.Optional("selection")) {
     sel->CheckKeys({"candidates", "min_tags", "min_tag_px", "max_tilt"});
     if (auto v = sel->Optional("candidates")) {
@@ -120,18 +106,18 @@ SimulationConfig LoadSimulationConfig(const std::string& path) {
       if (n < 1 || n > c.target.num_tags()) v->Fail("expected 1 to the number of tags (" + std::to_string(c.target.num_tags()) + ")");
       c.min_tags = static_cast<int>(n);
     }
-    if (auto v = sel->Optional("min_tag_px")) c.min_tag_px = v->NonNegative();
+    if (auto v = sel->Optional("min_tag_px")) c.min_tag_px = v->InRange(0, io::kMaxPixels);
     if (auto v = sel->Optional("max_tilt")) {
-      c.max_tilt = v->Positive() * au;
+      c.max_tilt = v->Angle(units, io::Sign::kPositive);
       if (c.max_tilt > kPi / 2) v->Fail("at most 90 deg");
     }
   }
   if (c.min_tags > c.target.num_tags()) c.min_tags = c.target.num_tags();
-  if (auto e = root.Optional("encoder_noise_sigma")) c.encoder_noise_sigma = e->NonNegative() * au;
+  if (auto e = root.Optional("encoder_noise_sigma")) c.encoder_noise_sigma = e->Tolerance(units, true);
   if (auto r = root.Optional("render")) {
     r->CheckKeys({"supersample", "blur_sigma_px", "noise_sigma", "lighting", "black", "white", "background"});
     RenderOptions& o = c.render;
-    if (auto v = r->Optional("supersample")) o.supersample = static_cast<int>(v->Int());
+    if (auto v = r->Optional("supersample")) o.supersample = v->Int(1, 16);
     if (auto v = r->Optional("blur_sigma_px")) o.blur_sigma_px = v->Double();
     if (auto v = r->Optional("noise_sigma")) o.noise_sigma = v->Double();
     if (auto v = r->Optional("lighting")) o.lighting = v->Double();
@@ -153,6 +139,13 @@ SimulationConfig LoadSimulationConfig(const std::string& path) {
     }
   }
   return c;
+}
+
+WorkEstimate EstimateSimulation(const SimulationConfig& c) {
+  long width = 0, height = 0;
+  for (const CameraIntrinsics& k : c.cameras) width = std::max<long>(width, k.width), height = std::max<long>(height, k.height);
+  return EstimateRendering(width, height, c.render.supersample, c.frames, static_cast<long>(c.cameras.size()), c.candidates,
+                           "rendering " + c.path);
 }
 
 namespace {
@@ -191,6 +184,12 @@ SimulationResult Simulate(const SimulationConfig& c, uint64_t seed, const std::s
                           const ProgressFn& progress) {
   const Head& head = c.head->head;
   const int nc = head.num_cameras(), nj = head.num_joints();
+  // Every output path is checked before any work, and the dataset is committed in one step at
+  // the end (model/io/atomic_file.h): a failure or a signal leaves nothing new behind.
+  std::vector<std::string> inputs = {c.path, c.head_path, c.target_path};
+  if (!c.plan_path.empty()) inputs.push_back(c.plan_path);
+  io::OutputSet outputs(inputs);
+  for (const char* name : {"head.yaml", "target.yaml", kManifestName}) outputs.Check((fs::path(out_dir) / name).string());
   // As-built errors and mounts.
   Eigen::VectorXd errors(head.num_errors());
   if (c.link_errors) {
@@ -345,27 +344,19 @@ SimulationResult Simulate(const SimulationConfig& c, uint64_t seed, const std::s
       },
       progress);
 
-  // Write: images, head and target copies, then the manifest last (a reader never sees a
-  // manifest naming images that are not there yet).
-  std::error_code ec;
-  fs::create_directories(fs::path(out_dir) / "images", ec);
-  if (ec) throw io::IoError(out_dir + ": cannot create folder: " + ec.message());
-  std::vector<std::string> inputs = {c.path, c.head_path, c.target_path};
-  if (!c.plan_path.empty()) inputs.push_back(c.plan_path);
+  // Stage images, head and target copies, then the manifest last (committed in that order: a
+  // reader never sees a manifest naming images that are not there yet).
   SimulationResult result{std::move(d), c.candidates, static_cast<int>(accepted.size()), {}};
   Dataset& ds = result.dataset;
   for (size_t i = 0; i < encoded.size(); ++i) {
     const int f = static_cast<int>(i / nc), cam = static_cast<int>(i % nc);
     const std::string p = (fs::path(out_dir) / ds.frames[f].images[cam]).string();
-    io::WriteFileAtomically(p, std::string(encoded[i].begin(), encoded[i].end()), inputs);
-    result.written.push_back(p);
+    outputs.Stage(p, std::string(encoded[i].begin(), encoded[i].end()));
   }
   const std::string head_out = (fs::path(out_dir) / "head.yaml").string();
   const std::string target_out = (fs::path(out_dir) / "target.yaml").string();
-  io::WriteFileAtomically(head_out, ReadBytes(c.head_path), inputs);
-  io::WriteFileAtomically(target_out, ReadBytes(c.target_path), inputs);
-  result.written.push_back(head_out);
-  result.written.push_back(target_out);
+  outputs.Stage(head_out, io::ReadInputFile(c.head_path));
+  outputs.Stage(target_out, io::ReadInputFile(c.target_path));
   std::ostringstream header;
   header << "# Synthetic capture dataset written by `avs simulate` (docs/dataset-format.md).\n"
          << "# Simulation file: " << fs::path(c.path).filename().string() << ", seed " << seed << ".\n"
@@ -375,8 +366,8 @@ SimulationResult Simulate(const SimulationConfig& c, uint64_t seed, const std::s
     header << "# As-built link errors drawn uniformly within plan '" << c.plan_name << "' of "
            << fs::path(c.plan_path).filename().string() << ".\n";
   const std::string manifest = (fs::path(out_dir) / kManifestName).string();
-  io::WriteFileAtomically(manifest, FormatManifest(ds, "head.yaml", "target.yaml", header.str()), inputs);
-  result.written.push_back(manifest);
+  outputs.Stage(manifest, FormatManifest(ds, "head.yaml", "target.yaml", header.str()));
+  result.written = outputs.Commit();
   ds.manifest_path = manifest;
   ds.dir = out_dir;
   return result;

@@ -1,23 +1,160 @@
 #include "model/io/atomic_file.h"
 
+#include <fcntl.h>
+#include <pthread.h>
+#include <signal.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cerrno>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
+#include <mutex>
+#include <random>
+#include <set>
 
 #include "model/io/input_error.h"
 
 namespace avs::io {
 
+namespace fs = std::filesystem;
+
+namespace {
+
+// ---- Temporary files removed on SIGINT/SIGTERM/SIGHUP --------------------------------------
+// The handler may only call async-signal-safe functions, so the registry is a fixed table of
+// chunks that is only ever appended to: a slot holds a path (never freed while the process
+// lives) and an atomic state; the handler unlinks every slot whose state is kLive.
+constexpr int kChunk = 4096, kMaxChunks = 4096;
+enum SlotState : int { kFree = 0, kLive = 1, kDone = 2 };
+struct Slot {
+  std::atomic<int> state{kFree};
+  std::atomic<const char*> path{nullptr};
+};
+std::atomic<Slot*> g_chunks[kMaxChunks];
+std::atomic<int> g_next_slot{0};
+std::once_flag g_install_once;
+constexpr int kSignals[] = {SIGINT, SIGTERM, SIGHUP};
+
+void RemoveLiveTemporaries() {
+  for (int c = 0; c < kMaxChunks; ++c) {
+    Slot* chunk = g_chunks[c].load();
+    if (!chunk) break;
+    for (int i = 0; i < kChunk; ++i)
+      if (chunk[i].state.load() == kLive) {
+        const char* p = chunk[i].path.load();
+        if (p) ::unlink(p);
+      }
+  }
+}
+
+extern "C" void OnTerminatingSignal(int sig) {
+  RemoveLiveTemporaries();
+  ::signal(sig, SIG_DFL);
+  ::raise(sig);
+}
+
+void InstallHandlers() {
+  for (int sig : kSignals) {
+    struct sigaction old;
+    if (::sigaction(sig, nullptr, &old) != 0) continue;
+    if (old.sa_handler != SIG_DFL || (old.sa_flags & SA_SIGINFO)) continue;  // respect nohup, other handlers
+    struct sigaction sa {};
+    sa.sa_handler = OnTerminatingSignal;
+    sigemptyset(&sa.sa_mask);
+    sa.sa_flags = 0;
+    ::sigaction(sig, &sa, nullptr);
+  }
+}
+
+Slot& SlotAt(int slot) { return g_chunks[slot / kChunk].load()[slot % kChunk]; }
+
+std::mutex g_chunk_mutex;
+
+int RegisterTemporary(const std::string& path) {
+  std::call_once(g_install_once, InstallHandlers);
+  const int slot = g_next_slot.fetch_add(1);
+  if (slot >= kChunk * kMaxChunks) throw IoError(path + ": too many temporary files in one run");
+  {
+    std::lock_guard<std::mutex> lock(g_chunk_mutex);
+    if (!g_chunks[slot / kChunk].load()) g_chunks[slot / kChunk].store(new Slot[kChunk]);
+  }
+  Slot& s = SlotAt(slot);
+  s.path.store(::strdup(path.c_str()));
+  s.state.store(kLive);
+  return slot;
+}
+
+// Blocks the terminating signals in this thread for a scope (the commit's renames).
+class HoldSignals {
+ public:
+  HoldSignals() {
+    sigset_t set;
+    sigemptyset(&set);
+    for (int sig : kSignals) sigaddset(&set, sig);
+    pthread_sigmask(SIG_BLOCK, &set, &old_);
+  }
+  ~HoldSignals() { pthread_sigmask(SIG_SETMASK, &old_, nullptr); }
+
+ private:
+  sigset_t old_;
+};
+
+std::string Why() { return std::strerror(errno); }
+
+void FsyncFolder(const std::string& folder) {
+  const int fd = ::open(folder.empty() ? "." : folder.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0) return;
+  ::fsync(fd);  // best effort: some filesystems refuse fsync on a folder
+  ::close(fd);
+}
+
+std::string FolderOf(const std::string& path) {
+  const fs::path p(path);
+  return p.has_parent_path() ? p.parent_path().string() : ".";
+}
+
+void WriteAll(int fd, const std::string& contents, const std::string& path) {
+  size_t done = 0;
+  while (done < contents.size()) {
+    const ssize_t n = ::write(fd, contents.data() + done, contents.size() - done);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      throw IoError(path + ": write failed (" + Why() + ")");
+    }
+    done += static_cast<size_t>(n);
+  }
+  if (::fsync(fd) != 0) throw IoError(path + ": write failed (" + Why() + ")");
+}
+
+}  // namespace
+
+std::string NewTemporaryPath(const std::string& path, int* slot) {
+  static std::atomic<unsigned long> counter{0};
+  static const unsigned long long salt = [] {
+    std::random_device rd;
+    return (static_cast<unsigned long long>(rd()) << 32) ^ rd();
+  }();
+  const unsigned long n = counter.fetch_add(1);
+  char buf[96];
+  std::snprintf(buf, sizeof buf, ".tmp.%ld.%lu.%08llx", static_cast<long>(::getpid()), n,
+                (salt ^ (n * 0x9E3779B97F4A7C15ULL)) & 0xffffffffULL);
+  const std::string tmp = path + buf;
+  *slot = RegisterTemporary(tmp);
+  return tmp;
+}
+
+void ReleaseTemporary(int slot) {
+  if (slot >= 0) SlotAt(slot).state.store(kDone);
+}
+
 bool SameFile(const std::string& a, const std::string& b) {
   std::error_code ec;
-  if (std::filesystem::exists(a, ec) && std::filesystem::exists(b, ec))
-    return std::filesystem::equivalent(a, b, ec);
-  return std::filesystem::weakly_canonical(a, ec) == std::filesystem::weakly_canonical(b, ec);
+  if (fs::exists(a, ec) && fs::exists(b, ec)) return fs::equivalent(a, b, ec);
+  return fs::weakly_canonical(a, ec) == fs::weakly_canonical(b, ec);
 }
 
 void CheckOutputsAreNotInputs(const std::vector<std::string>& outputs,
@@ -28,30 +165,106 @@ void CheckOutputsAreNotInputs(const std::vector<std::string>& outputs,
         throw IoError(out + ": refusing to overwrite an input file");
 }
 
+OutputSet::OutputSet(std::vector<std::string> inputs) : inputs_(std::move(inputs)) {}
+
+OutputSet::~OutputSet() { Discard(); }
+
+void OutputSet::Discard() {
+  for (const Staged& s : staged_) {
+    ::unlink(s.tmp.c_str());
+    ReleaseTemporary(s.slot);
+  }
+  staged_.clear();
+}
+
+void OutputSet::Check(const std::string& path) const {
+  if (path.empty()) return;
+  CheckOutputsAreNotInputs({path}, inputs_);
+  for (const Staged& s : staged_)
+    if (SameFile(s.path, path)) throw IoError(path + ": the same output is written twice");
+  std::error_code ec;
+  const fs::file_status st = fs::symlink_status(path, ec);
+  if (fs::is_directory(st)) throw IoError(path + ": is a folder (expected a file name)");
+  // The nearest existing folder must be a folder and writable.
+  fs::path folder = fs::path(path).parent_path();
+  if (folder.empty()) folder = ".";
+  while (!fs::exists(folder, ec) && folder.has_parent_path() && folder != folder.parent_path())
+    folder = folder.parent_path();
+  if (fs::exists(folder, ec) && !fs::is_directory(folder, ec))
+    throw IoError(path + ": cannot write under '" + folder.string() + "', which is a file, not a folder");
+  if (fs::exists(folder, ec) && ::access(folder.c_str(), W_OK | X_OK) != 0)
+    throw IoError(path + ": cannot write in folder '" + folder.string() + "' (" + Why() + ")");
+}
+
+void OutputSet::Stage(const std::string& path, const std::string& contents) {
+  Check(path);
+  const std::string folder = FolderOf(path);
+  std::error_code ec;
+  fs::create_directories(folder, ec);
+  if (ec) throw IoError(path + ": cannot create folder '" + folder + "' (" + ec.message() + ")");
+  int slot = -1;
+  const std::string tmp = NewTemporaryPath(path, &slot);
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+  if (fd < 0) {
+    const std::string why = Why();
+    ReleaseTemporary(slot);
+    throw IoError(path + ": cannot write (" + why + ")");
+  }
+  try {
+    WriteAll(fd, contents, path);
+  } catch (...) {
+    ::close(fd);
+    ::unlink(tmp.c_str());
+    ReleaseTemporary(slot);
+    throw;
+  }
+  if (::close(fd) != 0) {
+    const std::string why = Why();
+    ::unlink(tmp.c_str());
+    ReleaseTemporary(slot);
+    throw IoError(path + ": write failed (" + why + ")");
+  }
+  staged_.push_back({path, tmp, slot});
+}
+
+std::vector<std::string> OutputSet::Commit() {
+  std::vector<std::string> done;
+  std::string failure;
+  {
+    HoldSignals hold;
+    for (Staged& s : staged_) {
+      if (!failure.empty()) break;
+      if (std::rename(s.tmp.c_str(), s.path.c_str()) != 0) {
+        failure = s.path + ": cannot rename temporary file into place (" + Why() + ")";
+        break;
+      }
+      ReleaseTemporary(s.slot);
+      s.slot = -1;
+      s.tmp.clear();
+      done.push_back(s.path);
+    }
+    std::set<std::string> folders;
+    for (const std::string& p : done) folders.insert(FolderOf(p));
+    for (const std::string& f : folders) FsyncFolder(f);
+  }
+  std::vector<Staged> rest;
+  for (Staged& s : staged_)
+    if (!s.tmp.empty()) rest.push_back(s);
+  staged_ = std::move(rest);
+  Discard();
+  if (!failure.empty()) {
+    std::string written;
+    for (const std::string& p : done) written += (written.empty() ? "" : ", ") + p;
+    throw IoError(failure + (done.empty() ? "; nothing was written" : "; already written: " + written));
+  }
+  return done;
+}
+
 void WriteFileAtomically(const std::string& path, const std::string& contents,
                          const std::vector<std::string>& inputs) {
-  CheckOutputsAreNotInputs({path}, inputs);
-  const std::filesystem::path target(path);
-  if (target.has_parent_path()) {
-    std::error_code ec;
-    std::filesystem::create_directories(target.parent_path(), ec);
-  }
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw IoError(path + ": cannot write (" + std::strerror(errno) + ")");
-    out.write(contents.data(), static_cast<std::streamsize>(contents.size()));
-    out.flush();
-    if (!out) {
-      std::remove(tmp.c_str());
-      throw IoError(path + ": write failed (" + std::strerror(errno) + ")");
-    }
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    const std::string why = std::strerror(errno);
-    std::remove(tmp.c_str());
-    throw IoError(path + ": cannot rename temporary file into place (" + why + ")");
-  }
+  OutputSet out(inputs);
+  out.Stage(path, contents);
+  out.Commit();
 }
 
 }  // namespace avs::io

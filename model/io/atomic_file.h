@@ -1,14 +1,56 @@
 #pragma once
-// Outputs are written atomically: to a temporary file beside the destination, then renamed, so
-// a reader never sees half a file and a failed run leaves the old file in place. Refuses to
-// write over any of the given input paths.
+// Outputs are written atomically, and a command writes every one of its outputs or none.
+//
+// Each output is first written in full to a temporary file beside its destination
+// ("<path>.tmp.<pid>.<counter>.<random>", created exclusively) and fsynced; only when every output
+// of the command is staged are they renamed into place, in one step (OutputSet::Commit), with
+// SIGINT/SIGTERM/SIGHUP held off for those few renames, and the folders fsynced. So:
+//  - a reader never sees half a file, and a failed run leaves the old files in place;
+//  - a command that fails after staging some outputs leaves nothing new behind (the destructor
+//    removes the temporary files);
+//  - on SIGINT, SIGTERM or SIGHUP every temporary file not yet committed is removed by a signal
+//    handler before the process ends with that signal (SIGKILL or a power cut can leave a
+//    "<path>.tmp.*" file, never a partial output).
+// An output path that is a symbolic link is replaced by a regular file (the link's target is left
+// alone): rename replaces the link itself. See docs/limits.md.
 #include <string>
 #include <vector>
 
 namespace avs::io {
 
-// Throws IoError (model/io/input_error.h) when the file cannot be written or would overwrite
-// one of `inputs`.
+// The outputs of one command. Every Stage/Check refuses (IoError) a path that names one of
+// `inputs`, an existing directory, or a path whose folder cannot be created.
+class OutputSet {
+ public:
+  explicit OutputSet(std::vector<std::string> inputs = {});
+  OutputSet(const OutputSet&) = delete;
+  OutputSet& operator=(const OutputSet&) = delete;
+  ~OutputSet();  // removes every staged file not committed
+
+  // Before any work: throws IoError when `path` could not be written (see above). Empty paths
+  // are ignored (an optional output not asked for).
+  void Check(const std::string& path) const;
+  // Writes `contents` to a temporary file beside `path` (creating its folder) and fsyncs it.
+  void Stage(const std::string& path, const std::string& contents);
+  // Renames every staged file into place, in staging order (stage a manifest last), then fsyncs
+  // each folder. Returns the committed paths. Throws IoError if a rename fails (the files not yet
+  // renamed are removed).
+  std::vector<std::string> Commit();
+
+  const std::vector<std::string>& inputs() const { return inputs_; }
+
+ private:
+  struct Staged {
+    std::string path, tmp;
+    int slot;  // in the signal handler's registry
+  };
+  void Discard();
+  std::vector<std::string> inputs_;
+  std::vector<Staged> staged_;
+};
+
+// One output: an OutputSet of one file, committed at once. Throws IoError (model/io/input_error.h)
+// when the file cannot be written or would overwrite one of `inputs`.
 void WriteFileAtomically(const std::string& path, const std::string& contents,
                          const std::vector<std::string>& inputs = {});
 
@@ -18,5 +60,11 @@ void CheckOutputsAreNotInputs(const std::vector<std::string>& outputs,
 
 // True when a and b name the same existing file (or the same path when neither exists).
 bool SameFile(const std::string& a, const std::string& b);
+
+// A new temporary path beside `path` (pid, a process-wide counter and random bits), registered
+// for removal on SIGINT/SIGTERM/SIGHUP until ReleaseTemporary(slot). For writers that produce a
+// whole folder (the dataset writer) as well as OutputSet.
+std::string NewTemporaryPath(const std::string& path, int* slot);
+void ReleaseTemporary(int slot);
 
 }  // namespace avs::io
