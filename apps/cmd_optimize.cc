@@ -13,6 +13,7 @@
 #include "model/io/parse_number.h"
 #include "model/statistics.h"
 #include "apps/flags.h"
+#include "model/budget.h"
 #include "apps/support_study.h"
 #include "apps/terminal.h"
 #include "model/io/atomic_file.h"
@@ -215,7 +216,12 @@ int Run() {
   const SweepDomain verification = StudyFromFlags(hf);
   if (verification.kind != SweepDomain::Kind::kGrid)
     throw std::runtime_error("--path_steps: avs optimize needs a grid (the requirement holds over the whole domain)");
+  // model/budget.h: the verification sweep (with its Monte Carlo) and the curve's re-optimisations.
+  CheckBudget(EstimateSweep(verification, 2 + std::max(0, FLAGS_curve_points), FLAGS_mc_samples, "the verification sweep"),
+              FLAGS_allow_large);
   const SweepDomain opt_domain = OptimisationDomain(hf, verification);
+  CheckBudget(EstimateSweep(opt_domain, 50 * (1 + std::max(0, FLAGS_curve_points)), 0, "the optimisation and its curve"),
+              FLAGS_allow_large);
   const ErrorModel model = ParseErrorModel(FLAGS_model);
   const HeadlineMode mode = ParseHeadlineMode(FLAGS_mode);
   const io::PlanFile plans = io::LoadPlanFile(FLAGS_plans, head);
@@ -600,7 +606,7 @@ AVS_COMMAND("optimize", "the cheapest tolerance plan that meets a depth-accuracy
             "--optimize_steps tilt=2,vergence=2 --out optimal.yaml --json optimize.json",
             {"head", "plans", "plan", "mode", "model", "requirement", "compare", "optimize_steps", "curve_points",
              "curve_png", "out", "json", "threads", "seed", "progress", "steps", "image_point", "mc_samples",
-             "mc_percentile"},
+             "mc_percentile", "allow_large"},
             Run);
 
 }  // namespace avs::app

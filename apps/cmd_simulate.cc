@@ -6,6 +6,7 @@
 #include "apps/flags.h"
 #include "apps/terminal.h"
 #include "calib/simulate.h"
+#include "model/budget.h"
 
 DEFINE_string(sim_config, "", "simulation file (YAML), e.g. datasets/triclops-sim/simulation.yaml");
 
@@ -18,6 +19,7 @@ int RunSimulate() {
     return kExitBadInput;
   }
   const calib::SimulationConfig config = calib::LoadSimulationConfig(FLAGS_sim_config);
+  CheckBudget(calib::EstimateSimulation(config), FLAGS_allow_large);  // model/budget.h
   if (config.head->as_built)  // the head-file rule (io::HeadFile::ModelForUse)
     std::cout << "avs simulate: " << config.head->ModelDescription() << "; it is the true head of the simulation\n";
   ProgressBar bar("rendering", FLAGS_progress);
@@ -37,7 +39,7 @@ int RunSimulate() {
 
 AVS_COMMAND("simulate", "render a synthetic capture dataset with ground truth",
             "avs simulate --sim_config=datasets/triclops-sim/simulation.yaml --seed=1 --out=datasets/triclops-sim",
-            {"sim_config", "out", "seed", "threads", "progress"}, RunSimulate);
+            {"sim_config", "out", "seed", "threads", "progress", "allow_large"}, RunSimulate);
 
 }  // namespace
 }  // namespace avs::app

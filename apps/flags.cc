@@ -18,6 +18,7 @@ DEFINE_string(progress, "auto", "progress bar: auto (on a terminal), always, nev
 DEFINE_double(confidence, 0.95,
               "confidence level of the verdicts, in (0, 1): k is the two-sided normal quantile (0.95: k = 1.96)");
 DEFINE_string(as_built, "", "as-built head file written by `avs identify`");
+DEFINE_bool(allow_large, false, "run work beyond the work and memory budget (docs/limits.md) instead of refusing it");
 DEFINE_string(model, "first-order", "error model: first-order (linear, M1..M4), eq20 (the paper's T + dT) or exact");
 DEFINE_string(mode, "paper",
               "headline error mode: paper (every tolerance at + sign), worst (worst sign combination per "

@@ -15,6 +15,7 @@ DECLARE_string(target);
 DECLARE_string(progress);
 DECLARE_string(as_built);
 DECLARE_double(confidence);  // identify and check (identify once called it identify_confidence)
+DECLARE_bool(allow_large);
 // Design studies (avs design, avs optimize).
 DECLARE_string(model);
 DECLARE_string(mode);

@@ -13,6 +13,7 @@
 #include "calib/dataset.h"
 #include "calib/render.h"
 #include "calib/target.h"
+#include "model/budget.h"
 #include "model/io/head_file.h"
 #include "model/progress.h"
 
@@ -48,6 +49,9 @@ struct SimulationConfig {
 
 // Throws io::InputError (file, line, field) for every mistake, io::IoError when unreadable.
 SimulationConfig LoadSimulationConfig(const std::string& path);
+
+// The work and memory of rendering a configuration (model/budget.h), for a check before it runs.
+WorkEstimate EstimateSimulation(const SimulationConfig& c);
 
 struct SimulationResult {
   Dataset dataset;

@@ -12,6 +12,7 @@ add_library(avs_model
   tolerance_plan.cc
   sweep.cc
   sensitivity.cc
+  budget.cc
 )
 add_library(avs::model ALIAS avs_model)
 set_target_properties(avs_model PROPERTIES EXPORT_NAME model)

@@ -1,5 +1,7 @@
 #include "model/sweep_domain.h"
 
+#include <stdexcept>
+
 #include <cmath>
 
 namespace avs {
@@ -8,6 +10,11 @@ std::vector<double> SweepDomain::AxisValues(const SweepAxis& a) {
   std::vector<double> v;
   if (!(a.step > 0) || a.upper < a.lower) return {a.lower};
   const double n = std::floor((a.upper - a.lower) / a.step + 1e-9);
+  // A tiny step (1e-300) made n unrepresentable as a long: the loop ran zero times and v.back()
+  // read before the vector (issue 16). Callers check model/budget.h first; this bound is the
+  // backstop.
+  if (!(n < 1e8))
+    throw std::invalid_argument("study axis '" + a.name + "': the step gives more than 10^8 values (docs/limits.md)");
   for (long k = 0; k <= static_cast<long>(n); ++k) v.push_back(a.lower + k * a.step);
   if (a.upper - v.back() > 1e-9 * std::max(1.0, std::abs(a.upper))) v.push_back(a.upper);
   return v;
