@@ -58,6 +58,7 @@ int Run() {
   const io::HeadFile hf = io::LoadHeadFile(FLAGS_as_built.empty() ? FLAGS_head : FLAGS_as_built);
   if (!FLAGS_as_built.empty() && !hf.as_built)
     throw std::runtime_error(FLAGS_as_built + ": no as_built block (write one with `avs identify`)");
+  RequireStereoHead(hf.head.num_cameras(), hf.path, "design");
   const SweepDomain domain = StudyFromFlags(hf);
   const ErrorModel model = ParseErrorModel(FLAGS_model);
   const HeadlineMode mode = ParseHeadlineMode(FLAGS_mode);

@@ -213,6 +213,7 @@ int Run() {
   if (FLAGS_curve_png.find('\'') != std::string::npos) throw std::runtime_error("--curve_png: a path without single quotes, please");
   const io::HeadFile hf = io::LoadHeadFile(FLAGS_head);
   const Head& head = hf.head;
+  RequireStereoHead(hf.head.num_cameras(), hf.path, "optimize");
   const SweepDomain verification = StudyFromFlags(hf);
   if (verification.kind != SweepDomain::Kind::kGrid)
     throw std::runtime_error("--path_steps: avs optimize needs a grid (the requirement holds over the whole domain)");

@@ -9,18 +9,14 @@
 
 #include "calib/lens.h"
 #include "calib/target.h"
+#include "calib/lens.h"
 #include "model/io/input_error.h"
+#include "model/io/input_file.h"
 
 namespace avs {
 
 namespace {
-std::string ReadText(const std::string& path) {
-  std::ifstream f(path);
-  if (!f) throw io::IoError(path + ": cannot open file");
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
+std::string ReadText(const std::string& path) { return io::ReadInputFile(path); }
 
 bool IsDataset(const std::string& path) {
   if (std::filesystem::is_directory(path)) return true;
@@ -87,12 +83,7 @@ std::unique_ptr<IdentificationInput> LoadCaptureForIdentification(const std::str
     if (slash != std::string::npos) head_path = path.substr(0, slash + 1) + head_path;
   }
   auto in = std::make_unique<IdentificationInput>(IdentificationInput{io::LoadHeadFile(head_path), "", {}, {path}, std::nullopt, std::nullopt});
-  {
-    std::ifstream f(head_path);
-    std::stringstream ss;
-    ss << f.rdbuf();
-    in->head_text = ss.str();
-  }
+  in->head_text = ReadText(head_path);
   in->inputs.push_back(head_path);
   const Head& head = in->head_file.head;
   const io::FileUnits units = io::ReadUnits(root);
@@ -110,13 +101,16 @@ std::unique_ptr<IdentificationInput> LoadCaptureForIdentification(const std::str
     if (!have[c]) root["cameras"].Fail("no intrinsics for camera '" + head.cameras()[c].name + "'");
   for (const io::YamlNode& fn : root["frames"].Sequence()) {
     fn.CheckKeys({"id", "joints"});
-    d.frame_ids.push_back(fn["id"].String());
+    const std::string id = fn["id"].String();
+    for (const std::string& earlier : d.frame_ids)
+      if (earlier == id) fn["id"].Fail("duplicate frame id '" + io::Excerpt(id) + "'");
+    d.frame_ids.push_back(id);
     Eigen::VectorXd q = Eigen::VectorXd::Constant(head.num_joints(), NAN);
     for (const auto& [jn, v] : fn["joints"].Map()) {
       const int j = head.FindJoint(jn);
       if (j < 0) v.Fail("unknown joint '" + jn + "'");
       const bool rev = head.joints()[j].type == JointType::kRevolute;
-      q[j] = v.Double() * (rev ? units.angle.radians : units.length.millimetres);
+      q[j] = v.Quantity(units, rev);
     }
     for (int j = 0; j < head.num_joints(); ++j)
       if (std::isnan(q[j])) fn["joints"].Fail("no value for joint '" + head.joints()[j].name + "'");
@@ -126,14 +120,14 @@ std::unique_ptr<IdentificationInput> LoadCaptureForIdentification(const std::str
     const std::vector<io::YamlNode> v = on.Sequence();
     if (v.size() != 9) on.Fail("expected [frame, camera, tag, corner, X, Y, Z, u, v]");
     CornerObservation o;
-    o.frame = static_cast<int>(v[0].Int());
-    if (o.frame < 0 || o.frame >= d.num_frames()) v[0].Fail("frame index out of range");
+    if (d.num_frames() == 0) root["frames"].Fail("no frames for the observations");
+    o.frame = v[0].Int(0, d.num_frames() - 1);
     o.camera = head.FindCamera(v[1].String());
     if (o.camera < 0) v[1].Fail("unknown camera '" + v[1].String() + "'");
-    o.tag_id = static_cast<int>(v[2].Int());
-    o.corner = static_cast<int>(v[3].Int());
-    o.target_point = Eigen::Vector3d(v[4].Double(), v[5].Double(), v[6].Double()) * units.length.millimetres;
-    o.pixel = Eigen::Vector2d(v[7].Double(), v[8].Double());
+    o.tag_id = v[2].Int(0, 2147483647);
+    o.corner = v[3].Int(0, 3);
+    o.target_point = Eigen::Vector3d(v[4].Length(units), v[5].Length(units), v[6].Length(units));
+    o.pixel = Eigen::Vector2d(v[7].Scaled(1, io::kMaxPixels, "px"), v[8].Scaled(1, io::kMaxPixels, "px"));
     d.observations.push_back(o);
   }
   return in;

@@ -95,4 +95,10 @@ WorkEstimate EstimateRendering(long width, long height, long supersample, long f
   return e;
 }
 
+void RequireStereoHead(int num_cameras, const std::string& file, const std::string& command) {
+  if (num_cameras < 2)
+    throw std::invalid_argument(file + ": avs " + command + " triangulates from at least 2 cameras; the head has " +
+                                std::to_string(num_cameras));
+}
+
 }  // namespace avs

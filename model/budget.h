@@ -52,4 +52,9 @@ WorkEstimate EstimateSweep(const SweepDomain& domain, size_t plans, int mc_sampl
 WorkEstimate EstimateRendering(long width, long height, long supersample, long frames, long cameras, long candidates,
                                const std::string& what);
 
+// A design study triangulates one point from every camera (eq. 27-38): a head with fewer than 2
+// cameras cannot be studied (it printed "0 evaluated" and exit 0). Throws
+// std::invalid_argument, naming the file.
+void RequireStereoHead(int num_cameras, const std::string& file, const std::string& command);
+
 }  // namespace avs

@@ -1,0 +1,95 @@
+// Issue 16 regression tests through the `avs` binary: bounded work, strict flags, inputs that are
+// not regular files, foreign files not echoed, degenerate heads, nothing left behind on failure.
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "cli.h"
+
+namespace avs::testing {
+namespace {
+
+const std::string kDesign = "design --head datasets/heads/triclops.yaml --plans datasets/plans/triclops-table1.yaml --progress never ";
+
+void ExpectRefused(const std::string& args, const std::string& what) {
+  const CliResult r = RunAvs(args);
+  EXPECT_EQ(r.status, 2) << args << "\n" << r.output;
+  EXPECT_NE(r.output.find(what), std::string::npos) << args << "\n" << r.output;
+}
+
+TEST(HostileInput, GridsBeyondTheBudgetAreRefusedBeforeWork) {
+  ExpectRefused(kDesign + "--steps tilt=1e-5", "--allow_large");
+  ExpectRefused(kDesign + "--steps tilt=1e-7,vergence=1e-7", "limits are");
+  ExpectRefused(kDesign + "--path_steps 1000000000", "limits are");
+  ExpectRefused(kDesign + "--mc_samples 100000000", "limits are");
+  ExpectRefused(kDesign + "--steps tilt=1e-300", "beyond any machine");  // was UB: an empty axis indexed at -1
+}
+
+TEST(HostileInput, EnumeratedAndRepeatedFlagValues) {
+  ExpectRefused(kDesign + "--progress=sometimes", "--progress: expected auto, always or never");
+  ExpectRefused("kinematics --head datasets/heads/triclops.yaml --joints=pan=1,pan=2", "given twice");
+}
+
+TEST(HostileInput, InputsThatAreNotRegularFiles) {
+  const std::string dir = TempDir("notfile");
+  const std::string fifo = dir + "/head.fifo";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  ExpectRefused("kinematics --head " + fifo, "not a regular file (a FIFO)");  // blocked forever before
+  ExpectRefused("kinematics --head " + dir, "not a regular file (a directory)");
+  ExpectRefused("kinematics --head /dev/zero", "not a regular file (a character device)");
+}
+
+TEST(HostileInput, ForeignFileIsNotEchoed) {
+  const std::string dir = TempDir("passwd");
+  {
+    std::ofstream f(dir + "/passwd");
+    for (int i = 0; i < 50; ++i) f << "user" << i << ":x:" << i << ":" << i << ":User:/home/u" << i << ":/usr/sbin/nologin\n";
+  }
+  const CliResult r = RunAvs("kinematics --head " + dir + "/passwd");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_LT(r.output.size(), 300u) << r.output;
+}
+
+TEST(HostileInput, DesignNeedsTwoCameras) {
+  const std::string dir = TempDir("onecam");
+  std::string head = ReadFile("datasets/heads/triclops.yaml");
+  const size_t right = head.find("  - name: right");
+  const size_t study = head.find("\nstudy:");
+  ASSERT_NE(right, std::string::npos);
+  ASSERT_NE(study, std::string::npos);
+  head.erase(right, study - right + 1);
+  { std::ofstream(dir + "/one.yaml") << head; }
+  ExpectRefused("design --head " + dir + "/one.yaml --plans datasets/plans/triclops-table1.yaml --progress never",
+                "at least 2 cameras");
+}
+
+TEST(HostileInput, SimulationOfHugeImagesIsRefusedAndWritesNothing) {
+  const std::string dir = TempDir("bigsim");
+  for (const char* d : {"heads", "targets", "plans"})
+    std::filesystem::copy(std::string("datasets/") + d, dir + "/" + d, std::filesystem::copy_options::recursive);
+  std::filesystem::create_directories(dir + "/sim");
+  std::string sim = ReadFile("datasets/triclops-sim/simulation.yaml");
+  for (size_t at; (at = sim.find("image_size: [640, 480]")) != std::string::npos;)
+    sim.replace(at, 22, "image_size: [20000, 20000]");
+  { std::ofstream(dir + "/sim/simulation.yaml") << sim; }
+  ExpectRefused("simulate --sim_config " + dir + "/sim/simulation.yaml --out " + dir + "/out --progress never", "limits are");
+  EXPECT_FALSE(std::filesystem::exists(dir + "/out"));
+}
+
+TEST(HostileInput, TargetFirstIdNearIntMax) {
+  const std::string dir = TempDir("firstid");
+  for (const char* id : {"2147483600", "4294967296"}) {
+    std::string t = ReadFile("datasets/targets/triclops-6x8.yaml");
+    t.replace(t.find("first_id: 0"), 11, std::string("first_id: ") + id);
+    { std::ofstream(dir + "/t.yaml") << t; }
+    const CliResult r = RunAvs("target --target " + dir + "/t.yaml --out " + dir + "/board.svg");
+    EXPECT_EQ(r.status, 2) << id << "\n" << r.output;
+    EXPECT_FALSE(std::filesystem::exists(dir + "/board.svg"));
+  }
+}
+
+}  // namespace
+}  // namespace avs::testing
