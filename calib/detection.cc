@@ -155,7 +155,8 @@ std::map<std::string, CachedImage> ParseCache(const io::YamlNode& root, std::str
 std::string FormatCache(const Dataset& d, const DatasetDetections& r) {
   std::ostringstream s;
   s << "# Tag detections of " << fs::path(d.manifest_path).filename().string() << ", written by `avs detect`.\n"
-    << "# Reused for images whose size and FNV-1a hash are unchanged and when family and settings match.\n"
+    << "# Reused for images whose bytes (size, FNV-1a hash) and decoded size are unchanged, for the same\n"
+    << "# target and detector settings.\n"
     << "# tags: [id, hamming, decision_margin, x0, y0, x1, y1, x2, y2, x3, y3]; corners in px, in the\n"
     << "# corner order of calib/target.h TagCorners.\n"
     << "format: " << kDetectionsFormat << "\n"

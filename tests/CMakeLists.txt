@@ -104,3 +104,8 @@ if(AVS_BUILD_BENCHMARKS AND AVS_BUILD_CALIB)
     set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/benchmarks)
   endforeach()
 endif()
+
+option(AVS_FUZZ "Build the libFuzzer targets of tests/fuzz (clang)" OFF)
+if(AVS_FUZZ)
+  add_subdirectory(fuzz)
+endif()

@@ -91,5 +91,22 @@ TEST(HostileInput, TargetFirstIdNearIntMax) {
   }
 }
 
+// A cache is keyed on what it was computed from: a manifest whose image sizes disagree with the
+// images is not accepted on the strength of the cache.
+TEST(HostileInput, DetectionCacheIsNotReusedForAnotherImageSize) {
+  const std::string dir = TempDir("cache");
+  std::filesystem::copy("datasets/triclops-sim", dir + "/ds", std::filesystem::copy_options::recursive);
+  const CliResult first = RunAvs("detect --dataset " + dir + "/ds --progress never");
+  ASSERT_EQ(first.status, 0) << first.output;
+  std::string manifest = ReadFile(dir + "/ds/manifest.yaml");
+  const size_t at = manifest.find("image_size: [640, 480]");
+  ASSERT_NE(at, std::string::npos);
+  manifest.replace(at, 22, "image_size: [320, 240]");
+  { std::ofstream(dir + "/ds/manifest.yaml") << manifest; }
+  const CliResult second = RunAvs("detect --dataset " + dir + "/ds --progress never");
+  EXPECT_NE(second.output.find("45 from the cache, 45 skipped"), std::string::npos) << second.output;
+  EXPECT_NE(second.output.find("wrong size"), std::string::npos) << second.output;
+}
+
 }  // namespace
 }  // namespace avs::testing
