@@ -20,7 +20,13 @@ struct CliResult {
 // Runs a shell command line; output is stdout and stderr together.
 inline CliResult RunCommand(const std::string& command) {
   CliResult r;
+  // A memory budget (issue 16): a regression in resource bounds fails the test instead of taking
+  // the machine down. Address-space limit 8 GiB; not under ASan, which reserves terabytes.
+#if defined(__SANITIZE_ADDRESS__)
   const std::string cmd = command + " 2>&1";
+#else
+  const std::string cmd = "ulimit -v 8388608; " + command + " 2>&1";
+#endif
   FILE* p = popen(cmd.c_str(), "r");
   if (!p) return r;
   std::array<char, 4096> buf;
