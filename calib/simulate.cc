@@ -71,8 +71,8 @@ SimulationConfig LoadSimulationConfig(const std::string& path) {
       c.mounts = as_built.as_built->mounts;
       if (ab.Has("plan")) ab["plan"].Fail("'plan' goes with plan_file");
     }
-    if (auto m = ab.Optional("mount_rotation")) c.mount_rotation = m->NonNegative() * au;
-    if (auto m = ab.Optional("mount_translation")) c.mount_translation = m->NonNegative() * lu;
+    if (auto m = ab.Optional("mount_rotation")) c.mount_rotation = m->Tolerance(units, true);
+    if (auto m = ab.Optional("mount_translation")) c.mount_translation = m->Tolerance(units, false);
   }
   c.base_from_target = io::ReadPose(root["base_from_target"], units);
 

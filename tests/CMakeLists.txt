@@ -25,6 +25,7 @@ target_include_directories(avs_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/m
 
 # One binary per layer. A new test file is one more line here.
 set(MODEL_TEST_SOURCES
+  model/budget_test.cc
   model/cost_tolerance_test.cc
   model/dh_test.cc
   model/kinematics_test.cc
@@ -37,7 +38,9 @@ if(AVS_BUILD_IO)
   # These read the shipped head and plan files.
   list(APPEND MODEL_TEST_SOURCES
     model/as_built_block_test.cc
+    model/atomic_file_test.cc
     model/head_file_test.cc
+    model/parse_number_test.cc
     model/optimize_test.cc
     model/sweep_test.cc
     model/triclops_test.cc
@@ -58,6 +61,7 @@ if(AVS_BUILD_APPS)
       calib/detection_test.cc
       calib/evaluate_test.cc
       calib/folds_test.cc
+      calib/hostile_input_test.cc
       calib/identify_cost_test.cc
       calib/identify_dataset_test.cc
       calib/identify_io_test.cc
@@ -75,6 +79,7 @@ if(AVS_BUILD_APPS)
     SOURCES
       apps/design_cli_test.cc
       apps/exit_status_test.cc
+      apps/hostile_input_test.cc
       apps/main_job_test.cc
       apps/optimize_cli_test.cc
       apps/terminal_test.cc
