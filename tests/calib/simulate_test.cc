@@ -132,7 +132,7 @@ TEST(Simulate, ConfigMistakesNameFileLineAndField) {
   expect("frames: 4", "frames: many", "frames", "expected");
   expect("fx: 450,", "fx: -450,", "cameras[0].intrinsics", "fx and fy must be positive");
   expect("name: right", "name: middle", "cameras[1].name", "unknown camera 'middle'");
-  expect("supersample: 2", "supersample: 40", "render", "supersample");
+  expect("supersample: 2", "supersample: 40", "render.supersample", "1 to 16");  // the field itself (issue 16)
   fs::remove_all(dir);
 }
 
