@@ -9,6 +9,7 @@
 #include "apps/command.h"
 #include "apps/flags.h"
 #include "apps/study_json.h"
+#include "model/budget.h"
 #include "apps/support_study.h"
 #include "apps/terminal.h"
 #include "model/io/atomic_file.h"
@@ -58,6 +59,7 @@ int Run() {
   const io::HeadFile hf = io::LoadHeadFile(FLAGS_as_built.empty() ? FLAGS_head : FLAGS_as_built);
   if (!FLAGS_as_built.empty() && !hf.as_built)
     throw std::runtime_error(FLAGS_as_built + ": no as_built block (write one with `avs identify`)");
+  RequireStereoHead(hf.head.num_cameras(), hf.path, "design");
   const SweepDomain domain = StudyFromFlags(hf);
   const ErrorModel model = ParseErrorModel(FLAGS_model);
   const StudyMode mode = ParseStudyMode(FLAGS_mode);
@@ -77,8 +79,12 @@ int Run() {
     if (selected.empty()) throw std::runtime_error("--plan: no plan named '" + FLAGS_plan + "' in " + FLAGS_plans);
   }
   const std::vector<std::string> inputs = {FLAGS_head, FLAGS_plans, FLAGS_as_built};
-  io::CheckOutputsAreNotInputs({FLAGS_json, FLAGS_csv}, inputs);
+  io::OutputSet outputs(inputs);  // every output or none (model/io/atomic_file.h)
+  outputs.Check(FLAGS_json);
+  outputs.Check(FLAGS_csv);
 
+  CheckBudget(EstimateSweep(domain, selected.size() + (hf.as_built ? 1 : 0), options.monte_carlo.samples, "the study"),
+              FLAGS_allow_large);  // model/budget.h: before anything is built
   const size_t n_eval = domain.NumConfigurations() * domain.NumPoints();
   std::cout << "avs design: " << hf.head.name() << ", " << selected.size() << " plan(s), "
             << (domain.kind == SweepDomain::Kind::kGrid ? "grid" : "simultaneous path") << " of "
@@ -274,7 +280,7 @@ int Run() {
   }
 
   out["warnings"] = warnings;
-  if (!FLAGS_json.empty()) io::WriteFileAtomically(FLAGS_json, out.dump(2) + "\n", inputs);
+  if (!FLAGS_json.empty()) outputs.Stage(FLAGS_json, out.dump(2) + "\n");
   if (!FLAGS_csv.empty()) {
     std::string csv;
     for (size_t i = 0; i < outcomes.size(); ++i) {
@@ -283,8 +289,9 @@ int Run() {
       csv += part;
     }
     if (!as_built_csv.empty()) csv += csv.empty() ? as_built_csv : as_built_csv.substr(as_built_csv.find('\n') + 1);
-    io::WriteFileAtomically(FLAGS_csv, csv, inputs);
+    outputs.Stage(FLAGS_csv, csv);
   }
+  outputs.Commit();
   std::cout << "\navs design: " << outcomes.size() << " plan(s) over " << n_eval << " evaluations";
   if (!outcomes.empty()) {
     const PlanOutcome* best = &outcomes.front();
@@ -307,7 +314,7 @@ AVS_COMMAND("design", "depth-error study of tolerance plans: max errors, where, 
             {"head", "plans", "plan", "mode", "model", "json", "csv", "threads", "seed", "progress", "steps",
              "path_steps", "image_point", "gaze_distances", "workspace_points", "field_of_view", "depth_range",
              "metric", "working_distance", "mc_samples", "mc_distribution", "mc_percentile", "sensitivity_plan",
-             "as_built"},
+             "as_built", "allow_large"},
             Run);
 
 }  // namespace avs::app

@@ -16,6 +16,7 @@
 #include "model/statistics.h"
 #include "apps/flags.h"
 #include "apps/study_json.h"
+#include "model/budget.h"
 #include "apps/support_study.h"
 #include "apps/terminal.h"
 #include "model/io/atomic_file.h"
@@ -196,10 +197,16 @@ int Run() {
   if (FLAGS_curve_png.find('\'') != std::string::npos) throw std::runtime_error("--curve_png: a path without single quotes, please");
   const io::HeadFile hf = io::LoadHeadFile(FLAGS_head);
   const Head& head = hf.head;
+  RequireStereoHead(hf.head.num_cameras(), hf.path, "optimize");
   const SweepDomain verification = StudyFromFlags(hf);
   if (verification.kind != SweepDomain::Kind::kGrid)
     throw std::runtime_error("--path_steps: avs optimize needs a grid (the requirement holds over the whole domain)");
+  // model/budget.h: the verification sweep (with its Monte Carlo) and the curve's re-optimisations.
+  CheckBudget(EstimateSweep(verification, 2 + std::max(0, FLAGS_curve_points), FLAGS_mc_samples, "the verification sweep"),
+              FLAGS_allow_large);
   const SweepDomain opt_domain = OptimisationDomain(hf, verification);
+  CheckBudget(EstimateSweep(opt_domain, 50 * (1 + std::max(0, FLAGS_curve_points)), 0, "the optimisation and its curve"),
+              FLAGS_allow_large);
   const ErrorModel model = ParseErrorModel(FLAGS_model);
   const StudyMode mode = ParseStudyMode(FLAGS_mode);
   const io::PlanFile plans = io::LoadPlanFile(FLAGS_plans, head);
@@ -586,7 +593,7 @@ AVS_COMMAND("optimize", "the cheapest tolerance plan that meets a depth-accuracy
             {"head", "plans", "plan", "mode", "model", "requirement", "compare", "optimize_steps", "curve_points",
              "curve_png", "round_steps", "out", "json", "threads", "seed", "progress", "steps", "image_point",
              "gaze_distances", "workspace_points", "field_of_view", "depth_range", "mc_samples",
-             "mc_percentile"},
+             "mc_percentile", "allow_large"},
             Run);
 
 }  // namespace avs::app
