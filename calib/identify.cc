@@ -395,14 +395,19 @@ double UpdateNoise(const WhitenedInformation& info, const Estimability& est, con
   for (int j = 0; j < nq; ++j) {
     if (!noise->joint_sigma_estimated[j]) continue;
     const double red = noise->joint_redundancy[j];
-    if (!(red >= options.min_redundancy)) {
+    // When the prior supplies most of the offsets' information (redundancy share below 15 %),
+    // the reading noise is below what the data resolve: the estimate keeps shrinking towards 0
+    // (the classic behaviour of variance components near 0), the covariance hardly changes, and
+    // a larger true σ would have shown in the residuals. Its change then does not hold the loop.
+    const bool unresolved = frames > 0 && red < 0.15 * frames;
+    if (!unresolved && !(red >= options.min_redundancy)) {
       noise->trusted = false;
-      note << "joint " << j << "'s reading sigma rests on a redundancy of " << red << " only; ";
+      note << "joint " << j << "'s reading sigma rests on a redundancy of " << red << " only (add frames or give --joint_noise); ";
       continue;
     }
     // Floor 1e-9 rad or mm: no detectable reading noise (keeps the prior weight finite).
-    const double s = std::max(std::sqrt(info.joint_square[j] / red), 1e-9);
-    change = std::max(change, std::abs(s / noise->joint_sigma[j] - 1));
+    const double s = std::max(std::sqrt(info.joint_square[j] / std::max(red, 1e-3)), 1e-9);
+    if (!unresolved) change = std::max(change, std::abs(s / noise->joint_sigma[j] - 1));
     noise->joint_sigma[j] = s;
   }
   noise->note = note.str();
@@ -620,7 +625,7 @@ IdentificationResult IdentifyHead(const CaptureData& data, const IdentifyOptions
     gauge << "nothing to resolve: every parameter is determined";
   } else {
     gauge << (options.gauge == GaugeMode::kPrior
-                  ? "solved with one parameter per null direction held, then moved along the weak directions to the least "
+                  ? "prior gauge: solved with one parameter per null direction held, then moved along the weak directions to the least "
                     "tolerance-weighted norm; the data cannot determine:"
                   : "held at 0 (one per direction the data cannot determine):");
     for (int i : res.before.resolved) gauge << " " << layout.labels[i];

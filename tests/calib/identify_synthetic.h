@@ -1,7 +1,8 @@
 #pragma once
 // Synthetic corner observations for identification tests and benchmarks: a planar grid of tags
 // seen by an as-built head (nominal + known link errors and mount errors) at random joint
-// configurations, projected exactly and disturbed by Gaussian pixel noise. No images.
+// configurations, projected exactly and disturbed by Gaussian pixel noise and, optionally,
+// joint-reading (encoder) noise. No images.
 #include <Eigen/Geometry>
 #include <random>
 
@@ -25,6 +26,9 @@ struct SyntheticOptions {
   double outlier_fraction = 0;          // corners moved by 5-20 px
   int min_tags_per_view = 6;
   double joint_fraction = 1.0;          // of the visible joint box below
+  // σ of each joint READING (encoder noise; rad revolute, mm prismatic): frame_joints hold the
+  // true joints plus this noise, so every corner of a frame shares it (errors in variables).
+  double joint_noise = 0;
   uint64_t seed = 1;
 };
 
@@ -128,7 +132,12 @@ inline SyntheticCapture MakeSyntheticCapture(const Head& head, const SyntheticOp
       d.observations.push_back(ob);
     }
     d.frame_ids.push_back("f" + std::to_string(made));
-    d.frame_joints.push_back(q);
+    Eigen::VectorXd reading = q;
+    if (o.joint_noise > 0) {
+      std::normal_distribution<double> enc(0, o.joint_noise);
+      for (int j = 0; j < head.num_joints(); ++j) reading[j] += enc(rng);
+    }
+    d.frame_joints.push_back(reading);
     ++made;
   }
   s.outlier.assign(s.data.observations.size(), false);

@@ -13,6 +13,8 @@
 #include <map>
 #include <set>
 
+#include "calib/as_built.h"
+
 #include "identify_synthetic.h"
 #include "model/io/head_file.h"
 
@@ -37,6 +39,12 @@ int CountBeyond(const IdentificationResult& r, const Eigen::VectorXd& truth, dou
   return bad;
 }
 
+// The directions corner observations cannot see on TRICLOPS, counted from its structure: the
+// base frame exists only through the target, so the pan link's dθ and dd (a rotation about and
+// a translation along the first joint axis) trade with the target pose (2); each camera's last
+// link carries that camera alone and its four errors trade with the camera's mount (4 each).
+int ExpectedTriclopsNullity() { return 2 + 4 * Triclops().num_cameras(); }
+
 TEST(Identify, TriclopsWithin3SigmaAndNamesTheGauge) {
   testing::SyntheticOptions so;
   so.seed = 5;
@@ -45,10 +53,6 @@ TEST(Identify, TriclopsWithin3SigmaAndNamesTheGauge) {
   const IdentificationResult r = IdentifyHead(cap.data, opt);
   std::printf("%s\n%s", r.message.c_str(), r.before.Describe(r.layout.labels).c_str());
   std::printf("gauge: %s\n", r.gauge_resolution.c_str());
-  std::printf("noise: px %.4f (red %.1f) joints %g %g %g %g (red %g %g %g %g) %s\n", r.noise.pixel_sigma, r.noise.pixel_redundancy,
-              r.noise.joint_sigma[0], r.noise.joint_sigma[1], r.noise.joint_sigma[2], r.noise.joint_sigma[3],
-              r.noise.joint_redundancy[0], r.noise.joint_redundancy[1], r.noise.joint_redundancy[2], r.noise.joint_redundancy[3],
-              r.message.c_str());
   std::printf("after: %s", r.after.Describe(r.layout.labels).c_str());
   ASSERT_TRUE(r.converged);
   std::string log;
@@ -57,7 +61,10 @@ TEST(Identify, TriclopsWithin3SigmaAndNamesTheGauge) {
     if (r.measured[i])
       std::printf("%-12s true %+.6f est %+.6f sigma %.6f\n", r.layout.labels[i].c_str(), cap.link_errors[i], r.estimate[i], r.sigma[i]);
   EXPECT_NEAR(r.rms_after, so.noise, 0.03);
-  EXPECT_EQ(r.before.resolved.size(), 10u);
+  EXPECT_EQ(static_cast<int>(r.before.resolved.size()), ExpectedTriclopsNullity());
+  // Every link error off those directions is measured on its own: 4 per link minus the nullity.
+  EXPECT_EQ(std::count(r.measured.begin(), r.measured.begin() + Triclops().num_errors(), true),
+            Triclops().num_errors() - ExpectedTriclopsNullity());
 }
 
 
@@ -210,7 +217,7 @@ TEST(Identify, PriorAtTheDesignTolerance) {
   const IdentificationResult r = IdentifyHead(cap.data, opt);
   ASSERT_TRUE(r.converged);
   EXPECT_NE(r.gauge_resolution.find("prior"), std::string::npos);
-  EXPECT_EQ(r.before.resolved.size(), 10u);
+  EXPECT_EQ(static_cast<int>(r.before.resolved.size()), ExpectedTriclopsNullity());
   std::string log;
   EXPECT_EQ(CountBeyond(r, cap.link_errors, 3.0, &log), 0) << log;
   for (int i : r.before.resolved) EXPECT_TRUE(std::isnan(r.sigma[i])) << r.layout.labels[i];
@@ -255,7 +262,9 @@ TEST(Identify, ReportsViewsWithoutTagsAndCamerasThatSeeNothing) {
   auto& obs = cap.data.observations;
   obs.erase(std::remove_if(obs.begin(), obs.end(), [](const CornerObservation& o) { return o.frame < 2 && o.camera == 1; }), obs.end());
   const IdentificationResult r = IdentifyHead(cap.data, IdentifyOptions{});
-  ASSERT_EQ(r.warnings.size(), 2u);
+  ASSERT_GE(r.warnings.size(), 2u);
+  EXPECT_EQ(std::count_if(r.warnings.begin(), r.warnings.end(),
+                          [](const std::string& w) { return w.find("sees no tag") != std::string::npos; }), 2);
   EXPECT_NE(r.warnings[0].find("frame f0: camera 'right' sees no tag"), std::string::npos) << r.warnings[0];
   obs.erase(std::remove_if(obs.begin(), obs.end(), [](const CornerObservation& o) { return o.camera == 1; }), obs.end());
   try {
@@ -276,6 +285,223 @@ TEST(Identify, NoConvergenceIsReported) {
   const IdentificationResult r = IdentifyHead(cap.data, opt);
   EXPECT_FALSE(r.converged);
   EXPECT_NE(r.message.find("did not converge"), std::string::npos);
+}
+
+// TRICLOPS with a fixed offset link between tilt and each vergence link (θ, d, r, α all away from
+// 0 and ±90°): the offset link's errors and the vergence link's trade with each other, so null
+// directions mix link errors of several links, as on heads with non-intersecting axes.
+const Head& OffsetTriclops() {
+  static const Head head = [] {
+    const Head& t = Triclops();
+    std::vector<Link> links;
+    for (const Link& l : t.links()) links.push_back(l);
+    std::vector<Link> out = {links[0], links[1], links[2]};
+    for (int side = 0; side < 2; ++side) {
+      Link off;
+      off.name = side ? "oR" : "oL";
+      off.parent = 1 + side;
+      off.joint = -1;
+      off.nominal = {DegToRad(2.0), 3.0, 4.0, DegToRad(3.0)};
+      out.push_back(off);
+    }
+    for (int side = 0; side < 2; ++side) {
+      Link v = links[3 + side];
+      v.parent = 3 + side;
+      out.push_back(v);
+    }
+    std::vector<Camera> cams = t.cameras();
+    for (Camera& c : cams) c.link = c.link + 2;
+    return Head("offset-triclops", t.joints(), out, cams);
+  }();
+  return head;
+}
+
+// The exact corner model, written here (ForwardKinematics of the head with the errors, the mount
+// and target corrections, Project): its central-difference Jacobian over link errors, mounts and
+// target at x, column-scaled; returns the orthonormal null space (scaled coordinates) and scales.
+void IndependentNullSpace(const IdentificationResult& r, const CaptureData& data, Eigen::MatrixXd* null_space,
+                          Eigen::VectorXd* scale) {
+  const Head& head = *data.head;
+  const IdentifyLayout& layout = r.layout;
+  const int n = layout.TargetOffset() + 6;
+  auto corner = [&](const Eigen::VectorXd& x, const CornerObservation& o) {
+    std::vector<Eigen::Isometry3d> mounts;
+    for (int c = 0; c < head.num_cameras(); ++c)
+      mounts.push_back(head.cameras()[c].link_from_camera * PoseFromBlock(x.data() + layout.MountOffset(c)));
+    const Head h = head.WithErrors(x.head(head.num_errors()), mounts);
+    KinematicsData kin(h);
+    ForwardKinematics(h, data.frame_joints[o.frame], nullptr, &kin);
+    const Eigen::Vector3d pb = PoseFromBlock(x.data() + layout.TargetOffset()) * (r.start_base_from_target * o.target_point);
+    return Project(data.intrinsics[o.camera], BaseFromCamera(h, kin, o.camera).inverse() * pb);
+  };
+  const Eigen::VectorXd x0 = r.estimate.head(n);
+  std::vector<int> rows;
+  for (size_t i = 0; i < data.observations.size(); i += 3) rows.push_back(static_cast<int>(i));
+  Eigen::MatrixXd j(2 * rows.size(), n);
+  for (int k = 0; k < n; ++k) {
+    const double h = layout.IsLinkError(k) ? (DhIsAngular(k % 4) ? 1e-6 : 1e-4) : ((k - layout.MountOffset(0)) % 6 < 3 ? 1e-4 : 1e-6);
+    Eigen::VectorXd xp = x0, xm = x0;
+    xp[k] += h, xm[k] -= h;
+    for (size_t i = 0; i < rows.size(); ++i) {
+      const CornerObservation& o = data.observations[rows[i]];
+      j.block<2, 1>(2 * i, k) = (corner(xp, o) - corner(xm, o)) / (2 * h);
+    }
+  }
+  *scale = j.colwise().norm().transpose();
+  const Eigen::MatrixXd js = j * scale->cwiseInverse().asDiagonal();
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(js, Eigen::ComputeThinV);
+  const Eigen::VectorXd sv = svd.singularValues();
+  int rank = 0;
+  for (int i = 0; i < sv.size(); ++i)
+    if (sv[i] > 1e-6 * sv[0]) ++rank;
+  *null_space = svd.matrixV().rightCols(n - rank);
+}
+
+TEST(Identify, MixedNullDirectionsNothingUnestimableIsMeasured) {
+  testing::SyntheticOptions so;
+  so.seed = 17;
+  so.frames = 40;
+  so.joint_noise = DegToRad(0.01);
+  const auto cap = testing::MakeSyntheticCapture(OffsetTriclops(), so);
+  IdentifyOptions opt;
+  opt.joint_noise = Eigen::VectorXd::Constant(OffsetTriclops().num_joints(), so.joint_noise);
+  const IdentificationResult r = IdentifyHead(cap.data, opt);
+  ASSERT_TRUE(r.converged) << r.message;
+  Eigen::MatrixXd null_space;
+  Eigen::VectorXd scale;
+  IndependentNullSpace(r, cap.data, &null_space, &scale);
+  const int ng = static_cast<int>(scale.size());
+  std::printf("independent null space: %d directions; estimability: %d weak; %d combinations\n",
+              static_cast<int>(null_space.cols()), r.estimability.weak_dimension(), static_cast<int>(r.combinations.size()));
+  // The mixing is real: some null direction moves link errors of two different links.
+  bool mixed = false;
+  for (int d = 0; d < null_space.cols(); ++d) {
+    std::set<int> links;
+    for (int k = 0; k < OffsetTriclops().num_errors(); ++k)
+      if (std::abs(null_space(k, d)) > 0.05) links.insert(k / 4);
+    mixed = mixed || links.size() >= 2;
+  }
+  EXPECT_TRUE(mixed);
+  // A functional c is estimable iff c̃ = D⁻¹c has no component in the null space (relative).
+  auto null_part = [&](const Eigen::VectorXd& c) {
+    const Eigen::VectorXd ct = c.head(ng).cwiseQuotient(scale);
+    return (null_space.transpose() * ct).norm() / ct.norm();
+  };
+  const int n = r.layout.size();
+  int measured_links = 0;
+  for (int i = 0; i < ng; ++i) {
+    const double part = null_part(Eigen::VectorXd::Unit(n, i));
+    if (r.measured[i]) {
+      EXPECT_LT(part, 1e-3) << r.layout.labels[i] << " is printed as measured but is not estimable";
+      measured_links += r.layout.IsLinkError(i);
+    } else if (r.layout.IsLinkError(i)) {
+      EXPECT_GT(part, 1e-3) << r.layout.labels[i] << " is estimable but not reported as measured";
+    }
+  }
+  EXPECT_GT(measured_links, 0);
+  ASSERT_FALSE(r.combinations.empty());
+  double sum = 0;
+  for (const EstimableCombination& c : r.combinations) {
+    const Eigen::VectorXd v = c.Vector(n);
+    EXPECT_LT(null_part(v), 1e-3) << c.Describe(r.layout.labels);
+    const double truth = v.head(OffsetTriclops().num_errors()).dot(cap.link_errors);
+    const double z = (c.value - truth) / c.sigma;
+    std::printf("  %-70s z = %+.2f\n", c.Describe(r.layout.labels).c_str(), z);
+    EXPECT_LE(std::abs(z), 3.0) << c.Describe(r.layout.labels);
+    sum += z * z;
+  }
+  std::string log;
+  EXPECT_EQ(CountBeyond(r, cap.link_errors, 3.0, &log), 0) << log;
+  std::printf("combination z rms %.2f over %zu\n", std::sqrt(sum / r.combinations.size()), r.combinations.size());
+}
+
+// fix and prior present the same data: measured flags, values, σ, combinations and every verdict
+// are identical; only unmeasured parameters may be shown differently. (Identical up to rounding:
+// two runs of the same Ceres solve differ in the last bits, Ceres orders blocks by address.)
+TEST(Identify, PriorGaugeGivesTheSameMeasuredValuesAndVerdicts) {
+  for (const Head* head : {&Triclops(), &OffsetTriclops()}) {
+    testing::SyntheticOptions so;
+    so.seed = 23;
+    so.frames = 24;
+    so.joint_noise = DegToRad(0.01);
+    const auto cap = testing::MakeSyntheticCapture(*head, so);
+    IdentifyOptions opt;
+    opt.joint_noise = Eigen::VectorXd::Constant(head->num_joints(), so.joint_noise);
+    const IdentificationResult fix = IdentifyHead(cap.data, opt);
+    opt.gauge = GaugeMode::kPrior;
+    // A plan-like tolerance: 0.8° and 0.005 in on every error.
+    opt.link_error_tolerance.resize(head->num_errors());
+    for (int k = 0; k < head->num_errors(); ++k) opt.link_error_tolerance[k] = DhIsAngular(k % 4) ? DegToRad(0.8) : 0.127;
+    const IdentificationResult prior = IdentifyHead(cap.data, opt);
+    ASSERT_EQ(fix.measured, prior.measured);
+    bool presented_differently = false;
+    for (int i = 0; i < fix.layout.size(); ++i) {
+      if (fix.measured[i]) {
+        EXPECT_NEAR(fix.estimate[i], prior.estimate[i], 1e-9 * fix.sigma[i]) << fix.layout.labels[i];
+        EXPECT_NEAR(fix.sigma[i], prior.sigma[i], 1e-9 * fix.sigma[i]) << fix.layout.labels[i];
+      } else {
+        presented_differently = presented_differently || fix.estimate[i] != prior.estimate[i];
+      }
+    }
+    EXPECT_TRUE(presented_differently);
+    ASSERT_EQ(fix.combinations.size(), prior.combinations.size());
+    for (size_t c = 0; c < fix.combinations.size(); ++c) {
+      EXPECT_EQ(fix.combinations[c].terms.size(), prior.combinations[c].terms.size());
+      EXPECT_NEAR(fix.combinations[c].value, prior.combinations[c].value, 1e-9 * fix.combinations[c].sigma);
+      EXPECT_NEAR(fix.combinations[c].sigma, prior.combinations[c].sigma, 1e-9 * fix.combinations[c].sigma);
+    }
+    TolerancePlan plan;
+    PlanPart part;
+    part.name = "all";
+    for (int l = 0; l < head->num_links(); ++l) part.links.push_back(l);
+    for (int p = 0; p < 4; ++p) part.features[p].tolerance = opt.link_error_tolerance[p];
+    plan.parts.push_back(part);
+    const CheckReport a = CheckAsBuilt(*head, MakeAsBuiltBlock(fix, "fix"), plan, 0.95);
+    const CheckReport b = CheckAsBuilt(*head, MakeAsBuiltBlock(prior, "prior"), plan, 0.95);
+    ASSERT_EQ(a.lines.size(), b.lines.size());
+    for (size_t i = 0; i < a.lines.size(); ++i) EXPECT_EQ(a.lines[i].verdict, b.lines[i].verdict);
+    EXPECT_EQ(a.parts[0].verdict, b.parts[0].verdict);
+    EXPECT_NEAR(a.parts[0].distance, b.parts[0].distance, 1e-9 * (1 + a.parts[0].distance));
+  }
+}
+
+// Honest σ with encoder noise at few frames and with the intrinsics estimated: the normalised
+// errors of every measured link error and combination have RMS in 0.8-1.25 over 20 seeds.
+TEST(Identify, SlowNormalisedErrorsWithEncoderNoiseAtFewFrames) {
+  struct Config { int frames; bool intrinsics; bool given; };
+  for (const Config cfg : {Config{12, false, true}, Config{24, false, true}, Config{24, true, true}, Config{24, false, false}}) {
+    double sum = 0;
+    int count = 0, beyond3 = 0, untrusted = 0;
+    for (uint64_t seed = 300; seed < 320; ++seed) {
+      testing::SyntheticOptions so;
+      so.seed = seed;
+      so.frames = cfg.frames;
+      so.tag_rows = 5, so.tag_cols = 6;
+      so.joint_noise = DegToRad(0.01);
+      auto cap = testing::MakeSyntheticCapture(Triclops(), so);
+      IdentifyOptions opt;
+      if (cfg.given) opt.joint_noise = Eigen::VectorXd::Constant(Triclops().num_joints(), so.joint_noise);
+      opt.estimate_intrinsics = cfg.intrinsics;
+      const IdentificationResult r = IdentifyHead(cap.data, opt);
+      ASSERT_TRUE(r.converged) << seed;
+      untrusted += !r.noise.trusted;
+      const int n = r.layout.size();
+      for (int i = 0; i < Triclops().num_errors(); ++i) {
+        if (!r.measured[i]) continue;
+        const double z = (r.estimate[i] - cap.link_errors[i]) / r.sigma[i];
+        sum += z * z, ++count, beyond3 += std::abs(z) > 3;
+      }
+      for (const EstimableCombination& c : r.combinations) {
+        const double z = (c.value - c.Vector(n).head(Triclops().num_errors()).dot(cap.link_errors)) / c.sigma;
+        sum += z * z, ++count, beyond3 += std::abs(z) > 3;
+      }
+    }
+    const double rms = std::sqrt(sum / count);
+    std::printf("%d frames%s, joint noise %s: normalised-error RMS %.3f over %d values (%d beyond 3 sigma), %d untrusted\n",
+                cfg.frames, cfg.intrinsics ? " + intrinsics" : "", cfg.given ? "given" : "estimated", rms, count, beyond3, untrusted);
+    EXPECT_GT(rms, 0.8);
+    EXPECT_LT(rms, 1.25);
+  }
 }
 
 }  // namespace
