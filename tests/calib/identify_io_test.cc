@@ -2,6 +2,8 @@
 // `avs check` end to end on a synthetic observations file.
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -55,6 +57,14 @@ TEST(AsBuilt, WrittenFileLoadsBackWithTheSameNumbers) {
   for (int c = 0; c < head.num_cameras(); ++c)
     EXPECT_LT((a.mounts[c].matrix() - b.mounts[c].matrix()).norm(), 1e-12);
   EXPECT_EQ(a.source, "unit test");
+  ASSERT_EQ(a.combinations.size(), b.combinations.size());
+  for (size_t c = 0; c < b.combinations.size(); ++c) {
+    EXPECT_EQ(a.combinations[c].terms, b.combinations[c].terms);
+    EXPECT_EQ(a.combinations[c].value, b.combinations[c].value);
+  }
+  EXPECT_LT((a.estimable_covariance - b.estimable_covariance).norm(), 1e-15 * b.estimable_covariance.norm());
+  EXPECT_EQ(a.weak, b.weak);
+  EXPECT_EQ(a.noise_trusted, b.noise_trusted);
   // The compensated model is nominal + errors with the identified mounts.
   const Head comp = CompensatedModel(back.head, a);
   EXPECT_NEAR(comp.links()[1].nominal.r, head.links()[1].nominal.r + a.link_errors[4 + kR], 1e-12);
@@ -63,6 +73,10 @@ TEST(AsBuilt, WrittenFileLoadsBackWithTheSameNumbers) {
 TEST(AsBuilt, QuantileAndVerdicts) {
   EXPECT_NEAR(TwoSidedNormalQuantile(0.95), 1.959963984540054, 1e-9);
   EXPECT_NEAR(TwoSidedNormalQuantile(0.6826894921370859), 1.0, 1e-9);
+  // χ² quantiles from tables: χ²_1(0.95) = 1.96², χ²_2(0.95) = 5.9915, χ²_7(0.95) = 14.067.
+  EXPECT_NEAR(ChiQuantile(1, 0.95), 1.959964, 1e-5);
+  EXPECT_NEAR(ChiQuantile(2, 0.95), std::sqrt(5.991465), 1e-5);
+  EXPECT_NEAR(ChiQuantile(7, 0.95), std::sqrt(14.06714), 1e-5);
   const double k = 2;
   EXPECT_EQ(JudgeError(0.1, 0.1, true, 0.35, k), Verdict::kPass);
   EXPECT_EQ(JudgeError(-0.6, 0.1, true, 0.35, k), Verdict::kFail);
@@ -89,6 +103,102 @@ TEST(AsBuilt, CheckFailsAPartOutOfTolerance) {
   EXPECT_EQ(bad.parts[0].verdict, Verdict::kUndetermined);  // pan: dθ1 not measured
   EXPECT_EQ(bad.parts[1].verdict, Verdict::kFail);          // tilt
   EXPECT_NE(bad.Format(head, TriclopsFile().units).find("FAIL"), std::string::npos);
+}
+
+// A hand-made block on TRICLOPS' plan 1: part "tilt" holds links 2L, 2R. dθ[2L] and dα[2L] are
+// not measured on their own, only x = dθ[2L] − dα[2L] is, with σ = 0.01°.
+io::AsBuiltBlock CombinationBlock(const Head& head, double combination_deg, double sigma_deg) {
+  io::AsBuiltBlock b;
+  b.link_errors = Eigen::VectorXd::Zero(head.num_errors());
+  b.link_error_sigma = Eigen::VectorXd::Constant(head.num_errors(), 1e-5);
+  b.determined.assign(head.num_errors(), true);
+  const int t = 4 * head.FindLink("2L") + kTheta, a = 4 * head.FindLink("2L") + kAlpha;
+  b.determined[t] = b.determined[a] = false;
+  b.link_error_sigma[t] = b.link_error_sigma[a] = NAN;
+  b.combinations.push_back({{{t, 1.0}, {a, -1.0}}, DegToRad(combination_deg), DegToRad(sigma_deg)});
+  const int m = head.num_errors() - 2 + 1;
+  b.estimable_covariance = Eigen::MatrixXd::Identity(m, m) * 1e-10;
+  b.estimable_covariance(m - 1, m - 1) = std::pow(DegToRad(sigma_deg), 2);
+  return b;
+}
+
+// FAIL through a combination: no in-tolerance (|dθ|, |dα| ≤ 0.8°) pair has dθ − dα = 2°, although
+// neither is measured; 1.5° with σ 0.01° is inside the box (|dθ − dα| ≤ 1.6°): UNDETERMINED.
+TEST(AsBuilt, CheckFailsThroughAnEstimableCombination) {
+  const Head& head = TriclopsFile().head;
+  const auto plans = io::LoadPlanFile("datasets/plans/triclops-table1.yaml", head);
+  const CheckReport bad = CheckAsBuilt(head, CombinationBlock(head, 2.0, 0.01), *plans.Find("1"), 0.95);
+  EXPECT_EQ(bad.parts[1].name, "tilt");
+  EXPECT_EQ(bad.parts[1].verdict, Verdict::kFail) << bad.parts[1].reason;
+  EXPECT_NE(bad.parts[1].reason.find("dtheta[2L]"), std::string::npos) << bad.parts[1].reason;
+  // (2° − 1.6°)/0.01° = 40 in Mahalanobis units, far beyond sqrt(chi2_m).
+  EXPECT_NEAR(bad.parts[1].distance, 40, 0.1);
+  const CheckReport open = CheckAsBuilt(head, CombinationBlock(head, 1.5, 0.01), *plans.Find("1"), 0.95);
+  EXPECT_EQ(open.parts[1].verdict, Verdict::kUndetermined) << open.parts[1].reason;
+  EXPECT_NE(open.parts[1].reason.find("not measured on its own"), std::string::npos);
+  EXPECT_FALSE(open.any_fail);
+  // Near the edge the χ² threshold, not the 1-D one, decides: 1.6° + 2.2σ fails in 1-D (k = 1.96)
+  // but not against sqrt(chi2_m) with m the number of functionals tested (> 1).
+  const CheckReport edge = CheckAsBuilt(head, CombinationBlock(head, 1.622, 0.01), *plans.Find("1"), 0.95);
+  EXPECT_GT(edge.parts[1].k_fail, 1.96);
+  EXPECT_EQ(edge.parts[1].verdict, Verdict::kUndetermined);
+  // An untrusted noise model gives no PASS or FAIL at all.
+  io::AsBuiltBlock untrusted = CombinationBlock(head, 2.0, 0.01);
+  untrusted.noise_trusted = false;
+  const CheckReport none = CheckAsBuilt(head, untrusted, *plans.Find("1"), 0.95);
+  for (const PartVerdict& p : none.parts) EXPECT_EQ(p.verdict, Verdict::kUndetermined) << p.name;
+  EXPECT_FALSE(none.any_fail);
+}
+
+// A combination across two parts: dθ[1] (pan) + dθ[2L] (tilt) = 2° with both tolerances 0.8°
+// proves one of them out of tolerance; neither part can be failed alone.
+TEST(AsBuilt, CheckFailsTheHeadThroughACombinationAcrossParts) {
+  const Head& head = TriclopsFile().head;
+  const auto plans = io::LoadPlanFile("datasets/plans/triclops-table1.yaml", head);
+  io::AsBuiltBlock b = CombinationBlock(head, 0, 0.01);
+  const int p = 4 * head.FindLink("1") + kTheta, t = 4 * head.FindLink("2L") + kTheta, a = 4 * head.FindLink("2L") + kAlpha;
+  b.determined.assign(head.num_errors(), true);
+  b.link_error_sigma = Eigen::VectorXd::Constant(head.num_errors(), 1e-5);
+  b.determined[p] = b.determined[t] = false;
+  b.link_error_sigma[p] = b.link_error_sigma[t] = NAN;
+  (void)a;
+  b.combinations = {{{{p, 1.0}, {t, 1.0}}, DegToRad(2.0), DegToRad(0.01)}};
+  const CheckReport rep = CheckAsBuilt(head, b, *plans.Find("1"), 0.95);
+  EXPECT_EQ(rep.parts[0].verdict, Verdict::kUndetermined) << rep.parts[0].reason;
+  EXPECT_EQ(rep.parts[1].verdict, Verdict::kUndetermined) << rep.parts[1].reason;
+  EXPECT_EQ(rep.head.verdict, Verdict::kFail) << rep.head.reason;
+  EXPECT_NE(rep.head.reason.find("at least one of pan, tilt"), std::string::npos) << rep.head.reason;
+  EXPECT_TRUE(rep.any_fail);
+  EXPECT_NE(rep.Format(head, TriclopsFile().units).find("head: FAIL"), std::string::npos);
+  // JSON: nlohmann, any name round-trips.
+  const nlohmann::json j = nlohmann::json::parse(rep.Json(head));
+  EXPECT_EQ(j["head"]["verdict"], "FAIL");
+  EXPECT_EQ(j["parts"]["tilt"], "UNDETERMINED");
+}
+
+TEST(AsBuilt, CovarianceMustBeSymmetricAndPositiveSemiDefinite) {
+  const Head& head = TriclopsFile().head;
+  io::AsBuiltBlock b = CombinationBlock(head, 1.0, 0.01);
+  const std::string good = io::FormatAsBuiltHeadFile(ReadText("datasets/heads/triclops.yaml"), head, TriclopsFile().units, b);
+  EXPECT_NO_THROW(io::ParseHeadFile(io::YamlNode::LoadString(good, "good.yaml")));
+  io::AsBuiltBlock asym = b;
+  asym.estimable_covariance(0, 1) = 1e-10;
+  const std::string t1 = io::FormatAsBuiltHeadFile(ReadText("datasets/heads/triclops.yaml"), head, TriclopsFile().units, asym);
+  try {
+    io::ParseHeadFile(io::YamlNode::LoadString(t1, "asym.yaml"));
+    FAIL() << "an asymmetric covariance was accepted";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("not symmetric"), std::string::npos) << e.what();
+  }
+  io::AsBuiltBlock neg = b;
+  neg.estimable_covariance(0, 0) = -1e-6;
+  const std::string t2 = io::FormatAsBuiltHeadFile(ReadText("datasets/heads/triclops.yaml"), head, TriclopsFile().units, neg);
+  try {
+    io::ParseHeadFile(io::YamlNode::LoadString(t2, "neg.yaml"));
+    FAIL() << "an indefinite covariance was accepted";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("not positive semi-definite"), std::string::npos) << e.what();
+  }
 }
 
 int RunAvs(const std::string& args) {
