@@ -1,11 +1,16 @@
 // Identification timings on synthetic TRICLOPS observations (50 frames, 6×8 tags, 0.3 px):
-// one full Jacobian evaluation (every corner's residual and derivatives) and one whole solve
-// (IdentifyHead: analysis, Ceres solve, covariance), per derivative kind, on one thread.
+// one full Jacobian evaluation (every corner's residual and derivatives, joint offsets included)
+// and one whole solve (IdentifyHead: analysis, re-weighted Ceres solves, estimability,
+// covariance), per derivative kind, on one thread; and the whole identify of the shipped
+// datasets/triclops-sim (detections from its cache, loaded once), with the Ceres solves and the
+// estimability + covariance work quoted separately (counters solve_ms, analysis_ms).
 // Run: build/tests/identify_benchmark --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
 #include "calib/identify.h"
 #include "calib/identify_cost.h"
+#include "calib/identify_input.h"
+#include <ceres/ceres.h>
 #include "calib/identify_synthetic.h"  // tests/calib/
 #include "model/io/head_file.h"
 
@@ -37,16 +42,16 @@ void BM_JacobianEvaluation(benchmark::State& state) {
     CornerResidualData d{&head, o.camera, data.frame_joints[o.frame], t0 * o.target_point, o.pixel};
     costs.push_back(MakeCornerCost(kind, d));
   }
-  std::vector<double> links(4 * head.num_links(), 0.0), mount(6, 0.0), target(6, 0.0);
+  std::vector<double> links(4 * head.num_links(), 0.0), mount(6, 0.0), target(6, 0.0), dq(head.num_joints(), 0.0);
   const auto intr = data.intrinsics[0].ToArray();
-  std::vector<double> jac(18 * 8);
+  std::vector<double> jac(18 * 9);
   for (auto _ : state) {
     for (size_t i = 0; i < costs.size(); ++i) {
       const int cam = data.observations[i].camera;
       std::vector<const double*> p;
       for (int l : head.chain(cam)) p.push_back(links.data() + 4 * l);
-      p.push_back(mount.data()), p.push_back(target.data()), p.push_back(intr.data());
-      double* j[8];
+      p.push_back(mount.data()), p.push_back(target.data()), p.push_back(intr.data()), p.push_back(dq.data());
+      double* j[9];
       for (size_t b = 0; b < p.size(); ++b) j[b] = jac.data() + 18 * b;
       double r[2];
       benchmark::DoNotOptimize(costs[i]->Evaluate(p.data(), r, j));
@@ -71,6 +76,26 @@ void BM_Solve(benchmark::State& state) {
   state.counters["lm_iterations"] = iterations;
 }
 BENCHMARK(BM_Solve)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+
+void BM_IdentifyTriclopsSim(benchmark::State& state) {
+  calib::DetectOptions detect;
+  detect.write_cache = false;
+  static const auto input = LoadCaptureForIdentification(std::string(AVS_SOURCE_DIR) + "/datasets/triclops-sim", detect);
+  IdentifyOptions opt;
+  opt.num_threads = 1;
+  double solve = 0, analysis = 0;
+  int solves = 0;
+  for (auto _ : state) {
+    const IdentificationResult r = IdentifyHead(input->data, opt);
+    solve = r.solve_seconds, analysis = r.analysis_seconds, solves = r.summary.solves;
+    benchmark::DoNotOptimize(r.estimate.data());
+  }
+  state.counters["solve_ms"] = 1e3 * solve;
+  state.counters["analysis_ms"] = 1e3 * analysis;
+  state.counters["solves"] = solves;
+  state.counters["corners"] = static_cast<double>(input->data.observations.size());
+}
+BENCHMARK(BM_IdentifyTriclopsSim)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
 
 }  // namespace
 
