@@ -1,9 +1,8 @@
 #pragma once
-// Where `avs identify` gets its data. For now: an observations file (YAML) holding the head
-// file's path, per-camera intrinsics, frames with joint values, and corner observations with
-// their target points. At merge this is replaced by the dataset loader + detections (the
-// Dataset's head file, target corners per tag id, intrinsics per camera, frames{id, joints,
-// images} and per-image TagDetection corners).
+// Where `avs identify` gets its data: a capture dataset (calib/dataset.h; its tags detected, or
+// read from detections.yaml where the images have not changed), or an observations file (YAML)
+// holding the head file's path, per-camera intrinsics, frames with joint values, and corner
+// observations with their target points (for tools and tests).
 //
 // Format (docs/identification.md):
 //   head: ../heads/triclops.yaml            # relative to this file

@@ -7,6 +7,7 @@
 #include "calib/identify.h"
 #include "calib/identify_input.h"
 #include "calib/identify_report.h"
+#include "model/units.h"
 
 namespace avs {
 namespace {
@@ -21,9 +22,17 @@ TEST(IdentifyDataset, ShippedTriclopsSimWithin3SigmaOfTheTruth) {
   const IdentificationResult r = IdentifyHead(input->data, IdentifyOptions{});
   ASSERT_TRUE(r.converged) << r.message;
 
-  // Every determined link error within 3σ of the truth.
+  // The same 10 link errors measured as before: all but TRICLOPS' null directions (the pan
+  // link's dθ, dd against the target; each last link's four against its mount), every one
+  // within 3σ of the truth, with σ from errors in variables (the joint-reading σ estimated).
+  const Head& head = input->head_file.head;
   const TruthComparison t = CompareWithTruth(r, input->truth->link_errors);
-  ASSERT_GE(t.lines.size(), 8u);
+  ASSERT_EQ(static_cast<int>(t.lines.size()), head.num_errors() - (2 + 4 * head.num_cameras()));
+  EXPECT_TRUE(r.noise.trusted) << r.noise.note;
+  // The simulation's encoder noise is 0.01° on every joint (datasets/triclops-sim/simulation.yaml).
+  for (int j = 0; j < head.num_joints(); ++j) EXPECT_NEAR(RadToDeg(r.noise.joint_sigma[j]), 0.01, 0.003) << j;
+  // On TRICLOPS nothing is left for combinations: each null direction is a single link error.
+  EXPECT_TRUE(r.combinations.empty());
   for (const auto& l : t.lines)
     EXPECT_LE(std::abs(l.z), 3.0) << input->head_file.head.ErrorLabel(l.index) << " truth " << l.truth << " estimate "
                                   << l.estimate << " sigma " << l.sigma;
