@@ -261,6 +261,19 @@ void CheckCovariance(const YamlNode& node, const Eigen::MatrixXd& c) {
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(0.5 * (c + c.transpose()), Eigen::EigenvaluesOnly);
   if (c.size() && eig.eigenvalues().minCoeff() < -1e-9 * scale) node.Fail("covariance: not positive semi-definite");
 }
+
+// A square covariance written as rows, checked as above.
+Eigen::MatrixXd ReadCovariance(const YamlNode& node, const std::vector<YamlNode>& rows) {
+  const int size = static_cast<int>(rows.size());
+  Eigen::MatrixXd c(size, size);
+  for (int i = 0; i < size; ++i) {
+    const std::vector<YamlNode> row = rows[i].Sequence();
+    if (static_cast<int>(row.size()) != size) rows[i].Fail("wrong row length");
+    for (int j = 0; j < size; ++j) c(i, j) = row[j].Double();
+  }
+  CheckCovariance(node, c);
+  return c;
+}
 }  // namespace
 
 HeadFile ParseHeadFile(const YamlNode& root) {
@@ -405,13 +418,7 @@ HeadFile ParseHeadFile(const YamlNode& root) {
       if (size != ne && size != nm)
         cov->Fail("expected " + std::to_string(ne) + " rows (link errors) or " + std::to_string(nm) +
                   " (link errors and mounts)");
-      b.covariance.resize(size, size);
-      for (int i = 0; i < size; ++i) {
-        const std::vector<YamlNode> row = rows[i].Sequence();
-        if (static_cast<int>(row.size()) != size) rows[i].Fail("wrong row length");
-        for (int j = 0; j < size; ++j) b.covariance(i, j) = row[j].Double();
-      }
-      CheckCovariance(*cov, b.covariance);
+      b.covariance = ReadCovariance(*cov, rows);
     }
     // Estimable combinations (internal units, like the covariance): terms by link-error label.
     if (auto combos = ab->Optional("combinations")) {
@@ -439,13 +446,7 @@ HeadFile ParseHeadFile(const YamlNode& root) {
       if (size != measured + static_cast<int>(b.combinations.size()))
         ec->Fail("expected " + std::to_string(measured + b.combinations.size()) +
                  " rows (the measured link errors, then the combinations)");
-      b.estimable_covariance.resize(size, size);
-      for (int i = 0; i < size; ++i) {
-        const std::vector<YamlNode> row = rows[i].Sequence();
-        if (static_cast<int>(row.size()) != size) rows[i].Fail("wrong row length");
-        for (int j = 0; j < size; ++j) b.estimable_covariance(i, j) = row[j].Double();
-      }
-      CheckCovariance(*ec, b.estimable_covariance);
+      b.estimable_covariance = ReadCovariance(*ec, rows);
     } else if (!b.combinations.empty()) {
       ab->Fail("combinations given without estimable_covariance");
     }

@@ -181,24 +181,22 @@ TEST(AsBuilt, CovarianceMustBeSymmetricAndPositiveSemiDefinite) {
   io::AsBuiltBlock b = CombinationBlock(head, 1.0, 0.01);
   const std::string good = io::FormatAsBuiltHeadFile(ReadText("datasets/heads/triclops.yaml"), head, TriclopsFile().units, b);
   EXPECT_NO_THROW(io::ParseHeadFile(io::YamlNode::LoadString(good, "good.yaml")));
+  // Each broken block is refused on load with the reason.
+  auto refused = [&](const io::AsBuiltBlock& broken, const std::string& why) {
+    const std::string text = io::FormatAsBuiltHeadFile(ReadText("datasets/heads/triclops.yaml"), head, TriclopsFile().units, broken);
+    try {
+      io::ParseHeadFile(io::YamlNode::LoadString(text, "broken.yaml"));
+      ADD_FAILURE() << "accepted, expected: " << why;
+    } catch (const std::exception& e) {
+      EXPECT_NE(std::string(e.what()).find(why), std::string::npos) << e.what();
+    }
+  };
   io::AsBuiltBlock asym = b;
   asym.estimable_covariance(0, 1) = 1e-10;
-  const std::string t1 = io::FormatAsBuiltHeadFile(ReadText("datasets/heads/triclops.yaml"), head, TriclopsFile().units, asym);
-  try {
-    io::ParseHeadFile(io::YamlNode::LoadString(t1, "asym.yaml"));
-    FAIL() << "an asymmetric covariance was accepted";
-  } catch (const std::exception& e) {
-    EXPECT_NE(std::string(e.what()).find("not symmetric"), std::string::npos) << e.what();
-  }
+  refused(asym, "not symmetric");
   io::AsBuiltBlock neg = b;
   neg.estimable_covariance(0, 0) = -1e-6;
-  const std::string t2 = io::FormatAsBuiltHeadFile(ReadText("datasets/heads/triclops.yaml"), head, TriclopsFile().units, neg);
-  try {
-    io::ParseHeadFile(io::YamlNode::LoadString(t2, "neg.yaml"));
-    FAIL() << "an indefinite covariance was accepted";
-  } catch (const std::exception& e) {
-    EXPECT_NE(std::string(e.what()).find("not positive semi-definite"), std::string::npos) << e.what();
-  }
+  refused(neg, "not positive semi-definite");
 }
 
 int RunAvs(const std::string& args) {
