@@ -180,7 +180,9 @@ std::string FormatIdentificationJson(const IdentificationResult& r, const Captur
   j["weak_dimension"] = r.estimability.weak_dimension();
   nlohmann::json params = nlohmann::json::array();
   for (int i = 0; i < r.layout.size(); ++i) {
+    // "determined" kept beside "measured" (same meaning) for readers of schema 1 (apps/report).
     nlohmann::json o = {{"name", r.layout.labels[i]}, {"measured", static_cast<bool>(r.measured[i])},
+                        {"determined", static_cast<bool>(r.measured[i])},
                         {"value", r.measured[i] ? Num(r.estimate[i]) : nullptr},
                         {"sigma", r.measured[i] ? Num(r.sigma[i]) : nullptr}, {"verdict", VerdictOf(r, ctx, i, k)}};
     if (r.layout.IsLinkError(i) && ctx.tolerance.size()) o["tolerance"] = Num(ctx.tolerance[i]);
@@ -235,6 +237,16 @@ TruthComparison CompareWithTruth(const IdentificationResult& r, const Eigen::Vec
     t.lines.push_back(l);
   }
   if (!t.lines.empty()) t.rms_z = std::sqrt(sum / t.lines.size());
+  for (size_t c = 0; c < r.combinations.size(); ++c) {
+    const EstimableCombination& comb = r.combinations[c];
+    TruthComparison::Line l;
+    l.index = static_cast<int>(c);
+    for (const auto& [i, coef] : comb.terms) l.truth += coef * truth[i];
+    l.estimate = comb.value;
+    l.sigma = comb.sigma;
+    l.z = (l.estimate - l.truth) / l.sigma;
+    t.combinations.push_back(l);
+  }
   return t;
 }
 
@@ -258,6 +270,10 @@ std::string FormatTruthComparison(const IdentificationResult& r, const CaptureDa
   std::snprintf(buf, sizeof buf, "  %d of %zu within 3 sigma; max |z| %.2f, rms z %.2f\n", t.within_3_sigma,
                 t.lines.size(), t.max_abs_z, t.rms_z);
   os << buf;
+  for (const auto& l : t.combinations) {
+    std::snprintf(buf, sizeof buf, "  %-60s z %+.2f (internal units)\n", r.combinations[l.index].Describe(r.layout.labels).c_str(), l.z);
+    os << buf;
+  }
   return os.str();
 }
 

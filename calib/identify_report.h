@@ -21,13 +21,15 @@ struct ReportContext {
 std::string FormatIdentificationReport(const IdentificationResult& r, const CaptureData& data, const ReportContext& ctx);
 std::string FormatIdentificationJson(const IdentificationResult& r, const CaptureData& data, const ReportContext& ctx);
 
-// For a synthetic dataset: each determined link error against the truth, as (x̂ − x)/σ.
+// For a synthetic dataset: each measured link error and each estimable combination against the
+// truth, as (x̂ − x)/σ.
 struct TruthComparison {
   struct Line {
     int index = 0;           // link-error index
     double truth = 0, estimate = 0, sigma = 0, z = 0;  // rad or mm; z = (estimate − truth)/σ
   };
-  std::vector<Line> lines;   // determined link errors only
+  std::vector<Line> lines;   // measured link errors only
+  std::vector<Line> combinations;  // index into IdentificationResult::combinations
   double max_abs_z = 0, rms_z = 0;
   int within_3_sigma = 0;
 };
