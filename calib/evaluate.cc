@@ -1,5 +1,7 @@
 #include "calib/evaluate.h"
 
+#include <ceres/ceres.h>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -93,6 +95,9 @@ ModelEvaluation EvaluateModel(const CaptureData& input, const ModelToEvaluate& m
   for (int c = 0; c < head.num_cameras(); ++c) intr[c] = m.intrinsics[c].ToArray();
   std::array<double, kPoseBlockSize> target{};
   target.fill(0);
+  // The residual's joint-reading offsets (errors in variables, calib/identify_cost.h): held at 0,
+  // a held-out frame is predicted from its readings.
+  std::vector<double> joint_offsets(head.num_joints(), 0.0);
 
   ceres::Problem problem;
   std::vector<ceres::ResidualBlockId> ids;
@@ -109,6 +114,7 @@ ModelEvaluation EvaluateModel(const CaptureData& input, const ModelToEvaluate& m
     blocks.push_back(mounts[o.camera].data());
     blocks.push_back(target.data());
     blocks.push_back(intr[o.camera].data());
+    blocks.push_back(joint_offsets.data());
     ceres::LossFunction* loss = nullptr;
     if (options.loss == LossKind::kHuber) loss = new ceres::HuberLoss(options.loss_scale);
     if (options.loss == LossKind::kCauchy) loss = new ceres::CauchyLoss(options.loss_scale);
@@ -116,6 +122,7 @@ ModelEvaluation EvaluateModel(const CaptureData& input, const ModelToEvaluate& m
   }
   for (auto& b : links)
     if (problem.HasParameterBlock(b.data())) problem.SetParameterBlockConstant(b.data());
+  if (problem.HasParameterBlock(joint_offsets.data())) problem.SetParameterBlockConstant(joint_offsets.data());
   for (int c = 0; c < head.num_cameras(); ++c) {
     if (problem.HasParameterBlock(mounts[c].data())) problem.SetParameterBlockConstant(mounts[c].data());
     if (problem.HasParameterBlock(intr[c].data())) problem.SetParameterBlockConstant(intr[c].data());
