@@ -23,7 +23,7 @@ avs_add_test(model_tests SOURCES ${MODEL_TEST_SOURCES} LIBS avs_model avs_model_
 
 file(GLOB CALIB_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/calib/*_test.cc)
 if(CALIB_TEST_SOURCES)
-  avs_add_test(calib_tests SOURCES ${CALIB_TEST_SOURCES} LIBS avs_calib avs_test_support)
+  avs_add_test(calib_tests SOURCES ${CALIB_TEST_SOURCES} calib/random_capture.cc LIBS avs_calib avs_test_support)
 endif()
 
 file(GLOB APP_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/apps/*_test.cc)
