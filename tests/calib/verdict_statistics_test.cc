@@ -88,12 +88,14 @@ Eigen::VectorXd DrawTruth(const Head& head, const Eigen::VectorXd& tol, std::mt1
 // What an identification reports, in words independent of the API that produced it.
 struct Measured {
   std::string label;
-  Eigen::VectorXd c;  // coefficients over the link errors (rad, mm)
+  Eigen::VectorXd c;  // coefficients over the result's parameter vector (IdentifyLayout order)
   double value = 0, sigma = 0;
+  double truth = 0;   // cᵀx* for the simulated truth
+  bool link_only = true;
 };
 struct Outcome {
   std::string failure;             // non-empty: the identification refused (message)
-  std::vector<Measured> measured;  // single errors and combinations printed as measured
+  std::vector<Measured> measured;  // single parameters and combinations printed as measured
   std::vector<Verdict> parts;      // per plan part, in plan order
 };
 
@@ -103,8 +105,41 @@ struct Setting {
   GaugeMode gauge = GaugeMode::kFix;
 };
 
+// The simulated truth in the result's parameter vector: link errors; mounts as the correction
+// D(t; ω) right-multiplied to the nominal mount; the target as the correction left-multiplied to
+// the identification's start pose; the intrinsics.
+Eigen::VectorXd TruthVector(const Head& head, const RandomCapture& cap, const IdentificationResult& r) {
+  const IdentifyLayout& l = r.layout;
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(l.size());
+  x.head(head.num_errors()) = cap.link_errors;
+  auto put = [&](int at, const Eigen::Isometry3d& d) {
+    const Eigen::AngleAxisd w(d.linear());
+    x.segment<3>(at) = d.translation();
+    x.segment<3>(at + 3) = w.angle() * w.axis();
+  };
+  for (int c = 0; c < head.num_cameras(); ++c)
+    put(l.MountOffset(c), head.cameras()[c].link_from_camera.inverse() * cap.link_from_camera[c]);
+  put(l.TargetOffset(), cap.base_from_target * r.start_base_from_target.inverse());
+  if (l.intrinsics)
+    for (int c = 0; c < head.num_cameras(); ++c) {
+      const auto a = cap.intrinsics[c].ToArray();
+      for (int i = 0; i < kIntrinsicsSize; ++i) x[l.IntrinsicsOffset(c) + i] = a[i];
+    }
+  return x;
+}
+
+Measured Single(const IdentificationResult& r, const Eigen::VectorXd& truth, int i) {
+  Measured m;
+  m.label = r.layout.labels[i];
+  m.c = Eigen::VectorXd::Unit(r.layout.size(), i);
+  m.value = r.estimate[i], m.sigma = r.sigma[i], m.truth = truth[i];
+  m.link_only = r.layout.IsLinkError(i);
+  return m;
+}
+
 // The identification as it is called by `avs identify` + `avs check`.
-Outcome Identify(const Head& head, const CaptureData& data, const TolerancePlan& plan, const Setting& s) {
+Outcome Identify(const Head& head, const RandomCapture& cap, const CaptureData& data, const TolerancePlan& plan,
+                 const Setting& s) {
   IdentifyOptions opt;
   opt.estimate_intrinsics = s.intrinsics;
   opt.gauge = s.gauge;
@@ -112,17 +147,10 @@ Outcome Identify(const Head& head, const CaptureData& data, const TolerancePlan&
   Outcome out;
   try {
     const IdentificationResult r = IdentifyHead(data, opt);
-    const io::AsBuiltBlock block = MakeAsBuiltBlock(r, "statistics");
-    for (int k = 0; k < head.num_errors(); ++k) {
-      if (!block.determined[k]) continue;
-      Measured m;
-      m.label = head.ErrorLabel(k);
-      m.c = Eigen::VectorXd::Unit(head.num_errors(), k);
-      m.value = block.link_errors[k];
-      m.sigma = block.link_error_sigma[k];
-      out.measured.push_back(m);
-    }
-    const CheckReport rep = CheckAsBuilt(head, block, plan, kConfidence);
+    const Eigen::VectorXd truth = TruthVector(head, cap, r);
+    for (int i = 0; i < r.layout.size(); ++i)
+      if (r.determined[i]) out.measured.push_back(Single(r, truth, i));
+    const CheckReport rep = CheckAsBuilt(head, MakeAsBuiltBlock(r, "statistics"), plan, kConfidence);
     for (const auto& [name, verdict] : rep.parts) out.parts.push_back(verdict);
   } catch (const std::exception& e) {
     out.failure = e.what();
@@ -131,8 +159,10 @@ Outcome Identify(const Head& head, const CaptureData& data, const TolerancePlan&
 }
 
 struct Tally {
-  std::vector<double> z;
+  std::vector<double> z;       // every measured quantity
+  std::vector<double> z_link;  // those over link errors only (singles and combinations)
   int cases = 0, refused = 0;
+  int no_sigma = 0;            // measured but σ not finite and positive
   int measured_not_estimable = 0;
   int out_parts = 0, false_pass = 0, in_parts = 0, false_fail = 0;
   int pass = 0, fail = 0, undetermined = 0;
@@ -141,16 +171,19 @@ struct Tally {
 
   void Add(const Tally& t) {
     z.insert(z.end(), t.z.begin(), t.z.end());
+    z_link.insert(z_link.end(), t.z_link.begin(), t.z_link.end());
+    no_sigma += t.no_sigma;
     cases += t.cases, refused += t.refused, measured_not_estimable += t.measured_not_estimable;
     out_parts += t.out_parts, false_pass += t.false_pass, in_parts += t.in_parts, false_fail += t.false_fail;
     pass += t.pass, fail += t.fail, undetermined += t.undetermined, seconds += t.seconds;
     if (example.empty()) example = t.example;
   }
-  double Rms() const {
+  static double Rms(const std::vector<double>& z) {
     double s = 0;
     for (double v : z) s += v * v;
     return z.empty() ? NAN : std::sqrt(s / z.size());
   }
+  double Rms() const { return Rms(z); }
   double Beyond3() const {
     int n = 0;
     for (double v : z) n += std::abs(v) > 3;
@@ -168,10 +201,16 @@ void Score(const Head& head, const RandomCapture& cap, const EstimabilityOracle&
     return;
   }
   for (const Measured& m : o.measured) {
-    t->z.push_back((m.value - m.c.dot(cap.link_errors)) / m.sigma);
+    if (!(std::isfinite(m.sigma) && m.sigma > 0)) {
+      ++t->no_sigma;
+      continue;
+    }
+    t->z.push_back((m.value - m.truth) / m.sigma);
+    if (m.link_only) t->z_link.push_back(t->z.back());
     // A combination the data determine has no component in the oracle's null space; 1e-3
-    // leaves room for the finite differences and for coefficients printed to a few digits.
-    if (oracle.NullFraction(m.c) > 1e-3) {
+    // leaves room for the finite differences. (Mount, target and intrinsics coordinates are
+    // charts at other points than the oracle's: only their z is checked.)
+    if (m.link_only && oracle.NullFraction(m.c.head(head.num_errors())) > 1e-3) {
       ++t->measured_not_estimable;
       if (t->example.empty()) t->example = head.name() + ": " + m.label;
     }
@@ -203,9 +242,10 @@ std::string SettingName(HeadFamily f, const Setting& s) {
 }
 
 void PrintRow(const std::string& name, const Tally& t) {
-  std::printf("%s | cases %3d refused %2d | measured %5zu RMS z %6.2f >3σ %5.1f%% not-estimable %4d | "
+  std::printf("%s | cases %3d refused %2d | measured %5zu RMS z %5.2f (links %5.2f) >3σ %5.1f%% no σ %d not-estimable %4d | "
               "false PASS %3d/%-4d (%4.1f%%) false FAIL %3d/%-4d (%4.1f%%) | P/F/U %d/%d/%d | %.1f s\n",
-              name.c_str(), t.cases, t.refused, t.z.size(), t.Rms(), 100 * t.Beyond3(), t.measured_not_estimable,
+              name.c_str(), t.cases, t.refused, t.z.size() + t.no_sigma, t.Rms(), Tally::Rms(t.z_link), 100 * t.Beyond3(),
+              t.no_sigma, t.measured_not_estimable,
               t.false_pass, t.out_parts, 100 * t.FalsePassRate(), t.false_fail, t.in_parts, 100 * t.FalseFailRate(),
               t.pass, t.fail, t.undetermined, t.seconds);
 }
@@ -240,7 +280,7 @@ void RunGrid(int seeds, const std::vector<int>& frame_counts) {
           for (GaugeMode gauge : {GaugeMode::kFix, GaugeMode::kPrior}) {
             const Setting s{frames, intrinsics, gauge};
             const auto t0 = std::chrono::steady_clock::now();
-            const Outcome o = Identify(head, data, plan, s);
+            const Outcome o = Identify(head, cap, data, plan, s);
             Tally t;
             t.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
             Score(head, cap, oracle, plan, o, &t);
@@ -263,6 +303,7 @@ void RunGrid(int seeds, const std::vector<int>& frame_counts) {
     SCOPED_TRACE(name);
     EXPECT_EQ(t.refused, 0);
     EXPECT_EQ(t.measured_not_estimable, 0);
+    EXPECT_EQ(t.no_sigma, 0);
     if (!t.z.empty()) {
       EXPECT_GE(t.Rms(), 0.8);
       EXPECT_LE(t.Rms(), 1.25);
