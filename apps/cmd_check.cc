@@ -25,7 +25,8 @@ int RunCheck() {
   const CheckReport rep = CheckAsBuilt(hf.head, *hf.as_built, *plan, FLAGS_confidence);
   std::cout << "avs check: " << FLAGS_as_built << " against plan '" << plan->name << "'\n" << rep.Format(hf.head, hf.units);
   if (!FLAGS_json.empty()) io::WriteFileAtomically(FLAGS_json, rep.Json(hf.head), {FLAGS_as_built, FLAGS_plans});
-  std::cout << (rep.any_fail ? "FAIL: at least one part is out of tolerance\n" : "no part fails\n");
+  std::cout << (rep.any_fail ? "FAIL: at least one part is out of tolerance\n"
+                             : rep.trusted ? "no part fails\n" : "no verdict: the noise model of the identification cannot be trusted\n");
   return rep.any_fail ? kExitFailure : kExitOk;
 }
 

@@ -1,5 +1,10 @@
 // avs identify: the as-built head from corner observations (calib/identify.h).
+#include <algorithm>
+#include <cmath>
 #include <ctime>
+#include <optional>
+#include <sstream>
+#include <thread>
 #include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -14,19 +19,56 @@
 #include "model/io/atomic_file.h"
 #include "model/io/head_writer.h"
 #include "model/io/plan_file.h"
+#include "model/units.h"
 
 DEFINE_bool(estimate_intrinsics, false, "estimate every camera's intrinsics jointly (else held at the dataset's)");
 DEFINE_string(loss, "huber", "robust loss: huber, cauchy or none");
 DEFINE_double(loss_scale, 1.0, "px: residuals above it are down-weighted by the robust loss");
 DEFINE_string(jacobian, "analytic", "derivative of the residual: analytic (M1..M4), autodiff or numeric");
-DEFINE_string(gauge, "fix", "directions the data cannot determine: fix (hold one link error per direction at 0) "
-                            "or prior (a prior at the design tolerance of --plan on every link error)");
-DEFINE_double(assumed_pixel_noise, 0.3, "px per axis: for the pre-solve identifiability analysis and the prior's weight");
+DEFINE_string(gauge, "fix", "how directions the data cannot determine are presented: fix (one link error per direction "
+                            "held at 0) or prior (least tolerance-weighted norm along them, tolerances of --plan); "
+                            "never changes which values are measured or a verdict");
+DEFINE_double(assumed_pixel_noise, 0.3, "px per axis: for the pre-solve identifiability analysis and the first solve "
+                                        "(the pixel sigma is then estimated from the residuals)");
+DEFINE_string(joint_noise, "", "sigma of the joint readings: one value for every joint or per joint 'pan=0.01,tilt=0.02' "
+                               "(deg for revolute, mm for prismatic joints); empty: estimated from the data");
 DEFINE_double(identify_confidence, 0.95, "confidence of the report's verdicts (two-sided normal k)");
 DEFINE_int32(max_iterations, 100, "Ceres iterations");
 
 namespace avs::app {
 namespace {
+
+// --joint_noise: "0.01" or "pan=0.01,tilt=0.02" (deg revolute, mm prismatic) to rad/mm per joint.
+Eigen::VectorXd ParseJointNoise(const std::string& text, const Head& head) {
+  Eigen::VectorXd s = Eigen::VectorXd::Constant(head.num_joints(), NAN);
+  auto number = [&](const std::string& v) {
+    size_t used = 0;
+    double x = NAN;
+    try { x = std::stod(v, &used); } catch (const std::exception&) { used = 0; }
+    if (used != v.size() || !(x > 0) || !std::isfinite(x))
+      throw std::runtime_error("--joint_noise: expected a positive number, got '" + v + "'");
+    return x;
+  };
+  auto internal = [&](int j, double v) { return head.joints()[j].type == JointType::kRevolute ? DegToRad(v) : v; };
+  if (text.find('=') == std::string::npos) {
+    const double v = number(text);
+    for (int j = 0; j < head.num_joints(); ++j) s[j] = internal(j, v);
+    return s;
+  }
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    const size_t eq = item.find('=');
+    if (eq == std::string::npos) throw std::runtime_error("--joint_noise: expected joint=value, got '" + item + "'");
+    const std::string name = item.substr(0, eq);
+    const int j = head.FindJoint(name);
+    if (j < 0) throw std::runtime_error("--joint_noise: the head has no joint '" + name + "'");
+    s[j] = internal(j, number(item.substr(eq + 1)));
+  }
+  for (int j = 0; j < head.num_joints(); ++j)
+    if (!std::isfinite(s[j])) throw std::runtime_error("--joint_noise: no value for joint '" + head.joints()[j].name + "'");
+  return s;
+}
 
 int RunIdentify() {
   if (FLAGS_dataset.empty()) throw std::runtime_error("--dataset is required");
@@ -55,18 +97,22 @@ int RunIdentify() {
   opt.estimate_intrinsics = FLAGS_estimate_intrinsics;
   opt.assumed_pixel_noise = FLAGS_assumed_pixel_noise;
   opt.max_iterations = FLAGS_max_iterations;
-  opt.num_threads = FLAGS_threads > 0 ? FLAGS_threads : 2;
+  // --threads 0: every core, as the flag says.
+  opt.num_threads = FLAGS_threads > 0 ? FLAGS_threads : std::max(1u, std::thread::hardware_concurrency());
+  if (!FLAGS_joint_noise.empty()) opt.joint_noise = ParseJointNoise(FLAGS_joint_noise, head);
   ReportContext ctx;
   ctx.head = &head;
   ctx.units = input->head_file.units;
   ctx.confidence = FLAGS_identify_confidence;
   std::vector<std::string> inputs = input->inputs;
+  std::optional<io::PlanFile> plans;
+  const TolerancePlan* plan = nullptr;
   if (!FLAGS_plans.empty()) {
-    const io::PlanFile plans = io::LoadPlanFile(FLAGS_plans, head);
+    plans = io::LoadPlanFile(FLAGS_plans, head);
     inputs.push_back(FLAGS_plans);
-    if (FLAGS_plan.empty() && plans.plans.size() != 1)
+    if (FLAGS_plan.empty() && plans->plans.size() != 1)
       throw std::runtime_error("--plan: name one plan of " + FLAGS_plans + " for the tolerances");
-    const TolerancePlan* plan = FLAGS_plan.empty() ? &plans.plans[0] : plans.Find(FLAGS_plan);
+    plan = FLAGS_plan.empty() ? &plans->plans[0] : plans->Find(FLAGS_plan);
     if (!plan) throw std::runtime_error("--plan: no plan '" + FLAGS_plan + "' in " + FLAGS_plans);
     ctx.tolerance = plan->ToleranceVector(head);
     ctx.plan_name = plan->name;
@@ -78,10 +124,13 @@ int RunIdentify() {
   const IdentificationResult r = IdentifyHead(input->data, opt);
   std::cout << FormatIdentificationReport(r, input->data, ctx);
   std::cout << "covariance: " << r.covariance_method << "\n";
+  if (plan) {
+    const CheckReport check = CheckAsBuilt(head, MakeAsBuiltBlock(r, "this run"), *plan, ctx.confidence);
+    std::cout << "\npart verdicts (as `avs check` will give them):\n" << check.Format(head, ctx.units);
+  }
   if (input->truth) std::cout << FormatTruthComparison(r, input->data, *input->truth, ctx);
   if (!FLAGS_json.empty()) {
     nlohmann::json j = nlohmann::json::parse(FormatIdentificationJson(r, input->data, ctx));
-    j["covariance_method"] = r.covariance_method;
     if (input->detection) {
       const calib::DetectionSummary& d = *input->detection;
       j["detection"] = {{"images", d.images}, {"images_ok", d.images_ok}, {"images_skipped", d.images_skipped},
@@ -95,12 +144,12 @@ int RunIdentify() {
         lines.push_back({{"parameter", head.ErrorLabel(l.index)}, {"truth", l.truth}, {"estimate", l.estimate},
                          {"sigma", l.sigma}, {"z", l.z}, {"unit", DhIsAngular(l.index % 4) ? "rad" : "mm"}});
       j["truth_comparison"] = {{"lines", lines}, {"within_3_sigma", t.within_3_sigma},
-                               {"determined", t.lines.size()}, {"max_abs_z", t.max_abs_z}, {"rms_z", t.rms_z}};
+                               {"measured", t.lines.size()}, {"max_abs_z", t.max_abs_z}, {"rms_z", t.rms_z}};
     }
     io::WriteFileAtomically(FLAGS_json, j.dump(2) + "\n", inputs);
   }
   if (!r.converged) {
-    std::cerr << "avs identify: the solve did not converge (" << r.summary.message << "); " << FLAGS_out << " not written\n";
+    std::cerr << "avs identify: the solve did not converge (" << r.summary.termination << "); " << FLAGS_out << " not written\n";
     return kExitNoConvergence;
   }
   std::time_t now = std::time(nullptr);
@@ -118,7 +167,7 @@ AVS_COMMAND("identify", "identify the as-built head (link errors, mounts, target
             "avs identify --dataset=datasets/triclops-sim --plans=datasets/plans/triclops-table1.yaml "
             "--plan=1 --out=triclops-as-built.yaml --json=identify.json",
             {"dataset", "out", "json", "plans", "plan", "threads", "progress", "estimate_intrinsics", "loss", "loss_scale", "jacobian",
-             "gauge", "assumed_pixel_noise", "identify_confidence", "max_iterations"},
+             "gauge", "assumed_pixel_noise", "joint_noise", "identify_confidence", "max_iterations"},
             RunIdentify);
 
 }  // namespace avs::app

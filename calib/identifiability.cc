@@ -146,3 +146,145 @@ IdentifiabilityAnalysis AnalyseIdentifiability(const Eigen::MatrixXd& r_factor,
 }
 
 }  // namespace avs
+
+namespace avs {
+
+std::string EstimableCombination::Describe(const std::vector<std::string>& labels) const {
+  std::ostringstream s;
+  for (size_t t = 0; t < terms.size(); ++t) {
+    const double c = terms[t].second;
+    char buf[48];
+    if (t == 0) {
+      s << (c < 0 ? "-" : "");
+      if (std::abs(std::abs(c) - 1) > 5e-4) std::snprintf(buf, sizeof buf, "%.3g*", std::abs(c)), s << buf;
+    } else {
+      s << (c < 0 ? " - " : " + ");
+      if (std::abs(std::abs(c) - 1) > 5e-4) std::snprintf(buf, sizeof buf, "%.3g*", std::abs(c)), s << buf;
+    }
+    s << labels[terms[t].first];
+  }
+  return s.str();
+}
+
+Eigen::VectorXd EstimableCombination::Vector(int n) const {
+  Eigen::VectorXd c = Eigen::VectorXd::Zero(n);
+  for (const auto& [i, v] : terms) c[i] += v;
+  return c;
+}
+
+bool Estimability::IsEstimable(const Eigen::VectorXd& c, double* sigma, double* weak_effect) const {
+  const Eigen::VectorXd ct = c.cwiseQuotient(scale);
+  const Eigen::VectorXd w = weak.transpose() * ct;
+  const double var = c.dot(covariance * c);
+  const double s = std::sqrt(std::max(0.0, var));
+  const double effect = w.norm() * reach;
+  if (sigma) *sigma = s;
+  if (weak_effect) *weak_effect = effect;
+  return s > 0 && effect <= negligible * s;
+}
+
+Eigen::VectorXd Estimability::WeakDirection(int i) const {
+  const int n = static_cast<int>(scale.size());
+  const Eigen::VectorXd row = weak.row(i).transpose();
+  if (row.norm() < 1e-12) return Eigen::VectorXd::Zero(n);
+  Eigen::VectorXd d = (weak * row).cwiseQuotient(scale);
+  return d / d[i];
+}
+
+Estimability AnalyseEstimability(const Eigen::MatrixXd& r_factor, const Eigen::VectorXd& gauge_bound,
+                                 double rank_tolerance) {
+  const int n = static_cast<int>(r_factor.cols());
+  Estimability e;
+  e.gauge_bound = gauge_bound;
+  e.scale.resize(n);
+  for (int j = 0; j < n; ++j) {
+    const double norm = r_factor.col(j).norm();
+    e.scale[j] = norm > 0 ? norm : 1.0;
+  }
+  const Eigen::MatrixXd scaled = r_factor * e.scale.cwiseInverse().asDiagonal();
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(scaled, Eigen::ComputeFullV);
+  e.singular_values = svd.singularValues();
+  const double smax = n > 0 ? e.singular_values[0] : 0;
+  for (int i = 0; i < n; ++i)
+    if (smax > 0 && e.singular_values[i] > rank_tolerance * smax) ++e.rank;
+  const Eigen::MatrixXd& v = svd.matrixV();
+  e.weak = v.rightCols(n - e.rank);
+  const Eigen::MatrixXd vr = v.leftCols(e.rank);
+  const Eigen::VectorXd inv_s2 = e.singular_values.head(e.rank).array().square().inverse();
+  const Eigen::MatrixXd dinv_vr = e.scale.cwiseInverse().asDiagonal() * vr;
+  e.covariance = dinv_vr * inv_s2.asDiagonal() * dinv_vr.transpose();
+  e.reach = e.scale.cwiseProduct(gauge_bound).norm();
+  return e;
+}
+
+std::vector<EstimableCombination> EstimableCombinations(const Estimability& e, const std::vector<int>& cand,
+                                                        const Eigen::VectorXd& x) {
+  std::vector<EstimableCombination> out;
+  const int u = static_cast<int>(cand.size());
+  const int n = static_cast<int>(e.scale.size());
+  if (u == 0) return out;
+  // Scaled coefficients c̃_U with V_w[U,:]ᵀ c̃_U = 0: the null space of that w × u matrix.
+  Eigen::MatrixXd m(std::max(1, e.weak_dimension()), u);
+  m.setZero();
+  for (int k = 0; k < u; ++k)
+    if (e.weak_dimension() > 0) m.col(k) = e.weak.row(cand[k]).transpose();
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(m, Eigen::ComputeFullV);
+  const Eigen::VectorXd sv = svd.singularValues();
+  int rank = 0;
+  for (int i = 0; i < sv.size(); ++i)
+    if (sv[i] > 1e-7) ++rank;
+  const int dim = u - rank;
+  if (dim <= 0) return out;
+  const Eigen::MatrixXd z = svd.matrixV().rightCols(dim);  // u × dim, scaled coordinates
+  // Rows in bound-normalised coordinates: coefficient of x_i/b_i is c_i·b_i = c̃_i·D_i·b_i.
+  Eigen::MatrixXd rows(dim, u);
+  for (int k = 0; k < u; ++k) rows.col(k) = z.row(k).transpose() * e.scale[cand[k]] * e.gauge_bound[cand[k]];
+  // Reduced row echelon form with partial pivoting.
+  std::vector<int> pivots;
+  int r = 0;
+  for (int col = 0; col < u && r < dim; ++col) {
+    int best = r;
+    for (int i = r; i < dim; ++i)
+      if (std::abs(rows(i, col)) > std::abs(rows(best, col))) best = i;
+    if (std::abs(rows(best, col)) < 1e-9 * rows.cwiseAbs().maxCoeff()) continue;
+    rows.row(r).swap(rows.row(best));
+    rows.row(r) /= rows(r, col);
+    for (int i = 0; i < dim; ++i)
+      if (i != r) rows.row(i) -= rows(i, col) * rows.row(r);
+    pivots.push_back(col);
+    ++r;
+  }
+  for (int i = 0; i < r; ++i) {
+    const double big = rows.row(i).cwiseAbs().maxCoeff();
+    Eigen::VectorXd full = Eigen::VectorXd::Zero(n), pruned = Eigen::VectorXd::Zero(n);
+    for (int k = 0; k < u; ++k) {
+      const double c = rows(i, k) / e.gauge_bound[cand[k]];
+      full[cand[k]] = c;
+      if (std::abs(rows(i, k)) >= 1e-6 * big) pruned[cand[k]] = c;
+    }
+    double sigma = 0;
+    Eigen::VectorXd c = pruned;
+    if (!e.IsEstimable(c, &sigma)) {
+      c = full;
+      if (!e.IsEstimable(c, &sigma)) continue;
+    }
+    // Normalise to coefficient 1 on the pivot (physical units).
+    const int lead = cand[pivots[i]];
+    c /= c[lead];
+    EstimableCombination comb;
+    comb.terms.emplace_back(lead, 1.0);
+    std::vector<std::pair<int, double>> rest;
+    for (int k = 0; k < n; ++k)
+      if (k != lead && c[k] != 0) rest.emplace_back(k, c[k]);
+    std::sort(rest.begin(), rest.end(), [&](auto& a, auto& b) {
+      return std::abs(a.second * e.gauge_bound[a.first]) > std::abs(b.second * e.gauge_bound[b.first]);
+    });
+    comb.terms.insert(comb.terms.end(), rest.begin(), rest.end());
+    comb.value = c.dot(x);
+    e.IsEstimable(c, &comb.sigma);
+    out.push_back(comb);
+  }
+  return out;
+}
+
+}  // namespace avs

@@ -1,6 +1,9 @@
 #include "calib/identify.h"
 
+#include <ceres/ceres.h>
+
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <map>
 #include <memory>
@@ -8,6 +11,7 @@
 #include <sstream>
 
 #include "model/kinematics.h"
+#include "model/units.h"
 
 namespace avs {
 
@@ -32,6 +36,8 @@ bool IdentifyOptions::IsValid(std::string* why) const {
   if (!(rank_tolerance > 0 && rank_tolerance < 1)) return fail("rank_tolerance must be in (0, 1)");
   if (max_iterations < 1) return fail("max_iterations must be >= 1");
   if (num_threads < 1) return fail("num_threads must be >= 1");
+  if (joint_noise.size() && !(joint_noise.array() > 0).all()) return fail("joint_noise: every value must be > 0");
+  if (!(min_redundancy > 0)) return fail("min_redundancy must be > 0");
   if (gauge == GaugeMode::kPrior) {
     if (link_error_tolerance.size() == 0) return fail("gauge 'prior' needs the link-error tolerances of a plan");
     if (!(link_error_tolerance.array() > 0).all()) return fail("gauge 'prior' needs every tolerance > 0");
@@ -55,12 +61,19 @@ IdentifyLayout::IdentifyLayout(const Head& head, bool estimate_intrinsics)
 
 namespace {
 
-void CheckData(const CaptureData& data) {
+void CheckData(const CaptureData& data, const IdentifyOptions& options) {
   if (!data.head) throw IdentifyError("no head given");
   const Head& head = *data.head;
+  if (head.num_joints() < 1) throw IdentifyError("the head has no joints: nothing moves the cameras between frames");
   if (static_cast<int>(data.intrinsics.size()) != head.num_cameras())
     throw IdentifyError("intrinsics: " + std::to_string(data.intrinsics.size()) + " given, the head has " +
                         std::to_string(head.num_cameras()) + " cameras");
+  if (options.joint_noise.size() && options.joint_noise.size() != head.num_joints())
+    throw IdentifyError("joint_noise: " + std::to_string(options.joint_noise.size()) + " values, the head has " +
+                        std::to_string(head.num_joints()) + " joints");
+  if (options.gauge == GaugeMode::kPrior && options.link_error_tolerance.size() != head.num_errors())
+    throw IdentifyError("link_error_tolerance: " + std::to_string(options.link_error_tolerance.size()) +
+                        " values, the head has " + std::to_string(head.num_errors()) + " link errors");
   for (int f = 0; f < data.num_frames(); ++f)
     if (data.frame_joints[f].size() != head.num_joints())
       throw IdentifyError("frame " + data.FrameName(f) + ": " + std::to_string(data.frame_joints[f].size()) +
@@ -74,127 +87,327 @@ void CheckData(const CaptureData& data) {
   }
 }
 
-// Residual rows of every observation at parameters x, as analytic costs see them.
-struct AnalysisCosts {
-  std::vector<std::unique_ptr<ceres::CostFunction>> costs;  // per observation, analytic
-};
-
-// The parameter blocks of observation o's residual, as pointers into x.
-std::vector<double*> Blocks(const Head& head, const IdentifyLayout& layout, int camera, double* x,
-                            double* fixed_intrinsics) {
+// The parameter blocks of a corner's residual, as pointers into x (and dq, its frame's offsets).
+std::vector<double*> Blocks(const IdentifyProblem& p, int camera, double* x, double* dq) {
   std::vector<double*> b;
-  for (int link : head.chain(camera)) b.push_back(x + layout.LinkOffset(link));
-  b.push_back(x + layout.MountOffset(camera));
-  b.push_back(x + layout.TargetOffset());
-  b.push_back(layout.intrinsics ? x + layout.IntrinsicsOffset(camera) : fixed_intrinsics);
+  for (int link : p.data->head->chain(camera)) b.push_back(x + p.layout.LinkOffset(link));
+  b.push_back(x + p.layout.MountOffset(camera));
+  b.push_back(x + p.layout.TargetOffset());
+  b.push_back(p.layout.intrinsics ? x + p.layout.IntrinsicsOffset(camera)
+                                  : const_cast<double*>(p.fixed_intrinsics[camera].data()));
+  b.push_back(dq);
   return b;
 }
 
-struct Evaluation {
-  std::vector<Eigen::Vector2d> residuals;
-  std::vector<bool> ok;
-};
-
-// Evaluates every residual at x; with `acc`, also folds their Jacobian rows (columns in layout
-// order) for observations where include[i].
-Evaluation EvaluateAll(const CaptureData& data, const IdentifyLayout& layout,
-                       const std::vector<std::unique_ptr<ceres::CostFunction>>& costs, Eigen::VectorXd x,
-                       std::vector<std::array<double, kIntrinsicsSize>> fixed_intrinsics,
-                       JacobianAccumulator* acc, const std::vector<bool>* include) {
-  const Head& head = *data.head;
-  Evaluation e;
-  e.residuals.resize(costs.size());
-  e.ok.resize(costs.size());
-  std::vector<double> jstore(2 * 64);
-  for (size_t i = 0; i < costs.size(); ++i) {
-    const CornerObservation& o = data.observations[i];
-    const std::vector<double*> blocks = Blocks(head, layout, o.camera, x.data(), fixed_intrinsics[o.camera].data());
-    const std::vector<int32_t>& sizes = costs[i]->parameter_block_sizes();
-    const bool want = acc && (!include || (*include)[i]);
-    std::vector<std::vector<double>> jac(blocks.size());
-    std::vector<double*> jp(blocks.size(), nullptr);
-    if (want)
-      for (size_t b = 0; b < blocks.size(); ++b) jac[b].resize(2 * sizes[b]), jp[b] = jac[b].data();
-    std::vector<const double*> cb(blocks.begin(), blocks.end());
-    e.ok[i] = costs[i]->Evaluate(cb.data(), e.residuals[i].data(), want ? jp.data() : nullptr);
-    if (!e.ok[i] || !want) continue;
-    const int nb = static_cast<int>(blocks.size()) - (layout.intrinsics ? 0 : 1);
-    for (int r = 0; r < 2; ++r) {
-      auto row = acc->NewRow();
-      for (int b = 0; b < nb; ++b) {
-        const int offset = static_cast<int>(blocks[b] - x.data());
-        for (int k = 0; k < sizes[b]; ++k) row[offset + k] = jac[b][r * sizes[b] + k];
-      }
-    }
-  }
-  return e;
-}
-
-// The pieces of a cluster-robust ("sandwich") covariance with the frames as clusters: H = ΣJᵀJ
-// over the included corners, and per frame the score g_f = Σ_{corners of f} Jᵀr. Corners of one
-// frame share its joint-reading errors (encoder noise) and often detection biases, so their
-// residuals are not independent; treating frames as independent clusters stays honest then.
-struct ClusterScores {
-  Eigen::MatrixXd h;                    // n × n
-  std::vector<Eigen::VectorXd> scores;  // per frame with corners, n each
-};
-ClusterScores FrameClusterScores(const CaptureData& data, const IdentifyLayout& layout,
-                                 const std::vector<std::unique_ptr<ceres::CostFunction>>& costs,
-                                 Eigen::VectorXd x, std::vector<std::array<double, kIntrinsicsSize>> fixed_intrinsics,
-                                 const std::vector<bool>& include) {
-  const Head& head = *data.head;
-  const int n = layout.size();
-  ClusterScores out;
-  out.h = Eigen::MatrixXd::Zero(n, n);
-  std::vector<Eigen::VectorXd> per_frame(data.num_frames(), Eigen::VectorXd::Zero(n));
-  std::vector<bool> used(data.num_frames(), false);
-  Eigen::MatrixXd row(2, n);
-  for (size_t i = 0; i < costs.size(); ++i) {
-    if (!include[i]) continue;
-    const CornerObservation& o = data.observations[i];
-    const std::vector<double*> blocks = Blocks(head, layout, o.camera, x.data(), fixed_intrinsics[o.camera].data());
-    const std::vector<int32_t>& sizes = costs[i]->parameter_block_sizes();
-    std::vector<std::vector<double>> jac(blocks.size());
-    std::vector<double*> jp(blocks.size());
-    for (size_t b = 0; b < blocks.size(); ++b) jac[b].resize(2 * sizes[b]), jp[b] = jac[b].data();
-    std::vector<const double*> cb(blocks.begin(), blocks.end());
-    double residual[4];  // 2 used; room for any cost the compiler may speculate about
-    if (!costs[i]->Evaluate(cb.data(), residual, jp.data())) continue;
-    const Eigen::Vector2d r(residual[0], residual[1]);
-    row.setZero();
-    const int nb = static_cast<int>(blocks.size()) - (layout.intrinsics ? 0 : 1);
-    for (int b = 0; b < nb; ++b) {
-      const int offset = static_cast<int>(blocks[b] - x.data());
-      for (int rr = 0; rr < 2; ++rr)
-        for (int k = 0; k < sizes[b]; ++k) row(rr, offset + k) = jac[b][rr * sizes[b] + k];
-    }
-    out.h.noalias() += row.transpose() * row;
-    per_frame[o.frame].noalias() += row.transpose() * r;
-    used[o.frame] = true;
-  }
-  for (int f = 0; f < data.num_frames(); ++f)
-    if (used[f]) out.scores.push_back(per_frame[f]);
-  return out;
-}
-
-// r = (σ/tol) ⊙ x for one link's four errors.
-class LinkPrior : public ceres::SizedCostFunction<4, 4> {
+// r = w ⊙ δq: the joint-reading prior of one frame, whitened (w = 1/σ_j).
+class JointPrior : public ceres::CostFunction {
  public:
-  explicit LinkPrior(const Eigen::Vector4d& weight) : weight_(weight) {}
+  explicit JointPrior(const Eigen::VectorXd& w) : w_(w) {
+    set_num_residuals(static_cast<int>(w.size()));
+    mutable_parameter_block_sizes()->push_back(static_cast<int>(w.size()));
+  }
   bool Evaluate(double const* const* p, double* r, double** j) const override {
-    for (int k = 0; k < 4; ++k) r[k] = weight_[k] * p[0][k];
+    const int n = static_cast<int>(w_.size());
+    for (int k = 0; k < n; ++k) r[k] = w_[k] * p[0][k];
     if (j && j[0]) {
-      Eigen::Map<Eigen::Matrix<double, 4, 4, Eigen::RowMajor>> jm(j[0]);
-      jm = weight_.asDiagonal();
+      Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> jm(j[0], n, n);
+      jm = w_.asDiagonal();
     }
     return true;
   }
 
  private:
-  Eigen::Vector4d weight_;
+  Eigen::VectorXd w_;
 };
 
+std::vector<std::vector<int>> CornersByFrame(const CaptureData& data, const std::vector<bool>* include) {
+  std::vector<std::vector<int>> by(data.num_frames());
+  for (size_t i = 0; i < data.observations.size(); ++i)
+    if (!include || (*include)[i]) by[data.observations[i].frame].push_back(static_cast<int>(i));
+  return by;
+}
+
+// One re-weighted Ceres solve of x and dq (in place) with the gauge held by `resolved`.
+SolverSummary Solve(const IdentifyProblem& p, const IdentifyOptions& options, const NoiseModel& noise,
+                    const std::vector<int>& resolved, Eigen::VectorXd* xp, std::vector<Eigen::VectorXd>* dq) {
+  const Head& head = *p.data->head;
+  const IdentifyLayout& layout = p.layout;
+  Eigen::VectorXd& x = *xp;
+  std::vector<std::array<double, kIntrinsicsSize>> fixed = p.fixed_intrinsics;
+  ceres::Problem problem;
+  auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+  for (int l = 0; l < head.num_links(); ++l) problem.AddParameterBlock(x.data() + layout.LinkOffset(l), 4);
+  for (int c = 0; c < head.num_cameras(); ++c) problem.AddParameterBlock(x.data() + layout.MountOffset(c), 6);
+  problem.AddParameterBlock(x.data() + layout.TargetOffset(), 6);
+  std::vector<double*> intr(head.num_cameras());
+  for (int c = 0; c < head.num_cameras(); ++c) {
+    intr[c] = layout.intrinsics ? x.data() + layout.IntrinsicsOffset(c) : fixed[c].data();
+    problem.AddParameterBlock(intr[c], kIntrinsicsSize);
+    if (!layout.intrinsics) problem.SetParameterBlockConstant(intr[c]);
+  }
+  const double inv_var = 1.0 / (noise.pixel_sigma * noise.pixel_sigma);
+  ceres::LossFunction* base = nullptr;
+  if (options.loss == LossKind::kHuber) base = new ceres::HuberLoss(options.loss_scale);
+  if (options.loss == LossKind::kCauchy) base = new ceres::CauchyLoss(options.loss_scale);
+  // Whitening by the pixel σ: ρ(|r|²)/σ², the robust threshold staying in px.
+  ceres::LossFunction* loss = new ceres::ScaledLoss(base, inv_var, ceres::TAKE_OWNERSHIP);
+  const std::vector<std::vector<int>> by_frame = CornersByFrame(*p.data, nullptr);
+  for (int f = 0; f < p.data->num_frames(); ++f) {
+    if (by_frame[f].empty()) continue;
+    double* q = (*dq)[f].data();
+    problem.AddParameterBlock(q, head.num_joints());
+    ordering->AddElementToGroup(q, 0);
+    problem.AddResidualBlock(new JointPrior(noise.joint_sigma.cwiseInverse()), nullptr, q);
+    for (int i : by_frame[f]) {
+      std::vector<double*> blocks = Blocks(p, p.data->observations[i].camera, x.data(), q);
+      if (!layout.intrinsics) blocks[blocks.size() - 2] = intr[p.data->observations[i].camera];
+      problem.AddResidualBlock(MakeCornerCost(options.jacobian, p.corners[i]).release(), loss, blocks);
+    }
+  }
+  for (int l = 0; l < head.num_links(); ++l) ordering->AddElementToGroup(x.data() + layout.LinkOffset(l), 1);
+  for (int c = 0; c < head.num_cameras(); ++c) ordering->AddElementToGroup(x.data() + layout.MountOffset(c), 1);
+  ordering->AddElementToGroup(x.data() + layout.TargetOffset(), 1);
+  for (int c = 0; c < head.num_cameras(); ++c) ordering->AddElementToGroup(intr[c], 1);
+  // The gauge: one parameter per null direction held at its current value.
+  std::map<double*, std::vector<int>> held;
+  std::map<double*, int> size_of;
+  for (int i : resolved) {
+    double* b;
+    int size;
+    if (layout.IsLinkError(i)) b = x.data() + 4 * (i / 4), size = 4;
+    else if (i < layout.TargetOffset()) b = x.data() + layout.MountOffset((i - layout.MountOffset(0)) / 6), size = 6;
+    else if (i < layout.TargetOffset() + 6) b = x.data() + layout.TargetOffset(), size = 6;
+    else b = x.data() + layout.IntrinsicsOffset((i - layout.IntrinsicsOffset(0)) / kIntrinsicsSize), size = kIntrinsicsSize;
+    held[b].push_back(static_cast<int>(x.data() + i - b));
+    size_of[b] = size;
+  }
+  for (const auto& [b, idx] : held) {
+    if (static_cast<int>(idx.size()) == size_of[b]) problem.SetParameterBlockConstant(b);
+    else problem.SetManifold(b, new ceres::SubsetManifold(size_of[b], idx));
+  }
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_SCHUR;
+  so.linear_solver_ordering = ordering;
+  so.max_num_iterations = options.max_iterations;
+  so.num_threads = options.num_threads;
+  so.function_tolerance = 1e-12;
+  so.gradient_tolerance = 1e-12;
+  so.parameter_tolerance = 1e-12;
+  so.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+  SolverSummary out;
+  out.iterations = summary.iterations.empty() ? 0 : static_cast<int>(summary.iterations.size()) - 1;
+  out.termination = summary.message;
+  out.initial_cost = summary.initial_cost;
+  out.final_cost = summary.final_cost;
+  out.converged = summary.termination_type == ceres::CONVERGENCE;
+  out.usable = summary.IsSolutionUsable();
+  out.solves = 1;
+  return out;
+}
+
+// Joint-noise start value for variance-component estimation: 0.01° or 0.01 mm.
+Eigen::VectorXd DefaultJointSigma(const Head& head) {
+  Eigen::VectorXd s(head.num_joints());
+  for (int j = 0; j < head.num_joints(); ++j)
+    s[j] = head.joints()[j].type == JointType::kRevolute ? DegToRad(0.01) : 0.01;
+  return s;
+}
+
+// Physical range of every parameter (gauge_bound of calib/identifiability.h).
+Eigen::VectorXd GaugeBound(const IdentifyLayout& layout) {
+  Eigen::VectorXd b(layout.size());
+  for (int i = 0; i < layout.size(); ++i) {
+    if (layout.IsLinkError(i)) b[i] = DhIsAngular(i % 4) ? DegToRad(5) : 10;
+    else if (i < layout.TargetOffset()) b[i] = (i - layout.MountOffset(0)) % 6 < 3 ? 20 : DegToRad(10);
+    else if (i < layout.TargetOffset() + 6) b[i] = (i - layout.TargetOffset()) < 3 ? 200 : DegToRad(20);
+    else b[i] = (i - layout.IntrinsicsOffset(0)) % kIntrinsicsSize < 4 ? 100 : 1;
+  }
+  return b;
+}
+
 }  // namespace
+
+IdentifyProblem BuildIdentifyProblem(const CaptureData& data, const IdentifyOptions& options) {
+  std::string why;
+  if (!options.IsValid(&why)) throw IdentifyError("identify options: " + why);
+  CheckData(data, options);
+  const Head& head = *data.head;
+  IdentifyProblem p;
+  p.data = &data;
+  p.layout = IdentifyLayout(head, options.estimate_intrinsics);
+  const int n = p.layout.size();
+  const int m = static_cast<int>(data.observations.size());
+  // Coverage: every camera must see the target somewhere; report views with no tag.
+  std::vector<std::vector<int>> per_view(data.num_frames(), std::vector<int>(head.num_cameras(), 0));
+  for (const CornerObservation& o : data.observations) ++per_view[o.frame][o.camera];
+  std::vector<int> per_camera(head.num_cameras(), 0);
+  for (int f = 0; f < data.num_frames(); ++f)
+    for (int c = 0; c < head.num_cameras(); ++c) {
+      per_camera[c] += per_view[f][c];
+      if (per_view[f][c] == 0)
+        p.warnings.push_back("frame " + data.FrameName(f) + ": camera '" + head.cameras()[c].name + "' sees no tag");
+    }
+  for (int c = 0; c < head.num_cameras(); ++c)
+    if (per_camera[c] == 0)
+      throw IdentifyError("camera '" + head.cameras()[c].name + "' sees no tag in any frame: mount[" +
+                          head.cameras()[c].name + "] cannot be determined");
+  if (2 * m < n)
+    throw IdentifyError(std::to_string(m) + " corners (" + std::to_string(2 * m) + " residuals) cannot determine " +
+                        std::to_string(n) + " unknowns; add frames");
+  // Start: nominal head, nominal mounts, the target from solvePnP.
+  p.start_base_from_target = StartTargetPose(data);
+  p.start = Eigen::VectorXd::Zero(n);
+  p.fixed_intrinsics.resize(head.num_cameras());
+  for (int c = 0; c < head.num_cameras(); ++c) {
+    p.fixed_intrinsics[c] = data.intrinsics[c].ToArray();
+    if (p.layout.intrinsics)
+      for (int k = 0; k < kIntrinsicsSize; ++k) p.start[p.layout.IntrinsicsOffset(c) + k] = p.fixed_intrinsics[c][k];
+  }
+  p.corners.resize(m);
+  for (int i = 0; i < m; ++i) {
+    const CornerObservation& o = data.observations[i];
+    p.corners[i].head = &head;
+    p.corners[i].camera = o.camera;
+    p.corners[i].joints = data.frame_joints[o.frame];
+    p.corners[i].start_base_point = p.start_base_from_target * o.target_point;
+    p.corners[i].pixel = o.pixel;
+  }
+  return p;
+}
+
+CornerResiduals EvaluateCorners(const IdentifyProblem& p, const Eigen::VectorXd& x0, const std::vector<Eigen::VectorXd>& dq0) {
+  Eigen::VectorXd x = x0;
+  std::vector<Eigen::VectorXd> dq = dq0;
+  CornerResiduals e;
+  const int m = static_cast<int>(p.corners.size());
+  e.residuals.resize(m);
+  e.ok.resize(m);
+  for (int i = 0; i < m; ++i) {
+    const CornerObservation& o = p.data->observations[i];
+    const std::vector<double*> blocks = Blocks(p, o.camera, x.data(), dq[o.frame].data());
+    std::vector<const double*> cb(blocks.begin(), blocks.end());
+    e.ok[i] = EvaluateCornerAnalytic(p.corners[i], cb.data(), e.residuals[i].data(), nullptr);
+  }
+  return e;
+}
+
+WhitenedInformation ComputeWhitenedInformation(const IdentifyProblem& p, const Eigen::VectorXd& x0,
+                                               const std::vector<Eigen::VectorXd>& dq0, double pixel_sigma,
+                                               const Eigen::VectorXd& joint_sigma, const std::vector<bool>* include) {
+  const Head& head = *p.data->head;
+  const int n = p.layout.size(), nq = head.num_joints();
+  Eigen::VectorXd x = x0;
+  std::vector<Eigen::VectorXd> dq = dq0;
+  WhitenedInformation info;
+  info.joint_square = Eigen::VectorXd::Zero(nq);
+  JacobianAccumulator acc(n);
+  const std::vector<std::vector<int>> by_frame = CornersByFrame(*p.data, include);
+  // Per frame: [J_q | J_g] of its corners (whitened) over the prior rows [I/σ | 0], QR'd with the
+  // δq columns first; the rows below the first nq of R are the frame's contribution to the
+  // reduced (Schur-complement) system in square-root form, R_qq and R_qg what VCE needs.
+  std::vector<std::vector<double>> jac;
+  std::vector<double*> jp;
+  for (int f = 0; f < p.data->num_frames(); ++f) {
+    const std::vector<int>& idx = by_frame[f];
+    if (idx.empty()) continue;
+    const int rows = 2 * static_cast<int>(idx.size()) + nq;
+    Eigen::MatrixXd mtx = Eigen::MatrixXd::Zero(rows, nq + n);
+    int r = 0;
+    for (int i : idx) {
+      const CornerObservation& o = p.data->observations[i];
+      const std::vector<double*> blocks = Blocks(p, o.camera, x.data(), dq[f].data());
+      const int nb = static_cast<int>(blocks.size());
+      jac.resize(nb);
+      jp.assign(nb, nullptr);
+      const int chain = static_cast<int>(head.chain(o.camera).size());
+      std::vector<int> sizes(chain, 4);
+      sizes.push_back(6), sizes.push_back(6), sizes.push_back(kIntrinsicsSize), sizes.push_back(nq);
+      for (int b = 0; b < nb; ++b) jac[b].resize(2 * sizes[b]), jp[b] = jac[b].data();
+      if (!p.layout.intrinsics) jp[nb - 2] = nullptr;
+      std::vector<const double*> cb(blocks.begin(), blocks.end());
+      Eigen::Vector2d res;
+      if (!EvaluateCornerAnalytic(p.corners[i], cb.data(), res.data(), jp.data()))
+        throw IdentifyError("observation " + std::to_string(i) + " (frame " + p.data->FrameName(f) +
+                            "): the corner is behind the camera");
+      info.pixel_square += res.squaredNorm();
+      for (int rr = 0; rr < 2; ++rr) {
+        for (int k = 0; k < nq; ++k) mtx(r + rr, k) = jac[nb - 1][rr * nq + k] / pixel_sigma;
+        for (int b = 0; b < nb - 1; ++b) {
+          if (!jp[b]) continue;
+          const int offset = static_cast<int>(blocks[b] - x.data());
+          for (int k = 0; k < sizes[b]; ++k) mtx(r + rr, nq + offset + k) += jac[b][rr * sizes[b] + k] / pixel_sigma;
+        }
+      }
+      r += 2;
+    }
+    for (int j = 0; j < nq; ++j) {
+      mtx(r + j, j) = 1.0 / joint_sigma[j];
+      info.joint_square[j] += dq[f][j] * dq[f][j];
+    }
+    info.pixel_rows += 2 * static_cast<int>(idx.size());
+    ++info.joint_rows_per_joint;
+    Eigen::HouseholderQR<Eigen::MatrixXd> qr(mtx);
+    const int top = std::min(rows, nq + n);
+    Eigen::MatrixXd rf = Eigen::MatrixXd::Zero(nq + n, nq + n);
+    rf.topRows(top) = qr.matrixQR().topRows(top).triangularView<Eigen::Upper>();
+    const Eigen::MatrixXd rqq = rf.topLeftCorner(nq, nq);
+    const Eigen::MatrixXd a = rqq.triangularView<Eigen::Upper>().solve(Eigen::MatrixXd::Identity(nq, nq));
+    info.frame_a.push_back(a);
+    info.frame_x.push_back(a * rf.topRightCorner(nq, n));
+    for (int k = 0; k < n; ++k) acc.NewRow() = rf.row(nq + k).tail(n);
+  }
+  info.rows = info.pixel_rows + nq * info.joint_rows_per_joint;
+  info.r_factor = acc.Finish();
+  return info;
+}
+
+double UpdateNoise(const WhitenedInformation& info, const Estimability& est, const IdentifyOptions& options,
+                   NoiseModel* noise) {
+  const int nq = static_cast<int>(noise->joint_sigma.size());
+  // tr(N⁻¹ N_prior_j) = Σ_f [(A Aᵀ)_jj + (X Σ Xᵀ)_jj] / σ_j², N⁻¹'s δq_f block being
+  // R_qq⁻¹R_qq⁻ᵀ + X Σ Xᵀ (X = R_qq⁻¹R_qg, Σ the reduced system's pseudo-inverse).
+  Eigen::VectorXd trace = Eigen::VectorXd::Zero(nq);
+  for (size_t f = 0; f < info.frame_a.size(); ++f) {
+    const Eigen::MatrixXd& a = info.frame_a[f];
+    const Eigen::MatrixXd& xf = info.frame_x[f];
+    const Eigen::MatrixXd xs = xf * est.covariance;
+    for (int j = 0; j < nq; ++j) trace[j] += a.row(j).squaredNorm() + xs.row(j).dot(xf.row(j));
+  }
+  for (int j = 0; j < nq; ++j) trace[j] /= noise->joint_sigma[j] * noise->joint_sigma[j];
+  const int frames = info.joint_rows_per_joint;
+  noise->joint_redundancy = Eigen::VectorXd::Constant(nq, frames) - trace;
+  // The total redundancy is rows − (frames·nq + rank); the priors take Σ_j (frames − trace_j).
+  noise->pixel_redundancy = info.pixel_rows - (frames * nq + est.rank - trace.sum());
+  double change = 0;
+  noise->trusted = true;
+  std::ostringstream note;
+  if (!(noise->pixel_redundancy >= options.min_redundancy)) {
+    noise->trusted = false;
+    note << "the corners have a redundancy of " << noise->pixel_redundancy << ": the pixel sigma cannot be estimated; ";
+  } else {
+    const double s = std::sqrt(info.pixel_square / noise->pixel_redundancy);
+    change = std::max(change, std::abs(s / noise->pixel_sigma - 1));
+    noise->pixel_sigma = s;
+  }
+  noise->joint_sigma_estimated.assign(nq, options.joint_noise.size() == 0);
+  for (int j = 0; j < nq; ++j) {
+    if (!noise->joint_sigma_estimated[j]) continue;
+    const double red = noise->joint_redundancy[j];
+    if (!(red >= options.min_redundancy)) {
+      noise->trusted = false;
+      note << "joint " << j << "'s reading sigma rests on a redundancy of " << red << " only; ";
+      continue;
+    }
+    // Floor 1e-9 rad or mm: no detectable reading noise (keeps the prior weight finite).
+    const double s = std::max(std::sqrt(info.joint_square[j] / red), 1e-9);
+    change = std::max(change, std::abs(s / noise->joint_sigma[j] - 1));
+    noise->joint_sigma[j] = s;
+  }
+  noise->note = note.str();
+  return change;
+}
 
 Eigen::Isometry3d StartTargetPose(const CaptureData& data) {
   const Head& head = *data.head;
@@ -228,235 +441,23 @@ Eigen::Isometry3d StartTargetPose(const CaptureData& data) {
   return BaseFromCamera(head, kin, best_key.second) * camera_from_target;
 }
 
+
 namespace {
-// Replaces the independent-noise covariance by the frame-cluster sandwich H⁻¹(Σ_f g_f g_fᵀ)H⁻¹
-// · G/(G − 1) over the determined parameters, keeping every σ at least as large as the
-// independent-noise one (so a data set whose frames really are independent loses nothing).
-void ApplyFrameClusterCovariance(const CaptureData& data, const IdentifyLayout& layout,
-                                 const std::vector<std::unique_ptr<ceres::CostFunction>>& costs,
-                                 const Eigen::VectorXd& x,
-                                 const std::vector<std::array<double, kIntrinsicsSize>>& fixed_intrinsics,
-                                 const std::vector<bool>& inlier, IdentificationResult* res) {
-  const int n = layout.size();
-  std::vector<int> free;
-  for (int i = 0; i < n; ++i)
-    if (res->determined[i]) free.push_back(i);
-  const int k = static_cast<int>(free.size());
-  const ClusterScores cs = FrameClusterScores(data, layout, costs, x, fixed_intrinsics, inlier);
-  const int g = static_cast<int>(cs.scores.size());
-  if (g <= k) {
-    res->warnings.push_back("only " + std::to_string(g) + " frames for " + std::to_string(k) +
-                            " parameters: the covariance assumes independent corners (likely optimistic)");
-    return;
-  }
-  Eigen::MatrixXd h(k, k), meat = Eigen::MatrixXd::Zero(k, k);
-  for (int a = 0; a < k; ++a)
-    for (int b = 0; b < k; ++b) h(a, b) = cs.h(free[a], free[b]);
-  for (const Eigen::VectorXd& s : cs.scores) {
-    Eigen::VectorXd sf(k);
-    for (int a = 0; a < k; ++a) sf[a] = s[free[a]];
-    meat.noalias() += sf * sf.transpose();
-  }
-  const Eigen::LDLT<Eigen::MatrixXd> ldlt(h);
-  if (ldlt.info() != Eigen::Success) return;
-  const Eigen::MatrixXd hinv = ldlt.solve(Eigen::MatrixXd::Identity(k, k));
-  Eigen::MatrixXd sandwich = hinv * meat * hinv * (static_cast<double>(g) / (g - 1));
-  // σ = max(cluster-robust, independent); correlations from the cluster-robust matrix.
-  Eigen::VectorXd scale(k);
-  for (int a = 0; a < k; ++a) {
-    const double robust = std::sqrt(std::max(0.0, sandwich(a, a)));
-    const double independent = res->sigma[free[a]];
-    const double sigma = std::max(robust, std::isfinite(independent) ? independent : 0.0);
-    scale[a] = robust > 0 ? sigma / robust : 0;
-  }
-  sandwich = scale.asDiagonal() * sandwich * scale.asDiagonal();
-  res->covariance.setZero();
-  for (int a = 0; a < k; ++a)
-    for (int b = 0; b < k; ++b) res->covariance(free[a], free[b]) = sandwich(a, b);
-  res->correlation.setZero();
-  for (int a = 0; a < k; ++a) {
-    res->sigma[free[a]] = std::sqrt(sandwich(a, a));
-    for (int b = 0; b < k; ++b)
-      if (sandwich(a, a) > 0 && sandwich(b, b) > 0)
-        res->correlation(free[a], free[b]) = sandwich(a, b) / std::sqrt(sandwich(a, a) * sandwich(b, b));
-  }
-  res->covariance_method = "cluster-robust over " + std::to_string(g) +
-                           " frames (corners of a frame share its joint-reading and detection errors), "
-                           "never below the independent-noise estimate";
+
+double Seconds(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
-}  // namespace
 
-IdentificationResult IdentifyHead(const CaptureData& data, const IdentifyOptions& options) {
-  std::string why;
-  if (!options.IsValid(&why)) throw IdentifyError("identify options: " + why);
-  CheckData(data);
+// Reprojection statistics: RMS before and after (all, per camera, per frame) and the corners the
+// robust loss down-weights (|r| > loss_scale at the solution).
+void Statistics(const IdentifyProblem& p, const IdentifyOptions& options, const CornerResiduals& before,
+                const CornerResiduals& after, IdentificationResult* res, std::vector<bool>* inlier) {
+  const CaptureData& data = *p.data;
   const Head& head = *data.head;
-  IdentificationResult res;
-  res.layout = IdentifyLayout(head, options.estimate_intrinsics);
-  const IdentifyLayout& layout = res.layout;
-  const int n = layout.size();
-  const int m = static_cast<int>(data.observations.size());
-  res.num_corners = m;
-
-  // Coverage: every camera must see the target somewhere; report views with no tag.
-  std::vector<std::vector<int>> per_view(data.num_frames(), std::vector<int>(head.num_cameras(), 0));
-  for (const CornerObservation& o : data.observations) ++per_view[o.frame][o.camera];
-  std::vector<int> per_camera(head.num_cameras(), 0);
-  for (int f = 0; f < data.num_frames(); ++f)
-    for (int c = 0; c < head.num_cameras(); ++c) {
-      per_camera[c] += per_view[f][c];
-      if (per_view[f][c] == 0)
-        res.warnings.push_back("frame " + data.FrameName(f) + ": camera '" + head.cameras()[c].name + "' sees no tag");
-    }
-  for (int c = 0; c < head.num_cameras(); ++c)
-    if (per_camera[c] == 0)
-      throw IdentifyError("camera '" + head.cameras()[c].name + "' sees no tag in any frame: mount[" +
-                          head.cameras()[c].name + "] cannot be determined");
-  if (2 * m < n)
-    throw IdentifyError(std::to_string(m) + " corners (" + std::to_string(2 * m) + " residuals) cannot determine " +
-                        std::to_string(n) + " unknowns; add frames");
-
-  // Start: nominal head, nominal mounts, the target from solvePnP.
-  res.start_base_from_target = StartTargetPose(data);
-  Eigen::VectorXd x = Eigen::VectorXd::Zero(n);
-  std::vector<std::array<double, kIntrinsicsSize>> fixed_intr(head.num_cameras());
-  for (int c = 0; c < head.num_cameras(); ++c) {
-    fixed_intr[c] = data.intrinsics[c].ToArray();
-    if (layout.intrinsics)
-      for (int k = 0; k < kIntrinsicsSize; ++k) x[layout.IntrinsicsOffset(c) + k] = fixed_intr[c][k];
-  }
-  res.start = x;
-
-  std::vector<CornerResidualData> rdata(m);
-  std::vector<std::unique_ptr<ceres::CostFunction>> analytic(m);
-  for (int i = 0; i < m; ++i) {
-    const CornerObservation& o = data.observations[i];
-    rdata[i].head = &head;
-    rdata[i].camera = o.camera;
-    rdata[i].joints = data.frame_joints[o.frame];
-    rdata[i].start_base_point = res.start_base_from_target * o.target_point;
-    rdata[i].pixel = o.pixel;
-    analytic[i] = MakeCornerCost(JacobianKind::kAnalytic, rdata[i]);
-  }
-  std::vector<bool> prefer(n, false);
-  for (int i = 0; i < n; ++i) prefer[i] = layout.IsLinkError(i);
-
-  // Identifiability at the start, from the model and the views alone (pixels do not enter).
-  {
-    JacobianAccumulator acc(n);
-    const Evaluation e = EvaluateAll(data, layout, analytic, x, fixed_intr, &acc, nullptr);
-    for (int i = 0; i < m; ++i)
-      if (!e.ok[i])
-        throw IdentifyError("observation " + std::to_string(i) + " (frame " + data.FrameName(data.observations[i].frame) +
-                            "): the start pose puts the corner behind the camera");
-    res.before = AnalyseIdentifiability(acc.Finish(), prefer, options.rank_tolerance, options.assumed_pixel_noise, acc.rows());
-  }
-  std::vector<std::string> cannot;
-  for (const NullDirection& d : res.before.null_directions)
-    if (!layout.IsLinkError(d.resolved_by)) cannot.push_back(d.Describe(layout.labels));
-  if (!cannot.empty()) {
-    std::ostringstream s;
-    s << "the data (" << data.num_frames() << " frames, " << m << " corners) cannot determine ";
-    for (size_t i = 0; i < cannot.size(); ++i) s << (i ? "; " : "") << cannot[i];
-    s << " — add frames that move the joints and show the target to every camera";
-    throw IdentifyError(s.str());
-  }
-
-  // The Ceres problem: one block per physical quantity, pointing into x.
-  ceres::Problem::Options po;
-  ceres::Problem problem(po);
-  for (int l = 0; l < head.num_links(); ++l) problem.AddParameterBlock(x.data() + layout.LinkOffset(l), 4);
-  for (int c = 0; c < head.num_cameras(); ++c) problem.AddParameterBlock(x.data() + layout.MountOffset(c), 6);
-  problem.AddParameterBlock(x.data() + layout.TargetOffset(), 6);
-  for (int c = 0; c < head.num_cameras(); ++c) {
-    double* intr = layout.intrinsics ? x.data() + layout.IntrinsicsOffset(c) : fixed_intr[c].data();
-    problem.AddParameterBlock(intr, kIntrinsicsSize);
-    if (!layout.intrinsics) problem.SetParameterBlockConstant(intr);
-  }
-  ceres::LossFunction* loss = nullptr;
-  if (options.loss == LossKind::kHuber) loss = new ceres::HuberLoss(options.loss_scale);
-  if (options.loss == LossKind::kCauchy) loss = new ceres::CauchyLoss(options.loss_scale);
-  std::vector<ceres::ResidualBlockId> ids(m);
-  for (int i = 0; i < m; ++i) {
-    const CornerObservation& o = data.observations[i];
-    ceres::CostFunction* cost = options.jacobian == JacobianKind::kAnalytic
-                                    ? MakeCornerCost(JacobianKind::kAnalytic, rdata[i]).release()
-                                    : MakeCornerCost(options.jacobian, rdata[i]).release();
-    ids[i] = problem.AddResidualBlock(cost, loss, Blocks(head, layout, o.camera, x.data(), fixed_intr[o.camera].data()));
-  }
-  // Resolve the gauge.
-  std::map<double*, std::vector<int>> fixed_in_block;
-  std::map<double*, int> block_size;
-  auto block_of = [&](int i, double** start, int* size) {
-    if (layout.IsLinkError(i)) *start = x.data() + 4 * (i / 4), *size = 4;
-    else if (i < layout.TargetOffset()) {
-      const int c = (i - layout.MountOffset(0)) / 6;
-      *start = x.data() + layout.MountOffset(c), *size = 6;
-    } else if (i < layout.TargetOffset() + 6) *start = x.data() + layout.TargetOffset(), *size = 6;
-    else {
-      const int c = (i - layout.IntrinsicsOffset(0)) / kIntrinsicsSize;
-      *start = x.data() + layout.IntrinsicsOffset(c), *size = kIntrinsicsSize;
-    }
-  };
-  std::ostringstream gauge;
-  if (options.gauge == GaugeMode::kPrior) {
-    if (options.link_error_tolerance.size() != head.num_errors())
-      throw IdentifyError("link_error_tolerance: " + std::to_string(options.link_error_tolerance.size()) +
-                          " values, the head has " + std::to_string(head.num_errors()) + " link errors");
-    for (int l = 0; l < head.num_links(); ++l) {
-      const Eigen::Vector4d w = options.assumed_pixel_noise *
-                                options.link_error_tolerance.segment<4>(4 * l).cwiseInverse();
-      problem.AddResidualBlock(new LinkPrior(w), nullptr, x.data() + 4 * l);
-    }
-    gauge << "prior at the design tolerance on every link error (weight " << options.assumed_pixel_noise
-          << " px per tolerance); the data cannot determine";
-  } else {
-    for (int i : res.before.resolved) {
-      double* b;
-      int size;
-      block_of(i, &b, &size);
-      fixed_in_block[b].push_back(static_cast<int>(x.data() + i - b));
-      block_size[b] = size;
-    }
-    for (const auto& [b, idx] : fixed_in_block) {
-      if (static_cast<int>(idx.size()) == block_size[b])
-        problem.SetParameterBlockConstant(b);
-      else
-        problem.SetManifold(b, new ceres::SubsetManifold(block_size[b], idx));
-    }
-    gauge << "held at 0 (one per direction the data cannot determine)";
-  }
-  if (res.before.resolved.empty()) {
-    gauge.str("");
-    gauge << "nothing to resolve: every parameter is determined";
-  } else {
-    gauge << ":";
-    for (int i : res.before.resolved) gauge << " " << layout.labels[i];
-  }
-  res.gauge_resolution = gauge.str();
-
-  // Residuals before.
-  const Evaluation before = EvaluateAll(data, layout, analytic, x, fixed_intr, nullptr, nullptr);
-
-  ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
-  so.max_num_iterations = options.max_iterations;
-  so.num_threads = options.num_threads;
-  so.function_tolerance = 1e-12;
-  so.gradient_tolerance = 1e-12;
-  so.parameter_tolerance = 1e-12;
-  so.logging_type = ceres::SILENT;
-  ceres::Solve(so, &problem, &res.summary);
-  res.converged = res.summary.termination_type == ceres::CONVERGENCE;
-  res.cost_before = res.summary.initial_cost / std::max(1, m);
-  res.cost_after = res.summary.final_cost / std::max(1, m);
-  res.estimate = x;
-
-  // Residuals after; down-weighted observations; residual σ from the inliers.
-  const Evaluation after = EvaluateAll(data, layout, analytic, x, fixed_intr, nullptr, nullptr);
-  std::vector<bool> inlier(m, true);
-  double sum_in = 0, sum_all_b = 0, sum_all_a = 0;
-  int n_in = 0;
+  const int m = static_cast<int>(p.corners.size());
+  inlier->assign(m, true);
+  res->down_weighted.clear();
+  double sum_b = 0, sum_a = 0;
   std::vector<ReprojectionRms> cams(head.num_cameras()), frames(data.num_frames());
   for (int c = 0; c < head.num_cameras(); ++c) cams[c].name = head.cameras()[c].name;
   for (int f = 0; f < data.num_frames(); ++f) frames[f].name = data.FrameName(f);
@@ -464,107 +465,183 @@ IdentificationResult IdentifyHead(const CaptureData& data, const IdentifyOptions
     const CornerObservation& o = data.observations[i];
     const double rb = before.ok[i] ? before.residuals[i].squaredNorm() : NAN;
     const double ra = after.ok[i] ? after.residuals[i].squaredNorm() : NAN;
-    sum_all_b += rb, sum_all_a += ra;
+    sum_b += rb, sum_a += ra;
     for (ReprojectionRms* r : {&cams[o.camera], &frames[o.frame]}) r->corners++, r->before += rb, r->after += ra;
-    if (options.loss != LossKind::kNone && !(std::sqrt(ra) <= options.loss_scale)) {
-      inlier[i] = false;
-      res.down_weighted.push_back({i, o.frame, o.camera, o.tag_id, o.corner, std::sqrt(ra)});
-    } else {
-      sum_in += ra, ++n_in;
+    if (!after.ok[i] || (options.loss != LossKind::kNone && !(std::sqrt(ra) <= options.loss_scale))) {
+      (*inlier)[i] = false;
+      res->down_weighted.push_back({i, o.frame, o.camera, o.tag_id, o.corner, std::sqrt(ra)});
     }
   }
-  auto finish_rms = [](ReprojectionRms& r) {
-    if (r.corners == 0) return;
-    r.before = std::sqrt(r.before / (2 * r.corners));
-    r.after = std::sqrt(r.after / (2 * r.corners));
-  };
-  for (auto& r : cams) finish_rms(r);
-  for (auto& r : frames) finish_rms(r);
-  res.rms_per_camera = cams;
-  res.rms_per_frame = frames;
-  res.rms_before = std::sqrt(sum_all_b / (2.0 * m));
-  res.rms_after = std::sqrt(sum_all_a / (2.0 * m));
-  const int n_free = n - static_cast<int>(res.before.resolved.size());
-  res.residual_sigma = std::sqrt(sum_in / std::max(1, 2 * n_in - n_free));
+  for (std::vector<ReprojectionRms>* v : {&cams, &frames})
+    for (ReprojectionRms& r : *v)
+      if (r.corners > 0) r.before = std::sqrt(r.before / (2 * r.corners)), r.after = std::sqrt(r.after / (2 * r.corners));
+  res->rms_per_camera = cams;
+  res->rms_per_frame = frames;
+  res->rms_before = std::sqrt(sum_b / (2.0 * m));
+  res->rms_after = std::sqrt(sum_a / (2.0 * m));
+}
 
-  // Identified quantities.
-  res.link_errors = x.head(head.num_errors());
+// kPrior: move x along the weak directions (only) to the representative of least
+// Σ_links (x/tol)² (+ 1e-6·Σ_others (x/b)², so directions without link errors are defined too).
+Eigen::VectorXd PriorGaugeRepresentative(const Estimability& e, const IdentifyLayout& layout,
+                                         const Eigen::VectorXd& tolerance, const Eigen::VectorXd& x) {
+  const int w = e.weak_dimension();
+  if (w == 0) return x;
+  const Eigen::MatrixXd dirs = e.scale.cwiseInverse().asDiagonal() * e.weak;  // n × w physical
+  Eigen::VectorXd weight(layout.size());
+  for (int i = 0; i < layout.size(); ++i)
+    weight[i] = layout.IsLinkError(i) ? 1.0 / tolerance[i] : 1e-3 / e.gauge_bound[i];
+  const Eigen::MatrixXd a = weight.asDiagonal() * dirs;
+  const Eigen::VectorXd b = -weight.cwiseProduct(x);
+  const Eigen::VectorXd step = a.colPivHouseholderQr().solve(b);
+  return x + dirs * step;
+}
+
+}  // namespace
+
+IdentificationResult IdentifyHead(const CaptureData& data, const IdentifyOptions& options) {
+  const IdentifyProblem p = BuildIdentifyProblem(data, options);
+  const Head& head = *data.head;
+  IdentificationResult res;
+  res.layout = p.layout;
+  res.warnings = p.warnings;
+  res.start = p.start;
+  res.start_base_from_target = p.start_base_from_target;
+  res.num_corners = static_cast<int>(p.corners.size());
+  const IdentifyLayout& layout = res.layout;
+  const int n = layout.size(), nq = head.num_joints();
+  std::vector<bool> prefer(n, false);
+  for (int i = 0; i < n; ++i) prefer[i] = layout.IsLinkError(i);
+
+  NoiseModel& noise = res.noise;
+  noise.pixel_sigma = options.assumed_pixel_noise;
+  noise.joint_sigma = options.joint_noise.size() ? options.joint_noise : DefaultJointSigma(head);
+  noise.joint_sigma_estimated.assign(nq, options.joint_noise.size() == 0);
+  Eigen::VectorXd x = p.start;
+  std::vector<Eigen::VectorXd> dq(data.num_frames(), Eigen::VectorXd::Zero(nq));
+
+  // Identifiability at the start, from the model and the views alone (pixels do not enter): which
+  // parameters the fix gauge holds, and whether anything but link errors is undetermined.
+  auto t0 = std::chrono::steady_clock::now();
+  {
+    const WhitenedInformation info = ComputeWhitenedInformation(p, x, dq, noise.pixel_sigma, noise.joint_sigma, nullptr);
+    res.before = AnalyseIdentifiability(info.r_factor, prefer, options.rank_tolerance, 1.0, info.rows);
+  }
+  std::vector<std::string> cannot;
+  for (const NullDirection& d : res.before.null_directions)
+    if (!layout.IsLinkError(d.resolved_by)) cannot.push_back(d.Describe(layout.labels));
+  if (!cannot.empty()) {
+    std::ostringstream s;
+    s << "the data (" << data.num_frames() << " frames, " << p.corners.size() << " corners) cannot determine ";
+    for (size_t i = 0; i < cannot.size(); ++i) s << (i ? "; " : "") << cannot[i];
+    s << " — add frames that move the joints and show the target to every camera";
+    throw IdentifyError(s.str());
+  }
+  res.analysis_seconds += Seconds(t0);
+
+  const CornerResiduals before = EvaluateCorners(p, x, dq);
+  // Solve, re-estimate the variance components, re-solve while they move by more than 2 %.
+  const int max_solves = options.joint_noise.size() ? 3 : 8;
+  std::vector<bool> inlier;
+  WhitenedInformation info;
+  Estimability est;
+  const Eigen::VectorXd bound = GaugeBound(layout);
+  for (int solve = 0;; ++solve) {
+    t0 = std::chrono::steady_clock::now();
+    const SolverSummary s = Solve(p, options, noise, res.before.resolved, &x, &dq);
+    res.solve_seconds += Seconds(t0);
+    if (solve == 0) res.summary = s;
+    res.summary.iterations += solve ? s.iterations : 0;
+    res.summary.termination = s.termination;
+    res.summary.final_cost = s.final_cost;
+    res.summary.converged = s.converged;
+    res.summary.usable = s.usable;
+    res.summary.solves = solve + 1;
+    if (!s.usable) break;
+    t0 = std::chrono::steady_clock::now();
+    const CornerResiduals after = EvaluateCorners(p, x, dq);
+    Statistics(p, options, before, after, &res, &inlier);
+    info = ComputeWhitenedInformation(p, x, dq, noise.pixel_sigma, noise.joint_sigma, &inlier);
+    est = AnalyseEstimability(info.r_factor, bound, options.rank_tolerance);
+    const double change = UpdateNoise(info, est, options, &noise);
+    res.analysis_seconds += Seconds(t0);
+    if (change < 0.02 || solve + 1 >= max_solves) {
+      if (change >= 0.02)
+        res.warnings.push_back("the variance components were still changing after " + std::to_string(solve + 1) + " solves");
+      break;
+    }
+  }
+  res.converged = res.summary.converged;
+  res.cost_before = res.summary.initial_cost / std::max<size_t>(1, p.corners.size());
+  res.cost_after = res.summary.final_cost / std::max<size_t>(1, p.corners.size());
+  res.joint_offsets = dq;
+
+  res.sigma = Eigen::VectorXd::Constant(n, NAN);
+  res.measured.assign(n, false);
+  Eigen::VectorXd presented = x;
+  if (res.summary.usable && options.compute_covariance) {
+    // The covariance at the final variance components.
+    t0 = std::chrono::steady_clock::now();
+    info = ComputeWhitenedInformation(p, x, dq, noise.pixel_sigma, noise.joint_sigma, &inlier);
+    est = AnalyseEstimability(info.r_factor, bound, options.rank_tolerance);
+    res.after = AnalyseIdentifiability(info.r_factor, prefer, options.rank_tolerance, 1.0, info.rows);
+    res.estimability = est;
+    res.covariance = est.covariance;
+    std::vector<int> unmeasured_links;
+    for (int i = 0; i < n; ++i) {
+      double sigma = 0;
+      res.measured[i] = est.IsEstimable(Eigen::VectorXd::Unit(n, i), &sigma);
+      if (res.measured[i]) res.sigma[i] = sigma;
+      else if (layout.IsLinkError(i)) unmeasured_links.push_back(i);
+    }
+    res.combinations = EstimableCombinations(est, unmeasured_links, x);
+    res.correlation = Eigen::MatrixXd::Zero(n, n);
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j)
+        if (res.measured[i] && res.measured[j])
+          res.correlation(i, j) = res.covariance(i, j) / (res.sigma[i] * res.sigma[j]);
+    if (options.gauge == GaugeMode::kPrior) {
+      presented = PriorGaugeRepresentative(est, layout, options.link_error_tolerance, x);
+      // A measured value does not depend on the gauge (it moves by rounding only): keep it exact.
+      for (int i = 0; i < n; ++i)
+        if (res.measured[i]) presented[i] = x[i];
+    }
+    res.analysis_seconds += Seconds(t0);
+    res.covariance_method = "errors in variables: per-frame joint-reading offsets with a prior, corners whitened by "
+                            "the pixel sigma; (J'WJ)+ with the offsets eliminated";
+    if (!noise.trusted) res.warnings.push_back("the noise model cannot be trusted: " + noise.note + "no PASS/FAIL");
+  } else if (!res.summary.usable) {
+    res.warnings.push_back("the solve produced no usable solution: no covariance");
+  }
+  res.residual_sigma = noise.pixel_sigma;
+
+  std::ostringstream gauge;
+  if (res.before.resolved.empty()) {
+    gauge << "nothing to resolve: every parameter is determined";
+  } else {
+    gauge << (options.gauge == GaugeMode::kPrior
+                  ? "solved with one parameter per null direction held, then moved along the weak directions to the least "
+                    "tolerance-weighted norm; the data cannot determine:"
+                  : "held at 0 (one per direction the data cannot determine):");
+    for (int i : res.before.resolved) gauge << " " << layout.labels[i];
+  }
+  res.gauge_resolution = gauge.str();
+
+  // Identified quantities, as presented.
+  res.estimate = presented;
+  res.link_errors = presented.head(head.num_errors());
   for (int c = 0; c < head.num_cameras(); ++c)
-    res.link_from_camera.push_back(head.cameras()[c].link_from_camera * PoseFromBlock(x.data() + layout.MountOffset(c)));
-  res.base_from_target = PoseFromBlock(x.data() + layout.TargetOffset()) * res.start_base_from_target;
+    res.link_from_camera.push_back(head.cameras()[c].link_from_camera * PoseFromBlock(presented.data() + layout.MountOffset(c)));
+  res.base_from_target = PoseFromBlock(presented.data() + layout.TargetOffset()) * res.start_base_from_target;
   for (int c = 0; c < head.num_cameras(); ++c)
-    res.intrinsics.push_back(layout.intrinsics ? CameraIntrinsics::FromArray(x.data() + layout.IntrinsicsOffset(c),
+    res.intrinsics.push_back(layout.intrinsics ? CameraIntrinsics::FromArray(presented.data() + layout.IntrinsicsOffset(c),
                                                                              data.intrinsics[c].width, data.intrinsics[c].height)
                                                : data.intrinsics[c]);
-  res.determined.assign(n, true);
-  for (int i : res.before.resolved) res.determined[i] = false;
-  res.sigma = Eigen::VectorXd::Constant(n, NAN);
-
-  // Identifiability at the solution, from the inliers.
-  {
-    JacobianAccumulator acc(n);
-    EvaluateAll(data, layout, analytic, x, fixed_intr, &acc, &inlier);
-    res.after = AnalyseIdentifiability(acc.Finish(), prefer, options.rank_tolerance, res.residual_sigma, acc.rows());
-  }
-
-  // Covariance of the free parameters (Ceres, at the solution), scaled by σ².
-  if (options.compute_covariance && res.summary.IsSolutionUsable()) {
-    ceres::Covariance::Options co;
-    co.algorithm_type = ceres::DENSE_SVD;
-    co.num_threads = options.num_threads;
-    ceres::Covariance covariance(co);
-    std::vector<const double*> blocks;
-    std::vector<int> offsets, sizes;
-    auto add = [&](double* b, int size) {
-      if (problem.IsParameterBlockConstant(b)) return;
-      blocks.push_back(b), offsets.push_back(static_cast<int>(b - x.data())), sizes.push_back(size);
-    };
-    for (int l = 0; l < head.num_links(); ++l) add(x.data() + 4 * l, 4);
-    for (int c = 0; c < head.num_cameras(); ++c) add(x.data() + layout.MountOffset(c), 6);
-    add(x.data() + layout.TargetOffset(), 6);
-    if (layout.intrinsics)
-      for (int c = 0; c < head.num_cameras(); ++c) add(x.data() + layout.IntrinsicsOffset(c), kIntrinsicsSize);
-    if (covariance.Compute(blocks, &problem)) {
-      int total = 0;
-      for (int s : sizes) total += s;
-      Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> c(total, total);
-      covariance.GetCovarianceMatrix(blocks, c.data());
-      res.covariance = Eigen::MatrixXd::Zero(n, n);
-      int ri = 0;
-      for (size_t a = 0; a < blocks.size(); ++a) {
-        int ci = 0;
-        for (size_t b = 0; b < blocks.size(); ++b) {
-          res.covariance.block(offsets[a], offsets[b], sizes[a], sizes[b]) = c.block(ri, ci, sizes[a], sizes[b]);
-          ci += sizes[b];
-        }
-        ri += sizes[a];
-      }
-      // In prior mode the prior is weighted for the assumed noise: exact when σ̂ ≈ σ_assumed.
-      res.covariance *= res.residual_sigma * res.residual_sigma;
-      for (int i = 0; i < n; ++i) {
-        if (!res.determined[i]) {
-          res.covariance.row(i).setZero();
-          res.covariance.col(i).setZero();
-        }
-      }
-      res.correlation = Eigen::MatrixXd::Zero(n, n);
-      for (int i = 0; i < n; ++i) {
-        if (!res.determined[i]) continue;
-        res.sigma[i] = std::sqrt(std::max(0.0, res.covariance(i, i)));
-        for (int j = 0; j < n; ++j)
-          if (res.determined[j] && res.sigma[i] > 0)
-            res.correlation(i, j) = res.covariance(i, j) / std::sqrt(res.covariance(i, i) * res.covariance(j, j));
-      }
-      if (options.gauge == GaugeMode::kFix) ApplyFrameClusterCovariance(data, layout, analytic, x, fixed_intr, inlier, &res);
-    } else {
-      res.warnings.push_back("the covariance could not be computed (Ceres: rank-deficient at the solution)");
-    }
-  }
   std::ostringstream msg;
-  msg << (res.converged ? "converged" : "did not converge") << " after " << res.summary.iterations.size() - 1
-      << " iterations (" << res.summary.message << "); reprojection RMS " << res.rms_before << " -> " << res.rms_after << " px";
+  msg << (res.converged ? "converged" : "did not converge") << " after " << res.summary.iterations << " iterations in "
+      << res.summary.solves << " re-weighted solve(s) (" << res.summary.termination << "); reprojection RMS "
+      << res.rms_before << " -> " << res.rms_after << " px";
   res.message = msg.str();
-  (void)ids;
   return res;
 }
 

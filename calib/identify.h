@@ -10,14 +10,27 @@
 //   target       6: (t; ω) correction left-multiplied to the start pose, in the base frame
 //                                                           "target.tx" ... "target.rz" (mm, rad)
 //   intrinsics   9 per camera, only with estimate_intrinsics "intrinsics[left].fx" ... (px, -)
-// The data alone never fixes the gauge of a head (the base frame exists only through the target,
-// a last link's errors trade with its camera's mount): calib/identifiability.h finds those
-// directions numerically and IdentifyOptions::gauge says how they are resolved. A parameter that
-// resolves a null direction is UNDETERMINED: it has no σ and reports never show it as measured.
-#include <ceres/ceres.h>
-
+//   joint offsets  num_joints per frame are solved for too (errors in variables, below) but are
+//                  eliminated per frame and not part of the vector.
+//
+// Errors in variables. Every corner of a frame shares that frame's joint-reading errors, so the
+// corners are not independent. Each frame gets a block δq_f of joint-reading offsets (true joint =
+// reading + δq_f) with the prior δq_f,j / σ_j; corner residuals are whitened by the pixel σ. Both
+// σ come from IdentifyOptions or are estimated by variance-component estimation (Förstner): for
+// each group, σ² = (sum of its squared residuals) / (its share of the redundancy). The covariance
+// of the parameters is then (JᵀWJ)⁺ of the whitened problem, with the δq eliminated (Schur
+// complement in square-root form): honest at any number of frames, with or without intrinsics.
+//
+// Estimability, not gauge (calib/identifiability.h). The data never fix every direction (the base
+// frame exists only through the target, a last link's errors trade with its mount, on heads with
+// skew axes a null direction mixes link errors of several links). A linear functional cᵀx is
+// MEASURED only if its component in the weak subspace of the whitened, column-scaled information
+// is negligible against its σ; a single parameter is reported with value and σ only then. The
+// others are reported through the estimable combinations of link errors they enter. The gauge
+// (fix / prior) is resolved after that, and changes only the presentation of the rest.
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <array>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -31,9 +44,11 @@ namespace avs {
 enum class LossKind { kNone, kHuber, kCauchy };
 const char* LossKindName(LossKind kind);
 // How directions the data cannot determine are resolved.
+// How the directions the data cannot determine are presented (never what counts as measured).
 enum class GaugeMode {
   kFix,    // hold one parameter per null direction at its start value (0 for link errors)
-  kPrior,  // a prior x/tolerance on every link error (IdentifyOptions::link_error_tolerance)
+  kPrior,  // along the weak directions only: the representative of least Σ(x/tolerance)² over
+           // the link errors (IdentifyOptions::link_error_tolerance)
 };
 const char* GaugeModeName(GaugeMode mode);
 
@@ -45,8 +60,13 @@ struct IdentifyOptions {
   GaugeMode gauge = GaugeMode::kFix;
   // Per link error (rad, mm): the design tolerance, for kPrior (required then, all > 0).
   Eigen::VectorXd link_error_tolerance;
-  double assumed_pixel_noise = 0.3;   // px: pre-solve predicted σ, and the prior's weight
-  double rank_tolerance = 1e-8;       // relative singular value of the column-scaled Jacobian
+  double assumed_pixel_noise = 0.3;   // px: pre-solve predicted σ and the first solve's weight
+  // σ of each joint READING (rad revolute, mm prismatic), one per joint; empty: estimated from
+  // the data (variance-component estimation, reported as such).
+  Eigen::VectorXd joint_noise;
+  double rank_tolerance = 1e-8;       // relative singular value of the column-scaled information
+  // A variance component estimated from less redundancy than this is not trusted: no verdicts.
+  double min_redundancy = 8;
   int max_iterations = 100;
   int num_threads = 1;
   bool compute_covariance = true;
@@ -88,19 +108,57 @@ struct ObservationFlag {
   double residual = 0;  // px, |r| at the solution
 };
 
+// What Ceres did, without Ceres in the interface.
+struct SolverSummary {
+  int iterations = 0;           // successful and unsuccessful steps (0 when none was taken)
+  std::string termination;      // Ceres' message
+  double initial_cost = 0, final_cost = 0;  // Ceres cost (½Σ whitened, robustified)
+  bool converged = false, usable = false;
+  int solves = 0;               // re-weighted solves (variance-component iterations)
+};
+
+// The noise the covariance is computed for (errors in variables, see the top of this file).
+struct NoiseModel {
+  double pixel_sigma = 0;                    // px per axis, estimated from the inlier residuals
+  Eigen::VectorXd joint_sigma;               // per joint (rad, mm)
+  std::vector<bool> joint_sigma_estimated;   // per joint: from the data (else given)
+  double pixel_redundancy = 0;               // the corners' share of the redundancy
+  Eigen::VectorXd joint_redundancy;          // each joint prior's share
+  bool trusted = true;                       // false: σ cannot be trusted, no PASS/FAIL
+  std::string note;                          // one line: where the σ come from
+};
+
+// The identification's information about the global parameters (δq eliminated): R with RᵀR the
+// whitened normal matrix, plus what variance-component estimation needs.
+struct WhitenedInformation {
+  Eigen::MatrixXd r_factor;        // n × n upper triangular
+  int rows = 0;                    // whitened residual rows (corners ×2 + joint priors)
+  Eigen::VectorXd joint_square;    // per joint: Σ_f δq_f,j² at x (rad², mm²)
+  int joint_rows_per_joint = 0;    // frames with corners
+  double pixel_square = 0;         // Σ |r|² over the included corners (px²)
+  int pixel_rows = 0;
+  // Per frame with corners: A = R_qq⁻¹ and X = R_qq⁻¹·R_qg of its δq elimination.
+  std::vector<Eigen::MatrixXd> frame_a, frame_x;
+};
+
 struct IdentificationResult {
   bool converged = false;
   std::string message;                 // one line: what happened
   IdentifyLayout layout;
-  Eigen::VectorXd start, estimate;     // parameter vectors (layout order)
-  Eigen::VectorXd sigma;               // NaN where not determined
-  std::vector<bool> determined;        // per parameter
-  Eigen::MatrixXd covariance;          // layout order, scaled by residual_sigma²; 0 rows/cols
-                                       // for undetermined parameters (empty without covariance)
-  Eigen::MatrixXd correlation;         // same, unit diagonal on determined parameters
-  double residual_sigma = 0;           // px per axis, from the inlier residuals at the solution
-  // How the covariance was estimated (independent corners scaled by σ̂², or cluster-robust).
-  std::string covariance_method = "independent corners, scaled by the residual variance";
+  Eigen::VectorXd start, estimate;     // parameter vectors (layout order), estimate as presented
+                                       // in the gauge of IdentifyOptions::gauge
+  Eigen::VectorXd sigma;               // NaN where not measured
+  std::vector<bool> measured;          // per parameter: estimable on its own (value, σ, verdict)
+  // Gauge-free covariance (layout order, the pseudo-inverse of the whitened information): cᵀΣc
+  // is the variance of any estimable functional c, and means nothing for others.
+  Eigen::MatrixXd covariance;
+  Eigen::MatrixXd correlation;         // of the measured parameters (0 elsewhere)
+  Estimability estimability;           // at the solution: weak subspace, combinations
+  std::vector<EstimableCombination> combinations;  // link-error combinations measured only jointly
+  NoiseModel noise;
+  std::vector<Eigen::VectorXd> joint_offsets;  // per frame δq_f (rad, mm)
+  double residual_sigma = 0;           // = noise.pixel_sigma (px per axis)
+  std::string covariance_method;
   int num_corners = 0;
 
   // The identified head, in model units.
@@ -111,7 +169,7 @@ struct IdentificationResult {
   std::vector<CameraIntrinsics> intrinsics;
 
   IdentifiabilityAnalysis before;   // at the start (nominal head, solvePnP target), assumed noise
-  IdentifiabilityAnalysis after;    // at the solution, residual_sigma
+  IdentifiabilityAnalysis after;    // at the solution, estimated noise
   std::string gauge_resolution;     // what was done about `before.null_directions`
 
   double cost_before = 0, cost_after = 0;  // Ceres cost per corner (robustified)
@@ -119,14 +177,47 @@ struct IdentificationResult {
   std::vector<ReprojectionRms> rms_per_camera, rms_per_frame;
   std::vector<ObservationFlag> down_weighted;  // |r| > loss_scale at the solution
   std::vector<std::string> warnings;           // e.g. frames where a camera sees no tag
-  ceres::Solver::Summary summary;
+  SolverSummary summary;
+  // Seconds spent, for the benchmark: the Ceres solves, and the estimability + covariance work.
+  double solve_seconds = 0, analysis_seconds = 0;
 
   Head CompensatedHead(const Head& nominal) const { return nominal.WithErrors(link_errors, link_from_camera); }
 };
 
 // Throws IdentifyError for data that cannot determine the unknowns (naming them) or is
-// inconsistent; a solve that does not converge returns converged = false.
+// inconsistent; a solve that does not converge returns converged = false. The steps below, in
+// this order; each is usable alone (tests, tools).
 IdentificationResult IdentifyHead(const CaptureData& data, const IdentifyOptions& options);
+
+// Step 1: the problem (layout, start vector, per-corner residual data, coverage warnings).
+struct IdentifyProblem {
+  const CaptureData* data = nullptr;
+  IdentifyLayout layout;
+  Eigen::VectorXd start;                             // layout order
+  Eigen::Isometry3d start_base_from_target = Eigen::Isometry3d::Identity();
+  std::vector<CornerResidualData> corners;           // per observation
+  std::vector<std::array<double, kIntrinsicsSize>> fixed_intrinsics;  // per camera
+  std::vector<std::string> warnings;
+};
+IdentifyProblem BuildIdentifyProblem(const CaptureData& data, const IdentifyOptions& options);
+
+// Step 2: the whitened information at x (layout order) and joint offsets dq (per frame), from the
+// corners with include[i] (all when null). Throws IdentifyError when a corner falls behind its camera.
+WhitenedInformation ComputeWhitenedInformation(const IdentifyProblem& p, const Eigen::VectorXd& x,
+                                               const std::vector<Eigen::VectorXd>& dq, double pixel_sigma,
+                                               const Eigen::VectorXd& joint_sigma, const std::vector<bool>* include);
+
+// Residuals of every corner at x, dq (px; ok[i] false where the point is behind the camera).
+struct CornerResiduals {
+  std::vector<Eigen::Vector2d> residuals;
+  std::vector<bool> ok;
+};
+CornerResiduals EvaluateCorners(const IdentifyProblem& p, const Eigen::VectorXd& x, const std::vector<Eigen::VectorXd>& dq);
+
+// Variance-component estimation: updates the σ not given in `options` from `info` (computed with
+// `noise`'s current σ); returns the largest relative change of a σ.
+double UpdateNoise(const WhitenedInformation& info, const Estimability& estimability, const IdentifyOptions& options,
+                   NoiseModel* noise);
 
 // The start pose of the target: cv::solvePnP in the (frame, camera) with the most corners,
 // through the nominal kinematics. Throws IdentifyError when no view has 4 corners.

@@ -1,5 +1,6 @@
 #include "calib/identify_cost.h"
 
+#include <ceres/ceres.h>
 #include <ceres/rotation.h>
 
 #include <cmath>
@@ -57,11 +58,14 @@ struct CornerFunctor {
     const std::vector<int>& chain = head.chain(data.camera);
     const int n = static_cast<int>(chain.size());
     Eigen::Matrix<T, 4, 4> base_from_end = Eigen::Matrix<T, 4, 4>::Identity();
+    const T* dq = params[n + 3];
     for (int j = 0; j < n; ++j) {
       const DhParameters p = head.LinkParameters(chain[j], data.joints);
       const T* e = params[j];
-      base_from_end = base_from_end * DhMatrix<T>(T(p.theta) + e[0], T(p.d) + e[1], T(p.r) + e[2],
-                                                  T(p.alpha) + e[3]);
+      T theta = T(p.theta) + e[0], d = T(p.d) + e[1];
+      const int joint = head.links()[chain[j]].joint;
+      if (joint >= 0) (head.joints()[joint].type == JointType::kRevolute ? theta : d) += dq[joint];
+      base_from_end = base_from_end * DhMatrix<T>(theta, d, T(p.r) + e[2], T(p.alpha) + e[3]);
     }
     const Eigen::Matrix4d mount0 = head.cameras()[data.camera].link_from_camera.matrix();
     const Eigen::Matrix<T, 4, 4> base_from_mount = base_from_end * mount0.cast<T>();
@@ -99,19 +103,34 @@ class AnalyticCornerCost : public ceres::CostFunction {
     mutable_parameter_block_sizes()->push_back(kPoseBlockSize);
     mutable_parameter_block_sizes()->push_back(kPoseBlockSize);
     mutable_parameter_block_sizes()->push_back(kIntrinsicsSize);
+    mutable_parameter_block_sizes()->push_back(data_.head->num_joints());
   }
 
   bool Evaluate(double const* const* params, double* residuals, double** jacobians) const override {
+    return EvaluateCornerAnalytic(data_, params, residuals, jacobians);
+  }
+
+ private:
+  CornerResidualData data_;
+};
+
+}  // namespace
+
+bool EvaluateCornerAnalytic(const CornerResidualData& data_, double const* const* params, double* residuals,
+                            double** jacobians) {
     const Head& head = *data_.head;
     const std::vector<int>& chain = head.chain(data_.camera);
     const int n = static_cast<int>(chain.size());
     // Exact perturbed kinematics of the chain (only its links are filled in).
     KinematicsData kin(head);
     Eigen::Isometry3d base_from_end = Eigen::Isometry3d::Identity();
+    const double* dq = params[n + 3];
     for (int j = 0; j < n; ++j) {
       DhParameters p = head.LinkParameters(chain[j], data_.joints);
       const double* e = params[j];
       p.theta += e[0], p.d += e[1], p.r += e[2], p.alpha += e[3];
+      const int joint = head.links()[chain[j]].joint;
+      if (joint >= 0) (head.joints()[joint].type == JointType::kRevolute ? p.theta : p.d) += dq[joint];
       base_from_end = base_from_end * DhTransform(p);
       SetLinkFrame(&kin, chain[j], p, base_from_end);
     }
@@ -140,15 +159,24 @@ class AnalyticCornerCost : public ceres::CostFunction {
     dp_dxi.rightCols<3>() = Skew(pc);
     const Eigen::Matrix<double, 2, 6> d_twist = d_point * dp_dxi;
 
-    bool any_link = false;
-    for (int j = 0; j < n; ++j) any_link = any_link || jacobians[j];
-    if (any_link) {
-      // The M1..M4 error Jacobian at the current errors, in the (corrected) camera frame, with the
-      // projection's derivative folded in (model/kinematics.h: LinkErrorJacobian).
-      for (int j = 0; j < n; ++j) {
-        if (!jacobians[j]) continue;
-        Eigen::Map<Eigen::Matrix<double, 2, 4, Eigen::RowMajor>> jl(jacobians[j]);
-        jl = LinkErrorJacobian<2>(d_twist, kin, chain[j], base_from_camera);
+    // The M1..M4 error Jacobian at the current errors, in the (corrected) camera frame, with the
+    // projection's derivative folded in (model/kinematics.h: LinkErrorJacobian). A joint offset
+    // moves every link its joint drives by dθ (revolute) or dd (prismatic): the same columns.
+    double* jq = jacobians[n + 3];
+    const int nq = head.num_joints();
+    if (jq) std::fill(jq, jq + 2 * nq, 0.0);
+    for (int j = 0; j < n; ++j) {
+      const int joint = head.links()[chain[j]].joint;
+      const bool want_q = jq && joint >= 0;
+      if (!jacobians[j] && !want_q) continue;
+      const Eigen::Matrix<double, 2, 4> jl = LinkErrorJacobian<2>(d_twist, kin, chain[j], base_from_camera);
+      if (jacobians[j]) {
+        Eigen::Map<Eigen::Matrix<double, 2, 4, Eigen::RowMajor>> out(jacobians[j]);
+        out = jl;
+      }
+      if (want_q) {
+        const int col = head.joints()[joint].type == JointType::kRevolute ? kTheta : kD;
+        for (int r = 0; r < 2; ++r) jq[r * nq + joint] += jl(r, col);
       }
     }
     if (jacobians[n]) {
@@ -171,11 +199,9 @@ class AnalyticCornerCost : public ceres::CostFunction {
       ji = d_intr;
     }
     return true;
-  }
+}
 
- private:
-  CornerResidualData data_;
-};
+namespace {
 
 template <typename Cost>
 void AddBlocks(Cost* cost, const Head& head, int camera) {
@@ -183,6 +209,7 @@ void AddBlocks(Cost* cost, const Head& head, int camera) {
   cost->AddParameterBlock(kPoseBlockSize);
   cost->AddParameterBlock(kPoseBlockSize);
   cost->AddParameterBlock(kIntrinsicsSize);
+  cost->AddParameterBlock(head.num_joints());
   cost->SetNumResiduals(2);
 }
 

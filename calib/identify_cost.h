@@ -4,8 +4,12 @@
 // One residual per detected corner: pixel − Project(K, camera_from_base · base_from_target · X).
 // Its parameter blocks, in this order (one block per physical quantity):
 //   [ chain link 0 errors (4), ..., chain link n−1 errors (4),     dθ, dd, dr, dα (rad, mm, mm, rad)
-//     mount correction (6), target pose correction (6), intrinsics (9) ]
-// where the chain is head.chain(camera), base to the camera's link.
+//     mount correction (6), target pose correction (6), intrinsics (9),
+//     joint-reading offsets of the corner's frame (head.num_joints()) ]
+// where the chain is head.chain(camera), base to the camera's link. The joint offsets δq are the
+// errors in variables of the identification (calib/identify.h): the true joint value is the
+// reading plus δq, so δq_j enters every link joint j drives as a dθ (revolute) or a dd
+// (prismatic), and its derivative is that link's dθ or dd column of the M1..M4 block.
 //
 // Pose blocks are 6-vectors δ = (t; ω): translation t in mm, rotation ω as an angle-axis vector
 // in rad, turned into the rigid transform D(δ) = [R(ω) | t]. They correct a start pose:
@@ -20,14 +24,16 @@
 // error Jacobian (model/kinematics.h ChainErrorJacobian), evaluated at the current errors,
 // where it is exact; the mount's is ξ = (R(ω)ᵀ dt; J_r(ω) dω); the target's moves the base
 // point by dP = dt − [R(ω)y]× J_l(ω) dω. Chained with ProjectWithJacobians' 2×3 and 2×9.
-#include <ceres/ceres.h>
-
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <memory>
 
 #include "calib/camera_model.h"
 #include "model/head.h"
+
+namespace ceres {
+class CostFunction;
+}
 
 namespace avs {
 
@@ -57,9 +63,14 @@ struct CornerResidualData {
 // Evaluate return false.
 std::unique_ptr<ceres::CostFunction> MakeCornerCost(JacobianKind kind, CornerResidualData data);
 
-// Number of parameter blocks (chain links + 3) of a camera's residual.
+// The analytic residual and derivative without a ceres::CostFunction (same code): params and
+// jacobians as in MakeCornerCost; any jacobians[k] may be null. False behind the camera.
+bool EvaluateCornerAnalytic(const CornerResidualData& data, double const* const* params, double* residuals,
+                            double** jacobians);
+
+// Number of parameter blocks (chain links + 4) of a camera's residual.
 inline int CornerCostBlocks(const Head& head, int camera) {
-  return static_cast<int>(head.chain(camera).size()) + 3;
+  return static_cast<int>(head.chain(camera).size()) + 4;
 }
 
 }  // namespace avs

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "calib/as_built.h"
@@ -28,27 +29,31 @@ void UnitOf(const IdentifyLayout& layout, const ReportContext& ctx, int i, doubl
   }
 }
 
-std::string JsonString(const std::string& s) {
-  std::string o = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') o += '\\';
-    if (c == '\n') { o += "\\n"; continue; }
-    o += c;
-  }
-  return o + "\"";
-}
+nlohmann::json Num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
-std::string JsonNum(double v) {
-  if (!std::isfinite(v)) return "null";
-  char b[40];
-  std::snprintf(b, sizeof b, "%.17g", v);
-  return b;
-}
-
+// The per-error verdict column (a part's verdict is `avs check`'s, calib/as_built.h).
 std::string VerdictOf(const IdentificationResult& r, const ReportContext& ctx, int i, double k) {
-  if (!r.determined[i]) return "UNDETERMINED";
+  if (!r.measured[i]) return "UNDETERMINED";
   if (!r.layout.IsLinkError(i) || ctx.tolerance.size() == 0) return "";
+  if (!r.noise.trusted) return "UNDETERMINED (noise model not trusted)";
   return VerdictName(JudgeError(r.estimate[i], r.sigma[i], true, ctx.tolerance[i], k));
+}
+
+// A combination in the report's units: coefficients c_i·scale_i/scale_lead, value in the lead's unit.
+std::string DescribeInUnits(const EstimableCombination& c, const IdentificationResult& r, const ReportContext& ctx,
+                            double* value, double* sigma, std::string* unit) {
+  double lead_scale;
+  UnitOf(r.layout, ctx, c.terms[0].first, &lead_scale, unit);
+  EstimableCombination shown = c;
+  for (auto& [i, coef] : shown.terms) {
+    double sc;
+    std::string u;
+    UnitOf(r.layout, ctx, i, &sc, &u);
+    coef *= sc / lead_scale;
+  }
+  *value = c.value / lead_scale;
+  *sigma = c.sigma / lead_scale;
+  return shown.Describe(r.layout.labels);
 }
 
 }  // namespace
@@ -58,13 +63,31 @@ std::string FormatIdentificationReport(const IdentificationResult& r, const Capt
   char buf[320];
   const double k = TwoSidedNormalQuantile(ctx.confidence);
   s << "avs identify: " << r.message << "\n";
-  std::snprintf(buf, sizeof buf, "%d frames, %d corners; residual sigma %.4f px per axis; cost per corner %.4g -> %.4g\n",
-                data.num_frames(), r.num_corners, r.residual_sigma, r.cost_before, r.cost_after);
+  std::snprintf(buf, sizeof buf, "%d frames, %d corners; cost per corner %.4g -> %.4g\n", data.num_frames(),
+                r.num_corners, r.cost_before, r.cost_after);
   s << buf;
+  s << "noise (errors in variables): pixel sigma " << r.noise.pixel_sigma << " px per axis (estimated, redundancy "
+    << r.noise.pixel_redundancy << ")";
+  for (int j = 0; j < r.noise.joint_sigma.size(); ++j) {
+    const Joint& jt = ctx.head->joints()[j];
+    const bool rev = jt.type == JointType::kRevolute;
+    std::snprintf(buf, sizeof buf, "; %s %.4g %s (%s, redundancy %.1f)", jt.name.c_str(),
+                  rev ? RadToDeg(r.noise.joint_sigma[j]) : r.noise.joint_sigma[j], rev ? "deg" : "mm",
+                  r.noise.joint_sigma_estimated[j] ? "estimated" : "given",
+                  j < r.noise.joint_redundancy.size() ? r.noise.joint_redundancy[j] : 0.0);
+    s << buf;
+  }
+  s << "\n";
+  if (!r.noise.trusted) s << "THE NOISE MODEL CANNOT BE TRUSTED: " << r.noise.note << "no PASS/FAIL\n";
   for (const std::string& w : r.warnings) s << "warning: " << w << "\n";
   s << "\nidentifiability before the solve (nominal head, assumed noise):\n" << r.before.Describe(r.layout.labels);
   s << "resolved: " << r.gauge_resolution << "\n";
   s << "identifiability at the solution:\n" << r.after.Describe(r.layout.labels);
+  std::snprintf(buf, sizeof buf,
+                "estimability: %d weak direction(s); a value is MEASURED when its weak part can move it by at most %.0f %% of "
+                "its sigma for any gauge within the parameters' physical range\n",
+                r.estimability.weak_dimension(), 100 * r.estimability.negligible);
+  s << buf;
   s << "\nparameters";
   if (ctx.tolerance.size()) {
     std::snprintf(buf, sizeof buf, " (verdicts against plan '%s' at confidence %.3g, k = %.3f)", ctx.plan_name.c_str(), ctx.confidence, k);
@@ -82,14 +105,24 @@ std::string FormatIdentificationReport(const IdentificationResult& r, const Capt
       std::snprintf(t, sizeof t, "%11.6f %-2s", ctx.tolerance[i] / scale, unit.c_str());
       return std::string(t);
     }() : std::string(14, ' ');
-    const double shown = r.layout.IsLinkError(i) || i >= r.layout.IntrinsicsOffset(0) ? r.estimate[i] : r.estimate[i];
-    if (r.determined[i]) {
+    const double shown = r.estimate[i];
+    if (r.measured[i]) {
       std::snprintf(buf, sizeof buf, "  %-24s %13.6f %-2s %11.6f %-2s %s  %s\n", r.layout.labels[i].c_str(), shown / scale,
                     unit.c_str(), r.sigma[i] / scale, unit.c_str(), tol.c_str(), VerdictOf(r, ctx, i, k).c_str());
     } else {
-      std::snprintf(buf, sizeof buf, "  %-24s %16s %14s %s  UNDETERMINED (held at %g; not measurable by this data)\n",
+      std::snprintf(buf, sizeof buf, "  %-24s %16s %14s %s  not measured on its own (shown at %.4g in this gauge)\n",
                     r.layout.labels[i].c_str(), "-", "-", tol.c_str(), r.estimate[i] / scale);
     }
+    s << buf;
+    if (!r.measured[i] && r.layout.IsLinkError(i)) s << "      " << WeakDirectionNote(r, i) << "\n";
+  }
+  s << "\nestimable combinations of link errors not measured on their own (coefficients in the units shown):\n";
+  if (r.combinations.empty()) s << "  none\n";
+  for (const EstimableCombination& c : r.combinations) {
+    double v, sg;
+    std::string unit;
+    const std::string d = DescribeInUnits(c, r, ctx, &v, &sg, &unit);
+    std::snprintf(buf, sizeof buf, "  %-60s = %12.6f %-2s sigma %.6f %s\n", d.c_str(), v, unit.c_str(), sg, unit.c_str());
     s << buf;
   }
   s << "  (mount and target rows are corrections to the nominal mount and to the solvePnP start pose)\n";
@@ -114,61 +147,82 @@ std::string FormatIdentificationReport(const IdentificationResult& r, const Capt
 }
 
 std::string FormatIdentificationJson(const IdentificationResult& r, const CaptureData& data, const ReportContext& ctx) {
-  std::ostringstream s;
   const double k = TwoSidedNormalQuantile(ctx.confidence);
-  s << "{\n  \"converged\": " << (r.converged ? "true" : "false") << ",\n  \"message\": " << JsonString(r.message)
-    << ",\n  \"units\": \"internal: rad, mm, px\",\n  \"frames\": " << data.num_frames() << ",\n  \"corners\": " << r.num_corners
-    << ",\n  \"residual_sigma_px\": " << JsonNum(r.residual_sigma) << ",\n  \"rms_before_px\": " << JsonNum(r.rms_before)
-    << ",\n  \"rms_after_px\": " << JsonNum(r.rms_after) << ",\n  \"gauge_resolution\": " << JsonString(r.gauge_resolution);
-  auto analysis = [&](const char* name, const IdentifiabilityAnalysis& a) {
-    s << ",\n  \"" << name << "\": {\"rank\": " << a.rank << ", \"parameters\": " << a.num_parameters
-      << ", \"condition_number\": " << JsonNum(a.condition_number) << ", \"cannot_determine\": [";
-    for (size_t i = 0; i < a.null_directions.size(); ++i)
-      s << (i ? ", " : "") << JsonString(a.null_directions[i].Describe(r.layout.labels));
-    s << "]}";
+  nlohmann::json j;
+  j["schema_version"] = 2;
+  j["converged"] = r.converged;
+  j["message"] = r.message;
+  j["units"] = "internal: rad, mm, px";
+  j["frames"] = data.num_frames();
+  j["corners"] = r.num_corners;
+  j["residual_sigma_px"] = Num(r.residual_sigma);
+  j["rms_before_px"] = Num(r.rms_before);
+  j["rms_after_px"] = Num(r.rms_after);
+  j["gauge_resolution"] = r.gauge_resolution;
+  j["covariance_method"] = r.covariance_method;
+  nlohmann::json noise = {{"pixel_sigma_px", Num(r.noise.pixel_sigma)}, {"pixel_redundancy", Num(r.noise.pixel_redundancy)},
+                          {"trusted", r.noise.trusted}, {"note", r.noise.note}};
+  nlohmann::json joints = nlohmann::json::array();
+  for (int q = 0; q < r.noise.joint_sigma.size(); ++q)
+    joints.push_back({{"joint", ctx.head->joints()[q].name}, {"sigma", Num(r.noise.joint_sigma[q])},
+                      {"estimated", static_cast<bool>(r.noise.joint_sigma_estimated[q])},
+                      {"redundancy", q < r.noise.joint_redundancy.size() ? Num(r.noise.joint_redundancy[q]) : nullptr}});
+  noise["joints"] = joints;
+  j["noise"] = noise;
+  auto analysis = [&](const IdentifiabilityAnalysis& a) {
+    nlohmann::json cannot = nlohmann::json::array();
+    for (const NullDirection& d : a.null_directions) cannot.push_back(d.Describe(r.layout.labels));
+    return nlohmann::json{{"rank", a.rank}, {"parameters", a.num_parameters}, {"condition_number", Num(a.condition_number)},
+                          {"cannot_determine", cannot}};
   };
-  analysis("identifiability_before", r.before);
-  analysis("identifiability_after", r.after);
-  s << ",\n  \"parameters\": [";
+  j["identifiability_before"] = analysis(r.before);
+  j["identifiability_after"] = analysis(r.after);
+  j["weak_dimension"] = r.estimability.weak_dimension();
+  nlohmann::json params = nlohmann::json::array();
   for (int i = 0; i < r.layout.size(); ++i) {
-    s << (i ? "," : "") << "\n    {\"name\": " << JsonString(r.layout.labels[i]) << ", \"determined\": " << (r.determined[i] ? "true" : "false")
-      << ", \"value\": " << (r.determined[i] ? JsonNum(r.estimate[i]) : "null")
-      << ", \"sigma\": " << (r.determined[i] ? JsonNum(r.sigma[i]) : "null");
-    if (r.layout.IsLinkError(i) && ctx.tolerance.size()) s << ", \"tolerance\": " << JsonNum(ctx.tolerance[i]);
-    s << ", \"verdict\": " << JsonString(VerdictOf(r, ctx, i, k)) << "}";
+    nlohmann::json o = {{"name", r.layout.labels[i]}, {"measured", static_cast<bool>(r.measured[i])},
+                        {"value", r.measured[i] ? Num(r.estimate[i]) : nullptr},
+                        {"sigma", r.measured[i] ? Num(r.sigma[i]) : nullptr}, {"verdict", VerdictOf(r, ctx, i, k)}};
+    if (r.layout.IsLinkError(i) && ctx.tolerance.size()) o["tolerance"] = Num(ctx.tolerance[i]);
+    if (!r.measured[i] && r.layout.IsLinkError(i)) o["weak"] = WeakDirectionNote(r, i);
+    params.push_back(o);
   }
-  s << "\n  ],\n  \"rms_per_camera\": [";
-  for (size_t i = 0; i < r.rms_per_camera.size(); ++i)
-    s << (i ? ", " : "") << "{\"camera\": " << JsonString(r.rms_per_camera[i].name) << ", \"before\": " << JsonNum(r.rms_per_camera[i].before)
-      << ", \"after\": " << JsonNum(r.rms_per_camera[i].after) << "}";
-  s << "],\n  \"rms_per_frame\": [";
-  for (size_t i = 0; i < r.rms_per_frame.size(); ++i)
-    s << (i ? ", " : "") << "{\"frame\": " << JsonString(r.rms_per_frame[i].name) << ", \"before\": " << JsonNum(r.rms_per_frame[i].before)
-      << ", \"after\": " << JsonNum(r.rms_per_frame[i].after) << "}";
-  s << "],\n  \"down_weighted\": [";
-  for (size_t i = 0; i < r.down_weighted.size(); ++i) {
-    const ObservationFlag& f = r.down_weighted[i];
-    s << (i ? ", " : "") << "{\"frame\": " << JsonString(data.FrameName(f.frame)) << ", \"camera\": "
-      << JsonString(ctx.head->cameras()[f.camera].name) << ", \"tag\": " << f.tag_id << ", \"corner\": " << f.corner
-      << ", \"residual_px\": " << JsonNum(f.residual) << "}";
+  j["parameters"] = params;
+  nlohmann::json combos = nlohmann::json::array();
+  for (const EstimableCombination& c : r.combinations) {
+    nlohmann::json terms = nlohmann::json::array();
+    for (const auto& [i, coef] : c.terms) terms.push_back({{"parameter", r.layout.labels[i]}, {"coefficient", coef}});
+    combos.push_back({{"description", c.Describe(r.layout.labels)}, {"terms", terms}, {"value", c.value}, {"sigma", c.sigma}});
   }
-  s << "],\n  \"warnings\": [";
-  for (size_t i = 0; i < r.warnings.size(); ++i) s << (i ? ", " : "") << JsonString(r.warnings[i]);
-  s << "],\n  \"correlation\": [";
+  j["combinations"] = combos;
+  auto rms = [](const std::vector<ReprojectionRms>& v, const char* key) {
+    nlohmann::json a = nlohmann::json::array();
+    for (const ReprojectionRms& x : v) a.push_back({{key, x.name}, {"before", Num(x.before)}, {"after", Num(x.after)}});
+    return a;
+  };
+  j["rms_per_camera"] = rms(r.rms_per_camera, "camera");
+  j["rms_per_frame"] = rms(r.rms_per_frame, "frame");
+  nlohmann::json down = nlohmann::json::array();
+  for (const ObservationFlag& f : r.down_weighted)
+    down.push_back({{"frame", data.FrameName(f.frame)}, {"camera", ctx.head->cameras()[f.camera].name}, {"tag", f.tag_id},
+                    {"corner", f.corner}, {"residual_px", Num(f.residual)}});
+  j["down_weighted"] = down;
+  j["warnings"] = r.warnings;
+  nlohmann::json corr = nlohmann::json::array();
   for (int i = 0; i < r.correlation.rows(); ++i) {
-    s << (i ? ",\n    [" : "\n    [");
-    for (int j = 0; j < r.correlation.cols(); ++j) s << (j ? ", " : "") << JsonNum(r.correlation(i, j));
-    s << "]";
+    nlohmann::json row = nlohmann::json::array();
+    for (int c = 0; c < r.correlation.cols(); ++c) row.push_back(Num(r.correlation(i, c)));
+    corr.push_back(row);
   }
-  s << "]\n}\n";
-  return s.str();
+  j["correlation"] = corr;
+  return j.dump(2) + "\n";
 }
 
 TruthComparison CompareWithTruth(const IdentificationResult& r, const Eigen::VectorXd& truth) {
   TruthComparison t;
   double sum = 0;
   for (int k = 0; k < truth.size(); ++k) {
-    if (!r.determined[k] || !(r.sigma[k] > 0)) continue;
+    if (!r.measured[k] || !(r.sigma[k] > 0)) continue;
     TruthComparison::Line l;
     l.index = k;
     l.truth = truth[k];
@@ -190,7 +244,7 @@ std::string FormatTruthComparison(const IdentificationResult& r, const CaptureDa
   const TruthComparison t = CompareWithTruth(r, truth.link_errors);
   std::ostringstream os;
   char buf[256];
-  os << "\nagainst the dataset's ground truth (determined link errors; z = (estimate - truth) / sigma):\n";
+  os << "\nagainst the dataset's ground truth (measured link errors; z = (estimate - truth) / sigma):\n";
   std::snprintf(buf, sizeof buf, "  %-14s %12s %12s %12s %7s\n", "parameter", "truth", "estimate", "sigma", "z");
   os << buf;
   for (const auto& l : t.lines) {

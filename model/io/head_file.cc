@@ -1,5 +1,8 @@
 #include "model/io/head_file.h"
 
+#include <Eigen/Eigenvalues>
+#include <map>
+
 #include <cmath>
 #include <map>
 #include <set>
@@ -168,6 +171,17 @@ SweepDomain ReadStudy(const YamlNode& study, const Head& head, const FileUnits& 
   return d;
 }
 
+namespace {
+// A covariance read from a file must be symmetric and positive semi-definite (up to rounding).
+void CheckCovariance(const YamlNode& node, const Eigen::MatrixXd& c) {
+  const double scale = std::max(1e-300, c.cwiseAbs().maxCoeff());
+  if (!c.allFinite()) node.Fail("covariance: not every entry is a finite number");
+  if ((c - c.transpose()).cwiseAbs().maxCoeff() > 1e-9 * scale) node.Fail("covariance: not symmetric");
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(0.5 * (c + c.transpose()), Eigen::EigenvaluesOnly);
+  if (c.size() && eig.eigenvalues().minCoeff() < -1e-9 * scale) node.Fail("covariance: not positive semi-definite");
+}
+}  // namespace
+
 HeadFile ParseHeadFile(const YamlNode& root) {
   root.CheckKeys({"name", "description", "units", "joints", "links", "cameras", "study", "as_built"});
   const FileUnits units = ReadUnits(root);
@@ -268,11 +282,12 @@ HeadFile ParseHeadFile(const YamlNode& root) {
   if (auto study = root.Optional("study")) out.study = ReadStudy(*study, out.head, units);
   if (auto ab = root.Optional("as_built")) {
     AsBuiltBlock b;
-    ab->CheckKeys({"source", "link_errors", "mounts", "covariance"});
+    ab->CheckKeys({"source", "link_errors", "mounts", "covariance", "combinations", "estimable_covariance", "noise"});
     const Head& head = out.head;
     b.link_errors = Eigen::VectorXd::Zero(head.num_errors());
     b.link_error_sigma = Eigen::VectorXd::Constant(head.num_errors(), std::nan(""));
     b.determined.assign(head.num_errors(), false);
+    b.weak.assign(head.num_errors(), "");
     if (auto s = ab->Optional("source")) b.source = s->String();
     for (const auto& [lname, errs] : (*ab)["link_errors"].Map()) {
       const int l = head.FindLink(lname);
@@ -280,11 +295,12 @@ HeadFile ParseHeadFile(const YamlNode& root) {
       errs.CheckKeys({"dtheta", "dd", "dr", "dalpha"});
       for (int p = 0; p < 4; ++p) {
         const YamlNode e = errs[DhErrorName(p)];
-        e.CheckKeys({"value", "sigma", "determined"});
+        e.CheckKeys({"value", "sigma", "determined", "weak"});
         const double scale = DhIsAngular(p) ? au : lu;
         b.link_errors[4 * l + p] = e["value"].Double() * scale;
         b.determined[4 * l + p] = e["determined"].Bool();
         if (b.determined[4 * l + p]) b.link_error_sigma[4 * l + p] = e["sigma"].NonNegative() * scale;
+        if (auto w = e.Optional("weak")) b.weak[4 * l + p] = w->String();
       }
     }
     if (auto m = ab->Optional("mounts")) {
@@ -311,6 +327,48 @@ HeadFile ParseHeadFile(const YamlNode& root) {
         if (static_cast<int>(row.size()) != size) rows[i].Fail("wrong row length");
         for (int j = 0; j < size; ++j) b.covariance(i, j) = row[j].Double();
       }
+      CheckCovariance(*cov, b.covariance);
+    }
+    // Estimable combinations (internal units, like the covariance): terms by link-error label.
+    if (auto combos = ab->Optional("combinations")) {
+      std::map<std::string, int> index;
+      for (int k = 0; k < head.num_errors(); ++k) index[head.ErrorLabel(k)] = k;
+      for (const YamlNode& c : combos->Sequence()) {
+        c.CheckKeys({"terms", "value", "sigma"});
+        LinkCombination lc;
+        for (const auto& [label, coef] : c["terms"].Map()) {
+          const auto it = index.find(label);
+          if (it == index.end()) coef.Fail("unknown link error '" + label + "'");
+          lc.terms.emplace_back(it->second, coef.Double());
+        }
+        if (lc.terms.empty()) c["terms"].Fail("a combination needs at least one term");
+        lc.value = c["value"].Double();
+        lc.sigma = c["sigma"].Positive();
+        b.combinations.push_back(lc);
+      }
+    }
+    int measured = 0;
+    for (bool d : b.determined) measured += d;
+    if (auto ec = ab->Optional("estimable_covariance")) {
+      const std::vector<YamlNode> rows = ec->Sequence();
+      const int size = static_cast<int>(rows.size());
+      if (size != measured + static_cast<int>(b.combinations.size()))
+        ec->Fail("expected " + std::to_string(measured + b.combinations.size()) +
+                 " rows (the measured link errors, then the combinations)");
+      b.estimable_covariance.resize(size, size);
+      for (int i = 0; i < size; ++i) {
+        const std::vector<YamlNode> row = rows[i].Sequence();
+        if (static_cast<int>(row.size()) != size) rows[i].Fail("wrong row length");
+        for (int j = 0; j < size; ++j) b.estimable_covariance(i, j) = row[j].Double();
+      }
+      CheckCovariance(*ec, b.estimable_covariance);
+    } else if (!b.combinations.empty()) {
+      ab->Fail("combinations given without estimable_covariance");
+    }
+    if (auto nz = ab->Optional("noise")) {
+      nz->CheckKeys({"trusted", "note"});
+      b.noise_trusted = (*nz)["trusted"].Bool();
+      if (auto note = nz->Optional("note")) b.noise = note->String();
     }
     out.as_built = b;
   }

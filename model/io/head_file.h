@@ -13,11 +13,26 @@ namespace avs::io {
 
 // An as-built head (written by `avs identify`): the nominal head plus identified link errors and
 // mounts, with their standard deviations and covariance. See docs/identification.md.
+// A combination Σ coefficient·x of link errors that the data measure although its terms are not
+// measured one by one (calib/identifiability.h EstimableCombination).
+struct LinkCombination {
+  std::vector<std::pair<int, double>> terms;  // link-error index, coefficient (internal units)
+  double value = 0, sigma = 0;                // internal units of the first term
+};
+
 struct AsBuiltBlock {
   Eigen::VectorXd link_errors;        // link-error vector (rad, mm), model/head.h order
-  Eigen::VectorXd link_error_sigma;   // σ of each; NaN where the data could not determine it
-  std::vector<bool> determined;       // per link error: false = not determined by the data
+  Eigen::VectorXd link_error_sigma;   // σ of each; NaN where the data could not measure it
+  std::vector<bool> determined;       // per link error: measured on its own (estimable)
+  std::vector<std::string> weak;      // per link error not measured: what it trades with and
+                                      // what measurement would close it ("" otherwise)
   Eigen::MatrixXd covariance;         // of the link errors, optionally then the mounts (6 per camera); empty: none
+                                      // (zero rows and columns for link errors not measured)
+  std::vector<LinkCombination> combinations;
+  // Joint covariance of the measured link errors (ascending index) then the combinations, rad/mm.
+  Eigen::MatrixXd estimable_covariance;
+  bool noise_trusted = true;          // false: the σ cannot be trusted, `avs check` gives no PASS/FAIL
+  std::string noise;                  // where the σ come from (one line)
   std::vector<Eigen::Isometry3d> mounts;  // identified link_from_camera per camera (empty: nominal)
   std::string source;                 // what produced it (dataset, date)
 };

@@ -33,7 +33,9 @@ std::string FormatAsBuiltBlock(const Head& head, const FileUnits& units, const A
       const bool det = k < static_cast<int>(b.determined.size()) && b.determined[k];
       s << "      " << DhErrorName(p) << ": {value: " << Num(b.link_errors[k] / scale);
       if (det && std::isfinite(b.link_error_sigma[k])) s << ", sigma: " << Num(b.link_error_sigma[k] / scale);
-      s << ", determined: " << (det && std::isfinite(b.link_error_sigma[k]) ? "true" : "false") << "}\n";
+      s << ", determined: " << (det && std::isfinite(b.link_error_sigma[k]) ? "true" : "false");
+      if (!det && k < static_cast<int>(b.weak.size()) && !b.weak[k].empty()) s << ", weak: " << YamlQuote(b.weak[k]);
+      s << "}\n";
     }
   }
   if (!b.mounts.empty()) {
@@ -54,6 +56,27 @@ std::string FormatAsBuiltBlock(const Head& head, const FileUnits& units, const A
     for (int i = 0; i < b.covariance.rows(); ++i) {
       s << "    - [";
       for (int j = 0; j < b.covariance.cols(); ++j) s << (j ? ", " : "") << Num(b.covariance(i, j));
+      s << "]\n";
+    }
+  }
+  s << "  noise: {trusted: " << (b.noise_trusted ? "true" : "false") << ", note: " << YamlQuote(b.noise) << "}\n";
+  if (!b.combinations.empty()) {
+    s << "  # link-error combinations the data measure although their terms are not measured one by one;\n"
+         "  # coefficients, value and sigma in internal units (rad, mm; the value in the first term's unit)\n";
+    s << "  combinations:\n";
+    for (const LinkCombination& c : b.combinations) {
+      s << "    - {terms: {";
+      for (size_t t = 0; t < c.terms.size(); ++t)
+        s << (t ? ", " : "") << YamlQuote(head.ErrorLabel(c.terms[t].first)) << ": " << Num(c.terms[t].second);
+      s << "}, value: " << Num(c.value) << ", sigma: " << Num(c.sigma) << "}\n";
+    }
+  }
+  if (b.estimable_covariance.size() > 0) {
+    s << "  # covariance of the measured link errors (in index order), then the combinations; internal units\n";
+    s << "  estimable_covariance:\n";
+    for (int i = 0; i < b.estimable_covariance.rows(); ++i) {
+      s << "    - [";
+      for (int j = 0; j < b.estimable_covariance.cols(); ++j) s << (j ? ", " : "") << Num(b.estimable_covariance(i, j));
       s << "]\n";
     }
   }

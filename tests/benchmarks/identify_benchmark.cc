@@ -64,7 +64,7 @@ void BM_Solve(benchmark::State& state) {
   int iterations = 0;
   for (auto _ : state) {
     const IdentificationResult r = IdentifyHead(Capture().data, opt);
-    iterations = static_cast<int>(r.summary.iterations.size()) - 1;
+    iterations = r.summary.iterations;
     benchmark::DoNotOptimize(r.estimate.data());
   }
   state.SetLabel(JacobianKindName(opt.jacobian));

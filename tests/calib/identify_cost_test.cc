@@ -1,5 +1,8 @@
 // The identification residual's three derivatives agree: analytic (M1..M4 chained with the
-// projection), autodiff and numeric, on random heads, errors, mounts and target poses.
+// projection), autodiff and numeric, on random heads, errors, mounts, target poses and per-frame
+// joint-reading offsets (the errors-in-variables block: its analytic columns are the dθ / dd
+// columns of the links each joint drives; the templated functor, which adds δq to the joint
+// value inside the exact DH chain, is the oracle).
 #include "calib/identify_cost.h"
 
 #include <ceres/gradient_checker.h>
@@ -19,6 +22,8 @@ struct Case {
   Head head;
   CornerResidualData data;
   std::vector<std::vector<double>> blocks;
+  Eigen::Isometry3d base_from_camera = Eigen::Isometry3d::Identity();  // at these parameters
+  Eigen::Isometry3d target_correction = Eigen::Isometry3d::Identity();  // D(δ_t)
 };
 
 // A random residual whose corner lies in front of the camera, at the perturbed parameters.
@@ -27,7 +32,7 @@ Case RandomCase(std::mt19937_64* rng, bool stereo) {
   const int camera = static_cast<int>(std::uniform_int_distribution<int>(0, head.num_cameras() - 1)(*rng));
   const Eigen::VectorXd q = testing::RandomJoints(head, rng);
   const Eigen::VectorXd errors = testing::RandomErrors(head, rng, 0.02, 0.5);
-  Case c{head, {}, {}};
+  Case c{head, {}, {}, {}, {}};
   const Head& h = c.head;
   const std::vector<int>& chain = h.chain(camera);
   for (int link : chain) c.blocks.push_back({errors[4 * link], errors[4 * link + 1], errors[4 * link + 2], errors[4 * link + 3]});
@@ -38,9 +43,14 @@ Case RandomCase(std::mt19937_64* rng, bool stereo) {
   c.blocks.push_back(target);
   c.blocks.push_back({800 + U(rng, 50), 790 + U(rng, 50), 320 + U(rng, 10), 240 + U(rng, 10), U(rng, 0.2),
                       U(rng, 0.05), U(rng, 0.002), U(rng, 0.002), U(rng, 0.01)});
-  // Camera pose at these parameters; a point ahead of it; back to y = D(δ_t)⁻¹ · P.
+  std::vector<double> dq(h.num_joints());
+  for (int j = 0; j < h.num_joints(); ++j) dq[j] = h.joints()[j].type == JointType::kRevolute ? U(rng, 0.01) : U(rng, 0.3);
+  c.blocks.push_back(dq);
+  // Camera pose at these parameters (true joints = readings + δq); a point ahead of it; back to
+  // y = D(δ_t)⁻¹ · P.
   KinematicsData kin(h);
-  ForwardKinematics(h, q, &errors, &kin);
+  const Eigen::VectorXd q_true = q + Eigen::Map<const Eigen::VectorXd>(dq.data(), h.num_joints());
+  ForwardKinematics(h, q_true, &errors, &kin);
   const Eigen::Isometry3d base_from_camera =
       kin.base_from_link[h.cameras()[camera].link] * h.cameras()[camera].link_from_camera * PoseFromBlock(mount.data());
   const double depth = 300 + U(rng, 200);
@@ -50,6 +60,8 @@ Case RandomCase(std::mt19937_64* rng, bool stereo) {
   c.data.camera = camera;
   c.data.joints = q;
   c.data.start_base_point = PoseFromBlock(target.data()).inverse() * pb;
+  c.base_from_camera = base_from_camera;
+  c.target_correction = PoseFromBlock(target.data());
   c.data.pixel = Eigen::Vector2d(300 + U(rng, 5), 250 + U(rng, 5));
   return c;
 }
@@ -129,29 +141,34 @@ TEST(IdentifyCost, GradientCheckerPasses) {
     std::vector<const double*> params;
     for (const auto& b : c.blocks) params.push_back(b.data());
     ceres::GradientChecker::ProbeResults results;
-    EXPECT_TRUE(checker.Probe(params.data(), 1e-7, &results)) << results.error_log;
+    // 1e-5 relative: the k3 column of the intrinsics is ~1e-6 px beside entries of ~1e3 px, so
+    // its Ridders estimate carries ~1e-12 px of absolute error; everything else agrees to ~1e-10.
+    EXPECT_TRUE(checker.Probe(params.data(), 1e-5, &results)) << results.error_log;
     worst = std::max(worst, results.maximum_relative_error);
   }
   std::printf("GradientChecker (Ridders) worst relative error: %.2e\n", worst);
 }
 
+// A corner behind the camera, or on its centre plane, makes Evaluate return false (with and
+// without Jacobians); the same corner mirrored in front evaluates.
 TEST(IdentifyCost, PointBehindCameraFailsTheResidual) {
   std::mt19937_64 rng(13);
-  Case c = RandomCase(&rng, true);
-  // Mirror the point through the camera centre: behind it.
-  KinematicsData kin(c.head);
-  std::vector<const double*> params;
-  for (const auto& b : c.blocks) params.push_back(b.data());
-  c.data.start_base_point *= -1e6;
-  const auto cost = MakeCornerCost(JacobianKind::kAnalytic, c.data);
-  double r[2];
-  // Either the point is now behind the camera (false) or, rarely, still in front; try a few.
-  bool any_false = false;
-  for (int i = 0; i < 10 && !any_false; ++i) {
-    any_false = !cost->Evaluate(params.data(), r, nullptr);
-    c.data.start_base_point = -c.data.start_base_point;
+  for (int trial = 0; trial < 10; ++trial) {
+    Case c = RandomCase(&rng, trial % 2 == 0);
+    std::vector<const double*> params;
+    for (const auto& b : c.blocks) params.push_back(b.data());
+    std::vector<std::vector<double>> storage;
+    std::vector<double*> jac;
+    for (const auto& b : c.blocks) storage.emplace_back(2 * b.size()), jac.push_back(storage.back().data());
+    for (const double z : {-400.0, 0.0, 400.0}) {
+      const Eigen::Vector3d pc(30, -20, z);
+      c.data.start_base_point = c.target_correction.inverse() * (c.base_from_camera * pc);
+      const auto cost = MakeCornerCost(JacobianKind::kAnalytic, c.data);
+      double r[2];
+      EXPECT_EQ(cost->Evaluate(params.data(), r, nullptr), z > 0) << "trial " << trial << " z " << z;
+      EXPECT_EQ(cost->Evaluate(params.data(), r, jac.data()), z > 0) << "trial " << trial << " z " << z;
+    }
   }
-  EXPECT_TRUE(any_false);
 }
 
 TEST(IdentifyCost, RightJacobianMatchesFiniteDifferences) {

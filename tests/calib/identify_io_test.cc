@@ -77,15 +77,17 @@ TEST(AsBuilt, CheckFailsAPartOutOfTolerance) {
   b.link_errors = Eigen::VectorXd::Zero(head.num_errors());
   b.link_error_sigma = Eigen::VectorXd::Constant(head.num_errors(), 1e-5);
   b.determined.assign(head.num_errors(), true);
+  b.estimable_covariance = Eigen::MatrixXd::Identity(head.num_errors(), head.num_errors()) * 1e-10;
   const CheckReport ok = CheckAsBuilt(head, b, *plans.Find("1"), 0.95);
   EXPECT_FALSE(ok.any_fail);
-  for (const auto& [name, v] : ok.parts) EXPECT_EQ(v, Verdict::kPass) << name;
+  for (const PartVerdict& p : ok.parts) EXPECT_EQ(p.verdict, Verdict::kPass) << p.name;
   b.link_errors[4 * head.FindLink("2R") + kAlpha] = DegToRad(2.0);  // plan 1: 0.8°
   b.determined[0] = false;
+  b.estimable_covariance = Eigen::MatrixXd::Identity(head.num_errors() - 1, head.num_errors() - 1) * 1e-10;
   const CheckReport bad = CheckAsBuilt(head, b, *plans.Find("1"), 0.95);
   EXPECT_TRUE(bad.any_fail);
-  EXPECT_EQ(bad.parts[0].second, Verdict::kUndetermined);  // pan: dθ1 not determined
-  EXPECT_EQ(bad.parts[1].second, Verdict::kFail);          // tilt
+  EXPECT_EQ(bad.parts[0].verdict, Verdict::kUndetermined);  // pan: dθ1 not measured
+  EXPECT_EQ(bad.parts[1].verdict, Verdict::kFail);          // tilt
   EXPECT_NE(bad.Format(head, TriclopsFile().units).find("FAIL"), std::string::npos);
 }
 
@@ -119,7 +121,9 @@ TEST(IdentifyCommand, IdentifyThenCheck) {
   EXPECT_FALSE(hf.as_built->determined[0]);  // dθ1: trades with the target's yaw
   EXPECT_NE(ReadText(json).find("\"converged\": true"), std::string::npos);
   const int check = RunAvs("check --as_built=" + out + " --plans=datasets/plans/triclops-table1.yaml --plan=1");
-  EXPECT_TRUE(check == 0 || check == 1) << check;
+  // Plan-1-sized errors on synthetic TRICLOPS: no part of this seed is out of tolerance by more
+  // than the data can show, so nothing FAILs (exit 0); the report states the decision rule.
+  EXPECT_EQ(check, 0);
   // An unknown plan is bad input.
   EXPECT_EQ(RunAvs("check --as_built=" + out + " --plans=datasets/plans/triclops-table1.yaml --plan=nope"), 2);
   // No convergence: exit status 3 and no as-built file.

@@ -27,7 +27,7 @@ const Head& Triclops() {
 int CountBeyond(const IdentificationResult& r, const Eigen::VectorXd& truth, double k, std::string* log) {
   int bad = 0;
   for (int i = 0; i < truth.size(); ++i) {
-    if (!r.determined[i]) continue;
+    if (!r.measured[i]) continue;
     const double z = (r.estimate[i] - truth[i]) / r.sigma[i];
     if (std::abs(z) > k) {
       ++bad;
@@ -45,12 +45,16 @@ TEST(Identify, TriclopsWithin3SigmaAndNamesTheGauge) {
   const IdentificationResult r = IdentifyHead(cap.data, opt);
   std::printf("%s\n%s", r.message.c_str(), r.before.Describe(r.layout.labels).c_str());
   std::printf("gauge: %s\n", r.gauge_resolution.c_str());
+  std::printf("noise: px %.4f (red %.1f) joints %g %g %g %g (red %g %g %g %g) %s\n", r.noise.pixel_sigma, r.noise.pixel_redundancy,
+              r.noise.joint_sigma[0], r.noise.joint_sigma[1], r.noise.joint_sigma[2], r.noise.joint_sigma[3],
+              r.noise.joint_redundancy[0], r.noise.joint_redundancy[1], r.noise.joint_redundancy[2], r.noise.joint_redundancy[3],
+              r.message.c_str());
   std::printf("after: %s", r.after.Describe(r.layout.labels).c_str());
   ASSERT_TRUE(r.converged);
   std::string log;
   EXPECT_EQ(CountBeyond(r, cap.link_errors, 3.0, &log), 0) << log;
   for (int i = 0; i < Triclops().num_errors(); ++i)
-    if (r.determined[i])
+    if (r.measured[i])
       std::printf("%-12s true %+.6f est %+.6f sigma %.6f\n", r.layout.labels[i].c_str(), cap.link_errors[i], r.estimate[i], r.sigma[i]);
   EXPECT_NEAR(r.rms_after, so.noise, 0.03);
   EXPECT_EQ(r.before.resolved.size(), 10u);
@@ -71,7 +75,7 @@ TEST(Identify, NormalisedErrorsHaveUnitRms) {
     const IdentificationResult r = IdentifyHead(cap.data, IdentifyOptions{});
     ASSERT_TRUE(r.converged) << seed;
     for (int i = 0; i < Triclops().num_errors(); ++i) {
-      if (!r.determined[i]) continue;
+      if (!r.measured[i]) continue;
       const double z = (r.estimate[i] - cap.link_errors[i]) / r.sigma[i];
       sum += z * z, ++count, beyond3 += std::abs(z) > 3;
     }
@@ -188,7 +192,7 @@ TEST(Identify, AutodiffAndNumericSolvesAgreeWithAnalytic) {
     const IdentificationResult b = IdentifyHead(cap.data, opt);
     ASSERT_TRUE(b.converged);
     for (int i = 0; i < a.layout.size(); ++i)
-      if (a.determined[i]) {
+      if (a.measured[i]) {
         EXPECT_LT(std::abs(a.estimate[i] - b.estimate[i]), 1e-3 * a.sigma[i]) << a.layout.labels[i];
       }
   }
