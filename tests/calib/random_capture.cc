@@ -240,6 +240,13 @@ double EstimabilityOracle::NullFraction(const Eigen::VectorXd& c) const {
   return (null_space.transpose() * y).norm() / y.norm();
 }
 
+double EstimabilityOracle::NullEffect(const Eigen::VectorXd& c, const Eigen::VectorXd& dx) const {
+  Eigen::VectorXd cy = Eigen::VectorXd::Zero(num_parameters);
+  for (int k = 0; k < c.size(); ++k) cy[k] = c[k] / column_norm[k];
+  const Eigen::VectorXd dy = dx.head(num_parameters).cwiseProduct(column_norm);
+  return (null_space.transpose() * cy).dot(null_space.transpose() * dy);
+}
+
 Eigen::MatrixXd EstimabilityOracle::EstimableLinkCombinations() const {
   // In scaled link coordinates the estimable combinations are the complement of the span of the
   // null vectors' link parts; back in x units a scaled coefficient u is c = u ∘ norm.

@@ -96,6 +96,10 @@ struct EstimabilityOracle {
   // |component of c in the null space| / |c|, both in scaled units. c is over all parameters,
   // or over the link errors only (the rest taken as 0). 0: estimable; 1: wholly undetermined.
   double NullFraction(const Eigen::VectorXd& c) const;
+  // cᵀ·P·dx with P the projection on the null space (scaled metric): how much of a parameter
+  // difference dx (e.g. estimate − truth, oracle layout) that the data cannot see reaches cᵀx.
+  // c and dx over all parameters, or c over the link errors only.
+  double NullEffect(const Eigen::VectorXd& c, const Eigen::VectorXd& dx) const;
   // An orthonormal basis (columns, in unscaled link-error units) of every estimable
   // combination of link errors alone.
   Eigen::MatrixXd EstimableLinkCombinations() const;
