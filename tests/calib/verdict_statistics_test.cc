@@ -374,8 +374,13 @@ void RunGrid(int seeds, const std::vector<int>& frame_counts) {
     EXPECT_EQ(t.block_disagrees, 0);
     EXPECT_EQ(t.inconsistent_with_estimate, 0);
     // Per cell only with enough seeds: a cell of 4 seeds holds ~50 correlated z, whose RMS
-    // scatters by more than the 0.8-1.25 band allows.
-    if (seeds >= 30 && !t.z.empty()) check_z(t);
+    // scatters by more than the 0.8-1.25 band allows; and the share beyond 3 only with ≥ 300
+    // values (one z beyond 3 in a cell of 60 is 1.7 %, and happens in one cell of six).
+    if (seeds >= 30 && !t.z.empty()) {
+      EXPECT_GE(t.Rms(), 0.8);
+      EXPECT_LE(t.Rms(), 1.25);
+      if (t.z.size() >= 300) EXPECT_LE(t.Beyond3(), 0.01);
+    }
   }
   // Per family over every setting, z and the verdict rates (a cell has too few parts on each
   // side of the tolerance for a 5 % rate to mean anything).
