@@ -379,7 +379,9 @@ void RunGrid(int seeds, const std::vector<int>& frame_counts) {
     if (seeds >= 30 && !t.z.empty()) {
       EXPECT_GE(t.Rms(), 0.8);
       EXPECT_LE(t.Rms(), 1.25);
-      if (t.z.size() >= 300) EXPECT_LE(t.Beyond3(), 0.01);
+      if (t.z.size() >= 300) {
+        EXPECT_LE(t.Beyond3(), 0.01);
+      }
     }
   }
   // Per family over every setting, z and the verdict rates (a cell has too few parts on each
