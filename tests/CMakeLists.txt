@@ -67,9 +67,11 @@ if(AVS_BUILD_APPS)
       calib/identify_io_test.cc
       calib/identify_test.cc
       calib/lens_test.cc
+      calib/random_capture.cc
       calib/render_test.cc
       calib/simulate_test.cc
       calib/target_test.cc
+      calib/verdict_statistics_test.cc
     LIBS avs_calib avs_test_support)
   add_dependencies(calib_tests avs)
 endif()

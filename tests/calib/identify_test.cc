@@ -53,6 +53,10 @@ TEST(Identify, TriclopsWithin3SigmaAndNamesTheGauge) {
   const IdentificationResult r = IdentifyHead(cap.data, opt);
   std::printf("%s\n%s", r.message.c_str(), r.before.Describe(r.layout.labels).c_str());
   std::printf("gauge: %s\n", r.gauge_resolution.c_str());
+  std::printf("noise: px %.4f (red %.1f) joints %g %g %g %g (red %g %g %g %g) %s\n", r.noise.pixel_sigma, r.noise.pixel_redundancy,
+              r.noise.joint_sigma[0], r.noise.joint_sigma[1], r.noise.joint_sigma[2], r.noise.joint_sigma[3],
+              r.noise.joint_redundancy[0], r.noise.joint_redundancy[1], r.noise.joint_redundancy[2], r.noise.joint_redundancy[3],
+              r.message.c_str());
   std::printf("after: %s", r.after.Describe(r.layout.labels).c_str());
   ASSERT_TRUE(r.converged);
   std::string log;
