@@ -20,7 +20,9 @@ TEST(ValidationCli, IdentifyFoldsEvaluateAndTheHeadFileRule) {
   const nlohmann::json ij = nlohmann::json::parse(ReadFile(dir + "/id.json"));
   ASSERT_TRUE(ij.contains("folds"));
   EXPECT_EQ(ij["folds"]["k"], 3);
-  EXPECT_GT(ij["folds"]["lines"].size(), 10u);
+  // TRICLOPS: the 10 link errors measured on their own (mounts and the target trade with the
+  // last and first links' errors, so none of theirs is measured alone).
+  EXPECT_GE(ij["folds"]["lines"].size(), 10u);
   const std::string ab = ReadFile(dir + "/ab.yaml");
   EXPECT_NE(ab.find("  target:\n    pose:"), std::string::npos);
   EXPECT_NE(ab.find("  intrinsics:\n    \"left\":\n      estimated: false"), std::string::npos);

@@ -134,9 +134,13 @@ TEST(Evaluate, AsBuiltFileCarriesTargetAndIntrinsics) {
     const io::AsBuiltBlock& b = *ab.as_built;
     ASSERT_TRUE(b.target);
     EXPECT_LT((b.target->base_from_target.matrix() - r.base_from_target.matrix()).norm(), 1e-9);
-    int sigmas = 0;
-    for (int i = 0; i < 6; ++i) sigmas += std::isfinite(b.target->sigma[i]) ? 1 : 0;
-    EXPECT_GT(sigmas, 0);
+    // A target σ is written exactly where the identification measured that parameter on its own
+    // (on TRICLOPS none is: the target trades with the first link's dtheta and dd).
+    for (int i = 0; i < 6; ++i) {
+      const double s_r = r.sigma[r.layout.TargetOffset() + i];
+      EXPECT_EQ(std::isfinite(b.target->sigma[i]), std::isfinite(s_r)) << i;
+      if (std::isfinite(s_r)) EXPECT_DOUBLE_EQ(b.target->sigma[i], s_r) << i;
+    }
     ASSERT_EQ(b.intrinsics.size(), 2u);
     for (int c = 0; c < 2; ++c) {
       EXPECT_EQ(b.intrinsics[c].estimated, estimate);

@@ -61,7 +61,7 @@ TEST(Folds, HonestSigmaGiveRatiosNearOne) {
   ASSERT_TRUE(full.converged);
   const FoldsReport rep = RunFolds(s.data, opt, 5, full);
   EXPECT_TRUE(rep.warnings.empty()) << rep.Format();
-  EXPECT_GT(rep.ratios, 20);
+  EXPECT_GE(rep.ratios, 10);  // the 10 link errors TRICLOPS measures on their own
   EXPECT_GT(rep.rms_ratio, 0.7) << rep.Format();
   EXPECT_LT(rep.rms_ratio, 1.4) << rep.Format();
   std::printf("5 folds, %d ratios: RMS %.3f, max %.3f\n", rep.ratios, rep.rms_ratio, rep.max_ratio);
