@@ -227,7 +227,8 @@ int Run() {
   std::string as_built_csv;  // their per-configuration rows, appended to --csv
   if (hf.as_built) {
     const io::AsBuiltBlock& ab = *hf.as_built;
-    const Head built = hf.head.WithErrors(ab.link_errors, ab.mounts);
+    const Head built = hf.ModelForUse();  // the one head-file rule (model/io/head_file.h)
+    std::cerr << hf.ModelDescription() << "\n";
     ProgressBar bar("as built", FLAGS_progress);
     SweepOptions o = options;
     o.model = ErrorModel::kExact;

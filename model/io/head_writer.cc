@@ -1,5 +1,7 @@
 #include "model/io/head_writer.h"
 
+#include "model/io/parse_number.h"
+
 #include <cmath>
 #include <cstdio>
 #include <sstream>
@@ -8,11 +10,8 @@ namespace avs::io {
 
 namespace {
 
-std::string Num(double v) {
-  char buf[40];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
-}
+// The one shortest round-trip number format of model/io (parse_number.h).
+std::string Num(double v) { return ExactNumber(v); }
 
 // A pose as ReadPose reads it: rotation matrix rows, translation in the file's length unit.
 void WritePose(std::ostringstream& s, const char* indent, const Eigen::Isometry3d& pose, const FileUnits& units) {
