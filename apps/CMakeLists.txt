@@ -7,7 +7,9 @@ set(AVS_COMMAND_SOURCES
   cmd_design.cc
   cmd_detect.cc
   cmd_evaluate.cc
+  cmd_export.cc
   cmd_identify.cc
+  cmd_import.cc
   cmd_kinematics.cc
   cmd_optimize.cc
   cmd_report.cc
@@ -18,6 +20,10 @@ add_executable(avs main.cc flags.cc support_study.cc ${AVS_COMMAND_SOURCES})
 target_link_libraries(avs PRIVATE avs_model avs_model_io avs_optimize avs_calib gflags
                                   nlohmann_json::nlohmann_json)
 target_include_directories(avs PRIVATE ${PROJECT_SOURCE_DIR})
+if(AVS_BUILD_URDF)
+  target_link_libraries(avs PRIVATE avs_urdf)
+  target_compile_definitions(avs PRIVATE AVS_HAVE_URDF=1)
+endif()
 # --version prints the project version; `avs report` finds its script in the source tree (a
 # build tree) or under the install prefix's share/avs (installed below).
 include(GNUInstallDirs)

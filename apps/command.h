@@ -15,7 +15,14 @@ struct Command {
   std::string example;                // a full example invocation for `avs <cmd> --help`
   std::vector<std::string> flags;     // names of the gflags this command reads
   std::function<int()> run;           // after flags are parsed; returns the exit status
+  int max_positional = 0;             // words after the command (`avs import urdf FILE`: 2)
 };
+
+// The positional words of the running command (at most its max_positional), in order.
+inline std::vector<std::string>& PositionalArguments() {
+  static std::vector<std::string> words;
+  return words;
+}
 
 // Registry (function-local static, so order of static initialisation does not matter).
 std::vector<Command>& Commands();

@@ -186,6 +186,10 @@ int main(int argc, char** argv) {
   for (int i = 2; i < argc; ++i) {
     std::string a = argv[i];
     if (a == "--") break;
+    if (a.rfind("-", 0) != 0 && static_cast<int>(PositionalArguments().size()) < cmd->max_positional) {
+      PositionalArguments().push_back(a);  // `avs import urdf FILE`
+      continue;
+    }
     if (a.rfind("-", 0) != 0) {
       std::cerr << "avs " << cmd->name << ": unexpected argument '" << a
                 << "' (flags are written --name=value; see `avs " << cmd->name << " --help`)\n";

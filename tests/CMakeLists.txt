@@ -90,6 +90,13 @@ if(AVS_BUILD_APPS)
   add_dependencies(app_tests avs)
 endif()
 
+if(AVS_BUILD_URDF)
+  avs_add_test(urdf_tests
+    SOURCES
+      urdf/urdf_import_test.cc
+    LIBS avs_urdf avs_model avs_model_io urdfdom::urdfdom_model)
+endif()
+
 # The installed package works from another project (find_package(avs); the consumer uses every
 # library layer). Not under sanitizers:
 # the consumer would need the same -fsanitize link flags.

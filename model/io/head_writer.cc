@@ -138,4 +138,36 @@ std::string FormatAsBuiltHeadFile(const std::string& original_text, const Head& 
   return text + FormatAsBuiltBlock(head, units, block);
 }
 
+std::string FormatHeadFile(const Head& head, const FileUnits& units, const std::string& description,
+                           const std::string& comment) {
+  std::ostringstream s;
+  std::istringstream lines(comment);
+  for (std::string line; std::getline(lines, line);) s << "# " << line << "\n";
+  s << "name: " << YamlQuote(head.name()) << "\n";
+  if (!description.empty()) s << "description: " << YamlQuote(description) << "\n";
+  s << "units: {length: " << units.length.name << ", angle: " << units.angle.name << "}\n";
+  const double mm = units.length.millimetres, rad = units.angle.radians;
+  s << "joints:\n";
+  for (const Joint& j : head.joints()) {
+    const double scale = j.type == JointType::kRevolute ? rad : mm;
+    s << "  - {name: " << YamlQuote(j.name) << ", type: " << (j.type == JointType::kRevolute ? "revolute" : "prismatic")
+      << ", min: " << Num(j.lower / scale) << ", max: " << Num(j.upper / scale) << "}\n";
+  }
+  s << "links:\n";
+  for (const Link& l : head.links()) {
+    s << "  - {name: " << YamlQuote(l.name) << ", parent: "
+      << (l.parent < 0 ? std::string("base") : YamlQuote(head.links()[l.parent].name))
+      << ", joint: " << (l.joint < 0 ? std::string("none") : YamlQuote(head.joints()[l.joint].name))
+      << ", theta: " << Num(l.nominal.theta / rad) << ", d: " << Num(l.nominal.d / mm) << ", r: " << Num(l.nominal.r / mm)
+      << ", alpha: " << Num(l.nominal.alpha / rad) << "}\n";
+  }
+  s << "cameras:\n";
+  for (const Camera& c : head.cameras()) {
+    s << "  - name: " << YamlQuote(c.name) << "\n    link: " << YamlQuote(head.links()[c.link].name)
+      << "\n    focal_length: " << Num(c.focal_length / mm) << "\n    mount:\n";
+    WritePose(s, "      ", c.link_from_camera, units);
+  }
+  return s.str();
+}
+
 }  // namespace avs::io

@@ -17,4 +17,11 @@ std::string FormatAsBuiltBlock(const Head& head, const FileUnits& units, const A
 std::string FormatAsBuiltHeadFile(const std::string& original_text, const Head& head,
                                   const FileUnits& units, const AsBuiltBlock& block);
 
+// A whole head file for a head made by a program (e.g. `avs import urdf`): name, optional
+// description, units, joints, links (file order = the head's, parents first), cameras (mount as a
+// rotation matrix), every number in `units` in the shortest form that reads back exactly.
+// `comment` (may be empty) is written first, each line prefixed with "# ".
+std::string FormatHeadFile(const Head& head, const FileUnits& units, const std::string& description,
+                           const std::string& comment);
+
 }  // namespace avs::io
