@@ -3,6 +3,7 @@
 // urdf_test_support.h, computed from the joints' origins and axes, not from DH) puts it.
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <optional>
@@ -187,45 +188,131 @@ TEST(UrdfImport, ParallelAxesGetTheDocumentedFixedLink) {
 
 // Random chains: random origins and axes, fixed joints in between, a branch per camera, revolute
 // and prismatic joints mixed; the strongest check of the construction.
+// Random trees: random origins and axes, fixed joints in between, a branch per camera, revolute
+// and prismatic joints mixed; the strongest check of the construction.
+Case RandomCase(int trial, std::mt19937& rng) {
+  std::uniform_real_distribution<double> u(-1, 1);
+  Case c;
+  c.base = "b";
+  auto random_joint = [&](const std::string& name, const std::string& parent, const std::string& child) {
+    const double k = std::uniform_real_distribution<double>(0, 1)(rng);
+    const std::string type = k < 0.2 ? "fixed" : k < 0.4 ? "prismatic" : "revolute";
+    Eigen::Vector3d axis(u(rng), u(rng), u(rng));
+    if (k > 0.8) axis = (k > 0.9 ? kZ : kX);  // axis-aligned and parallel cases too
+    SpecJoint j = J(name, type, parent, child, 0.2 * Eigen::Vector3d(u(rng), u(rng), u(rng)),
+                    M_PI * Eigen::Vector3d(u(rng), u(rng), u(rng)), axis, type == "prismatic" ? -0.1 : -2,
+                    type == "prismatic" ? 0.2 : 2);
+    if (k > 0.85) j.rpy = k0;  // parallel to the previous axis
+    return j;
+  };
+  const int trunk = 1 + trial % 3;
+  std::string at = "b";
+  for (int i = 0; i < trunk; ++i) {
+    c.joints.push_back(random_joint("t" + std::to_string(i), at, "tl" + std::to_string(i)));
+    at = "tl" + std::to_string(i);
+  }
+  for (int cam = 0; cam < 2; ++cam) {
+    std::string a = at;
+    for (int i = 0; i < 1 + (trial + cam) % 3; ++i) {
+      const std::string n = "c" + std::to_string(cam) + "_" + std::to_string(i);
+      c.joints.push_back(random_joint(n, a, n + "_link"));
+      a = n + "_link";
+    }
+    const std::string frame = "cam" + std::to_string(cam) + (cam ? "_optical_frame" : "");
+    c.joints.push_back(J("m" + std::to_string(cam), "fixed", a, frame, 0.1 * Eigen::Vector3d(u(rng), u(rng), u(rng)),
+                         Eigen::Vector3d(u(rng), u(rng), u(rng)), kZ));
+    c.frames.push_back(frame);
+  }
+  return c;
+}
+
 TEST(UrdfImport, RandomTrees) {
   std::mt19937 rng(12);
-  std::uniform_real_distribution<double> u(-1, 1);
   for (int trial = 0; trial < 40; ++trial) {
-    Case c;
-    c.base = "b";
-    auto random_joint = [&](const std::string& name, const std::string& parent, const std::string& child) {
-      const double k = std::uniform_real_distribution<double>(0, 1)(rng);
-      const std::string type = k < 0.2 ? "fixed" : k < 0.4 ? "prismatic" : "revolute";
-      Eigen::Vector3d axis(u(rng), u(rng), u(rng));
-      if (k > 0.8) axis = (k > 0.9 ? kZ : kX);  // axis-aligned and parallel cases too
-      SpecJoint j = J(name, type, parent, child, 0.2 * Eigen::Vector3d(u(rng), u(rng), u(rng)),
-                      M_PI * Eigen::Vector3d(u(rng), u(rng), u(rng)), axis, type == "prismatic" ? -0.1 : -2,
-                      type == "prismatic" ? 0.2 : 2);
-      if (k > 0.85) j.rpy = k0;  // parallel to the previous axis
-      return j;
-    };
-    const int trunk = 1 + trial % 3;
-    std::string at = "b";
-    for (int i = 0; i < trunk; ++i) {
-      c.joints.push_back(random_joint("t" + std::to_string(i), at, "tl" + std::to_string(i)));
-      at = "tl" + std::to_string(i);
-    }
-    for (int cam = 0; cam < 2; ++cam) {
-      std::string a = at;
-      for (int i = 0; i < 1 + (trial + cam) % 3; ++i) {
-        const std::string n = "c" + std::to_string(cam) + "_" + std::to_string(i);
-        c.joints.push_back(random_joint(n, a, n + "_link"));
-        a = n + "_link";
-      }
-      const std::string frame = "cam" + std::to_string(cam) + (cam ? "_optical_frame" : "");
-      c.joints.push_back(J("m" + std::to_string(cam), "fixed", a, frame, 0.1 * Eigen::Vector3d(u(rng), u(rng), u(rng)),
-                           Eigen::Vector3d(u(rng), u(rng), u(rng)), kZ));
-      c.frames.push_back(frame);
-    }
+    const Case c = RandomCase(trial, rng);
     const auto [dt, dr] = ImportError(c, 20, 100 + trial);
     EXPECT_LT(dt, 1e-11) << "trial " << trial;  // mm: 1e-14 m on chains of up to ~1.5 m reach
     EXPECT_LT(dr, 1e-12) << "trial " << trial;
   }
+}
+
+// `avs export urdf`: the nominal URDF with the as-built head's origins, parsed again by urdfdom,
+// has the as-built head's forward kinematics (composed from urdfdom's model, not from DH).
+double ExportError(const Case& c, uint32_t seed, double error_scale, std::string* xml_out = nullptr) {
+  const std::string dir = testing::UniqueTempDir("urdf-export");
+  const std::string urdf_path = WriteFile(dir, "robot.urdf", testing::UrdfText("robot", c.joints));
+  urdfio::ImportOptions o;
+  o.base = c.base;
+  o.camera_frames = c.frames;
+  o.focal_length_mm = 8;
+  const std::string head_path = WriteFile(dir, "head.yaml", urdfio::FormatImportedHead(urdfio::ImportUrdf(urdf_path, o), urdf_path, o));
+  io::HeadFile hf = io::LoadHeadFile(head_path);
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> n(0, 1);
+  io::AsBuiltBlock block;
+  block.link_errors.resize(hf.head.num_errors());
+  for (int k = 0; k < hf.head.num_errors(); ++k)
+    block.link_errors[k] = error_scale * n(rng) * (DhIsAngular(k % 4) ? 0.01 : 1.0);  // rad, mm
+  for (const Camera& cam : hf.head.cameras()) {
+    Eigen::Isometry3d d = Eigen::Isometry3d::Identity();
+    d.linear() = Eigen::AngleAxisd(error_scale * 0.02 * n(rng), Eigen::Vector3d(n(rng), n(rng), n(rng)).normalized()).toRotationMatrix();
+    d.translation() = error_scale * Eigen::Vector3d(n(rng), n(rng), n(rng));
+    block.mounts.push_back(cam.link_from_camera * d);
+  }
+  hf.as_built = block;
+  const std::string xml = urdfio::ExportUrdf(urdf_path, o, hf);
+  if (xml_out) *xml_out = xml;
+  const ::urdf::ModelInterfaceSharedPtr model = ::urdf::parseURDF(xml);
+  if (!model) {
+    ADD_FAILURE() << "urdfdom cannot parse the export";
+    return 1e9;
+  }
+  const Head ab = hf.ModelForUse();
+  KinematicsData data(ab);
+  double worst = 0;
+  for (int s = 0; s < 50; ++s) {
+    Eigen::VectorXd q(ab.num_joints());
+    std::map<std::string, double> qu;
+    for (int j = 0; j < ab.num_joints(); ++j) {
+      const Joint& jt = ab.joints()[j];
+      q[j] = std::uniform_real_distribution<double>(jt.lower, jt.upper)(rng);
+      qu[jt.name] = jt.type == JointType::kPrismatic ? q[j] / 1000.0 : q[j];
+    }
+    ForwardKinematics(ab, q, nullptr, &data);
+    for (size_t ci = 0; ci < c.frames.size(); ++ci) {
+      Eigen::Isometry3d got = testing::UrdfdomFk(*model, c.base, c.frames[ci], qu);
+      if (c.frames[ci].find("_optical_frame") == std::string::npos) got = got * testing::BodyFromOpticalForTest();
+      const Eigen::Isometry3d want = BaseFromCamera(ab, data, static_cast<int>(ci));
+      worst = std::max({worst, (got.translation() - want.translation()).norm(), (got.linear() - want.linear()).norm()});
+    }
+  }
+  ::testing::Test::RecordProperty("worst_pose_difference", testing::Num17(worst));
+  // check_urdf (liburdfdom-tools) accepts it, when installed.
+  if (std::system("command -v check_urdf >/dev/null 2>&1") == 0) {
+    const std::string out = WriteFile(dir, "exported.urdf", xml);
+    EXPECT_EQ(std::system(("check_urdf " + out + " >/dev/null").c_str()), 0);
+  }
+  std::filesystem::remove_all(dir);
+  return worst;
+}
+
+TEST(UrdfExport, AsBuiltForwardKinematicsRoundTrip) {
+  EXPECT_LT(ExportError(PanTilt(), 21, 1.0), 1e-9);
+  EXPECT_LT(ExportError(StereoVergence(), 22, 1.0), 1e-9);
+  EXPECT_LT(ExportError(Prismatic(), 23, 1.0), 1e-9);
+  EXPECT_LT(ExportError(ParallelAxes(), 24, 1.0), 1e-9);
+}
+
+TEST(UrdfExport, RandomTrees) {
+  std::mt19937 rng(77);
+  for (int trial = 0; trial < 20; ++trial) EXPECT_LT(ExportError(RandomCase(trial, rng), 300 + trial, 1.0), 1e-9) << trial;
+}
+
+TEST(UrdfExport, NominalHeadGivesTheNominalOrigins) {
+  // With no errors the export's FK is the nominal URDF's (origins rewritten, nothing moved).
+  std::string xml;
+  EXPECT_LT(ExportError(StereoVergence(), 25, 0.0, &xml), 1e-9);
+  EXPECT_NE(xml.find("calibrated by `avs export urdf`"), std::string::npos);
 }
 
 // Bad input: each error names the file, the line of the element, the element and what was expected.
