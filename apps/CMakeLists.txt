@@ -16,7 +16,7 @@ set(AVS_COMMAND_SOURCES
   cmd_simulate.cc
   cmd_target.cc
 )
-add_executable(avs main.cc flags.cc support_study.cc ${AVS_COMMAND_SOURCES})
+add_executable(avs main.cc flags.cc support_joints.cc support_study.cc ${AVS_COMMAND_SOURCES})
 target_link_libraries(avs PRIVATE avs_model avs_model_io avs_optimize avs_calib gflags
                                   nlohmann_json::nlohmann_json)
 target_include_directories(avs PRIVATE ${PROJECT_SOURCE_DIR})

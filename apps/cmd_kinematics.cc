@@ -8,46 +8,16 @@
 
 #include "apps/command.h"
 #include "apps/flags.h"
+#include "apps/support_joints.h"
 #include "model/io/atomic_file.h"
 #include "model/io/head_file.h"
 #include "model/io/parse_number.h"
 #include "model/kinematics.h"
 #include "model/units.h"
 
-DEFINE_string(joints, "", "joint values name=value,... in the head file's units (unlisted joints: mid-range)");
 
 namespace avs::app {
 namespace {
-
-Eigen::VectorXd ParseJoints(const io::HeadFile& hf) {
-  Eigen::VectorXd q = hf.head.MidJoints();
-  std::stringstream ss(FLAGS_joints);
-  std::set<int> given;  // a joint named twice is an error, not "the last one wins"
-  for (std::string item; std::getline(ss, item, ',');) {
-    if (item.empty()) continue;
-    const size_t eq = item.find('=');
-    if (eq == std::string::npos) throw std::runtime_error("--joints: expected name=value, got '" + item + "'");
-    const std::string name = item.substr(0, eq), value = item.substr(eq + 1);
-    const int j = hf.head.FindJoint(name);
-    if (j >= 0 && given.count(j)) throw std::runtime_error("--joints: joint '" + name + "' is given twice");
-    if (j < 0) {
-      std::string known;
-      for (const Joint& jt : hf.head.joints()) known += (known.empty() ? "" : ", ") + jt.name;
-      throw std::runtime_error("--joints: the head has no joint '" + name + "' (joints: " + known + ")");
-    }
-    const auto parsed = io::ParseDouble(value);
-    if (!parsed) throw std::runtime_error("--joints: " + name + ": expected a number, got '" + value + "'");
-    double v = *parsed;
-    const Joint& jt = hf.head.joints()[j];
-    const bool ang = jt.type == JointType::kRevolute;
-    v *= ang ? hf.units.angle.radians : hf.units.length.millimetres;
-    if (v < jt.lower - 1e-12 || v > jt.upper + 1e-12)
-      throw std::runtime_error("--joints: " + name + " = " + value + " is outside the joint's limits");
-    q[j] = v;
-    given.insert(j);
-  }
-  return q;
-}
 
 nlohmann::json Matrix(const Eigen::MatrixXd& m) {
   nlohmann::json rows = nlohmann::json::array();
@@ -65,7 +35,7 @@ int Run() {
   // The head-file rule (io::HeadFile::ModelForUse): an as-built file means the as-built head.
   const Head head = hf.ModelForUse();
   if (hf.as_built) std::cerr << "avs kinematics: " << hf.ModelDescription() << "\n";
-  const Eigen::VectorXd q = ParseJoints(hf);
+  const Eigen::VectorXd q = ParseJointsFlag(hf);
   KinematicsData data(head);
   ForwardKinematics(head, q, nullptr, &data);
   nlohmann::json joints = nlohmann::json::object();

@@ -5,6 +5,7 @@ add_library(avs_calib
   as_built.cc
   as_built_io.cc
   board.cc
+  camera_files.cc
   dataset.cc
   detection.cc
   evaluate.cc

@@ -6,6 +6,7 @@
 #include <set>
 #include <sstream>
 
+#include "calib/camera_files.h"
 #include "calib/lens.h"
 #include "model/io/yaml_node.h"
 
@@ -94,7 +95,11 @@ Dataset LoadDataset(const std::string& path) {
       d.image_size[c][i] = size[i].Int(1, 100000);
     }
     if (auto in = cn.Optional("intrinsics")) {
-      d.intrinsics[c] = ReadIntrinsics(*in, d.image_size[c][0], d.image_size[c][1]);
+      if (in->IsMap() && in->Has("file")) {
+        d.intrinsics[c] = ReadIntrinsicsFile(*in, rel((*in)["file"]), d.image_size[c][0], d.image_size[c][1]);
+      } else {
+        d.intrinsics[c] = ReadIntrinsics(*in, d.image_size[c][0], d.image_size[c][1]);
+      }
     }
   }
   for (int c = 0; c < nc; ++c)

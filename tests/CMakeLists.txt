@@ -56,6 +56,7 @@ if(AVS_BUILD_APPS)
       calib/apriltag_adapter_test.cc
       calib/apriltag_photos_test.cc
       calib/board_test.cc
+      calib/camera_files_test.cc
       calib/camera_model_test.cc
       calib/dataset_test.cc
       calib/detection_test.cc

@@ -1,0 +1,368 @@
+#include "calib/camera_files.h"
+
+#include <fstream>
+#include <functional>
+#include <opencv2/core.hpp>
+#include <regex>
+#include <sstream>
+#include <stdexcept>
+
+#include "calib/lens.h"
+#include "model/io/head_file.h"
+#include "model/io/input_error.h"
+#include "model/io/parse_number.h"
+#include "model/io/yaml_node.h"
+
+namespace avs::calib {
+namespace {
+
+constexpr double kMetre = 1000.0;  // mm: Kalibr's T_cn_cnm1 is in metres
+
+std::string Num(double v) { return io::ExactNumber(v); }
+
+std::string FileStart(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw io::IoError(path + ": cannot read the camera file");
+  std::string s(256, '\0');
+  in.read(&s[0], static_cast<std::streamsize>(s.size()));
+  s.resize(static_cast<size_t>(in.gcount()));
+  return s;
+}
+
+bool IsOpenCv(const std::string& head) {
+  return head.rfind("%YAML:1.0", 0) == 0 || head.rfind("%YAML 1.0", 0) == 0 || head.rfind("<?xml", 0) == 0 ||
+         head.find("<opencv_storage>") != std::string::npos;
+}
+
+// The distortion vector of any of these files as avs's 5 (k1 k2 p1 p2 k3). 4 and 5 are the
+// plumb-bob / radtan models; 8, 12, 14 are OpenCV's rational, thin-prism and tilted models, which
+// avs takes only when their extra terms are zero.
+void SetDistortion(const std::vector<double>& d, CameraIntrinsics* k, const std::function<void(const std::string&)>& fail) {
+  if (d.size() != 4 && d.size() != 5 && d.size() != 8 && d.size() != 12 && d.size() != 14)
+    fail("expected 4 or 5 distortion coefficients (k1 k2 p1 p2 [k3]), got " + std::to_string(d.size()));
+  for (size_t i = 5; i < d.size(); ++i)
+    if (d[i] != 0)
+      fail("coefficient " + std::to_string(i + 1) + " = " + Num(d[i]) +
+           ": OpenCV's rational / thin-prism / tilted model (k4 and beyond) is not supported; avs's model is "
+           "plumb_bob (k1 k2 p1 p2 k3)");
+  k->k1 = d[0], k->k2 = d[1], k->p1 = d[2], k->p2 = d[3], k->k3 = d.size() > 4 ? d[4] : 0.0;
+}
+
+void SetCameraMatrix(const double* m, CameraIntrinsics* k, const std::function<void(const std::string&)>& fail) {
+  if (m[1] != 0) fail("skew K[0][1] = " + Num(m[1]) + ": avs's pinhole has no skew (expected 0)");
+  if (m[3] != 0 || m[6] != 0 || m[7] != 0 || m[8] != 1)
+    fail("expected a camera matrix [[fx, 0, cx], [0, fy, cy], [0, 0, 1]]");
+  k->fx = m[0], k->cx = m[2], k->fy = m[4], k->cy = m[5];
+}
+
+void Validate(const CameraIntrinsics& k, const std::function<void(const std::string&)>& fail) {
+  CameraIntrinsics check = k;
+  if (check.width == 0 && check.height == 0) check.width = check.height = 1;  // size not in the file
+  const std::string why = ValidateIntrinsics(check);
+  if (!why.empty()) fail(why);
+}
+
+// ---- OpenCV FileStorage (YAML or XML) ----
+
+std::vector<CameraFileEntry> LoadOpenCv(const std::string& path) {
+  cv::FileStorage fs;
+  try {
+    fs.open(path, cv::FileStorage::READ);
+  } catch (const cv::Exception& e) {
+    throw io::InputError(path, 0, "", std::string("not a file OpenCV's FileStorage can read: ") + e.what());
+  }
+  if (!fs.isOpened()) throw io::InputError(path, 0, "", "not a file OpenCV's FileStorage can read");
+  auto fail_at = [&](const std::string& field) {
+    return [&path, field](const std::string& what) { throw io::InputError(path, 0, field, what); };
+  };
+  auto node = [&](std::initializer_list<const char*> names) -> std::pair<cv::FileNode, std::string> {
+    for (const char* n : names)
+      if (!fs[n].empty()) return {fs[n], n};
+    return {cv::FileNode(), *names.begin()};
+  };
+  CameraFileEntry e;
+  if (!fs["distortion_model"].empty()) {
+    const std::string model = fs["distortion_model"].string();
+    if (model != "plumb_bob" && model != "radtan")
+      fail_at("distortion_model")("distortion model '" + model +
+                                  "' is not supported: avs's model is plumb_bob (pinhole, k1 k2 p1 p2 k3)");
+  }
+  const auto [km, kname] = node({"camera_matrix", "cameraMatrix"});
+  if (km.empty()) fail_at("camera_matrix")("missing: expected a 3×3 opencv-matrix camera_matrix");
+  const auto [dm, dname] = node({"distortion_coefficients", "distCoeffs"});
+  if (dm.empty()) fail_at("distortion_coefficients")("missing: expected the distortion coefficients k1 k2 p1 p2 k3");
+  cv::Mat k, d;
+  try {
+    km >> k;
+    dm >> d;
+  } catch (const cv::Exception& ex) {
+    fail_at(kname)(std::string("expected an opencv-matrix: ") + ex.what());
+  }
+  if (k.rows != 3 || k.cols != 3) fail_at(kname)("expected a 3×3 matrix");
+  k.convertTo(k, CV_64F);
+  d.convertTo(d, CV_64F);
+  SetCameraMatrix(k.ptr<double>(), &e.intrinsics, fail_at(kname));
+  SetDistortion(std::vector<double>(d.begin<double>(), d.end<double>()), &e.intrinsics, fail_at(dname));
+  if (!fs["image_width"].empty()) e.intrinsics.width = static_cast<int>(fs["image_width"]);
+  if (!fs["image_height"].empty()) e.intrinsics.height = static_cast<int>(fs["image_height"]);
+  Validate(e.intrinsics, fail_at("camera_matrix"));
+  e.name = fs["camera_name"].empty() ? std::string() : fs["camera_name"].string();
+  if (!fs["R"].empty() || !fs["T"].empty()) {
+    cv::Mat r, t;
+    fs["R"] >> r;
+    fs["T"] >> t;
+    if (r.rows != 3 || r.cols != 3) fail_at("R")("expected a 3×3 rotation (this camera from the previous one)");
+    if (t.total() != 3) fail_at("T")("expected a 3-vector, mm (this camera from the previous one)");
+    r.convertTo(r, CV_64F);
+    t.convertTo(t, CV_64F);
+    Eigen::Isometry3d x = Eigen::Isometry3d::Identity();
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j) x.linear()(i, j) = r.at<double>(i, j);
+      x.translation()[i] = t.at<double>(i);
+    }
+    e.this_from_previous = x;
+  }
+  return {e};
+}
+
+std::string FormatOpenCv(const CameraFileEntry& e, bool xml) {
+  cv::FileStorage fs(xml ? ".xml" : ".yml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
+  const CameraIntrinsics& k = e.intrinsics;
+  fs.writeComment("avs: OpenCV pinhole + plumb_bob (k1 k2 p1 p2 k3), px; pixel centres at integer coordinates");
+  if (!e.name.empty()) fs << "camera_name" << e.name;
+  fs << "image_width" << k.width << "image_height" << k.height;
+  const cv::Mat km = (cv::Mat_<double>(3, 3) << k.fx, 0, k.cx, 0, k.fy, k.cy, 0, 0, 1);
+  const cv::Mat dm = (cv::Mat_<double>(1, 5) << k.k1, k.k2, k.p1, k.p2, k.k3);
+  fs << "camera_matrix" << km << "distortion_coefficients" << dm;
+  if (e.this_from_previous) {
+    fs.writeComment("x_this = R x_previous + T, T in mm: this camera from the previous one (cv::stereoCalibrate's R, T)");
+    cv::Mat r(3, 3, CV_64F), t(3, 1, CV_64F);
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j) r.at<double>(i, j) = e.this_from_previous->linear()(i, j);
+      t.at<double>(i) = e.this_from_previous->translation()[i];
+    }
+    fs << "R" << r << "T" << t;
+  }
+  return fs.releaseAndGetString();
+}
+
+// ---- ROS camera_info (camera_calibration_parsers) ----
+
+std::vector<double> Matrix(const io::YamlNode& n, int rows, int cols) {
+  n.CheckKeys({"rows", "cols", "data"});
+  if (n["rows"].Int() != rows || n["cols"].Int() != cols)
+    n.Fail("expected rows: " + std::to_string(rows) + ", cols: " + std::to_string(cols));
+  std::vector<double> out;
+  for (const io::YamlNode& v : n["data"].Sequence()) out.push_back(v.Double());
+  if (static_cast<int>(out.size()) != rows * cols) n["data"].Fail("expected " + std::to_string(rows * cols) + " numbers");
+  return out;
+}
+
+std::vector<CameraFileEntry> LoadRos(const io::YamlNode& root) {
+  root.CheckKeys({"image_width", "image_height", "camera_name", "camera_matrix", "distortion_model",
+                  "distortion_coefficients", "rectification_matrix", "projection_matrix"});
+  CameraFileEntry e;
+  const std::string model = root["distortion_model"].String();
+  if (model != "plumb_bob" && model != "rational_polynomial")
+    root["distortion_model"].Fail("distortion model '" + model +
+                                  "' is not supported: avs's model is plumb_bob (pinhole, k1 k2 p1 p2 k3)");
+  const io::YamlNode km = root["camera_matrix"];
+  SetCameraMatrix(Matrix(km, 3, 3).data(), &e.intrinsics, [&](const std::string& w) { km.Fail(w); });
+  const io::YamlNode dm = root["distortion_coefficients"];
+  dm.CheckKeys({"rows", "cols", "data"});
+  std::vector<double> d;
+  for (const io::YamlNode& v : dm["data"].Sequence()) d.push_back(v.Double());
+  if (static_cast<size_t>(dm["rows"].Int() * dm["cols"].Int()) != d.size()) dm.Fail("rows × cols is not the length of data");
+  SetDistortion(d, &e.intrinsics, [&](const std::string& w) { dm["data"].Fail(w); });
+  e.intrinsics.width = root["image_width"].Int(1, 100000);
+  e.intrinsics.height = root["image_height"].Int(1, 100000);
+  Validate(e.intrinsics, [&](const std::string& w) { km.Fail(w); });
+  e.name = root["camera_name"].String();
+  if (auto r = root.Optional("rectification_matrix")) Matrix(*r, 3, 3);
+  if (auto p = root.Optional("projection_matrix")) Matrix(*p, 3, 4);
+  return {e};
+}
+
+std::string FormatRos(const CameraFileEntry& e) {
+  const CameraIntrinsics& k = e.intrinsics;
+  std::ostringstream s;
+  s << "# ROS camera_info (camera_calibration_parsers), written by avs. Unrectified: R = I, P = [K | 0];\n"
+       "# the cameras' poses go to ROS as TF, from the calibrated URDF (avs export urdf).\n";
+  s << "image_width: " << k.width << "\nimage_height: " << k.height << "\ncamera_name: " << io::YamlQuote(e.name) << "\n";
+  s << "camera_matrix:\n  rows: 3\n  cols: 3\n  data: [" << Num(k.fx) << ", 0, " << Num(k.cx) << ", 0, " << Num(k.fy)
+    << ", " << Num(k.cy) << ", 0, 0, 1]\n";
+  s << "distortion_model: plumb_bob\ndistortion_coefficients:\n  rows: 1\n  cols: 5\n  data: [" << Num(k.k1) << ", "
+    << Num(k.k2) << ", " << Num(k.p1) << ", " << Num(k.p2) << ", " << Num(k.k3) << "]\n";
+  s << "rectification_matrix:\n  rows: 3\n  cols: 3\n  data: [1, 0, 0, 0, 1, 0, 0, 0, 1]\n";
+  s << "projection_matrix:\n  rows: 3\n  cols: 4\n  data: [" << Num(k.fx) << ", 0, " << Num(k.cx) << ", 0, 0, "
+    << Num(k.fy) << ", " << Num(k.cy) << ", 0, 0, 0, 1, 0]\n";
+  return s.str();
+}
+
+// ---- Kalibr camchain ----
+
+std::vector<CameraFileEntry> LoadKalibr(const io::YamlNode& root) {
+  std::vector<CameraFileEntry> out;
+  const std::regex cam("cam([0-9]+)");
+  for (const auto& [name, n] : root.Map()) {
+    if (!std::regex_match(name, cam) || name != "cam" + std::to_string(out.size()))
+      n.Fail("expected cam" + std::to_string(out.size()) + " (a Kalibr camchain's cameras are cam0, cam1, ... in order)");
+    n.CheckKeys({"camera_model", "intrinsics", "distortion_model", "distortion_coeffs", "resolution", "T_cn_cnm1",
+                 "rostopic", "cam_overlaps", "T_cam_imu", "timeshift_cam_imu"});
+    CameraFileEntry e;
+    e.name = name;
+    const std::string model = n["camera_model"].String();
+    if (model != "pinhole")
+      n["camera_model"].Fail("camera model '" + model + "'" +
+                             (model == "ds" ? " (double sphere)" : model == "omni" ? " (omnidirectional)" :
+                              model == "eucm" ? " (extended unified)" : "") +
+                             " is not supported: avs's model is pinhole with radtan distortion");
+    const std::string dist = n["distortion_model"].String();
+    if (dist != "radtan" && dist != "none")
+      n["distortion_model"].Fail("distortion model '" + dist + "'" + (dist == "equidistant" ? " (fisheye)" : "") +
+                                 " is not supported: avs's model is radtan (k1 k2 p1 p2)");
+    std::vector<double> in, d;
+    for (const io::YamlNode& v : n["intrinsics"].Sequence()) in.push_back(v.Double());
+    if (in.size() != 4) n["intrinsics"].Fail("expected [fu, fv, pu, pv]");
+    e.intrinsics.fx = in[0], e.intrinsics.fy = in[1], e.intrinsics.cx = in[2], e.intrinsics.cy = in[3];
+    for (const io::YamlNode& v : n["distortion_coeffs"].Sequence()) d.push_back(v.Double());
+    if (dist == "none" && !d.empty()) n["distortion_coeffs"].Fail("expected [] for distortion_model none");
+    if (dist == "radtan") {
+      if (d.size() != 4) n["distortion_coeffs"].Fail("expected radtan's [k1, k2, r1, r2]");
+      SetDistortion(d, &e.intrinsics, [&](const std::string& w) { n["distortion_coeffs"].Fail(w); });
+    }
+    const std::vector<io::YamlNode> res = n["resolution"].Sequence();
+    if (res.size() != 2) n["resolution"].Fail("expected [width, height] in px");
+    e.intrinsics.width = res[0].Int(1, 100000);
+    e.intrinsics.height = res[1].Int(1, 100000);
+    Validate(e.intrinsics, [&](const std::string& w) { n["intrinsics"].Fail(w); });
+    if (auto t = n.Optional("T_cn_cnm1")) {
+      const std::vector<io::YamlNode> rows = t->Sequence();
+      if (rows.size() != 4) t->Fail("expected a 4×4 matrix (rows)");
+      Eigen::Matrix4d m;
+      for (int i = 0; i < 4; ++i) {
+        const std::vector<io::YamlNode> row = rows[i].Sequence();
+        if (row.size() != 4) rows[i].Fail("expected 4 numbers");
+        for (int j = 0; j < 4; ++j) m(i, j) = row[j].Double();
+      }
+      const Eigen::Matrix3d r = m.topLeftCorner<3, 3>();
+      if (!(r.transpose() * r).isApprox(Eigen::Matrix3d::Identity(), 1e-6) || r.determinant() < 0 ||
+          m.row(3) != Eigen::RowVector4d(0, 0, 0, 1))
+        t->Fail("expected a rigid transform [[R, t], [0, 0, 0, 1]] (R a rotation, t in m)");
+      Eigen::Isometry3d x = Eigen::Isometry3d::Identity();
+      x.linear() = r;
+      x.translation() = kMetre * m.topRightCorner<3, 1>();
+      e.this_from_previous = x;
+    } else if (!out.empty()) {
+      n.Fail("missing T_cn_cnm1 (this camera from the previous one): every camera after cam0 has one");
+    }
+    out.push_back(e);
+  }
+  if (out.empty()) root.Fail("expected cam0, cam1, ...");
+  return out;
+}
+
+std::string FormatKalibr(const std::vector<CameraFileEntry>& cameras) {
+  std::ostringstream s;
+  s << "# Kalibr camchain, written by avs: pinhole-radtan, px; T_cn_cnm1 in m (this camera from the previous)\n";
+  for (size_t i = 0; i < cameras.size(); ++i) {
+    const CameraIntrinsics& k = cameras[i].intrinsics;
+    if (k.k3 != 0)
+      throw std::invalid_argument("camera '" + cameras[i].name + "': k3 = " + Num(k.k3) +
+                                  ", which Kalibr's radtan (k1 k2 r1 r2) cannot carry; write OpenCV or ROS files instead");
+    s << "cam" << i << ":\n  camera_model: pinhole\n  intrinsics: [" << Num(k.fx) << ", " << Num(k.fy) << ", "
+      << Num(k.cx) << ", " << Num(k.cy) << "]\n  distortion_model: radtan\n  distortion_coeffs: [" << Num(k.k1) << ", "
+      << Num(k.k2) << ", " << Num(k.p1) << ", " << Num(k.p2) << "]\n  resolution: [" << k.width << ", " << k.height << "]\n";
+    if (!cameras[i].name.empty()) s << "  rostopic: " << io::YamlQuote("/" + cameras[i].name + "/image_raw") << "\n";
+    if (i > 0) {
+      if (!cameras[i].this_from_previous)
+        throw std::invalid_argument("camera '" + cameras[i].name + "': a Kalibr camchain needs its pose from the previous camera");
+      const Eigen::Isometry3d& x = *cameras[i].this_from_previous;
+      s << "  T_cn_cnm1:\n";
+      for (int r = 0; r < 4; ++r) {
+        s << "  - [";
+        for (int c = 0; c < 4; ++c) {
+          const double v = r < 3 ? (c < 3 ? x.linear()(r, c) : x.translation()[r] / kMetre) : (c < 3 ? 0.0 : 1.0);
+          s << (c ? ", " : "") << Num(v);
+        }
+        s << "]\n";
+      }
+    }
+  }
+  return s.str();
+}
+
+}  // namespace
+
+std::optional<CameraFileFormat> ParseCameraFileFormat(const std::string& name) {
+  if (name == "opencv") return CameraFileFormat::kOpenCv;
+  if (name == "opencv-xml") return CameraFileFormat::kOpenCvXml;
+  if (name == "ros") return CameraFileFormat::kRosCameraInfo;
+  if (name == "kalibr") return CameraFileFormat::kKalibr;
+  return std::nullopt;
+}
+
+const char* CameraFileFormatName(CameraFileFormat f) {
+  switch (f) {
+    case CameraFileFormat::kOpenCv: return "opencv";
+    case CameraFileFormat::kOpenCvXml: return "opencv-xml";
+    case CameraFileFormat::kRosCameraInfo: return "ros";
+    case CameraFileFormat::kKalibr: return "kalibr";
+  }
+  return "?";
+}
+
+std::vector<CameraFileEntry> LoadCameraFile(const std::string& path) {
+  if (IsOpenCv(FileStart(path))) return LoadOpenCv(path);
+  const io::YamlNode root = io::YamlNode::LoadFile(path);
+  if (!root.IsMap())
+    root.Fail("not a camera file avs reads: expected OpenCV FileStorage (%YAML:1.0 or XML), ROS camera_info or a Kalibr camchain");
+  if (root.Has("camera_matrix")) return LoadRos(root);
+  if (root.Has("cam0")) return LoadKalibr(root);
+  root.Fail("not a camera file avs reads: expected OpenCV FileStorage (camera_matrix, distortion_coefficients under "
+            "%YAML:1.0), ROS camera_info (camera_matrix.data, distortion_model) or a Kalibr camchain (cam0, cam1, ...)");
+}
+
+CameraFileEntry LoadCameraFileEntry(const std::string& path, const std::string& camera) {
+  const std::vector<CameraFileEntry> all = LoadCameraFile(path);
+  if (camera.empty()) {
+    if (all.size() != 1)
+      throw io::InputError(path, 0, "", "holds " + std::to_string(all.size()) + " cameras: expected `camera: cam0` (or cam1, ...) to say which");
+    return all[0];
+  }
+  std::string names;
+  for (const CameraFileEntry& e : all) {
+    if (e.name == camera) return e;
+    names += (names.empty() ? "" : ", ") + e.name;
+  }
+  throw io::InputError(path, 0, camera, "no such camera in the file (it has: " + names + ")");
+}
+
+std::string FormatCameraFile(CameraFileFormat format, const std::vector<CameraFileEntry>& cameras) {
+  if (cameras.empty()) throw std::invalid_argument("no camera to write");
+  if (format == CameraFileFormat::kKalibr) return FormatKalibr(cameras);
+  if (cameras.size() != 1)
+    throw std::invalid_argument(std::string(CameraFileFormatName(format)) + " files hold one camera each");
+  if (format == CameraFileFormat::kRosCameraInfo) return FormatRos(cameras[0]);
+  return FormatOpenCv(cameras[0], format == CameraFileFormat::kOpenCvXml);
+}
+
+CameraIntrinsics ReadIntrinsicsFile(const io::YamlNode& map, const std::string& path, int width, int height) {
+  map.CheckKeys({"file", "camera"});
+  const std::string camera = map.Has("camera") ? map["camera"].String() : std::string();
+  CameraFileEntry e;
+  try {
+    e = LoadCameraFileEntry(path, camera);
+  } catch (const io::IoError& err) {
+    map["file"].Fail(err.what());
+  }
+  CameraIntrinsics& k = e.intrinsics;
+  if ((k.width || k.height) && (k.width != width || k.height != height))
+    map["file"].Fail(path + " is for " + std::to_string(k.width) + "×" + std::to_string(k.height) +
+                     " px images, the manifest's image_size is " + std::to_string(width) + "×" + std::to_string(height));
+  k.width = width;
+  k.height = height;
+  return k;
+}
+
+}  // namespace avs::calib
