@@ -92,10 +92,17 @@ if(AVS_BUILD_APPS)
 endif()
 
 if(AVS_BUILD_URDF)
-  avs_add_test(urdf_tests
-    SOURCES
-      urdf/urdf_import_test.cc
-    LIBS avs_urdf avs_model avs_model_io urdfdom::urdfdom_model)
+  set(URDF_TEST_SOURCES urdf/urdf_import_test.cc)
+  set(URDF_TEST_LIBS avs_urdf avs_model avs_model_io urdfdom::urdfdom_model)
+  if(AVS_BUILD_APPS)
+    # The whole path: import, simulate, identify, check, export (runs `avs`).
+    list(APPEND URDF_TEST_SOURCES urdf/urdf_workflow_test.cc)
+    list(APPEND URDF_TEST_LIBS avs_calib)
+  endif()
+  avs_add_test(urdf_tests SOURCES ${URDF_TEST_SOURCES} LIBS ${URDF_TEST_LIBS})
+  if(AVS_BUILD_APPS)
+    add_dependencies(urdf_tests avs)
+  endif()
 endif()
 
 # The installed package works from another project (find_package(avs); the consumer uses every

@@ -419,8 +419,11 @@ Eigen::Vector3d RpyFromMatrix(const Eigen::Matrix3d& m) {
   return Eigen::Vector3d(std::atan2(m(2, 1), m(2, 2)), pitch, std::atan2(m(1, 0), m(0, 0)));
 }
 
+// Values below 1e-15 (m or rad: rounding residue of the compositions) are written as 0, which
+// moves nothing by more than 1e-12 mm.
 std::string Triple(const Eigen::Vector3d& v) {
-  return io::ExactNumber(v.x()) + " " + io::ExactNumber(v.y()) + " " + io::ExactNumber(v.z());
+  auto num = [](double x) { return io::ExactNumber(std::abs(x) < 1e-15 ? 0.0 : x); };
+  return num(v.x()) + " " + num(v.y()) + " " + num(v.z());
 }
 
 bool SameDh(const DhParameters& a, const DhParameters& b) {
