@@ -4,6 +4,7 @@
 # registrars.
 set(AVS_COMMAND_SOURCES
   cmd_check.cc
+  cmd_dataset.cc
   cmd_design.cc
   cmd_detect.cc
   cmd_evaluate.cc

@@ -6,7 +6,9 @@
 
 #include "model/io/parse_number.h"
 
-DEFINE_string(joints, "", "joint values name=value,... in the head file's units (unlisted joints: mid-range)");
+DEFINE_string(joints, "",
+              "kinematics, export cameras: joint values name=value,... in the head file's units (unlisted joints: mid-range); "
+              "dataset import: the joint log (CSV, YAML or JSON)");
 
 namespace avs::app {
 

@@ -7,6 +7,7 @@ add_library(avs_calib
   board.cc
   camera_files.cc
   dataset.cc
+  dataset_import.cc
   detection.cc
   evaluate.cc
   folds.cc

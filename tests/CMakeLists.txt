@@ -58,6 +58,7 @@ if(AVS_BUILD_APPS)
       calib/board_test.cc
       calib/camera_files_test.cc
       calib/camera_model_test.cc
+      calib/dataset_import_test.cc
       calib/dataset_test.cc
       calib/detection_test.cc
       calib/evaluate_test.cc
