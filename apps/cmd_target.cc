@@ -8,6 +8,7 @@
 #include "model/io/atomic_file.h"
 
 DEFINE_double(target_dpi, 300, "resolution of a PNG board, dots per inch (72 to 2400)");
+DEFINE_string(paper, "", "check the board fits this paper with its margins: A4, A3, letter or WxHmm (e.g. 600x900mm)");
 
 namespace avs::app {
 namespace {
@@ -18,6 +19,19 @@ int RunTarget() {
     return kExitBadInput;
   }
   const calib::Target t = calib::LoadTargetFile(FLAGS_target);
+  if (!FLAGS_paper.empty()) {
+    const auto paper = calib::ParsePaper(FLAGS_paper);
+    if (!paper) {
+      std::cerr << "avs target: --paper: expected A4, A3, letter or WxHmm (e.g. 600x900mm), got '" << FLAGS_paper << "'\n";
+      return kExitBadInput;
+    }
+    const calib::PaperFit fit = calib::FitOnPaper(t, *paper);
+    if (!fit.fits) {
+      std::cerr << "avs target: " << FLAGS_target << ": " << fit.advice << "\n";
+      return kExitBadInput;  // nothing written: a board scaled to fit would have the wrong size
+    }
+    std::cout << "avs target: " << fit.advice << "\n";
+  }
   const std::string ext = std::filesystem::path(FLAGS_out).extension().string();
   const std::string title = "avs target " + std::filesystem::path(FLAGS_target).filename().string();
   std::string bytes;
@@ -44,8 +58,8 @@ int RunTarget() {
 }
 
 AVS_COMMAND("target", "write a printable AprilTag board (PDF, SVG or PNG) at exact size",
-            "avs target --target=datasets/targets/triclops-6x8.yaml --out=board.pdf",
-            {"target", "out", "target_dpi"}, RunTarget);
+            "avs target --target=datasets/targets/triclops-6x8.yaml --paper A3 --out=board.pdf",
+            {"target", "out", "target_dpi", "paper"}, RunTarget);
 
 }  // namespace
 }  // namespace avs::app

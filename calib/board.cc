@@ -17,6 +17,17 @@ struct Rect {
   double x, y, w, h;
 };
 
+// Where the axes are drawn: from (x0, y0) in page mm, `length` long, in the top and left margins.
+struct BoardAxes {
+  double x0, y0, length;
+};
+BoardAxes LayoutAxes(const Target& t, const BoardPage& page) {
+  const TagFamilyInfo fam = *FindTagFamily(t.family);
+  const double quiet = t.tag_size_mm / fam.width_at_border * (fam.total_width - fam.width_at_border) / 2;
+  const double off = quiet + kBoardMarginMm / 3;
+  return {page.tags_left_mm - off, page.tags_top_mm - off, std::min(30.0, std::min(t.width_mm(), t.height_mm()))};
+}
+
 // Every black area of the board: runs of black cells merged along rows.
 std::vector<Rect> BlackRects(const Target& t, const BoardPage& page) {
   const TagFamilyInfo fam = *FindTagFamily(t.family);
@@ -40,6 +51,22 @@ std::vector<Rect> BlackRects(const Target& t, const BoardPage& page) {
         x = e;
       }
     }
+  }
+  // The target frame's axes, in the margins beside the first tag (never in a quiet zone): x along
+  // the top edge, y down the left edge, each a line with a stepped arrowhead, meeting at the
+  // origin's row and column.
+  // The x arrow starts straight above the origin, the y arrow straight left of it, each with a
+  // short tick toward it.
+  const BoardAxes ax = LayoutAxes(t, page);
+  const double ox = page.tags_left_mm, oy = page.tags_top_mm;
+  out.push_back({ox, ax.y0 - 0.2, ax.length, 0.4});
+  out.push_back({ax.x0 - 0.2, oy, 0.4, ax.length});
+  out.push_back({ox - 0.2, ax.y0, 0.4, 2.0});
+  out.push_back({ax.x0, oy - 0.2, 2.0, 0.4});
+  for (int i = 0; i < 4; ++i) {
+    const double half = 0.3 * (4 - i), at = ax.length - 2 + 0.5 * i;
+    out.push_back({ox + at, ax.y0 - half, 0.5, 2 * half});
+    out.push_back({ax.x0 - half, oy + at, 2 * half, 0.5});
   }
   // Scale bar: a bar with end ticks, in the text band.
   const double bar_y = page.height_mm - kBoardMarginMm - 3;
@@ -84,7 +111,7 @@ std::string Be32(uint32_t v) {
 
 // Baseline of the first caption line (page mm from the top); lines are 4.5 mm apart, above the
 // scale bar.
-double CaptionTop(const BoardPage& page) { return page.height_mm - kBoardMarginMm - 19; }
+double CaptionTop(const BoardPage& page) { return page.height_mm - kBoardMarginMm - 23.5; }  // 4 lines above the scale bar
 
 }  // namespace
 
@@ -107,6 +134,35 @@ BoardPage LayoutBoard(const Target& t) {
   return p;
 }
 
+std::vector<BoardLabel> BoardLabels(const Target& t) {
+  const BoardPage page = LayoutBoard(t);
+  const TagFamilyInfo fam = *FindTagFamily(t.family);
+  const double quiet = t.tag_size_mm / fam.width_at_border * (fam.total_width - fam.width_at_border) / 2;
+  std::vector<BoardLabel> out;
+  const BoardAxes ax = LayoutAxes(t, page);
+  const double ox = page.tags_left_mm, oy = page.tags_top_mm;
+  out.push_back({ox + ax.length + 1, ax.y0 + 1, 2.8, "x"});
+  out.push_back({ax.x0 - 1, oy + ax.length + 3, 2.8, "y"});
+  out.push_back({ox + 0.6, ax.y0 - 1.0, 2.0, "origin"});
+  // Tag ids: under each tag, in the white gap between neighbouring quiet zones when there is room
+  // for text there; else each row's first id in the left margin.
+  const double gap = t.spacing_mm - 2 * quiet;
+  if (gap >= 1.2) {
+    const double size = std::min(2.8, 0.75 * gap);
+    for (int id : t.TagIds()) {
+      const int k = id - t.first_id, row = k / t.cols, col = k % t.cols;
+      out.push_back({page.tags_left_mm + col * t.pitch_mm(),
+                     page.tags_top_mm + row * t.pitch_mm() + t.tag_size_mm + quiet + 0.85 * size + 0.05 * gap, size,
+                     std::to_string(id)});
+    }
+  } else {
+    for (int row = 0; row < t.rows; ++row)
+      out.push_back({1.5, page.tags_top_mm + row * t.pitch_mm() + t.tag_size_mm / 2, 2.5,
+                     std::to_string(t.first_id + row * t.cols)});
+  }
+  return out;
+}
+
 std::vector<std::string> BoardCaption(const Target& t, const std::string& title) {
   const double u = t.unit.millimetres;
   const std::string un = t.unit.name;
@@ -117,6 +173,8 @@ std::vector<std::string> BoardCaption(const Target& t, const std::string& title)
                   un + " (gap), pitch " + Fmt(t.pitch_mm() / u) + " " + un);
   const BoardPage p = LayoutBoard(t);
   lines.push_back("Print at 100 % (no fit to page). Scale bar: " + Fmt(p.scale_bar_mm) + " mm; check it and one tag with a ruler.");
+  lines.push_back("Target frame: origin at the top-left corner of tag " + std::to_string(t.first_id) +
+                  "'s black square (the x arrow starts above it, the y arrow beside it), x right, y down, z into the board.");
   return lines;
 }
 
@@ -135,6 +193,9 @@ std::string BoardPdf(const Target& t, const std::string& title) {
     content << "BT /F1 8 Tf " << Fmt(kBoardMarginMm * pt) << " " << Fmt((H - y) * pt) << " Td (" << Escape(line, true) << ") Tj ET\n";
     y += 4.5;
   }
+  for (const BoardLabel& l : BoardLabels(t))
+    content << "BT /F1 " << Fmt(l.size * pt) << " Tf " << Fmt(l.x * pt) << " " << Fmt((H - l.y) * pt) << " Td ("
+            << Escape(l.text, true) << ") Tj ET\n";
   content << "BT /F1 8 Tf " << Fmt((kBoardMarginMm + page.scale_bar_mm + 3) * pt) << " " << Fmt((kBoardMarginMm + 2.3) * pt)
           << " Td (" << Fmt(page.scale_bar_mm) << " mm) Tj ET\n";
   const std::string stream = content.str();
@@ -180,6 +241,9 @@ std::string BoardSvg(const Target& t, const std::string& title) {
     s << "<text x=\"" << Fmt(kBoardMarginMm) << "\" y=\"" << Fmt(y) << "\">" << Escape(line, false) << "</text>\n";
     y += 4.5;
   }
+  for (const BoardLabel& l : BoardLabels(t))
+    s << "<text x=\"" << Fmt(l.x) << "\" y=\"" << Fmt(l.y) << "\" font-size=\"" << Fmt(l.size) << "\">" << Escape(l.text, false)
+      << "</text>\n";
   s << "<text x=\"" << Fmt(kBoardMarginMm + page.scale_bar_mm + 3) << "\" y=\"" << Fmt(page.height_mm - kBoardMarginMm - 2.3)
     << "\">" << Fmt(page.scale_bar_mm) << " mm</text>\n</g>\n</svg>\n";
   return s.str();
@@ -203,6 +267,9 @@ std::string BoardPng(const Target& t, const std::string& title, double dpi) {
                 text_scale, cv::Scalar(0), thickness, cv::LINE_AA);
     y += 4.5;
   }
+  for (const BoardLabel& l : BoardLabels(t))
+    cv::putText(img, l.text, cv::Point(static_cast<int>(l.x * s), static_cast<int>(l.y * s)), cv::FONT_HERSHEY_SIMPLEX,
+                l.size * s / 22.0, cv::Scalar(0), std::max(1, static_cast<int>(std::lround(0.09 * l.size * s))), cv::LINE_AA);
   cv::putText(img, Fmt(page.scale_bar_mm) + " mm",
               cv::Point(static_cast<int>((kBoardMarginMm + page.scale_bar_mm + 3) * s),
                         static_cast<int>((page.height_mm - kBoardMarginMm - 2.3) * s)),
@@ -216,6 +283,71 @@ std::string BoardPng(const Target& t, const std::string& title, double dpi) {
   const std::string chunk = Be32(9) + body + Be32(Crc32(body));
   png.insert(33, chunk);
   return png;
+}
+
+std::optional<Paper> ParsePaper(const std::string& name) {
+  std::string n;
+  for (char c : name) n += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (n == "a4") return Paper{"A4", 210, 297};
+  if (n == "a3") return Paper{"A3", 297, 420};
+  if (n == "letter") return Paper{"letter", 215.9, 279.4};
+  double w = 0, h = 0;
+  char tail[8] = {0};
+  if (std::sscanf(n.c_str(), "%lfx%lf%7s", &w, &h, tail) == 3 && std::string(tail) == "mm" && w > 0 && h > 0 && w < 1e5 &&
+      h < 1e5)
+    return Paper{name, std::min(w, h), std::max(w, h)};
+  return std::nullopt;
+}
+
+PaperFit FitOnPaper(const Target& t, const Paper& paper) {
+  const BoardPage page = LayoutBoard(t);
+  PaperFit f;
+  const bool portrait = page.width_mm <= paper.width_mm && page.height_mm <= paper.height_mm;
+  const bool landscape = page.width_mm <= paper.height_mm && page.height_mm <= paper.width_mm;
+  const std::string size = Fmt(page.width_mm) + " x " + Fmt(page.height_mm) + " mm";
+  const std::string paper_size = paper.name + " (" + Fmt(paper.width_mm) + " x " + Fmt(paper.height_mm) + " mm)";
+  if (portrait || landscape) {
+    f.fits = true;
+    // Prefer the orientation that leaves the board most room evenly (portrait on a tie).
+    f.landscape = !portrait;
+    const double pw = f.landscape ? paper.height_mm : paper.width_mm, ph = f.landscape ? paper.width_mm : paper.height_mm;
+    f.spare_width_mm = pw - page.width_mm;
+    f.spare_height_mm = ph - page.height_mm;
+    f.advice = "the board (" + size + ", its 15 mm margins and caption included) fits on " + paper_size + " " +
+               (f.landscape ? "landscape" : "portrait") + " with " + Fmt(f.spare_width_mm) + " mm to spare across and " +
+               Fmt(f.spare_height_mm) + " mm down; print at 100 % (no fit to page) and check the scale bar";
+    return f;
+  }
+  // What would fit: the largest tag size with the same spacing ratio, or fewer tags at this size.
+  const TagFamilyInfo fam = *FindTagFamily(t.family);
+  const double qf = (fam.total_width - fam.width_at_border) / (2.0 * fam.width_at_border);
+  const double rho = t.spacing_mm / t.tag_size_mm;
+  const double cw = t.cols + (t.cols - 1) * rho + 2 * qf, ch = t.rows + (t.rows - 1) * rho + 2 * qf;
+  const double m = kBoardMarginMm, band = kBoardTextBandMm;
+  auto largest = [&](double pw, double ph) { return std::min((pw - 2 * m) / cw, (ph - 2 * m - band) / ch); };
+  const double a_port = largest(paper.width_mm, paper.height_mm), a_land = largest(paper.height_mm, paper.width_mm);
+  const bool land = a_land > a_port;
+  const double a = std::max(a_port, a_land);
+  const double pw = land ? paper.height_mm : paper.width_mm, ph = land ? paper.width_mm : paper.height_mm;
+  const double quiet = t.tag_size_mm * qf;
+  const int cols = static_cast<int>(std::floor((pw - 2 * m - 2 * quiet + t.spacing_mm) / t.pitch_mm()));
+  const int rows = static_cast<int>(std::floor((ph - 2 * m - band - 2 * quiet + t.spacing_mm) / t.pitch_mm()));
+  const double u = t.unit.millimetres;
+  f.suggested_tag_size_mm = std::floor(a / u * 10) / 10 * u;
+  f.suggested_spacing_mm = std::floor(a * rho / u * 10) / 10 * u;
+  f.max_rows = std::max(0, std::min(rows, t.rows));
+  f.max_cols = std::max(0, std::min(cols, t.cols));
+  f.suggestion_landscape = land;
+  f.advice = "the board (" + size + ", its 15 mm margins and caption included) does not fit on " + paper_size +
+             " in either orientation. Change one of: tag_size to at most " + Fmt(std::floor(a / u * 10) / 10) + " " +
+             t.unit.name + " with spacing " + Fmt(std::floor(a * rho / u * 10) / 10) + " " + t.unit.name +
+             " (the same proportions, " + (land ? "landscape" : "portrait") + ")";
+  if (cols >= 1 && rows >= 1)
+    f.advice += "; or at most " + std::to_string(std::min(rows, t.rows)) + " rows x " + std::to_string(std::min(cols, t.cols)) +
+                " cols at this tag size (" + (land ? "landscape" : "portrait") + ")";
+  f.advice += paper.width_mm * paper.height_mm < 297.0 * 420.0 ? "; or a larger paper (A3 is 297 x 420 mm, or --paper WxHmm)"
+                                                                : "; or a larger sheet (--paper WxHmm, e.g. for a plotter)";
+  return f;
 }
 
 }  // namespace avs::calib

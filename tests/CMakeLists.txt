@@ -55,6 +55,7 @@ if(AVS_BUILD_APPS)
     SOURCES
       calib/apriltag_adapter_test.cc
       calib/apriltag_photos_test.cc
+      calib/board_paper_test.cc
       calib/board_test.cc
       calib/camera_files_test.cc
       calib/camera_model_test.cc
