@@ -5,10 +5,13 @@
 #include "apps/flags.h"
 #include "apps/terminal.h"
 #include "calib/detection.h"
+#include "calib/overlay.h"
+#include "model/io/atomic_file.h"
 
 DEFINE_double(detect_decimate, 1.0,
               "libapriltag quad_decimate (1: full resolution; 2, the library default, misses tags near 20 px)");
 DEFINE_bool(detect_cache, true, "reuse detections.yaml for unchanged images (false: detect every image again)");
+DEFINE_string(overlay, "", "detect: also write each image with its detected corners and tag ids to this folder (PNG)");
 DEFINE_int32(detect_max_problems, 20, "problems (skipped images, dropped tags) listed in full; the rest are counted");
 
 namespace avs::app {
@@ -40,13 +43,19 @@ int RunDetect() {
   if (shown > FLAGS_detect_max_problems)
     std::cerr << "avs detect: ... and " << shown - FLAGS_detect_max_problems << " more problems\n";
   std::cout << "avs detect: " << s.BriefReport() << "; " << r.cache_path << " (" << s.seconds << " s)\n";
+  if (!FLAGS_overlay.empty()) {
+    io::OutputSet outputs;
+    const std::vector<std::string> staged = calib::StageDetectionOverlays(dataset, r, FLAGS_overlay, &outputs);
+    outputs.Commit();
+    std::cout << "avs detect: " << staged.size() << " overlays in " << FLAGS_overlay << "\n";
+  }
   return s.images_ok > 0 ? kExitOk : kExitFailure;
 }
 
 AVS_COMMAND("detect",
             "detect AprilTags in a dataset's images (bad images skipped and listed; exit 1 only if none was read)",
             "avs detect --dataset=datasets/triclops-sim --threads=2",
-            {"dataset", "threads", "progress", "detect_decimate", "detect_cache", "detect_max_problems"}, RunDetect);
+            {"dataset", "threads", "progress", "detect_decimate", "detect_cache", "detect_max_problems", "overlay"}, RunDetect);
 
 }  // namespace
 }  // namespace avs::app

@@ -17,6 +17,7 @@ add_library(avs_calib
   identify_input.cc
   identify_report.cc
   lens.cc
+  overlay.cc
   render.cc
   simulate.cc
   target.cc

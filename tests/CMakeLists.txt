@@ -70,6 +70,7 @@ if(AVS_BUILD_APPS)
       calib/identify_io_test.cc
       calib/identify_test.cc
       calib/lens_test.cc
+      calib/overlay_test.cc
       calib/random_capture.cc
       calib/render_test.cc
       calib/simulate_test.cc
