@@ -15,15 +15,19 @@
 #include "apps/terminal.h"
 #include "calib/as_built.h"
 #include "calib/as_built_io.h"
+#include "calib/dataset.h"
 #include "calib/identify.h"
 #include "calib/identify_input.h"
 #include "calib/folds.h"
+#include "calib/overlay.h"
 #include "calib/identify_report.h"
 #include "model/io/atomic_file.h"
 #include "model/io/head_writer.h"
 #include "model/io/plan_file.h"
 #include "model/units.h"
 
+DECLARE_string(overlay);  // cmd_detect.cc
+DEFINE_double(overlay_scale, 50, "identify --overlay: residual vectors drawn this many times their length");
 DEFINE_bool(estimate_intrinsics, false, "estimate every camera's intrinsics jointly (else held at the dataset's)");
 DEFINE_string(loss, "huber", "robust loss: huber, cauchy or none");
 DEFINE_double(loss_scale, 1.0, "px: residuals above it are down-weighted by the robust loss");
@@ -130,6 +134,17 @@ int RunIdentify() {
     std::cout << "\npart verdicts (as `avs check` will give them):\n" << check.Format(head, ctx.units);
   }
   if (input->truth) std::cout << FormatTruthComparison(r, input->data, *input->truth, ctx);
+  // Per-corner residuals at the solution and where corners were seen (calib/overlay.h).
+  const std::vector<calib::CornerResidual> corner_residuals = calib::IdentifiedCornerResiduals(input->data, opt, r);
+  const std::vector<calib::CoverageMap> coverage = calib::CornerCoverage(input->data);
+  std::cout << "\n" << calib::FormatCoverage(head, coverage);
+  if (!FLAGS_overlay.empty()) {
+    if (!(FLAGS_overlay_scale > 0)) throw std::runtime_error("--overlay_scale must be > 0");
+    const calib::Dataset dataset = calib::LoadDataset(FLAGS_dataset);
+    const auto staged = calib::StageResidualOverlays(dataset, input->data, corner_residuals, FLAGS_overlay_scale,
+                                                     FLAGS_overlay, &outputs);
+    std::cout << staged.size() << " residual overlays in " << FLAGS_overlay << " (residuals x " << FLAGS_overlay_scale << ")\n";
+  }
   std::optional<FoldsReport> folds;
   if (FLAGS_folds != 0) {
     ProgressBar fold_bar("folds", FLAGS_progress);
@@ -155,6 +170,21 @@ int RunIdentify() {
                                {"measured", t.lines.size()}, {"max_abs_z", t.max_abs_z}, {"rms_z", t.rms_z}};
     }
     if (folds) j["folds"] = nlohmann::json::parse(folds->Json());
+    nlohmann::json rows = nlohmann::json::array();
+    for (const calib::CornerResidual& c : corner_residuals) {
+      if (!c.ok) continue;
+      rows.push_back({input->data.FrameName(c.frame), head.cameras()[c.camera].name, c.tag_id, c.corner, c.observed.x(),
+                      c.observed.y(), c.residual.x(), c.residual.y()});
+    }
+    j["corner_residuals"] = {{"columns", {"frame", "camera", "tag", "corner", "u_px", "v_px", "du_px", "dv_px"}},
+                             {"meaning", "residual = reprojected - observed at the solution (px, OpenCV pixel convention)"},
+                             {"rows", rows}};
+    nlohmann::json cov = nlohmann::json::array();
+    for (size_t c = 0; c < coverage.size(); ++c)
+      cov.push_back({{"camera", head.cameras()[c].name}, {"cols", coverage[c].cols}, {"rows", coverage[c].rows},
+                     {"image_size", {coverage[c].width, coverage[c].height}}, {"counts", coverage[c].counts},
+                     {"cells_covered", coverage[c].CellsCovered()}});
+    j["coverage"] = cov;
     outputs.Stage(FLAGS_json, j.dump(2) + "\n");
   }
   if (!r.converged) {
@@ -177,7 +207,7 @@ int RunIdentify() {
 AVS_COMMAND("identify", "identify the as-built head (link errors, mounts, target) from a capture dataset",
             "avs identify --dataset=datasets/triclops-sim --plans=datasets/plans/triclops-table1.yaml "
             "--plan=1 --out=triclops-as-built.yaml --json=identify.json",
-            {"dataset", "out", "json", "plans", "plan", "threads", "progress", "estimate_intrinsics", "loss", "loss_scale", "jacobian",
+            {"dataset", "out", "json", "plans", "plan", "threads", "progress", "overlay", "overlay_scale", "estimate_intrinsics", "loss", "loss_scale", "jacobian",
              "gauge", "assumed_pixel_noise", "joint_noise", "confidence", "max_iterations", "folds"},
             RunIdentify);
 

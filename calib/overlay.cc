@@ -62,4 +62,110 @@ std::vector<std::string> StageDetectionOverlays(const Dataset& dataset, const Da
   return staged;
 }
 
+std::vector<CornerResidual> IdentifiedCornerResiduals(const CaptureData& data, const IdentifyOptions& options,
+                                                      const IdentificationResult& result) {
+  const IdentifyProblem p = BuildIdentifyProblem(data, options);
+  const CornerResiduals e = EvaluateCorners(p, result.estimate, result.joint_offsets);
+  std::vector<CornerResidual> out(data.observations.size());
+  for (size_t i = 0; i < out.size(); ++i) {
+    const CornerObservation& o = data.observations[i];
+    out[i] = {o.frame, o.camera, o.tag_id, o.corner, o.pixel, e.residuals[i], static_cast<bool>(e.ok[i])};
+  }
+  return out;
+}
+
+cv::Mat DrawResiduals(const cv::Mat& gray, const std::vector<const CornerResidual*>& corners, double scale) {
+  cv::Mat out = gray.clone();
+  const int s = std::max(1, static_cast<int>(std::lround(std::max(gray.cols, gray.rows) / 640.0)));
+  constexpr int kShift = 4;
+  auto pt = [](const Eigen::Vector2d& p) {
+    return cv::Point(static_cast<int>(std::lround(p.x() * (1 << kShift))), static_cast<int>(std::lround(p.y() * (1 << kShift))));
+  };
+  for (int pass = 0; pass < 2; ++pass) {
+    const cv::Scalar colour(pass ? 255 : 0);
+    const int thick = pass ? s : 3 * s;
+    for (const CornerResidual* c : corners) {
+      if (!c->ok) continue;
+      const Eigen::Vector2d projected = c->observed + c->residual;
+      cv::circle(out, pt(c->observed), 4 * s << kShift, colour, thick, cv::LINE_AA, kShift);
+      const Eigen::Vector2d d(2.5 * s, 2.5 * s), e(2.5 * s, -2.5 * s);
+      cv::line(out, pt(projected - d), pt(projected + d), colour, thick, cv::LINE_AA, kShift);
+      cv::line(out, pt(projected - e), pt(projected + e), colour, thick, cv::LINE_AA, kShift);
+      cv::line(out, pt(c->observed), pt(c->observed + scale * c->residual), colour, thick, cv::LINE_AA, kShift);
+    }
+  }
+  const std::string legend = "o observed, x reprojected, line: residual x " + std::to_string(static_cast<int>(scale));
+  cv::putText(out, legend, cv::Point(8 * s, out.rows - 8 * s), cv::FONT_HERSHEY_SIMPLEX, 0.45 * s, cv::Scalar(0), 3 * s, cv::LINE_AA);
+  cv::putText(out, legend, cv::Point(8 * s, out.rows - 8 * s), cv::FONT_HERSHEY_SIMPLEX, 0.45 * s, cv::Scalar(255), s, cv::LINE_AA);
+  return out;
+}
+
+std::vector<std::string> StageResidualOverlays(const Dataset& dataset, const CaptureData& data,
+                                               const std::vector<CornerResidual>& residuals, double scale,
+                                               const std::string& dir, io::OutputSet* outputs) {
+  std::vector<std::string> staged;
+  const int nc = dataset.head.head.num_cameras();
+  for (int f = 0; f < data.num_frames(); ++f) {
+    int df = -1;
+    for (size_t k = 0; k < dataset.frames.size(); ++k)
+      if (dataset.frames[k].id == data.FrameName(f)) df = static_cast<int>(k);
+    if (df < 0) continue;
+    for (int c = 0; c < nc; ++c) {
+      std::vector<const CornerResidual*> mine;
+      for (const CornerResidual& r : residuals)
+        if (r.frame == f && r.camera == c) mine.push_back(&r);
+      if (mine.empty()) continue;
+      const cv::Mat gray = DecodeGrayImage(io::ReadInputFile(dataset.dir + "/" + dataset.frames[df].images[c]));
+      if (gray.empty()) continue;
+      const std::string path = dir + "/" + dataset.frames[df].id + "-" + dataset.head.head.cameras()[c].name + ".png";
+      outputs->Stage(path, EncodeOverlayPng(DrawResiduals(gray, mine, scale)));
+      staged.push_back(path);
+    }
+  }
+  return staged;
+}
+
+int CoverageMap::CellsCovered() const {
+  int n = 0;
+  for (int v : counts) n += v > 0;
+  return n;
+}
+
+std::vector<CoverageMap> CornerCoverage(const CaptureData& data) {
+  std::vector<CoverageMap> maps(data.intrinsics.size());
+  for (size_t c = 0; c < maps.size(); ++c) {
+    maps[c].width = data.intrinsics[c].width;
+    maps[c].height = data.intrinsics[c].height;
+    maps[c].counts.assign(maps[c].cols * maps[c].rows, 0);
+  }
+  for (const CornerObservation& o : data.observations) {
+    CoverageMap& m = maps[o.camera];
+    if (m.width <= 0 || m.height <= 0) continue;
+    const int i = std::clamp(static_cast<int>(std::floor((o.pixel.x() + 0.5) * m.cols / m.width)), 0, m.cols - 1);
+    const int j = std::clamp(static_cast<int>(std::floor((o.pixel.y() + 0.5) * m.rows / m.height)), 0, m.rows - 1);
+    ++m.counts[j * m.cols + i];
+  }
+  return maps;
+}
+
+std::string FormatCoverage(const Head& head, const std::vector<CoverageMap>& maps) {
+  std::string s = "corner coverage (image split " + std::to_string(maps.empty() ? 0 : maps[0].cols) + " x " +
+                  std::to_string(maps.empty() ? 0 : maps[0].rows) + "; '.' none, 1-9 by share of the fullest cell, '#' fullest):\n";
+  for (size_t c = 0; c < maps.size(); ++c) {
+    const CoverageMap& m = maps[c];
+    const int most = m.counts.empty() ? 0 : *std::max_element(m.counts.begin(), m.counts.end());
+    s += "  " + head.cameras()[c].name + ": " + std::to_string(m.CellsCovered()) + " of " + std::to_string(m.cols * m.rows) +
+         " cells\n";
+    for (int j = 0; j < m.rows; ++j) {
+      s += "    ";
+      for (int i = 0; i < m.cols; ++i) {
+        const int v = m.counts[j * m.cols + i];
+        s += v == 0 ? '.' : v == most ? '#' : static_cast<char>('1' + std::min(8, 9 * v / std::max(1, most)));
+      }
+      s += "\n";
+    }
+  }
+  return s;
+}
+
 }  // namespace avs::calib

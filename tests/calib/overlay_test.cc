@@ -5,7 +5,9 @@
 #include "calib/apriltag_adapter.h"
 #include "calib/dataset.h"
 #include "calib/detection.h"
+#include "calib/identify_input.h"
 #include "calib/overlay.h"
+#include "model/kinematics.h"
 #include "model/io/input_file.h"
 
 namespace avs::calib {
@@ -37,6 +39,45 @@ TEST(Overlay, MarksEveryDetectedCorner) {
     }
   // Far from every tag the image is untouched.
   EXPECT_EQ(back.at<uint8_t>(gray.rows - 2, 2), gray.at<uint8_t>(gray.rows - 2, 2));
+}
+
+}  // namespace
+}  // namespace avs::calib
+
+namespace avs::calib {
+namespace {
+
+// The per-corner residuals of `avs identify` (JSON, overlays) are the reprojection of the
+// identified head, recomputed here from the model's forward kinematics and the pinhole model.
+TEST(Overlay, IdentifiedCornerResidualsAreTheReprojectionErrors) {
+  DetectOptions detect;
+  detect.write_cache = false;  // datasets/ is never written
+  const auto input = LoadCaptureForIdentification(std::string(AVS_SOURCE_DIR) + "/datasets/triclops-sim", detect);
+  IdentifyOptions opt;
+  opt.num_threads = 2;
+  const IdentificationResult r = IdentifyHead(input->data, opt);
+  ASSERT_TRUE(r.converged);
+  const std::vector<CornerResidual> res = IdentifiedCornerResiduals(input->data, opt, r);
+  ASSERT_EQ(res.size(), input->data.observations.size());
+  const Head head = r.CompensatedHead(*input->data.head);
+  KinematicsData kd(head);
+  double worst = 0, sum2 = 0;
+  for (size_t i = 0; i < res.size(); ++i) {
+    const CornerObservation& o = input->data.observations[i];
+    ForwardKinematics(head, input->data.frame_joints[o.frame] + r.joint_offsets[o.frame], nullptr, &kd);
+    const Eigen::Vector3d p = BaseFromCamera(head, kd, o.camera).inverse() * (r.base_from_target * o.target_point);
+    const auto k = r.intrinsics[o.camera].ToArray();
+    const Eigen::Vector2d projected = ProjectPoint<double>(k.data(), p);
+    worst = std::max(worst, (res[i].residual - (projected - o.pixel)).norm());
+    sum2 += res[i].residual.squaredNorm();
+  }
+  EXPECT_LT(worst, 1e-9);
+  EXPECT_NEAR(std::sqrt(sum2 / (2.0 * res.size())), r.rms_after, 1e-9);
+  // Coverage counts every observation once.
+  int counted = 0;
+  for (const CoverageMap& m : CornerCoverage(input->data))
+    for (int v : m.counts) counted += v;
+  EXPECT_EQ(counted, static_cast<int>(res.size()));
 }
 
 }  // namespace
