@@ -33,6 +33,17 @@ std::string WriteFile(const std::string& dir, const std::string& name, const std
   return path;
 }
 
+// Random joint values within the limits: internal units (q) and URDF units (rad, m) by name.
+void RandomJoints(const Head& head, std::mt19937& rng, Eigen::VectorXd* q, std::map<std::string, double>* qu) {
+  q->resize(head.num_joints());
+  qu->clear();
+  for (int j = 0; j < head.num_joints(); ++j) {
+    const Joint& jt = head.joints()[j];
+    (*q)[j] = std::uniform_real_distribution<double>(jt.lower, jt.upper)(rng);
+    (*qu)[jt.name] = jt.type == JointType::kPrismatic ? (*q)[j] / 1000.0 : (*q)[j];
+  }
+}
+
 // Imports, writes the head file, loads it, and returns the largest camera-pose difference
 // (translation mm, rotation: Frobenius of ΔR) over `samples` random joint vectors in the limits.
 std::pair<double, double> ImportError(const Case& c, int samples, uint32_t seed, std::optional<io::HeadFile>* loaded = nullptr,
@@ -53,13 +64,9 @@ std::pair<double, double> ImportError(const Case& c, int samples, uint32_t seed,
   double dt = 0, dr = 0;
   KinematicsData data(head);
   for (int s = 0; s < samples; ++s) {
-    Eigen::VectorXd q(head.num_joints());
+    Eigen::VectorXd q;
     std::map<std::string, double> qu;  // URDF units
-    for (int j = 0; j < head.num_joints(); ++j) {
-      const Joint& jt = head.joints()[j];
-      q[j] = std::uniform_real_distribution<double>(jt.lower, jt.upper)(rng);
-      qu[jt.name] = jt.type == JointType::kPrismatic ? q[j] / 1000.0 : q[j];
-    }
+    RandomJoints(head, rng, &q, &qu);
     ForwardKinematics(head, q, nullptr, &data);
     for (size_t ci = 0; ci < c.frames.size(); ++ci) {
       Eigen::Isometry3d want = testing::SpecFk(c.joints, c.base, c.frames[ci], qu);
@@ -271,13 +278,9 @@ double ExportError(const Case& c, uint32_t seed, double error_scale, std::string
   KinematicsData data(ab);
   double worst = 0;
   for (int s = 0; s < 50; ++s) {
-    Eigen::VectorXd q(ab.num_joints());
+    Eigen::VectorXd q;
     std::map<std::string, double> qu;
-    for (int j = 0; j < ab.num_joints(); ++j) {
-      const Joint& jt = ab.joints()[j];
-      q[j] = std::uniform_real_distribution<double>(jt.lower, jt.upper)(rng);
-      qu[jt.name] = jt.type == JointType::kPrismatic ? q[j] / 1000.0 : q[j];
-    }
+    RandomJoints(ab, rng, &q, &qu);
     ForwardKinematics(ab, q, nullptr, &data);
     for (size_t ci = 0; ci < c.frames.size(); ++ci) {
       Eigen::Isometry3d got = testing::UrdfdomFk(*model, c.base, c.frames[ci], qu);

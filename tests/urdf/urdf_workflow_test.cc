@@ -4,14 +4,13 @@
 // the as-built head's kinematics.
 #include <gtest/gtest.h>
 
-#include <sys/wait.h>
-
 #include <filesystem>
 #include <fstream>
 #include <opencv2/core.hpp>
 #include <regex>
 #include <sstream>
 
+#include "apps/cli.h"
 #include "calib/camera_files.h"
 #include "model/io/head_file.h"
 #include "model/kinematics.h"
@@ -23,22 +22,9 @@ namespace avs {
 namespace {
 
 std::string RunAvs(const std::string& args, int* status) {
-  const std::string cmd = std::string(AVS_BINARY) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, n);
-  const int st = pclose(p);
-  *status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  return out;
-}
-
-std::string Slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
+  const testing::CliResult r = testing::RunAvs(args);
+  *status = r.status;
+  return r.output;
 }
 
 TEST(UrdfWorkflow, ImportSimulateIdentifyCheckExport) {
@@ -69,7 +55,7 @@ plans:
   out = RunAvs("target --target " + target + " --out " + d + "/board.svg", &st);
   ASSERT_EQ(st, 0) << out;
   // The shipped TRICLOPS simulation, on the imported head (the URDF has TRICLOPS's layout).
-  std::string sim = Slurp(src + "/datasets/triclops-sim/simulation.yaml");
+  std::string sim = testing::ReadFile(src + "/datasets/triclops-sim/simulation.yaml");
   sim = std::regex_replace(sim, std::regex("head: \\.\\./heads/triclops\\.yaml"), "head: head.yaml");
   sim = std::regex_replace(sim, std::regex("target: \\.\\./targets/triclops-6x8\\.yaml"), "target: " + target);
   sim = std::regex_replace(sim, std::regex("plan_file: \\.\\./plans/triclops-table1\\.yaml"), "plan_file: plan.yaml");
@@ -92,7 +78,7 @@ plans:
   const io::HeadFile hf = io::LoadHeadFile(d + "/as-built.yaml");
   ASSERT_TRUE(hf.as_built);
   const Head ab = hf.ModelForUse();
-  const ::urdf::ModelInterfaceSharedPtr model = ::urdf::parseURDF(Slurp(d + "/calibrated.urdf"));
+  const ::urdf::ModelInterfaceSharedPtr model = ::urdf::parseURDF(testing::ReadFile(d + "/calibrated.urdf"));
   ASSERT_TRUE(model);
   KinematicsData data(ab);
   Eigen::VectorXd q = ab.MidJoints();
