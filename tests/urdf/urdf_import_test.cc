@@ -33,6 +33,14 @@ std::string WriteFile(const std::string& dir, const std::string& name, const std
   return path;
 }
 
+urdfio::ImportOptions OptionsFor(const Case& c) {
+  urdfio::ImportOptions o;
+  o.base = c.base;
+  o.camera_frames = c.frames;
+  o.focal_length_mm = 8;
+  return o;
+}
+
 // Random joint values within the limits: internal units (q) and URDF units (rad, m) by name.
 void RandomJoints(const Head& head, std::mt19937& rng, Eigen::VectorXd* q, std::map<std::string, double>* qu) {
   q->resize(head.num_joints());
@@ -50,10 +58,7 @@ std::pair<double, double> ImportError(const Case& c, int samples, uint32_t seed,
                                       std::vector<std::string>* notes = nullptr) {
   const std::string dir = testing::UniqueTempDir("urdf-import");
   const std::string urdf_path = WriteFile(dir, "robot.urdf", testing::UrdfText("robot", c.joints));
-  urdfio::ImportOptions o;
-  o.base = c.base;
-  o.camera_frames = c.frames;
-  o.focal_length_mm = 8;
+  const urdfio::ImportOptions o = OptionsFor(c);
   const urdfio::ImportedHead imp = urdfio::ImportUrdf(urdf_path, o);
   if (notes) *notes = imp.notes;
   const std::string head_path = WriteFile(dir, "head.yaml", urdfio::FormatImportedHead(imp, urdf_path, o));
@@ -248,10 +253,7 @@ TEST(UrdfImport, RandomTrees) {
 double ExportError(const Case& c, uint32_t seed, double error_scale, std::string* xml_out = nullptr) {
   const std::string dir = testing::UniqueTempDir("urdf-export");
   const std::string urdf_path = WriteFile(dir, "robot.urdf", testing::UrdfText("robot", c.joints));
-  urdfio::ImportOptions o;
-  o.base = c.base;
-  o.camera_frames = c.frames;
-  o.focal_length_mm = 8;
+  const urdfio::ImportOptions o = OptionsFor(c);
   const std::string head_path = WriteFile(dir, "head.yaml", urdfio::FormatImportedHead(urdfio::ImportUrdf(urdf_path, o), urdf_path, o));
   io::HeadFile hf = io::LoadHeadFile(head_path);
   std::mt19937 rng(seed);
@@ -322,10 +324,7 @@ TEST(UrdfExport, NominalHeadGivesTheNominalOrigins) {
 void ExpectImportError(const Case& c, const std::string& element, const std::string& expected, int line = -1) {
   const std::string dir = testing::UniqueTempDir("urdf-bad");
   const std::string path = WriteFile(dir, "bad.urdf", testing::UrdfText("robot", c.joints));
-  urdfio::ImportOptions o;
-  o.base = c.base;
-  o.camera_frames = c.frames;
-  o.focal_length_mm = 8;
+  const urdfio::ImportOptions o = OptionsFor(c);
   try {
     urdfio::ImportUrdf(path, o);
     ADD_FAILURE() << "no error for " << element;
