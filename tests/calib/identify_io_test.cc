@@ -6,6 +6,7 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -15,6 +16,7 @@
 #include "identify_synthetic.h"
 #include "model/io/head_writer.h"
 #include "model/io/plan_file.h"
+#include "temp_dir.h"
 
 namespace avs {
 namespace {
@@ -212,7 +214,7 @@ TEST(IdentifyCommand, IdentifyThenCheck) {
   so.tag_rows = 4, so.tag_cols = 5;
   const Head& head = TriclopsFile().head;
   const auto cap = testing::MakeSyntheticCapture(head, so);
-  const std::string dir = ::testing::TempDir();
+  const std::string dir = avs::testing::UniqueTempDir("identify-command");
   const std::string obs = dir + "/avs-identify-obs.yaml", out = dir + "/avs-as-built.yaml", json = dir + "/avs-identify.json";
   {
     std::ofstream f(obs);
@@ -240,6 +242,7 @@ TEST(IdentifyCommand, IdentifyThenCheck) {
   EXPECT_FALSE(std::ifstream(out).good());
   // Bad input.
   EXPECT_EQ(RunAvs("identify --dataset=/nonexistent.yaml --out=" + out), 2);
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace
