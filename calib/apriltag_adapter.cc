@@ -1,5 +1,7 @@
 #include "calib/apriltag_adapter.h"
 
+#include "calib/image_io.h"
+
 #include <apriltag/apriltag.h>
 #include <apriltag/common/image_u8.h>
 #include <apriltag/common/pjpeg.h>
@@ -12,7 +14,6 @@
 #include <apriltag/tagStandard41h12.h>
 #include <apriltag/tagStandard52h13.h>
 
-#include <opencv2/imgcodecs.hpp>
 #include <stdexcept>
 
 #include <cerrno>
@@ -173,12 +174,19 @@ std::vector<RawTagDetection> AprilTagDetector::Detect(const cv::Mat& gray) const
   return out;
 }
 
-cv::Mat DecodeGrayImage(const std::string& bytes) {
-  if (bytes.size() >= 3 && static_cast<uint8_t>(bytes[0]) == 0xFF && static_cast<uint8_t>(bytes[1]) == 0xD8) {
+cv::Mat DecodeGrayImage(const std::string& bytes, std::string* why) {
+  // pjpeg decodes a file cut short without a word (the missing blocks come out grey): only a
+  // file that ends in its EOI marker goes to pjpeg; any other goes to libjpeg, which refuses a
+  // truncated scan.
+  const size_t n = bytes.size();
+  if (n >= 4 && static_cast<uint8_t>(bytes[0]) == 0xFF && static_cast<uint8_t>(bytes[1]) == 0xD8 &&
+      static_cast<uint8_t>(bytes[n - 2]) == 0xFF && static_cast<uint8_t>(bytes[n - 1]) == 0xD9) {
     std::string buf = StripUnusedJpegSegments(bytes);
     int err = 0;
     pjpeg_t* pj = pjpeg_create_from_buffer(reinterpret_cast<uint8_t*>(buf.data()), static_cast<int>(buf.size()), 0, &err);
-    if (pj && err == 0) {
+    // A header without a frame (e.g. a file cut short) leaves no component: pjpeg_to_u8_baseline
+    // would assert, so such bytes go on to libjpeg, which reports them.
+    if (pj && err == 0 && pj->ncomponents > 0 && pj->components && pj->components[0].data) {
       image_u8_t* im = pjpeg_to_u8_baseline(pj);
       cv::Mat out;
       if (im) {
@@ -193,13 +201,7 @@ cv::Mat DecodeGrayImage(const std::string& bytes) {
       pjpeg_destroy(pj);
     }
   }
-  if (bytes.empty()) return cv::Mat();
-  const cv::Mat raw(1, static_cast<int>(bytes.size()), CV_8UC1, const_cast<char*>(bytes.data()));
-  try {
-    return cv::imdecode(raw, cv::IMREAD_GRAYSCALE);
-  } catch (const cv::Exception&) {
-    return cv::Mat();
-  }
+  return DecodeGray8(bytes, why);
 }
 
 }  // namespace avs::calib

@@ -84,10 +84,12 @@ class AprilTagDetector {
   std::unique_ptr<Impl> impl_;
 };
 
-// Decodes image bytes to 8-bit grey. Baseline JPEG goes through libapriltag's own decoder
-// (pjpeg, luma channel), as the upstream AprilTag tests do; other decoders move corners by up to
-// ~0.14 px. Every other format (and JPEG pjpeg cannot read, e.g. progressive) goes through
-// cv::imdecode(IMREAD_GRAYSCALE). An empty Mat when the bytes cannot be decoded.
-cv::Mat DecodeGrayImage(const std::string& bytes);
+// Decodes image bytes to 8-bit grey. Baseline JPEG (ending in its EOI marker) goes through
+// libapriltag's own decoder (pjpeg, luma channel), as the upstream AprilTag tests do; other
+// decoders move corners by up to ~0.14 px. PNG (and JPEG pjpeg cannot read, e.g. progressive or
+// cut short) goes through DecodeGray8
+// (calib/image_io.h: libpng / libjpeg, the pixels cv::imdecode(IMREAD_GRAYSCALE) gives). An
+// empty Mat when the bytes cannot be decoded; *why (if given) then says why.
+cv::Mat DecodeGrayImage(const std::string& bytes, std::string* why = nullptr);
 
 }  // namespace avs::calib

@@ -2,12 +2,12 @@
 
 #include <cmath>
 #include <cstdio>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 #include <vector>
 
 #include "calib/apriltag_adapter.h"
+#include "calib/image_io.h"
 
 namespace avs::calib {
 namespace {
@@ -274,8 +274,7 @@ std::string BoardPng(const Target& t, const std::string& title, double dpi) {
               cv::Point(static_cast<int>((kBoardMarginMm + page.scale_bar_mm + 3) * s),
                         static_cast<int>((page.height_mm - kBoardMarginMm - 2.3) * s)),
               cv::FONT_HERSHEY_SIMPLEX, text_scale, cv::Scalar(0), thickness, cv::LINE_AA);
-  std::vector<uchar> buf;
-  cv::imencode(".png", img, buf, {cv::IMWRITE_PNG_COMPRESSION, 9});
+  const std::vector<uint8_t> buf = EncodePng(img, 9);
   std::string png(buf.begin(), buf.end());
   // Insert a pHYs chunk (pixels per metre) right after IHDR (8-byte signature + 25-byte IHDR).
   const uint32_t ppm = static_cast<uint32_t>(std::lround(dpi / 0.0254));

@@ -268,10 +268,11 @@ DatasetDetections DetectDataset(const Dataset& d, const DetectOptions& o) {
             im.from_cache = true;
             continue;
           }
-          const cv::Mat gray = DecodeGrayImage(bytes);
+          std::string why;
+          const cv::Mat gray = DecodeGrayImage(bytes, &why);
           if (gray.empty()) {
             im.status = ImageStatus::kUnreadable;
-            im.message = where + "not a readable image (corrupt or of an unknown format)";
+            im.message = where + "not a readable image: " + why;
             continue;
           }
           im.width = gray.cols, im.height = gray.rows;

@@ -7,8 +7,8 @@
 #include <fstream>
 #include <sstream>
 
-#include <opencv2/imgcodecs.hpp>
 
+#include "calib/image_io.h"
 #include "calib/lens.h"
 #include "model/io/atomic_file.h"
 #include "model/io/input_file.h"
@@ -336,10 +336,7 @@ SimulationResult Simulate(const SimulationConfig& c, uint64_t seed, const std::s
           const int f = static_cast<int>(i / nc), cam = static_cast<int>(i % nc);
           const cv::Mat img = RenderView(board, c.cameras[cam], poses[f][cam], c.render,
                                          RenderKey{seed, static_cast<uint64_t>(f), static_cast<uint64_t>(cam)});
-          if (c.image_format == "png")
-            cv::imencode(".png", img, encoded[i], {cv::IMWRITE_PNG_COMPRESSION, 6});
-          else
-            cv::imencode(".jpg", img, encoded[i], {cv::IMWRITE_JPEG_QUALITY, c.jpeg_quality});
+          encoded[i] = c.image_format == "png" ? EncodePng(img, 6) : EncodeJpeg(img, c.jpeg_quality);
         }
       },
       progress);

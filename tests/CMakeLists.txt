@@ -49,7 +49,9 @@ if(AVS_BUILD_IO)
 endif()
 avs_add_test(model_tests SOURCES ${MODEL_TEST_SOURCES} LIBS ${MODEL_TEST_LIBS})
 
-# calib's tests also run `avs simulate`, `avs detect` and `avs identify`.
+# calib's tests also run `avs simulate`, `avs detect` and `avs identify`. They link OpenCV's
+# imgcodecs (avs does not: calib/image_io.h), as the reference decoder and encoder.
+find_package(OpenCV 4 REQUIRED COMPONENTS imgcodecs)
 if(AVS_BUILD_APPS)
   avs_add_test(calib_tests
     SOURCES
@@ -69,6 +71,7 @@ if(AVS_BUILD_APPS)
       calib/identify_dataset_test.cc
       calib/identify_io_test.cc
       calib/identify_test.cc
+      calib/image_io_test.cc
       calib/lens_test.cc
       calib/overlay_test.cc
       calib/random_capture.cc
@@ -76,7 +79,7 @@ if(AVS_BUILD_APPS)
       calib/simulate_test.cc
       calib/target_test.cc
       calib/verdict_statistics_test.cc
-    LIBS avs_calib avs_test_support)
+    LIBS avs_calib avs_test_support opencv_imgcodecs)
   add_dependencies(calib_tests avs)
 endif()
 
