@@ -42,6 +42,11 @@ set(AVS_SANITIZE OFF CACHE STRING "Sanitizers: OFF, ON/address (ASan+UBSan), thr
 set_property(CACHE AVS_SANITIZE PROPERTY STRINGS OFF ON address thread)
 
 add_compile_options(-Wall -Wextra)
+# The static libraries also go into apps/' module (the commands that need OpenCV and Ceres,
+# loaded only when they run: apps/CMakeLists.txt), so they are position-independent. No
+# semantic interposition: calls inside a library stay direct and inlinable, as in an executable.
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+add_compile_options(-fno-semantic-interposition)
 if(AVS_WERROR)
   add_compile_options(-Werror)
 endif()

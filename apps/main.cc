@@ -1,5 +1,8 @@
 // avs: one executable, many subcommands (`avs help`, `avs --version`).
+#include <dlfcn.h>
 #include <gflags/gflags.h>
+#include <limits.h>
+#include <stdlib.h>
 
 #include <algorithm>
 #include <charconv>
@@ -17,16 +20,56 @@
 #error "AVS_VERSION (the CMake project version) must be defined by the build"
 #endif
 
+#ifndef AVS_CALIB_COMMANDS_MODULE
+#error "AVS_CALIB_COMMANDS_MODULE (the module's file name) must be defined by the build"
+#endif
+
 namespace avs::app {
-
-std::vector<Command>& Commands() {
-  static std::vector<Command> commands;
-  return commands;
-}
-
 namespace {
 
+// START-UP. The commands that need OpenCV, Ceres or libapriltag (detect, identify, simulate, ...:
+// AVS_CALIB_COMMAND_SOURCES in apps/CMakeLists.txt) live in a module loaded only when one of
+// them runs; the others (help, design, optimize, kinematics, check, ...) start without those
+// libraries (the executable does not link them): a few ms of CPU instead of 30 (docs/performance.md).
+// The module's names and summaries are compiled in here (written at build time by
+// apps/list_commands.cc), so `avs help` lists every command without loading the module.
+struct ModuleCommand {
+  const char* name;
+  const char* summary;
+};
+constexpr ModuleCommand kModuleCommands[] = {
+#include "calib_commands.inc"
+};
+
+bool InModule(const std::string& name) {
+  for (const ModuleCommand& m : kModuleCommands)
+    if (name == m.name) return true;
+  return false;
+}
+
+// The module sits beside the executable (build tree) or in <prefix>/<libdir>/avs (installed;
+// AVS_MODULE_DIR_FROM_BIN is that folder relative to <prefix>/<bindir>). Loading it runs its
+// registrars: its commands and their flags join this process's registry.
+void LoadModule() {
+  static bool loaded = false;
+  if (loaded) return;
+  loaded = true;
+  char exe[PATH_MAX];
+  std::string dir = ".";
+  if (realpath("/proc/self/exe", exe)) dir = std::string(exe).substr(0, std::string(exe).rfind('/'));
+  std::string errors;
+  for (const std::string& path : {dir + "/" + AVS_CALIB_COMMANDS_MODULE,
+                                  dir + "/" + AVS_MODULE_DIR_FROM_BIN + "/" + AVS_CALIB_COMMANDS_MODULE}) {
+    if (dlopen(path.c_str(), RTLD_NOW | RTLD_GLOBAL)) return;
+    errors += std::string("\n  ") + dlerror();
+  }
+  std::cerr << "avs: cannot load the image and identification commands (" << AVS_CALIB_COMMANDS_MODULE
+            << "; is avs fully installed?):" << errors << "\n";
+  std::exit(kExitInternalError);
+}
+
 const Command* Find(const std::string& name) {
+  if (InModule(name)) LoadModule();
   for (const Command& c : Commands())
     if (c.name == name) return &c;
   return nullptr;
@@ -86,6 +129,8 @@ std::string Closest(const std::string& word, const std::vector<std::string>& can
 std::vector<std::string> CommandNames() {
   std::vector<std::string> names{"help"};
   for (const Command& c : Commands()) names.push_back(c.name);
+  for (const ModuleCommand& m : kModuleCommands)
+    if (std::find(names.begin(), names.end(), m.name) == names.end()) names.push_back(m.name);
   return names;
 }
 
@@ -110,15 +155,16 @@ std::string ShortestDefault(const gflags::CommandLineFlagInfo& info) {
 }
 
 void PrintOverview() {
-  std::vector<const Command*> sorted;
-  for (const Command& c : Commands()) sorted.push_back(&c);
-  std::sort(sorted.begin(), sorted.end(), [](auto* a, auto* b) { return a->name < b->name; });
+  std::vector<std::pair<std::string, std::string>> sorted;  // name, summary
+  for (const Command& c : Commands()) sorted.emplace_back(c.name, c.summary);
+  for (const ModuleCommand& m : kModuleCommands)
+    if (std::none_of(sorted.begin(), sorted.end(), [&](const auto& s) { return s.first == m.name; }))
+      sorted.emplace_back(m.name, m.summary);
+  std::sort(sorted.begin(), sorted.end());
   std::cout << "avs: design, identification and tolerancing of active stereo vision heads\n\n"
                "usage: avs <command> [--flag=value ...]\n\ncommands:\n";
-  for (const Command* c : sorted) {
-    std::cout << "  " << c->name << std::string(std::max<size_t>(2, 12 - c->name.size()), ' ')
-              << c->summary << "\n";
-  }
+  for (const auto& [name, summary] : sorted)
+    std::cout << "  " << name << std::string(std::max<size_t>(2, 12 - name.size()), ' ') << summary << "\n";
   std::cout << "\n`avs <command> --help` lists a command's flags, with an example; `avs --version` the "
                "version.\nDocumentation: docs/README.md in the source tree\n";
 }
@@ -139,12 +185,6 @@ void PrintCommandHelp(const Command& c) {
 }  // namespace
 }  // namespace avs::app
 
-// Start-up time: `avs help` and `avs --version` take about 0.2 s of CPU (0.5 s elapsed on a busy
-// 2-core machine), nearly all of it in the dynamic loader before main() runs: the executable links
-// OpenCV's imgcodecs, which pulls in GDAL and about 120 more shared libraries (162 in all).
-// Measured with perf stat: a program linking only libopencv_imgcodecs takes 170 ms CPU, one
-// linking only libopencv_core 16 ms. Keeping imgcodecs off the start-up path (decode images
-// through libpng, or load imgcodecs only in the commands that read images) is issue 15.
 int main(int argc, char** argv) {
   using namespace avs::app;
   if (argc >= 2 && (!std::strcmp(argv[1], "--version") || !std::strcmp(argv[1], "version"))) {

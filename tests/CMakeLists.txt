@@ -91,6 +91,7 @@ if(AVS_BUILD_APPS)
       apps/hostile_input_test.cc
       apps/main_job_test.cc
       apps/optimize_cli_test.cc
+      apps/startup_test.cc
       apps/terminal_test.cc
       apps/validation_cli_test.cc
     LIBS avs_model avs_model_io avs_test_support nlohmann_json::nlohmann_json)
@@ -124,6 +125,9 @@ endif()
 if(AVS_BUILD_BENCHMARKS AND AVS_BUILD_CALIB)
   find_package(benchmark REQUIRED)
   # Each benchmark is its own program (not run by CTest), built into build/tests/benchmarks/.
+  # Whole-process CPU and peak RSS, alternating runs (docs/performance.md, start-up).
+  add_executable(alternate benchmarks/alternate.cc)
+  set_target_properties(alternate PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/benchmarks)
   foreach(name detect_benchmark identify_benchmark sweep_benchmark)
     add_executable(${name} benchmarks/${name}.cc)
     target_link_libraries(${name} PRIVATE avs_calib avs_model avs_model_io avs_optimize avs_test_support benchmark::benchmark)
