@@ -5,6 +5,7 @@
 #include <apriltag/apriltag.h>
 #include <apriltag/common/image_u8.h>
 #include <apriltag/common/pjpeg.h>
+#include <apriltag/common/zarray.h>
 #include <apriltag/tag16h5.h>
 #include <apriltag/tag25h9.h>
 #include <apriltag/tag36h11.h>
@@ -18,6 +19,9 @@
 
 #include <cerrno>
 #include <cstring>
+#include <map>
+#include <mutex>
+#include <utility>
 
 namespace avs::calib {
 namespace {
@@ -118,32 +122,69 @@ std::vector<uint8_t> TagBitmap(const std::string& family, int id) {
   return out;
 }
 
-struct AprilTagDetector::Impl {
-  explicit Impl(const std::string& family) : family(family) {}
-  ~Impl() {
-    if (detector) apriltag_detector_destroy(detector);
+namespace {
+
+// One family with its quick-decode table, shared by every detector of that family and
+// max_hamming. libapriltag 3.3 keeps the table in the family object (family->impl, built by
+// apriltag_detector_add_family_bits: 0.12 s and ~45 MiB for tag36h11 at 2 bits) and only reads
+// it while detecting, so detectors on several threads can share one. The table belongs to the
+// `owner` detector it was built for (destroying a detector frees the tables of its families);
+// the other detectors list the family without owning it and unlist it before they are destroyed.
+struct SharedFamily {
+  explicit SharedFamily(const std::string& name) : family(name) {}
+  ~SharedFamily() {
+    if (owner) apriltag_detector_destroy(owner);
   }
   Family family;
+  apriltag_detector_t* owner = nullptr;
+};
+
+std::shared_ptr<SharedFamily> AcquireFamily(const std::string& name, int max_hamming) {
+  static std::mutex mutex;
+  static std::map<std::pair<std::string, int>, std::weak_ptr<SharedFamily>> live;  // while in use
+  std::lock_guard<std::mutex> lock(mutex);
+  std::weak_ptr<SharedFamily>& slot = live[{name, max_hamming}];
+  if (std::shared_ptr<SharedFamily> f = slot.lock()) return f;
+  auto f = std::make_shared<SharedFamily>(name);
+  f->owner = apriltag_detector_create();
+  if (!f->owner) throw std::runtime_error("libapriltag could not create a detector");
+  // libapriltag reports a failed family only by errno and a message on stderr (3.3: EINVAL above
+  // 3 corrected bits, ENOMEM when the decode table does not fit), leaving the family without its
+  // decode table, and detection would then read a null table. So: both signs of failure.
+  errno = 0;
+  apriltag_detector_add_family_bits(f->owner, f->family.get(), max_hamming);
+  if (errno != 0 || !f->family.get()->impl)
+    throw std::runtime_error("libapriltag could not add family " + name + " with max_hamming " +
+                             std::to_string(max_hamming) + ": " +
+                             (errno == ENOMEM ? "out of memory for its decode table (use fewer bits)"
+                                              : std::string(std::strerror(errno ? errno : EINVAL))));
+  slot = f;
+  return f;
+}
+
+}  // namespace
+
+struct AprilTagDetector::Impl {
+  ~Impl() {
+    if (detector) {
+      zarray_clear(detector->tag_families);  // the shared table is not this detector's to free
+      apriltag_detector_destroy(detector);
+    }
+  }
+  std::shared_ptr<SharedFamily> family;
   apriltag_detector_t* detector = nullptr;
 };
 
 AprilTagDetector::AprilTagDetector(const std::string& family, const AprilTagSettings& s)
-    : impl_(std::make_unique<Impl>(family)) {
-  // libapriltag reports a failed family only by errno and a message on stderr (3.3: EINVAL above
-  // 3 corrected bits, ENOMEM when the decode table does not fit), leaving the family without its
-  // decode table, and detection would then read a null table. So: the range first, then both
-  // signs of failure.
+    : impl_(std::make_unique<Impl>()) {
+  if (!FindEntry(family)) throw std::invalid_argument("unknown AprilTag family '" + family + "'");
   if (s.max_hamming < 0 || s.max_hamming > 3)
     throw std::invalid_argument("max_hamming must be 0 to 3 (bits corrected), got " + std::to_string(s.max_hamming));
+  impl_->family = AcquireFamily(family, s.max_hamming);
   impl_->detector = apriltag_detector_create();
   if (!impl_->detector) throw std::runtime_error("libapriltag could not create a detector");
-  errno = 0;
-  apriltag_detector_add_family_bits(impl_->detector, impl_->family.get(), s.max_hamming);
-  if (errno != 0 || !impl_->family.get()->impl)
-    throw std::runtime_error("libapriltag could not add family " + family + " with max_hamming " +
-                             std::to_string(s.max_hamming) + ": " +
-                             (errno == ENOMEM ? "out of memory for its decode table (use fewer bits)"
-                                              : std::string(std::strerror(errno ? errno : EINVAL))));
+  apriltag_family_t* fam = impl_->family->family.get();
+  zarray_add(impl_->detector->tag_families, &fam);
   impl_->detector->quad_decimate = static_cast<float>(s.quad_decimate);
   impl_->detector->quad_sigma = static_cast<float>(s.quad_sigma);
   impl_->detector->refine_edges = s.refine_edges;

@@ -67,7 +67,9 @@ struct RawTagDetection {
   int hamming = 0;
 };
 
-// One detector for one family. Not thread-safe: use one per thread (they are cheap).
+// One detector for one family. Not thread-safe: use one per thread. They are cheap: every
+// detector of a family and max_hamming shares one decode table (built once, freed with the last
+// detector), so a second thread costs neither the 0.12 s nor the ~45 MiB of building one.
 class AprilTagDetector {
  public:
   // Throws std::invalid_argument for an unknown family.
