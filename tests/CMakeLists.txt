@@ -71,6 +71,7 @@ if(AVS_BUILD_APPS)
       calib/identify_dataset_test.cc
       calib/identify_io_test.cc
       calib/identify_test.cc
+      calib/identify_threads_test.cc
       calib/image_io_test.cc
       calib/lens_test.cc
       calib/overlay_test.cc

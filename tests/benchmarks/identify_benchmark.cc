@@ -82,7 +82,7 @@ void BM_IdentifyTriclopsSim(benchmark::State& state) {
   detect.write_cache = false;
   static const auto input = LoadCaptureForIdentification(std::string(AVS_SOURCE_DIR) + "/datasets/triclops-sim", detect);
   IdentifyOptions opt;
-  opt.num_threads = 1;
+  opt.num_threads = static_cast<int>(state.range(0));  // Ceres threads (Jacobian evaluation)
   double solve = 0, analysis = 0;
   int solves = 0;
   for (auto _ : state) {
@@ -95,7 +95,33 @@ void BM_IdentifyTriclopsSim(benchmark::State& state) {
   state.counters["solves"] = solves;
   state.counters["corners"] = static_cast<double>(input->data.observations.size());
 }
-BENCHMARK(BM_IdentifyTriclopsSim)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
+// Arg: threads. Wall time (UseRealTime) is the measure of the 2-thread speed-up; CPU time is
+// reported beside it.
+BENCHMARK(BM_IdentifyTriclopsSim)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime();
+
+// What `avs identify` does before the solve, on datasets/triclops-sim: the manifest alone
+// (LoadDataset), then the whole input (manifest, detections cache, every image's bytes hashed
+// to validate the cache). The cache must exist: run `avs detect --dataset=datasets/triclops-sim`.
+void BM_LoadTriclopsSimManifest(benchmark::State& state) {
+  for (auto _ : state) {
+    const calib::Dataset d = calib::LoadDataset(std::string(AVS_SOURCE_DIR) + "/datasets/triclops-sim");
+    benchmark::DoNotOptimize(d.frames.data());
+  }
+}
+BENCHMARK(BM_LoadTriclopsSimManifest)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
+
+void BM_LoadTriclopsSimInput(benchmark::State& state) {
+  calib::DetectOptions detect;
+  detect.write_cache = false;
+  detect.threads = 1;
+  for (auto _ : state) {
+    const auto input = LoadCaptureForIdentification(std::string(AVS_SOURCE_DIR) + "/datasets/triclops-sim", detect);
+    if (!input->detection || input->detection->images_from_cache != input->detection->images)
+      state.SkipWithError("run avs detect --dataset=datasets/triclops-sim first");
+    benchmark::DoNotOptimize(input->data.observations.data());
+  }
+}
+BENCHMARK(BM_LoadTriclopsSimInput)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime();
 
 }  // namespace
 
