@@ -12,7 +12,6 @@
 set(AVS_COMMAND_SOURCES
   cmd_check.cc
   cmd_design.cc
-  cmd_import.cc
   cmd_kinematics.cc
   cmd_optimize.cc
   cmd_report.cc
@@ -23,6 +22,7 @@ set(AVS_CALIB_COMMAND_SOURCES
   cmd_evaluate.cc
   cmd_export.cc
   cmd_identify.cc
+  cmd_import.cc
   cmd_simulate.cc
   cmd_target.cc
 )
@@ -69,10 +69,6 @@ target_link_options(avs PRIVATE LINKER:--as-needed)
 set_target_properties(avs PROPERTIES ENABLE_EXPORTS ON)
 add_dependencies(avs avs_calib_commands)
 target_include_directories(avs PRIVATE ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR})
-if(AVS_BUILD_URDF)
-  target_link_libraries(avs PRIVATE avs_urdf)
-  target_compile_definitions(avs PRIVATE AVS_HAVE_URDF=1)
-endif()
 # --version prints the project version; `avs report` finds its script in the source tree (a
 # build tree) or under the install prefix's share/avs (installed below).
 include(GNUInstallDirs)

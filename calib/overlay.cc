@@ -2,10 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "calib/apriltag_adapter.h"
+#include "calib/image_io.h"
 #include "model/io/atomic_file.h"
 #include "model/io/input_file.h"
 
@@ -42,8 +42,7 @@ cv::Mat DrawDetections(const cv::Mat& gray, const std::vector<TagDetection>& tag
 }
 
 std::string EncodeOverlayPng(const cv::Mat& gray) {
-  std::vector<uchar> buf;
-  cv::imencode(".png", gray, buf, {cv::IMWRITE_PNG_COMPRESSION, 3});
+  const std::vector<uint8_t> buf = EncodePng(gray, 3);  // libpng directly: no imgcodecs (issue 15)
   return std::string(buf.begin(), buf.end());
 }
 
