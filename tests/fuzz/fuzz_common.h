@@ -7,11 +7,22 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <string>
 
 #include "model/io/input_error.h"
+
+// ASan settings for throughput (measured on fuzz_head: 290 -> 870 exec/s; tests/fuzz/README.md).
+// yaml-cpp allocates a shared node per scalar, and under the default settings each allocation
+// is filled (0xbe, up to 4 KB), records a 30-frame stack, and is held in a 256 MB quarantine,
+// so fresh pages are faulted in all the time. An 8 MB quarantine still catches a use after free
+// within one input (every input is far smaller); a finding is reproduced with full stacks by
+// ASAN_OPTIONS=malloc_context_size=30. ASAN_OPTIONS in the environment overrides these.
+extern "C" const char* __asan_default_options() {
+  return "quarantine_size_mb=8:max_malloc_fill_size=0:malloc_context_size=2";
+}
 
 namespace avs::fuzz {
 
@@ -37,13 +48,18 @@ inline void CopyIntoWorkDir(const std::string& from, const std::string& name) {
   std::filesystem::copy_file(from, WorkDir() + "/" + name, std::filesystem::copy_options::overwrite_existing);
 }
 
-// Runs a loader; avs's own rejections are fine.
+// Runs a loader; avs's own rejections are fine. AVS_FUZZ_PRINT=1 prints each rejection (to
+// check that a seed loads, or to read the messages a corpus produces).
 template <class F>
 void Load(F&& f) {
+  static const bool print = std::getenv("AVS_FUZZ_PRINT") != nullptr;
   try {
     f();
-  } catch (const io::InputError&) {
-  } catch (const io::IoError&) {
+    if (print) std::fprintf(stderr, "accepted\n");
+  } catch (const io::InputError& e) {
+    if (print) std::fprintf(stderr, "refused: %s\n", e.what());
+  } catch (const io::IoError& e) {
+    if (print) std::fprintf(stderr, "refused (io): %s\n", e.what());
   }
 }
 

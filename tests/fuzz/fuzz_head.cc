@@ -1,5 +1,5 @@
-// Head files, with their study and as_built blocks (model/io/head_file.h). A head that loads is
-// written back as an as-built file and must read back.
+// Head files, with their study and as_built blocks (model/io/head_file.h). The as-built write /
+// read round trip is fuzz_as_built's.
 #include "fuzz_common.h"
 #include "model/io/head_file.h"
 
