@@ -23,6 +23,7 @@
 #include "calib/identify_report.h"
 #include "model/io/atomic_file.h"
 #include "model/io/head_writer.h"
+#include "model/io/parse_number.h"
 #include "model/io/plan_file.h"
 #include "model/units.h"
 
@@ -50,10 +51,9 @@ namespace {
 Eigen::VectorXd ParseJointNoise(const std::string& text, const Head& head) {
   Eigen::VectorXd s = Eigen::VectorXd::Constant(head.num_joints(), NAN);
   auto number = [&](const std::string& v) {
-    size_t used = 0;
-    double x = NAN;
-    try { x = std::stod(v, &used); } catch (const std::exception&) { used = 0; }
-    if (used != v.size() || !(x > 0) || !std::isfinite(x))
+    const std::optional<double> parsed = io::ParseDouble(v);  // the strict number parser
+    const double x = parsed ? *parsed : NAN;
+    if (!(x > 0) || !std::isfinite(x))
       throw std::runtime_error("--joint_noise: expected a positive number, got '" + v + "'");
     return x;
   };
@@ -63,15 +63,10 @@ Eigen::VectorXd ParseJointNoise(const std::string& text, const Head& head) {
     for (int j = 0; j < head.num_joints(); ++j) s[j] = internal(j, v);
     return s;
   }
-  std::stringstream in(text);
-  std::string item;
-  while (std::getline(in, item, ',')) {
-    const size_t eq = item.find('=');
-    if (eq == std::string::npos) throw std::runtime_error("--joint_noise: expected joint=value, got '" + item + "'");
-    const std::string name = item.substr(0, eq);
-    const int j = head.FindJoint(name);
-    if (j < 0) throw std::runtime_error("--joint_noise: the head has no joint '" + name + "'");
-    s[j] = internal(j, number(item.substr(eq + 1)));
+  for (const FlagItem& item : ParseKeyValueFlag("joint_noise", text, "joint=value")) {
+    const int j = head.FindJoint(item.key);
+    if (j < 0) throw std::runtime_error("--joint_noise: the head has no joint '" + item.key + "'");
+    s[j] = internal(j, number(item.value));
   }
   for (int j = 0; j < head.num_joints(); ++j)
     if (!std::isfinite(s[j])) throw std::runtime_error("--joint_noise: no value for joint '" + head.joints()[j].name + "'");

@@ -113,14 +113,12 @@ optimize::Rounding RoundingFromFlags(const io::FileUnits& u) {
     r.length_step = l == "in" ? 1e-4 * u.length.millimetres : l == "mm" ? 1e-3 : l == "m" ? 1e-6 * 1000 : 0;
     return r;
   }
-  std::stringstream ss(f);
-  for (std::string item; std::getline(ss, item, ',');) {
-    const size_t eq = item.find('=');
-    const std::string key = item.substr(0, eq);
-    const auto v = eq == std::string::npos ? std::nullopt : io::ParseDouble(item.substr(eq + 1));
+  for (const FlagItem& item : ParseKeyValueFlag("round_steps", f, "auto, none or angle=STEP,length=STEP (plan file units)")) {
+    const std::string& key = item.key;
+    const auto v = io::ParseDouble(item.value);
     if (!v || !(*v > 0) || (key != "angle" && key != "length"))
       throw std::runtime_error("--round_steps: expected auto, none or angle=STEP,length=STEP (plan file units), got '" +
-                               item + "'");
+                               item.text + "'");
     (key == "angle" ? r.angle_step : r.length_step) = *v * (key == "angle" ? u.angle.radians : u.length.millimetres);
   }
   return r;

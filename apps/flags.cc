@@ -1,5 +1,8 @@
 #include "apps/flags.h"
 
+#include <sstream>
+#include <stdexcept>
+
 DEFINE_string(head, "", "head file (YAML), e.g. datasets/heads/triclops.yaml");
 DEFINE_string(plans, "", "tolerance-plan file (YAML), e.g. datasets/plans/triclops-table1.yaml");
 DEFINE_string(plan, "",
@@ -29,3 +32,26 @@ DEFINE_string(image_point, "", "image point u,v on the image plane, in the head 
 DEFINE_int32(mc_samples, 200, "Monte Carlo samples per configuration (0: none)");
 DEFINE_string(mc_distribution, "uniform", "Monte Carlo errors: uniform in ±tolerance, or normal with sigma = tolerance/3");
 DEFINE_double(mc_percentile, 95, "percentile of |E| reported per configuration by Monte Carlo");
+
+namespace avs::app {
+
+std::vector<FlagItem> ParseKeyValueFlag(const std::string& flag, const std::string& text, const std::string& expected) {
+  std::vector<FlagItem> items;
+  std::stringstream ss(text);
+  for (std::string item; std::getline(ss, item, ',');) {
+    if (item.empty()) continue;
+    const size_t eq = item.find('=');
+    if (eq == std::string::npos || eq == 0 || eq + 1 == item.size())
+      throw std::runtime_error("--" + flag + ": expected " + expected + ", got '" + item + "'");
+    FlagItem it{item.substr(0, eq), item.substr(eq + 1), item};
+    for (size_t k = 0; k < items.size(); ++k)
+      if (items[k].key == it.key)
+        throw std::runtime_error("--" + flag + ": '" + it.key + "' is given twice: '" + items[k].text + "' (item " +
+                                 std::to_string(k + 1) + ") and '" + it.text + "' (item " +
+                                 std::to_string(items.size() + 1) + ")");
+    items.push_back(std::move(it));
+  }
+  return items;
+}
+
+}  // namespace avs::app

@@ -1,9 +1,8 @@
 #include "apps/support_joints.h"
 
-#include <set>
-#include <sstream>
 #include <stdexcept>
 
+#include "apps/flags.h"
 #include "model/io/parse_number.h"
 
 DEFINE_string(joints, "",
@@ -14,15 +13,9 @@ namespace avs::app {
 
 Eigen::VectorXd ParseJointsFlag(const io::HeadFile& hf) {
   Eigen::VectorXd q = hf.head.MidJoints();
-  std::stringstream ss(FLAGS_joints);
-  std::set<int> given;  // a joint named twice is an error, not "the last one wins"
-  for (std::string item; std::getline(ss, item, ',');) {
-    if (item.empty()) continue;
-    const size_t eq = item.find('=');
-    if (eq == std::string::npos) throw std::runtime_error("--joints: expected name=value, got '" + item + "'");
-    const std::string name = item.substr(0, eq), value = item.substr(eq + 1);
+  for (const FlagItem& item : ParseKeyValueFlag("joints", FLAGS_joints, "name=value")) {
+    const std::string &name = item.key, &value = item.value;
     const int j = hf.head.FindJoint(name);
-    if (j >= 0 && given.count(j)) throw std::runtime_error("--joints: joint '" + name + "' is given twice");
     if (j < 0) {
       std::string known;
       for (const Joint& jt : hf.head.joints()) known += (known.empty() ? "" : ", ") + jt.name;
@@ -37,7 +30,6 @@ Eigen::VectorXd ParseJointsFlag(const io::HeadFile& hf) {
     if (v < jt.lower - 1e-12 || v > jt.upper + 1e-12)
       throw std::runtime_error("--joints: " + name + " = " + value + " is outside the joint's limits");
     q[j] = v;
-    given.insert(j);
   }
   return q;
 }

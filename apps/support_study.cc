@@ -50,18 +50,16 @@ SweepDomain StudyFromFlags(const io::HeadFile& hf) {
   if (!hf.study) throw std::runtime_error(hf.path + ": the head file has no study block (the domain to sweep)");
   SweepDomain d = *hf.study;
   const double lu = hf.units.length.millimetres, au = hf.units.angle.radians;
-  for (const std::string& item : Split(FLAGS_steps, ',')) {
-    const auto kv = Split(item, '=');
-    if (kv.size() != 2) throw std::runtime_error("--steps: expected axis=step, got '" + item + "'");
+  for (const FlagItem& kv : ParseKeyValueFlag("steps", FLAGS_steps, "axis=step")) {
     bool found = false;
     for (SweepAxis& a : d.axes) {
-      if (a.name != kv[0]) continue;
+      if (a.name != kv.key) continue;
       found = true;
-      const double step = ParseNumber(kv[1], "steps");
-      if (!(step > 0)) throw std::runtime_error("--steps: the step of '" + kv[0] + "' must be > 0");
+      const double step = ParseNumber(kv.value, "steps");
+      if (!(step > 0)) throw std::runtime_error("--steps: the step of '" + kv.key + "' must be > 0");
       a.step = step * (a.angular ? au : lu);
     }
-    if (!found) throw std::runtime_error("--steps: the study has no axis '" + kv[0] + "'");
+    if (!found) throw std::runtime_error("--steps: the study has no axis '" + kv.key + "'");
   }
   if (FLAGS_path_steps < 0) throw std::runtime_error("--path_steps: must not be negative");
   if (FLAGS_path_steps == 1) throw std::runtime_error("--path_steps: a path needs at least 2 steps");

@@ -30,7 +30,36 @@ TEST(HostileInput, GridsBeyondTheBudgetAreRefusedBeforeWork) {
 
 TEST(HostileInput, EnumeratedAndRepeatedFlagValues) {
   ExpectRefused(kDesign + "--progress=sometimes", "--progress: expected auto, always or never");
-  ExpectRefused("kinematics --head datasets/heads/triclops.yaml --joints=pan=1,pan=2", "given twice");
+}
+
+// Every key=value list flag goes through one parser (apps/flags.h ParseKeyValueFlag): a key given
+// twice is refused naming both items, never "the first (or last) wins".
+TEST(HostileInput, RepeatedKeysInListFlagsAreRefusedNamingBoth) {
+  ExpectRefused("kinematics --head datasets/heads/triclops.yaml --joints=pan=1,pan=2",
+                "--joints: 'pan' is given twice: 'pan=1' (item 1) and 'pan=2' (item 2)");
+  ExpectRefused(kDesign + "--steps tilt=1,vergence=2,tilt=2",
+                "--steps: 'tilt' is given twice: 'tilt=1' (item 1) and 'tilt=2' (item 3)");
+  ExpectRefused("optimize --head datasets/heads/triclops.yaml --plans datasets/plans/triclops-optimize.yaml "
+                "--requirement 6.5% --progress never "
+                "--optimize_steps tilt=4,tilt=8",
+                "--optimize_steps: 'tilt' is given twice: 'tilt=4' (item 1) and 'tilt=8' (item 2)");
+  ExpectRefused("optimize --head datasets/heads/triclops.yaml --plans datasets/plans/triclops-optimize.yaml "
+                "--requirement 6.5% --progress never "
+                "--round_steps angle=0.01,length=0.001,angle=0.1",
+                "--round_steps: 'angle' is given twice");
+  ExpectRefused(kDesign + "--steps tilt", "--steps: expected axis=step, got 'tilt'");
+  ExpectRefused(kDesign + "--steps =1", "--steps: expected axis=step, got '=1'");
+  // identify parses --joint_noise once the head is known: an observations file beside a head.
+  const std::string dir = TempDir("jointnoise");
+  std::filesystem::copy_file("datasets/heads/triclops.yaml", dir + "/head.yaml");
+  std::filesystem::copy_file("tests/fuzz/seeds/observations.yaml", dir + "/obs.yaml");
+  ExpectRefused("identify --dataset " + dir + "/obs.yaml --out " + dir + "/as_built.yaml --progress never "
+                "--joint_noise pan=0.01,tilt=0.01,verge_left=0.01,verge_right=0.01,pan=0.02",
+                "--joint_noise: 'pan' is given twice: 'pan=0.01' (item 1) and 'pan=0.02' (item 5)");
+  ExpectRefused("identify --dataset " + dir + "/obs.yaml --out " + dir + "/as_built.yaml --progress never "
+                "--joint_noise pan=0x1p-7,tilt=0.01,verge_left=0.01,verge_right=0.01",
+                "--joint_noise: expected a positive number, got '0x1p-7'");
+  EXPECT_FALSE(std::filesystem::exists(dir + "/as_built.yaml"));
 }
 
 TEST(HostileInput, InputsThatAreNotRegularFiles) {
