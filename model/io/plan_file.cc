@@ -121,6 +121,8 @@ PlanFile ParsePlanFile(const YamlNode& root, const Head& head) {
     for (const YamlNode& ln : pn["links"].Sequence()) {
       const int l = head.FindLink(ln.String());
       if (l < 0) ln.Fail("unknown link '" + ln.String() + "' (head '" + head.name() + "')");
+      // The part being read is not in `parts` yet (fuzz_optimize_plan: indexing it read past the end).
+      if (owner[l] == static_cast<int>(parts.size())) ln.Fail("link '" + ln.String() + "' is listed twice in this part");
       if (owner[l] >= 0) ln.Fail("link '" + ln.String() + "' already belongs to part '" + parts[owner[l]].name + "'");
       owner[l] = static_cast<int>(parts.size());
       part.links.push_back(l);

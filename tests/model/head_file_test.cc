@@ -154,6 +154,11 @@ TEST(PlanFile, NegativeTolerance) { ExpectPlanError(Replace(kPlans, "base: {dthe
 TEST(PlanFile, UnknownLink) { ExpectPlanError(Replace(kPlans, "links: [b]", "links: [q]"), 9, "parts[1].links[0]", "unknown link 'q'"); }
 TEST(PlanFile, LinkInNoPart) { ExpectPlanError(Replace(kPlans, "  - {name: arm, links: [b], quantity: 2}\n", ""), 8, "parts", "link 'b' belongs to no part"); }
 TEST(PlanFile, MissingTolerance) { ExpectPlanError(Replace(kPlans, "arm: {dtheta: 0.1, dd: 0.05,", "arm: {dtheta: 0.1,"), 14, "plans[0].tolerances.arm.dd", "missing required field"); }
+// Found by fuzz_optimize_plan (ASan heap-buffer-overflow): a link listed twice in one part
+// named "the part it already belongs to" from past the end of the parts read so far.
+TEST(PlanFile, LinkListedTwiceInOnePart) {
+  ExpectPlanError(Replace(kPlans, "links: [b]", "links: [b, b]"), 9, "parts[1].links[1]", "link 'b' is listed twice in this part");
+}
 TEST(PlanFile, UnknownCostModel) { ExpectPlanError(Replace(kPlans, "cost_model: hole", "cost_model: drill"), 5, "features.dr.cost_model", "unknown cost model 'drill'"); }
 TEST(PlanFile, UnknownPart) { ExpectPlanError(Replace(kPlans, "      arm: {", "      leg: {"), 14, "plans[0].tolerances.leg", "unknown part 'leg'"); }
 
