@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <memory>
 #include <opencv2/calib3d.hpp>
@@ -575,6 +576,16 @@ IdentificationResult IdentifyHead(const CaptureData& data, const IdentifyOptions
         res.warnings.push_back("the variance components were still changing after " + std::to_string(solve + 1) + " solves");
       break;
     }
+  }
+  if (res.num_corners > 0 && res.down_weighted.size() > kDownWeightedShareWarning * res.num_corners) {
+    char buf[400];
+    std::snprintf(buf, sizeof buf,
+                  "%zu of %d corners (%.1f %%) are down-weighted by the robust loss (|r| > %g px), more than the %.0f %% "
+                  "at which avs warns: the fit rests on the others; check the data for wrong tag ids, a board that "
+                  "moved, or bad detections (the corners are listed in the report)",
+                  res.down_weighted.size(), res.num_corners, 100.0 * res.down_weighted.size() / res.num_corners,
+                  options.loss_scale, 100 * kDownWeightedShareWarning);
+    res.warnings.push_back(buf);
   }
   res.converged = res.summary.converged;
   res.cost_before = res.summary.initial_cost / std::max<size_t>(1, p.corners.size());

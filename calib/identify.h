@@ -175,7 +175,7 @@ struct IdentificationResult {
   double cost_before = 0, cost_after = 0;  // Ceres cost per corner (robustified)
   double rms_before = 0, rms_after = 0;    // px per axis, every corner
   std::vector<ReprojectionRms> rms_per_camera, rms_per_frame;
-  std::vector<ObservationFlag> down_weighted;  // |r| > loss_scale at the solution
+  std::vector<ObservationFlag> down_weighted;  // |r| > loss_scale at the solution (or no residual)
   std::vector<std::string> warnings;           // e.g. frames where a camera sees no tag
   SolverSummary summary;
   // Seconds spent, for the benchmark: the Ceres solves, and the estimability + covariance work.
@@ -183,6 +183,13 @@ struct IdentificationResult {
 
   Head CompensatedHead(const Head& nominal) const { return nominal.WithErrors(link_errors, link_from_camera); }
 };
+
+// Above this share of down-weighted corners, IdentifyHead adds a warning (issue 16): a robust fit
+// may hold with 40 % of the corners moved by 5-50 px, and its RMS then looks merely high, but data
+// with that many gross errors (wrong tag ids, a board that moved, a second board, blur) should be
+// checked before the result is trusted. With the default 1 px loss scale and a pixel noise of
+// 0.3 px, a clean capture has about 0.4 % of its corners above the scale.
+inline constexpr double kDownWeightedShareWarning = 0.20;
 
 // Throws IdentifyError for data that cannot determine the unknowns (naming them) or is
 // inconsistent; a solve that does not converge returns converged = false. The steps below, in

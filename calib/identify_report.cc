@@ -137,7 +137,10 @@ std::string FormatIdentificationReport(const IdentificationResult& r, const Capt
     std::snprintf(buf, sizeof buf, "  frame %-9s %9.4f -> %.4f  (%d corners)\n", f.name.c_str(), f.before, f.after, f.corners);
     s << buf;
   }
-  s << "\ndown-weighted by the " << "robust loss (|r| above its scale): " << r.down_weighted.size() << "\n";
+  std::snprintf(buf, sizeof buf, "\ndown-weighted by the robust loss (|r| above its scale): %zu of %d corners (%.1f %%; a "
+                "warning above %.0f %%)\n", r.down_weighted.size(), r.num_corners,
+                r.num_corners ? 100.0 * r.down_weighted.size() / r.num_corners : 0.0, 100 * kDownWeightedShareWarning);
+  s << buf;
   for (const ObservationFlag& f : r.down_weighted) {
     std::snprintf(buf, sizeof buf, "  frame %s camera %s tag %d corner %d: %.3f px\n", data.FrameName(f.frame).c_str(),
                   ctx.head->cameras()[f.camera].name.c_str(), f.tag_id, f.corner, f.residual);

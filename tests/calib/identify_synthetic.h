@@ -23,7 +23,8 @@ struct SyntheticOptions {
   double angle_error = DegToRad(0.8);   // link errors uniform in ±these
   double length_error = 0.005 * 25.4;   // mm
   double mount_translation_error = 1.0, mount_rotation_error = DegToRad(0.5);
-  double outlier_fraction = 0;          // corners moved by 5-20 px
+  double outlier_fraction = 0;          // corners moved by outlier_px (uniform), any direction
+  double outlier_min_px = 5, outlier_max_px = 20;
   int min_tags_per_view = 6;
   double joint_fraction = 1.0;          // of the visible joint box below
   // σ of each joint READING (encoder noise; rad revolute, mm prismatic): frame_joints hold the
@@ -144,7 +145,7 @@ inline SyntheticCapture MakeSyntheticCapture(const Head& head, const SyntheticOp
   if (o.outlier_fraction > 0) {
     for (size_t i = 0; i < s.data.observations.size(); ++i) {
       if (std::uniform_real_distribution<double>(0, 1)(rng) >= o.outlier_fraction) continue;
-      const double len = std::uniform_real_distribution<double>(5, 20)(rng);
+      const double len = std::uniform_real_distribution<double>(o.outlier_min_px, o.outlier_max_px)(rng);
       const double ang = std::uniform_real_distribution<double>(0, 2 * kPi)(rng);
       s.data.observations[i].pixel += len * Eigen::Vector2d(std::cos(ang), std::sin(ang));
       s.outlier[i] = true;
