@@ -62,6 +62,19 @@ TEST(HostileInput, RepeatedKeysInListFlagsAreRefusedNamingBoth) {
   EXPECT_FALSE(std::filesystem::exists(dir + "/as_built.yaml"));
 }
 
+// Every CLI test runs under the address-space budget of tests/apps/cli.h (8 GiB): a regression in
+// the resource bounds fails its test instead of taking the shared machine down.
+TEST(HostileInput, CliTestsRunUnderAMemoryBudget) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "no address-space limit under ASan (its shadow memory reserves terabytes)";
+#else
+  EXPECT_EQ(RunCommand("ulimit -v").output, "8388608\n");
+  const CliResult big = RunCommand("python3 -c 'b = bytearray(9 << 30)'");  // 9 GiB
+  EXPECT_NE(big.status, 0);
+  EXPECT_NE(big.output.find("MemoryError"), std::string::npos) << big.output;
+#endif
+}
+
 TEST(HostileInput, InputsThatAreNotRegularFiles) {
   const std::string dir = TempDir("notfile");
   const std::string fifo = dir + "/head.fifo";
