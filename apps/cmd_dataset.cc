@@ -32,11 +32,8 @@ int Run() {
   o.target_path = FLAGS_target;
   o.manifest_path = FLAGS_out;
   o.max_time_offset = FLAGS_max_time_offset;
-  for (const std::string& item : SplitCommas(FLAGS_intrinsics)) {
-    const size_t eq = item.find('=');
-    if (eq == std::string::npos) throw std::invalid_argument("--intrinsics: expected camera=file, got '" + item + "'");
-    o.intrinsics_files[item.substr(0, eq)] = item.substr(eq + 1);
-  }
+  for (const FlagItem& item : ParseKeyValueFlag("intrinsics", FLAGS_intrinsics, "camera=file"))
+    o.intrinsics_files[item.key] = item.value;
   io::CheckOutputsAreNotInputs({FLAGS_out}, {FLAGS_joints, FLAGS_head, FLAGS_target});
   const calib::DatasetImportResult r = calib::ImportDataset(o);
   for (const std::string& p : r.problems) std::cerr << "avs dataset import: left out: " << p << "\n";

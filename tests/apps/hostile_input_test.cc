@@ -47,6 +47,9 @@ TEST(HostileInput, RepeatedKeysInListFlagsAreRefusedNamingBoth) {
                 "--requirement 6.5% --progress never "
                 "--round_steps angle=0.01,length=0.001,angle=0.1",
                 "--round_steps: 'angle' is given twice");
+  ExpectRefused("dataset import --images x --joints x.csv --head x.yaml --target t.yaml --out m.yaml "
+                "--intrinsics left=a.yaml,right=b.yaml,left=c.yaml",
+                "--intrinsics: 'left' is given twice: 'left=a.yaml' (item 1) and 'left=c.yaml' (item 3)");
   ExpectRefused(kDesign + "--steps tilt", "--steps: expected axis=step, got 'tilt'");
   ExpectRefused(kDesign + "--steps =1", "--steps: expected axis=step, got '=1'");
   // identify parses --joint_noise once the head is known: an observations file beside a head.
