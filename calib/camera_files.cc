@@ -229,13 +229,13 @@ std::vector<CameraFileEntry> LoadKalibr(const io::YamlNode& root) {
     if (dist == "none" && !d.empty()) n["distortion_coeffs"].Fail("expected [] for distortion_model none");
     if (dist == "radtan") {
       if (d.size() != 4) n["distortion_coeffs"].Fail("expected radtan's [k1, k2, r1, r2]");
-      SetDistortion(d, &e.intrinsics, [&](const std::string& w) { n["distortion_coeffs"].Fail(w); });
+      SetDistortion(d, &e.intrinsics, [&node = n](const std::string& w) { node["distortion_coeffs"].Fail(w); });
     }
     const std::vector<io::YamlNode> res = n["resolution"].Sequence();
     if (res.size() != 2) n["resolution"].Fail("expected [width, height] in px");
     e.intrinsics.width = res[0].Int(1, 100000);
     e.intrinsics.height = res[1].Int(1, 100000);
-    Validate(e.intrinsics, [&](const std::string& w) { n["intrinsics"].Fail(w); });
+    Validate(e.intrinsics, [&node = n](const std::string& w) { node["intrinsics"].Fail(w); });
     if (auto t = n.Optional("T_cn_cnm1")) {
       const std::vector<io::YamlNode> rows = t->Sequence();
       if (rows.size() != 4) t->Fail("expected a 4×4 matrix (rows)");
