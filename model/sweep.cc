@@ -19,6 +19,7 @@ struct ThreadState {
   Eigen::VectorXd axis_values, joints, errors, signs;
   Eigen::Matrix3Xd generators, extended;
   std::vector<double> samples;
+  WorstSignsWorkspace worst;
 };
 
 double Percentile(std::vector<double>* v, double pct) {
@@ -69,7 +70,7 @@ void Evaluate(const Head& head, const SweepDomain& domain, const SweepInput& in,
     st->generators = g * t.asDiagonal();
     rec->rss = st->generators.colwise().norm().norm();
     if (opt.worst) {
-      const WorstSigns w = MaxNormOverSigns(st->generators, &st->signs);
+      const WorstSigns w = MaxNormOverSigns(st->generators, &st->signs, &st->worst);
       if (opt.model == ErrorModel::kFirstOrder) {
         rec->worst = w.norm;
       } else {

@@ -31,6 +31,7 @@ set(MODEL_TEST_SOURCES
   model/kinematics_test.cc
   model/parallel_test.cc
   model/triangulation_test.cc
+  model/worst_case_reference.cc
   model/worst_case_test.cc
 )
 set(MODEL_TEST_LIBS avs_model avs_optimize avs_test_support)

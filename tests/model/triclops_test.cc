@@ -6,6 +6,8 @@
 #include "model/io/plan_file.h"
 #include "model/sweep.h"
 #include "model/tolerance_plan.h"
+#include "model/worst_case.h"
+#include "worst_case_reference.h"
 
 namespace avs {
 namespace {
@@ -70,6 +72,42 @@ TEST_F(Triclops, PanDoesNotChangeTheRelativeError) {
     EXPECT_NEAR(MaxRelativePercent("1", ErrorModel::kExact, moved), at_zero, 1e-9) << pan;
   }
 }
+
+
+// The fast worst-sign search (model/worst_case.cc) against the pre-issue-15 search kept as a
+// test-only reference, on the generators of every plan at every `stride`-th configuration of the
+// paper's grid (TRICLOPS has many coplanar generators: three or more circles crossing, and a
+// mirror symmetry: equal maxima at distinct sign patterns).
+void ExpectWorstSearchMatchesReference(const Triclops& t, size_t stride) {
+  const SweepDomain& d = *t.head_file.study;
+  const Head& head = t.head_file.head;
+  const auto grid = d.Grid();
+  DepthErrorWorkspace ws(head);
+  WorstSignsWorkspace wws;
+  Eigen::VectorXd axis, q, s, s_ref;
+  size_t compared = 0;
+  double worst_rel = 0;
+  for (size_t c = 0; c < d.NumConfigurations(); c += stride) {
+    d.Configuration(c, grid, &axis, &q);
+    Triangulation tri;
+    if (NominalStudyPoint(head, d, 0, q, &ws, true, &tri) != PointStatus::kOk) continue;
+    for (const TolerancePlan& plan : t.plans.plans) {
+      const Eigen::Matrix3Xd g = ws.gradient * plan.ToleranceVector(head).asDiagonal();
+      const double fast = MaxNormOverSigns(g, &s, &wws).norm;
+      const double ref = testing::ReferenceMaxNormOverSigns(g, &s_ref).norm;
+      ASSERT_NEAR(fast, ref, 1e-12 * ref) << "configuration " << c << " plan " << plan.name;
+      // The same signs too (the exact and eq20 models evaluate them): E, not −E or a mirror vertex.
+      ASSERT_EQ(s, s_ref) << "configuration " << c << " plan " << plan.name;
+      worst_rel = std::max(worst_rel, std::abs(fast - ref) / ref);
+      ++compared;
+    }
+  }
+  EXPECT_GT(compared, d.NumConfigurations() / stride * 6 / 3);
+  ::testing::Test::RecordProperty("max_relative_difference", std::to_string(worst_rel));
+}
+
+TEST_F(Triclops, FastWorstSignSearchMatchesTheReference) { ExpectWorstSearchMatchesReference(*this, 13); }
+TEST_F(Triclops, FastWorstSignSearchMatchesTheReferenceEverywhereSlow) { ExpectWorstSearchMatchesReference(*this, 1); }
 
 }  // namespace
 }  // namespace avs
