@@ -95,21 +95,17 @@ int Run() {
 
   std::vector<PlanOutcome> outcomes;
   std::vector<std::string> warnings;
-  for (const TolerancePlan* plan : selected) {
-    ProgressBar bar("plan " + plan->name, FLAGS_progress);
-    SweepInput in;
-    in.fixed_errors = plan->ToleranceVector(hf.head);
-    in.tolerances = in.fixed_errors;
+  if (!selected.empty()) {
+    // Every plan's sweep and ranking in one pass: P^N and G once per configuration.
+    ProgressBar bar(std::to_string(selected.size()) + " plan(s)", FLAGS_progress);
     options.progress = bar.Callback("sweep");
-    PlanOutcome o{plan, RunSweep(hf.head, domain, in, options), ComputePlanCost(*plan), {}};
-    if (outcomes.empty()) {
-      bar.Finish();
-      const std::string w = EnforceCoverage(hf, domain, o.sweep.coverage, "avs design");
-      if (!w.empty()) warnings.push_back(w);
-    }
-    o.sensitivity = RankSensitivity(hf.head, domain, *plan, FLAGS_threads, bar.Callback("sensitivity"));
+    std::vector<PlanStudy> studies = StudyPlans(hf.head, domain, selected, options);
     bar.Finish();
-    outcomes.push_back(std::move(o));
+    for (size_t p = 0; p < selected.size(); ++p)
+      outcomes.push_back(
+          {selected[p], std::move(studies[p].sweep), ComputePlanCost(*selected[p]), std::move(studies[p].sensitivity)});
+    const std::string w = EnforceCoverage(hf, domain, outcomes.front().sweep.coverage, "avs design");
+    if (!w.empty()) warnings.push_back(w);
   }
 
   nlohmann::json out = {{"schema_version", kStudySchemaVersion},

@@ -14,6 +14,7 @@
 
 #include "model/head.h"
 #include "model/progress.h"
+#include "model/sweep.h"
 #include "model/sweep_domain.h"
 #include "model/tolerance_plan.h"
 
@@ -37,5 +38,37 @@ struct SensitivityResult {
 SensitivityResult RankSensitivity(const Head& head, const SweepDomain& domain,
                                   const TolerancePlan& plan, int threads,
                                   const ProgressFn& progress = {});
+
+// The ranking accumulated from gradients a caller computes anyway (StudyPlans: one pass of the
+// domain for every plan's sweep and ranking). Add is called from worker `thread` for every
+// evaluated record; Finish merges the threads (independently of their number) and forms the
+// shares at the peak. RankSensitivity is this with a pass of its own.
+class SensitivityRanking {
+ public:
+  SensitivityRanking(const TolerancePlan& plan, int threads);
+  void Add(int thread, size_t index, const Eigen::Matrix3Xd& gradient, double range);
+  SensitivityResult Finish(const Head& head, const SweepDomain& domain) const;
+
+ private:
+  struct Partial {
+    double peak = -1;
+    size_t argmax = 0;
+    std::vector<double> alone, without;
+    Eigen::Matrix3Xd generators;  // buffer
+  };
+  const TolerancePlan* plan_;
+  std::vector<int> part_, parameter_;
+  std::vector<double> tolerance_;
+  std::vector<Partial> partial_;
+};
+
+// avs design's study: every plan's sweep (tolerances = fixed errors = the plan's, as
+// RunSweep) and its ranking, with P^N and G computed once per configuration for all of them.
+struct PlanStudy {
+  SweepResult sweep;
+  SensitivityResult sensitivity;
+};
+std::vector<PlanStudy> StudyPlans(const Head& head, const SweepDomain& domain,
+                                  const std::vector<const TolerancePlan*>& plans, const SweepOptions& options);
 
 }  // namespace avs

@@ -33,18 +33,24 @@ double Percentile(std::vector<double>* v, double pct) {
   return a + (pos - lo) * (b - a);
 }
 
-void Evaluate(const Head& head, const SweepDomain& domain, const SweepInput& in,
-              const SweepOptions& opt, const std::vector<std::vector<double>>& grid, size_t index,
-              ThreadState* st, ConfigurationRecord* rec) {
+// The plan-independent part of one record: P^N and (when needed) G, left in st->ws.
+PointStatus EvaluateNominal(const Head& head, const SweepDomain& domain, bool need_gradient,
+                            const std::vector<std::vector<double>>& grid, size_t index, ThreadState* st,
+                            Triangulation* nominal) {
+  const size_t n_points = domain.NumPoints();
+  domain.Configuration(index / n_points, grid, &st->axis_values, &st->joints);
+  return NominalStudyPoint(head, domain, index % n_points, st->joints, &st->ws, need_gradient, nominal);
+}
+
+// One input's record at the configuration EvaluateNominal left in st.
+void Evaluate(const Head& head, const SweepDomain& domain, const SweepInput& in, const SweepOptions& opt,
+              size_t index, PointStatus status, const Triangulation& nominal, ThreadState* st,
+              ConfigurationRecord* rec) {
   const size_t n_points = domain.NumPoints();
   const size_t config = index / n_points, point = index % n_points;
   rec->configuration = static_cast<uint32_t>(config);
   rec->point = static_cast<uint32_t>(point);
-  domain.Configuration(config, grid, &st->axis_values, &st->joints);
-  // The exact and eq20 models need the gradient only for worst signs, RSS and covariance.
-  const bool need_gradient = opt.model == ErrorModel::kFirstOrder || in.tolerances.size() || in.covariance.size();
-  Triangulation nominal;
-  rec->status = NominalStudyPoint(head, domain, point, st->joints, &st->ws, need_gradient, &nominal);
+  rec->status = status;
   if (rec->status != PointStatus::kOk) return;
   rec->nominal_point = nominal.point;
   const Eigen::Matrix3Xd& g = st->ws.gradient;
@@ -233,30 +239,37 @@ ModeSummary Summarise(const SweepResult& r, double (*value)(const ConfigurationR
   return s;
 }
 
-SweepResult RunSweep(const Head& head, const SweepDomain& domain, const SweepInput& input,
-                     const SweepOptions& options) {
+std::vector<SweepResult> RunSweeps(const Head& head, const SweepDomain& domain, const std::vector<SweepInput>& inputs,
+                                   const SweepOptions& options, const SweepVisitor& visit) {
   const int n = head.num_errors();
-  if (input.fixed_errors.size() && input.fixed_errors.size() != n)
-    throw std::invalid_argument("fixed error vector has the wrong size");
-  if (input.tolerances.size() && input.tolerances.size() != n)
-    throw std::invalid_argument("tolerance vector has the wrong size");
-  const int nm = n + 6 * head.num_cameras();
-  if (input.covariance.size() && !((input.covariance.rows() == n || input.covariance.rows() == nm) &&
-                                   input.covariance.cols() == input.covariance.rows()))
-    throw std::invalid_argument("covariance has the wrong size");
+  for (const SweepInput& input : inputs) {
+    if (input.fixed_errors.size() && input.fixed_errors.size() != n)
+      throw std::invalid_argument("fixed error vector has the wrong size");
+    if (input.tolerances.size() && input.tolerances.size() != n)
+      throw std::invalid_argument("tolerance vector has the wrong size");
+    const int nm = n + 6 * head.num_cameras();
+    if (input.covariance.size() && !((input.covariance.rows() == n || input.covariance.rows() == nm) &&
+                                     input.covariance.cols() == input.covariance.rows()))
+      throw std::invalid_argument("covariance has the wrong size");
+    if (input.true_head && (input.true_head->num_links() != head.num_links() ||
+                            input.true_head->num_cameras() != head.num_cameras() ||
+                            input.true_head->num_joints() != head.num_joints()))
+      throw std::invalid_argument("the real head does not have the nominal head's structure");
+  }
   if (domain.NumPoints() == 0)
     throw std::invalid_argument(std::string("the study has no ") + StudyPointKindName(domain.point_kind) + " point");
   if (domain.base_joints.size() != head.num_joints())
     throw std::invalid_argument("the study's joint vector does not match the head");
-  if (input.true_head && (input.true_head->num_links() != head.num_links() ||
-                          input.true_head->num_cameras() != head.num_cameras() ||
-                          input.true_head->num_joints() != head.num_joints()))
-    throw std::invalid_argument("the real head does not have the nominal head's structure");
 
-  SweepResult result;
-  result.model = options.model;
+  // The exact and eq20 models need the gradient only for worst signs, RSS and covariance.
+  bool need_gradient = options.model == ErrorModel::kFirstOrder || static_cast<bool>(visit);
+  for (const SweepInput& in : inputs) need_gradient = need_gradient || in.tolerances.size() || in.covariance.size();
+  std::vector<SweepResult> results(inputs.size());
   const size_t total = domain.NumConfigurations() * domain.NumPoints();
-  result.records.resize(total);
+  for (SweepResult& r : results) {
+    r.model = options.model;
+    r.records.resize(total);
+  }
   const std::vector<std::vector<double>> grid = domain.Grid();
   const int threads = ResolveThreads(options.threads);
   std::vector<ThreadState> states;
@@ -265,23 +278,39 @@ SweepResult RunSweep(const Head& head, const SweepDomain& domain, const SweepInp
   ParallelFor(
       total, threads, 256,
       [&](size_t begin, size_t end, int thread) {
-        for (size_t i = begin; i < end; ++i)
-          Evaluate(head, domain, input, options, grid, i, &states[thread], &result.records[i]);
+        ThreadState* st = &states[thread];
+        for (size_t i = begin; i < end; ++i) {
+          // P^N and G once per configuration, for every input and the visitor.
+          Triangulation nominal;
+          const PointStatus status = EvaluateNominal(head, domain, need_gradient, grid, i, st, &nominal);
+          if (visit && status == PointStatus::kOk) visit(thread, i, nominal, st->ws.gradient);
+          for (size_t p = 0; p < inputs.size(); ++p)
+            Evaluate(head, domain, inputs[p], options, i, status, nominal, st, &results[p].records[i]);
+        }
       },
       options.progress);
 
-  for (const ConfigurationRecord& r : result.records) result.coverage.Count(r.status);
-  if (input.fixed_errors.size() || input.true_head)
-    result.fixed = Summarise(result, [](const ConfigurationRecord& r) { return r.fixed_error.norm(); });
-  if (input.tolerances.size()) {
-    if (options.worst) result.worst = Summarise(result, [](const ConfigurationRecord& r) { return r.worst; });
-    result.rss = Summarise(result, [](const ConfigurationRecord& r) { return r.rss; });
-    if (options.monte_carlo.samples > 0)
-      result.monte_carlo = Summarise(result, [](const ConfigurationRecord& r) { return r.mc_percentile; });
+  for (size_t p = 0; p < inputs.size(); ++p) {
+    const SweepInput& input = inputs[p];
+    SweepResult& result = results[p];
+    for (const ConfigurationRecord& r : result.records) result.coverage.Count(r.status);
+    if (input.fixed_errors.size() || input.true_head)
+      result.fixed = Summarise(result, [](const ConfigurationRecord& r) { return r.fixed_error.norm(); });
+    if (input.tolerances.size()) {
+      if (options.worst) result.worst = Summarise(result, [](const ConfigurationRecord& r) { return r.worst; });
+      result.rss = Summarise(result, [](const ConfigurationRecord& r) { return r.rss; });
+      if (options.monte_carlo.samples > 0)
+        result.monte_carlo = Summarise(result, [](const ConfigurationRecord& r) { return r.mc_percentile; });
+    }
+    if (input.covariance.size())
+      result.covariance = Summarise(result, [](const ConfigurationRecord& r) { return r.covariance_rms; });
   }
-  if (input.covariance.size())
-    result.covariance = Summarise(result, [](const ConfigurationRecord& r) { return r.covariance_rms; });
-  return result;
+  return results;
+}
+
+SweepResult RunSweep(const Head& head, const SweepDomain& domain, const SweepInput& input,
+                     const SweepOptions& options) {
+  return std::move(RunSweeps(head, domain, {input}, options).front());
 }
 
 }  // namespace avs

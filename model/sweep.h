@@ -19,6 +19,7 @@
 // Results are written per configuration, by index, so they do not depend on the thread count.
 #include <Eigen/Core>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -129,6 +130,17 @@ size_t MetricArgmax(const ModeSummary& s, const SweepDomain& domain);
 // Runs the sweep. Throws std::invalid_argument for vectors of the wrong size or an empty study.
 SweepResult RunSweep(const Head& head, const SweepDomain& domain, const SweepInput& input,
                      const SweepOptions& options);
+
+// Called for every evaluated record (status kOk) with P^N and G (3 × num_errors), from worker
+// `thread` (0 … threads−1); record index = configuration · NumPoints() + point.
+using SweepVisitor = std::function<void(int thread, size_t index, const Triangulation& nominal,
+                                        const Eigen::Matrix3Xd& gradient)>;
+
+// Several inputs (e.g. the plans of a study) over one domain: P^N and G are computed once per
+// configuration and shared by every input and the visitor (they do not depend on the errors).
+// Each result is the one RunSweep gives for its input.
+std::vector<SweepResult> RunSweeps(const Head& head, const SweepDomain& domain, const std::vector<SweepInput>& inputs,
+                                   const SweepOptions& options, const SweepVisitor& visit = {});
 
 // Summary statistics of a per-record quantity (for callers with quantities of their own).
 ModeSummary Summarise(const SweepResult& result, double (*value)(const ConfigurationRecord&));

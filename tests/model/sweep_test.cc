@@ -1,4 +1,5 @@
 #include "model/sweep.h"
+#include "model/sensitivity.h"
 
 #include <gtest/gtest.h>
 
@@ -434,6 +435,91 @@ TEST(TaskSpaceStudy, ReadStudyConvertsUnitsAndRejectsMixedPoints) {
   EXPECT_THROW(read("image_points: [[0, 0]]\nfield_of_view: [10, 10]\n" + axes), io::InputError);
   EXPECT_THROW(read("gaze_distances: [-1]\n" + axes), io::InputError);
   EXPECT_THROW(read("gaze_distances: [10]\ndepth_range: [30, 5]\n" + axes), io::InputError);
+}
+
+
+// Issue 15: avs design sweeps every plan and ranks it in one pass, P^N and G once per
+// configuration. Each result must be exactly what a sweep and a ranking of its own give.
+void ExpectSameRecords(const SweepResult& a, const SweepResult& b, const std::string& what) {
+  ASSERT_EQ(a.records.size(), b.records.size()) << what;
+  for (size_t i = 0; i < a.records.size(); ++i) {
+    const ConfigurationRecord &x = a.records[i], &y = b.records[i];
+    ASSERT_EQ(x.status, y.status) << what << " record " << i;
+    ASSERT_EQ(x.nominal_point, y.nominal_point) << what << " record " << i;
+    ASSERT_EQ(x.fixed_error, y.fixed_error) << what << " record " << i;
+    ASSERT_EQ(x.worst, y.worst) << what << " record " << i;
+    ASSERT_EQ(x.rss, y.rss) << what << " record " << i;
+    ASSERT_EQ(x.mc_percentile, y.mc_percentile) << what << " record " << i;
+    ASSERT_EQ(x.covariance_rms, y.covariance_rms) << what << " record " << i;
+  }
+  EXPECT_EQ(a.worst.max_rel, b.worst.max_rel) << what;
+  EXPECT_EQ(a.worst.argmax_rel, b.worst.argmax_rel) << what;
+  EXPECT_EQ(a.fixed.argmax_abs, b.fixed.argmax_abs) << what;
+}
+
+void ExpectStudyPlansMatchSeparateRuns(const std::string& head_path, const std::string& plans_path,
+                                       ErrorModel model, int steps_factor) {
+  const io::HeadFile hf = io::LoadHeadFile(head_path);
+  const io::PlanFile plans = io::LoadPlanFile(plans_path, hf.head);
+  SweepDomain d = *hf.study;
+  for (SweepAxis& a : d.axes) a.step *= steps_factor;
+  std::vector<const TolerancePlan*> selected;
+  for (const TolerancePlan& p : plans.plans) selected.push_back(&p);
+  SweepOptions o;
+  o.model = model;
+  o.monte_carlo.samples = 5;
+  o.threads = 2;
+  const std::vector<PlanStudy> together = StudyPlans(hf.head, d, selected, o);
+  ASSERT_EQ(together.size(), selected.size());
+  for (size_t p = 0; p < selected.size(); ++p) {
+    SweepInput in;
+    in.fixed_errors = in.tolerances = selected[p]->ToleranceVector(hf.head);
+    const std::string what = head_path + " plan " + selected[p]->name;
+    ExpectSameRecords(together[p].sweep, RunSweep(hf.head, d, in, o), what);
+    const SensitivityResult alone = RankSensitivity(hf.head, d, *selected[p], 1);
+    const SensitivityResult& s = together[p].sensitivity;
+    EXPECT_EQ(s.max_relative, alone.max_relative) << what;
+    EXPECT_EQ(s.argmax_configuration, alone.argmax_configuration) << what;
+    ASSERT_EQ(s.ranking.size(), alone.ranking.size()) << what;
+    for (size_t k = 0; k < s.ranking.size(); ++k) {
+      EXPECT_EQ(s.ranking[k].share, alone.ranking[k].share) << what;
+      EXPECT_EQ(s.ranking[k].alone, alone.ranking[k].alone) << what;
+      EXPECT_EQ(s.ranking[k].without, alone.ranking[k].without) << what;
+    }
+  }
+}
+
+TEST(Sweep, StudyPlansMatchSeparateSweepsAndRankings) {
+  ExpectStudyPlansMatchSeparateRuns("datasets/heads/triclops.yaml", "datasets/plans/triclops-table1.yaml",
+                                    ErrorModel::kFirstOrder, 4);
+  ExpectStudyPlansMatchSeparateRuns("tests/data/skew-head.yaml", "tests/data/skew-plans.yaml",
+                                    ErrorModel::kFirstOrder, 1);
+  ExpectStudyPlansMatchSeparateRuns("tests/data/skew-head.yaml", "tests/data/skew-plans.yaml", ErrorModel::kEq20, 2);
+  ExpectStudyPlansMatchSeparateRuns("datasets/heads/parallel-pan-tilt.yaml", "datasets/plans/parallel-pan-tilt.yaml",
+                                    ErrorModel::kExact, 1);
+}
+
+// Inputs of every kind in one RunSweeps: each result is its own RunSweep's.
+TEST(Sweep, RunSweepsMatchesOneSweepPerInput) {
+  Study s;
+  const SweepDomain d = s.Coarse();
+  const Head& head = s.hf.head;
+  std::mt19937_64 rng(3);
+  const Eigen::VectorXd e = testing::RandomErrors(head, &rng, 1e-3, 0.05);
+  const Head built = head.WithErrors(e);
+  std::vector<SweepInput> inputs(4);
+  inputs[0].fixed_errors = inputs[0].tolerances = s.plans.plans[0].ToleranceVector(head);
+  inputs[1].true_head = &built;
+  inputs[2].covariance = Eigen::MatrixXd::Identity(head.num_errors(), head.num_errors()) * 1e-6;
+  inputs[3].tolerances = s.plans.plans[4].ToleranceVector(head);
+  for (ErrorModel m : {ErrorModel::kFirstOrder, ErrorModel::kEq20}) {
+    SweepOptions o;
+    o.model = m;
+    o.monte_carlo.samples = 4;
+    const std::vector<SweepResult> all = RunSweeps(head, d, inputs, o);
+    for (size_t p = 0; p < inputs.size(); ++p)
+      ExpectSameRecords(all[p], RunSweep(head, d, inputs[p], o), "input " + std::to_string(p) + " " + ErrorModelName(m));
+  }
 }
 
 }  // namespace
