@@ -125,6 +125,13 @@ bool Barrier(const Scaled& sp, const Eigen::VectorXd& z, double t, bool phase1, 
     double h;
     if (c.linear) {
       h = (c.a.dot(y) + c.b0) / c.r - 1;
+    } else if (c.A.rows() == 3) {
+      // The usual case (|E|² of a 3-vector): fixed-size, no dynamic-size kernel per constraint.
+      v.resize(3);
+      const Eigen::Map<const Eigen::Matrix<double, 3, Eigen::Dynamic>> a3(c.A.data(), 3, nf);
+      const Eigen::Vector3d v3 = a3 * y + Eigen::Map<const Eigen::Vector3d>(c.b.data());
+      v = v3;
+      h = (v3.squaredNorm() + c.c) / (c.r * c.r) - 1;
     } else {
       v.resize(c.b.size());
       v.noalias() = c.A * y;
@@ -138,6 +145,10 @@ bool Barrier(const Scaled& sp, const Eigen::VectorXd& z, double t, bool phase1, 
     // −log(slack): gradient ∇h/slack (minus e_s/slack in Phase I), Hessian ∇h∇hᵀ/slack² + ∇²h/slack.
     if (c.linear) {
       gh.head(nf) = c.a / c.r;
+    } else if (c.A.rows() == 3) {
+      const Eigen::Map<const Eigen::Matrix<double, 3, Eigen::Dynamic>> a3(c.A.data(), 3, nf);
+      gh.head(nf).noalias() = a3.transpose() * Eigen::Map<const Eigen::Vector3d>(v.data());
+      gh.head(nf) *= 2 / (c.r * c.r);
     } else {
       gh.head(nf).noalias() = c.A.transpose() * v;
       gh.head(nf) *= 2 / (c.r * c.r);

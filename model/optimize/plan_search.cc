@@ -4,6 +4,8 @@
 #include <cmath>
 #include <sstream>
 
+#include "model/parallel.h"
+
 namespace avs::optimize {
 
 Eigen::VectorXd RoundTolerances(const ToleranceProblem& p, const OptimizeResult& optimum, const Rounding& r) {
@@ -213,24 +215,31 @@ std::vector<double> CurveScales(const ToleranceProblem& problem, const Requireme
 std::vector<CurvePoint> CostAccuracyCurve(const ToleranceProblem& problem, const ToleranceProblem& study,
                                           const Requirement& req, const std::vector<double>& scales,
                                           const OptimizeOptions& options, const ProgressFn& progress) {
-  std::vector<CurvePoint> out;
-  for (size_t k = 0; k < scales.size(); ++k) {
-    if (progress) progress(k, scales.size());
-    CurvePoint c;
-    c.scale = scales[k];
-    Requirement rk = req;
-    rk.relative *= c.scale;
-    rk.absolute_mm *= c.scale;
-    c.optimum = OptimizeTolerances(problem, rk, options);
-    c.feasible = c.optimum.feasible;
-    if (c.feasible) {
-      const Eigen::VectorXd t = problem.Tolerances(c.optimum.x);
-      c.ratio_optimisation = MaxRatio(problem, rk, t, options.threads);
-      c.ratio_study = MaxRatio(study, rk, t, options.threads);
-    }
-    out.push_back(std::move(c));
-  }
-  if (progress) progress(scales.size(), scales.size());
+  // The points are independent optimisations: one per thread (each on one thread inside, so
+  // the cores are not oversubscribed; results do not depend on the thread count).
+  std::vector<CurvePoint> out(scales.size());
+  const int threads = ResolveThreads(options.threads);
+  OptimizeOptions inner = options;
+  inner.threads = threads > 1 ? 1 : options.threads;
+  ParallelFor(
+      scales.size(), threads, 1,
+      [&](size_t begin, size_t end, int) {
+        for (size_t k = begin; k < end; ++k) {
+          CurvePoint& c = out[k];
+          c.scale = scales[k];
+          Requirement rk = req;
+          rk.relative *= c.scale;
+          rk.absolute_mm *= c.scale;
+          c.optimum = OptimizeTolerances(problem, rk, inner);
+          c.feasible = c.optimum.feasible;
+          if (c.feasible) {
+            const Eigen::VectorXd t = problem.Tolerances(c.optimum.x);
+            c.ratio_optimisation = MaxRatio(problem, rk, t, inner.threads);
+            c.ratio_study = MaxRatio(study, rk, t, inner.threads);
+          }
+        }
+      },
+      progress);
   return out;
 }
 
