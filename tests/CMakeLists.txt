@@ -113,6 +113,15 @@ if(AVS_BUILD_BENCHMARKS AND AVS_BUILD_CALIB)
   endforeach()
 endif()
 
+# The fair C++ baseline of the design sweep (issue 15): built only where Orocos KDL is installed.
+find_package(orocos_kdl QUIET)
+if(orocos_kdl_FOUND AND AVS_BUILD_IO)
+  add_executable(kdl_sweep benchmarks/kdl_sweep.cc)
+  target_include_directories(kdl_sweep PRIVATE ${PROJECT_SOURCE_DIR} ${orocos_kdl_INCLUDE_DIRS})
+  target_link_libraries(kdl_sweep PRIVATE avs_model_io avs_model ${orocos_kdl_LIBRARIES})
+  set_target_properties(kdl_sweep PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/benchmarks)
+endif()
+
 option(AVS_FUZZ "Build the libFuzzer targets of tests/fuzz (clang)" OFF)
 if(AVS_FUZZ)
   add_subdirectory(fuzz)
