@@ -1,7 +1,6 @@
 #include "model/sensitivity.h"
 
 #include <algorithm>
-#include <mutex>
 
 #include "model/depth_error.h"
 #include "model/parallel.h"
@@ -94,25 +93,14 @@ SensitivityResult SensitivityRanking::Finish(const Head& head, const SweepDomain
 
 SensitivityResult RankSensitivity(const Head& head, const SweepDomain& domain, const TolerancePlan& plan,
                                   int threads, const ProgressFn& progress) {
-  threads = ResolveThreads(threads);
   SensitivityRanking ranking(plan, threads);
-  const size_t n_img = domain.NumPoints();
-  const size_t total = domain.NumConfigurations() * n_img;
-  const auto grid = domain.Grid();
-  std::vector<DepthErrorWorkspace> ws;
-  for (int t = 0; t < threads; ++t) ws.emplace_back(head);
-  ParallelFor(
-      total, threads, 256,
-      [&](size_t begin, size_t end, int t) {
-        Eigen::VectorXd axis, q;
-        for (size_t i = begin; i < end; ++i) {
-          domain.Configuration(i / n_img, grid, &axis, &q);
-          Triangulation tri;
-          if (NominalStudyPoint(head, domain, i % n_img, q, &ws[t], true, &tri) != PointStatus::kOk) continue;
-          ranking.Add(t, i, ws[t].gradient, tri.point.norm());
-        }
-      },
-      progress);
+  SweepOptions o;  // no inputs: the sweep only visits P^N and G
+  o.threads = threads;
+  o.progress = progress;
+  RunSweeps(head, domain, {}, o,
+            [&](int thread, size_t index, const Triangulation& nominal, const Eigen::Matrix3Xd& gradient) {
+              ranking.Add(thread, index, gradient, nominal.point.norm());
+            });
   return ranking.Finish(head, domain);
 }
 
