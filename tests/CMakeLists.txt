@@ -31,6 +31,7 @@ set(MODEL_TEST_SOURCES
   model/kinematics_test.cc
   model/parallel_test.cc
   model/triangulation_test.cc
+  model/worst_case_reference.cc
   model/worst_case_test.cc
 )
 set(MODEL_TEST_LIBS avs_model avs_optimize avs_test_support)
@@ -136,6 +137,15 @@ if(AVS_BUILD_BENCHMARKS AND AVS_BUILD_CALIB)
     target_compile_definitions(${name} PRIVATE AVS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
     set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/benchmarks)
   endforeach()
+endif()
+
+# The fair C++ baseline of the design sweep (issue 15): built only where Orocos KDL is installed.
+find_package(orocos_kdl QUIET)
+if(orocos_kdl_FOUND AND AVS_BUILD_IO)
+  add_executable(kdl_sweep benchmarks/kdl_sweep.cc)
+  target_include_directories(kdl_sweep PRIVATE ${PROJECT_SOURCE_DIR} ${orocos_kdl_INCLUDE_DIRS})
+  target_link_libraries(kdl_sweep PRIVATE avs_model_io avs_model ${orocos_kdl_LIBRARIES})
+  set_target_properties(kdl_sweep PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/benchmarks)
 endif()
 
 option(AVS_FUZZ "Build the libFuzzer targets of tests/fuzz (clang)" OFF)
