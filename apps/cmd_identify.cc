@@ -11,6 +11,7 @@
 
 #include "apps/command.h"
 #include "apps/flags.h"
+#include "apps/support_joint_noise.h"
 #include "apps/support_capture.h"
 #include "apps/terminal.h"
 #include "calib/as_built.h"
@@ -46,38 +47,6 @@ DEFINE_int32(folds, 0, "if >= 2: k-fold repeatability, the spread of every measu
 namespace avs::app {
 namespace {
 
-// --joint_noise: "0.01" or "pan=0.01,tilt=0.02" (deg revolute, mm prismatic) to rad/mm per joint.
-Eigen::VectorXd ParseJointNoise(const std::string& text, const Head& head) {
-  Eigen::VectorXd s = Eigen::VectorXd::Constant(head.num_joints(), NAN);
-  auto number = [&](const std::string& v) {
-    size_t used = 0;
-    double x = NAN;
-    try { x = std::stod(v, &used); } catch (const std::exception&) { used = 0; }
-    if (used != v.size() || !(x > 0) || !std::isfinite(x))
-      throw std::runtime_error("--joint_noise: expected a positive number, got '" + v + "'");
-    return x;
-  };
-  auto internal = [&](int j, double v) { return head.joints()[j].type == JointType::kRevolute ? DegToRad(v) : v; };
-  if (text.find('=') == std::string::npos) {
-    const double v = number(text);
-    for (int j = 0; j < head.num_joints(); ++j) s[j] = internal(j, v);
-    return s;
-  }
-  std::stringstream in(text);
-  std::string item;
-  while (std::getline(in, item, ',')) {
-    const size_t eq = item.find('=');
-    if (eq == std::string::npos) throw std::runtime_error("--joint_noise: expected joint=value, got '" + item + "'");
-    const std::string name = item.substr(0, eq);
-    const int j = head.FindJoint(name);
-    if (j < 0) throw std::runtime_error("--joint_noise: the head has no joint '" + name + "'");
-    s[j] = internal(j, number(item.substr(eq + 1)));
-  }
-  for (int j = 0; j < head.num_joints(); ++j)
-    if (!std::isfinite(s[j])) throw std::runtime_error("--joint_noise: no value for joint '" + head.joints()[j].name + "'");
-  return s;
-}
-
 int RunIdentify() {
   if (FLAGS_dataset.empty()) throw std::runtime_error("--dataset is required");
   if (FLAGS_out.empty()) throw std::runtime_error("--out (the as-built head file to write) is required");
@@ -101,7 +70,7 @@ int RunIdentify() {
   opt.max_iterations = FLAGS_max_iterations;
   // --threads 0: every core, as the flag says.
   opt.num_threads = FLAGS_threads > 0 ? FLAGS_threads : std::max(1u, std::thread::hardware_concurrency());
-  if (!FLAGS_joint_noise.empty()) opt.joint_noise = ParseJointNoise(FLAGS_joint_noise, head);
+  if (!FLAGS_joint_noise.empty()) opt.joint_noise = ParseJointNoise(FLAGS_joint_noise, head, "--joint_noise");
   ReportContext ctx;
   ctx.head = &head;
   ctx.units = input->head_file.units;

@@ -6,6 +6,7 @@ add_library(avs_calib
   as_built_io.cc
   board.cc
   camera_files.cc
+  capture_plan.cc
   dataset.cc
   dataset_import.cc
   detection.cc

@@ -215,7 +215,8 @@ Eigen::VectorXd DefaultJointSigma(const Head& head) {
   return s;
 }
 
-// Physical range of every parameter (gauge_bound of calib/identifiability.h).
+}  // namespace
+
 Eigen::VectorXd GaugeBound(const IdentifyLayout& layout) {
   Eigen::VectorXd b(layout.size());
   for (int i = 0; i < layout.size(); ++i) {
@@ -226,8 +227,6 @@ Eigen::VectorXd GaugeBound(const IdentifyLayout& layout) {
   }
   return b;
 }
-
-}  // namespace
 
 IdentifyProblem BuildIdentifyProblem(const CaptureData& data, const IdentifyOptions& options) {
   std::string why;
@@ -257,7 +256,20 @@ IdentifyProblem BuildIdentifyProblem(const CaptureData& data, const IdentifyOpti
     throw IdentifyError(std::to_string(m) + " corners (" + std::to_string(2 * m) + " residuals) cannot determine " +
                         std::to_string(n) + " unknowns; add frames");
   // Start: nominal head, nominal mounts, the target from solvePnP.
-  p.start_base_from_target = StartTargetPose(data);
+  IdentifyProblem q = BuildIdentifyProblemAt(data, options, StartTargetPose(data));
+  q.warnings = std::move(p.warnings);
+  return q;
+}
+
+IdentifyProblem BuildIdentifyProblemAt(const CaptureData& data, const IdentifyOptions& options,
+                                       const Eigen::Isometry3d& start_base_from_target) {
+  const Head& head = *data.head;
+  IdentifyProblem p;
+  p.data = &data;
+  p.layout = IdentifyLayout(head, options.estimate_intrinsics);
+  const int n = p.layout.size();
+  const int m = static_cast<int>(data.observations.size());
+  p.start_base_from_target = start_base_from_target;
   p.start = Eigen::VectorXd::Zero(n);
   p.fixed_intrinsics.resize(head.num_cameras());
   for (int c = 0; c < head.num_cameras(); ++c) {
@@ -293,70 +305,80 @@ CornerResiduals EvaluateCorners(const IdentifyProblem& p, const Eigen::VectorXd&
   return e;
 }
 
-WhitenedInformation ComputeWhitenedInformation(const IdentifyProblem& p, const Eigen::VectorXd& x0,
-                                               const std::vector<Eigen::VectorXd>& dq0, double pixel_sigma,
-                                               const Eigen::VectorXd& joint_sigma, const std::vector<bool>* include) {
+FrameInformation ComputeFrameInformation(const IdentifyProblem& p, int f, const std::vector<int>& idx,
+                                         const Eigen::VectorXd& x0, const Eigen::VectorXd& dq0, double pixel_sigma,
+                                         const Eigen::VectorXd& joint_sigma) {
   const Head& head = *p.data->head;
   const int n = p.layout.size(), nq = head.num_joints();
-  Eigen::VectorXd x = x0;
-  std::vector<Eigen::VectorXd> dq = dq0;
-  WhitenedInformation info;
-  info.joint_square = Eigen::VectorXd::Zero(nq);
-  JacobianAccumulator acc(n);
-  const std::vector<std::vector<int>> by_frame = CornersByFrame(*p.data, include);
-  // Per frame: [J_q | J_g] of its corners (whitened) over the prior rows [I/σ | 0], QR'd with the
+  Eigen::VectorXd x = x0, dq = dq0;
+  FrameInformation out;
+  // [J_q | J_g] of the frame's corners (whitened) over the prior rows [I/σ | 0], QR'd with the
   // δq columns first; the rows below the first nq of R are the frame's contribution to the
   // reduced (Schur-complement) system in square-root form, R_qq and R_qg what VCE needs.
   std::vector<std::vector<double>> jac;
   std::vector<double*> jp;
-  for (int f = 0; f < p.data->num_frames(); ++f) {
-    const std::vector<int>& idx = by_frame[f];
-    if (idx.empty()) continue;
-    const int rows = 2 * static_cast<int>(idx.size()) + nq;
-    Eigen::MatrixXd mtx = Eigen::MatrixXd::Zero(rows, nq + n);
-    int r = 0;
-    for (int i : idx) {
-      const CornerObservation& o = p.data->observations[i];
-      const std::vector<double*> blocks = Blocks(p, o.camera, x.data(), dq[f].data());
-      const int nb = static_cast<int>(blocks.size());
-      jac.resize(nb);
-      jp.assign(nb, nullptr);
-      const int chain = static_cast<int>(head.chain(o.camera).size());
-      std::vector<int> sizes(chain, 4);
-      sizes.push_back(6), sizes.push_back(6), sizes.push_back(kIntrinsicsSize), sizes.push_back(nq);
-      for (int b = 0; b < nb; ++b) jac[b].resize(2 * sizes[b]), jp[b] = jac[b].data();
-      if (!p.layout.intrinsics) jp[nb - 2] = nullptr;
-      std::vector<const double*> cb(blocks.begin(), blocks.end());
-      Eigen::Vector2d res;
-      if (!EvaluateCornerAnalytic(p.corners[i], cb.data(), res.data(), jp.data()))
-        throw IdentifyError("observation " + std::to_string(i) + " (frame " + p.data->FrameName(f) +
-                            "): the corner is behind the camera");
-      info.pixel_square += res.squaredNorm();
-      for (int rr = 0; rr < 2; ++rr) {
-        for (int k = 0; k < nq; ++k) mtx(r + rr, k) = jac[nb - 1][rr * nq + k] / pixel_sigma;
-        for (int b = 0; b < nb - 1; ++b) {
-          if (!jp[b]) continue;
-          const int offset = static_cast<int>(blocks[b] - x.data());
-          for (int k = 0; k < sizes[b]; ++k) mtx(r + rr, nq + offset + k) += jac[b][rr * sizes[b] + k] / pixel_sigma;
-        }
+  const int rows = 2 * static_cast<int>(idx.size()) + nq;
+  Eigen::MatrixXd mtx = Eigen::MatrixXd::Zero(rows, nq + n);
+  int r = 0;
+  for (int i : idx) {
+    const CornerObservation& o = p.data->observations[i];
+    const std::vector<double*> blocks = Blocks(p, o.camera, x.data(), dq.data());
+    const int nb = static_cast<int>(blocks.size());
+    jac.resize(nb);
+    jp.assign(nb, nullptr);
+    const int chain = static_cast<int>(head.chain(o.camera).size());
+    std::vector<int> sizes(chain, 4);
+    sizes.push_back(6), sizes.push_back(6), sizes.push_back(kIntrinsicsSize), sizes.push_back(nq);
+    for (int b = 0; b < nb; ++b) jac[b].resize(2 * sizes[b]), jp[b] = jac[b].data();
+    if (!p.layout.intrinsics) jp[nb - 2] = nullptr;
+    std::vector<const double*> cb(blocks.begin(), blocks.end());
+    Eigen::Vector2d res;
+    if (!EvaluateCornerAnalytic(p.corners[i], cb.data(), res.data(), jp.data()))
+      throw IdentifyError("observation " + std::to_string(i) + " (frame " + p.data->FrameName(f) +
+                          "): the corner is behind the camera");
+    out.pixel_square += res.squaredNorm();
+    for (int rr = 0; rr < 2; ++rr) {
+      for (int k = 0; k < nq; ++k) mtx(r + rr, k) = jac[nb - 1][rr * nq + k] / pixel_sigma;
+      for (int b = 0; b < nb - 1; ++b) {
+        if (!jp[b]) continue;
+        const int offset = static_cast<int>(blocks[b] - x.data());
+        for (int k = 0; k < sizes[b]; ++k) mtx(r + rr, nq + offset + k) += jac[b][rr * sizes[b] + k] / pixel_sigma;
       }
-      r += 2;
     }
-    for (int j = 0; j < nq; ++j) {
-      mtx(r + j, j) = 1.0 / joint_sigma[j];
-      info.joint_square[j] += dq[f][j] * dq[f][j];
-    }
-    info.pixel_rows += 2 * static_cast<int>(idx.size());
+    r += 2;
+  }
+  for (int j = 0; j < nq; ++j) mtx(r + j, j) = 1.0 / joint_sigma[j];
+  out.pixel_rows = 2 * static_cast<int>(idx.size());
+  Eigen::HouseholderQR<Eigen::MatrixXd> qr(mtx);
+  const int top = std::min(rows, nq + n);
+  Eigen::MatrixXd rf = Eigen::MatrixXd::Zero(nq + n, nq + n);
+  rf.topRows(top) = qr.matrixQR().topRows(top).triangularView<Eigen::Upper>();
+  const Eigen::MatrixXd rqq = rf.topLeftCorner(nq, nq);
+  out.a = rqq.triangularView<Eigen::Upper>().solve(Eigen::MatrixXd::Identity(nq, nq));
+  out.x = out.a * rf.topRightCorner(nq, n);
+  out.r = rf.bottomRightCorner(n, n);
+  return out;
+}
+
+WhitenedInformation ComputeWhitenedInformation(const IdentifyProblem& p, const Eigen::VectorXd& x,
+                                               const std::vector<Eigen::VectorXd>& dq, double pixel_sigma,
+                                               const Eigen::VectorXd& joint_sigma, const std::vector<bool>* include) {
+  const Head& head = *p.data->head;
+  const int n = p.layout.size(), nq = head.num_joints();
+  WhitenedInformation info;
+  info.joint_square = Eigen::VectorXd::Zero(nq);
+  JacobianAccumulator acc(n);
+  const std::vector<std::vector<int>> by_frame = CornersByFrame(*p.data, include);
+  for (int f = 0; f < p.data->num_frames(); ++f) {
+    if (by_frame[f].empty()) continue;
+    FrameInformation fi = ComputeFrameInformation(p, f, by_frame[f], x, dq[f], pixel_sigma, joint_sigma);
+    for (int j = 0; j < nq; ++j) info.joint_square[j] += dq[f][j] * dq[f][j];
+    info.pixel_square += fi.pixel_square;
+    info.pixel_rows += fi.pixel_rows;
     ++info.joint_rows_per_joint;
-    Eigen::HouseholderQR<Eigen::MatrixXd> qr(mtx);
-    const int top = std::min(rows, nq + n);
-    Eigen::MatrixXd rf = Eigen::MatrixXd::Zero(nq + n, nq + n);
-    rf.topRows(top) = qr.matrixQR().topRows(top).triangularView<Eigen::Upper>();
-    const Eigen::MatrixXd rqq = rf.topLeftCorner(nq, nq);
-    const Eigen::MatrixXd a = rqq.triangularView<Eigen::Upper>().solve(Eigen::MatrixXd::Identity(nq, nq));
-    info.frame_a.push_back(a);
-    info.frame_x.push_back(a * rf.topRightCorner(nq, n));
-    for (int k = 0; k < n; ++k) acc.NewRow() = rf.row(nq + k).tail(n);
+    info.frame_a.push_back(std::move(fi.a));
+    info.frame_x.push_back(std::move(fi.x));
+    for (int k = 0; k < n; ++k) acc.NewRow() = fi.r.row(k);
   }
   info.rows = info.pixel_rows + nq * info.joint_rows_per_joint;
   info.r_factor = acc.Finish();

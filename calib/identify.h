@@ -200,12 +200,34 @@ struct IdentifyProblem {
   std::vector<std::string> warnings;
 };
 IdentifyProblem BuildIdentifyProblem(const CaptureData& data, const IdentifyOptions& options);
+// The same problem around a given start pose of the target (no solvePnP, no coverage checks):
+// what a planner uses before any image exists, the target placement being designed.
+IdentifyProblem BuildIdentifyProblemAt(const CaptureData& data, const IdentifyOptions& options,
+                                       const Eigen::Isometry3d& start_base_from_target);
 
 // Step 2: the whitened information at x (layout order) and joint offsets dq (per frame), from the
 // corners with include[i] (all when null). Throws IdentifyError when a corner falls behind its camera.
 WhitenedInformation ComputeWhitenedInformation(const IdentifyProblem& p, const Eigen::VectorXd& x,
                                                const std::vector<Eigen::VectorXd>& dq, double pixel_sigma,
                                                const Eigen::VectorXd& joint_sigma, const std::vector<bool>* include);
+
+// Step 2, one frame: its corners `corners` (indices into data.observations, all of frame f) and
+// the frame's joint-reading prior, with δq_f eliminated. r (n × n) are the rows the frame adds to
+// the reduced system in square-root form: the information of frames is additive, Σ_f rᵀr, so a
+// capture planner (calib/capture_plan.h) can weigh candidate frames with the identification's
+// own Jacobian. a = R_qq⁻¹ and x = R_qq⁻¹·R_qg are what variance-component estimation needs.
+struct FrameInformation {
+  Eigen::MatrixXd r, a, x;
+  double pixel_square = 0;  // Σ |r|² over the corners (px²)
+  int pixel_rows = 0;
+};
+FrameInformation ComputeFrameInformation(const IdentifyProblem& p, int frame, const std::vector<int>& corners,
+                                         const Eigen::VectorXd& x, const Eigen::VectorXd& dq_frame, double pixel_sigma,
+                                         const Eigen::VectorXd& joint_sigma);
+
+// The physical range b of every parameter (Estimability::gauge_bound): 5° and 10 mm for link
+// errors, 10° and 20 mm for mounts, 20° and 200 mm for the target, 100 px / 1 for intrinsics.
+Eigen::VectorXd GaugeBound(const IdentifyLayout& layout);
 
 // Residuals of every corner at x, dq (px; ok[i] false where the point is behind the camera).
 struct CornerResiduals {

@@ -23,7 +23,7 @@ namespace fs = std::filesystem;
 SimulationConfig LoadSimulationConfig(const std::string& path) {
   const io::YamlNode root = io::YamlNode::LoadFile(path);
   root.CheckKeys({"description", "units", "head", "target", "as_built", "base_from_target", "cameras", "frames",
-                  "selection", "encoder_noise_sigma", "render", "image"});
+                  "joints", "selection", "encoder_noise_sigma", "render", "image"});
   SimulationConfig c;
   c.path = path;
   const fs::path dir = fs::path(path).parent_path();
@@ -94,6 +94,25 @@ SimulationConfig LoadSimulationConfig(const std::string& path) {
     if (!seen[cam]) root["cameras"].Fail("camera '" + head.cameras()[cam].name + "' of the head is not listed");
 
   c.frames = root["frames"].Int(1, 10000);
+  // Explicit joint positions (a plan of `avs plan-capture`): rendered as given, in order.
+  if (auto js = root.Optional("joints")) {
+    if (root.Has("selection")) root["selection"].Fail("'selection' chooses drawn joint positions; remove it when 'joints' are given");
+    const std::vector<io::YamlNode> rows = js->Sequence();
+    if (static_cast<int>(rows.size()) != c.frames)
+      js->Fail("frames is " + std::to_string(c.frames) + " but " + std::to_string(rows.size()) + " joint positions are listed");
+    for (const io::YamlNode& row : rows) {
+      const std::vector<io::YamlNode> v = row.Sequence();
+      if (static_cast<int>(v.size()) != head.num_joints())
+        row.Fail("expected " + std::to_string(head.num_joints()) + " joint values (one per joint of the head, in its order)");
+      Eigen::VectorXd q(head.num_joints());
+      for (int j = 0; j < head.num_joints(); ++j) {
+        const Joint& joint = head.joints()[j];
+        q[j] = v[j].Quantity(units, joint.type == JointType::kRevolute);
+        if (q[j] < joint.lower - 1e-9 || q[j] > joint.upper + 1e-9) v[j].Fail("outside the limits of joint '" + joint.name + "'");
+      }
+      c.joints.push_back(q);
+    }
+  }
   if (auto sel = root.Optional("selection")) {
     sel->CheckKeys({"candidates", "min_tags", "min_tag_px", "max_tilt"});
     if (auto v = sel->Optional("candidates")) {
@@ -148,15 +167,12 @@ WorkEstimate EstimateSimulation(const SimulationConfig& c) {
                            "rendering " + c.path);
 }
 
-namespace {
-
-// Tags of the target that one camera sees fully, at least min_tag_px across and tilted no more
-// than max_tilt, for a camera pose.
-int CountGoodTags(const SimulationConfig& c, const CameraIntrinsics& k, const Eigen::Isometry3d& camera_from_target) {
-  int good = 0;
+std::vector<int> VisibleTags(const Target& target, const CameraIntrinsics& k, const Eigen::Isometry3d& camera_from_target,
+                             const VisibilityRule& rule) {
+  std::vector<int> good;
   const Eigen::Vector3d normal = camera_from_target.linear().col(2);
-  for (int id : c.target.TagIds()) {
-    const auto corners = *TagCorners(c.target, id);
+  for (int id : target.TagIds()) {
+    const auto corners = *TagCorners(target, id);
     Eigen::Vector3d centre = Eigen::Vector3d::Zero();
     std::array<Eigen::Vector2d, 4> px;
     bool ok = true;
@@ -168,14 +184,21 @@ int CountGoodTags(const SimulationConfig& c, const CameraIntrinsics& k, const Ei
       ok = ok && px[j].x() >= 1 && px[j].y() >= 1 && px[j].x() <= k.width - 2 && px[j].y() <= k.height - 2;
     }
     if (!ok) continue;
+    if (!(centre.z() >= rule.near_mm && centre.z() <= rule.far_mm)) continue;
     // Facing the camera, within the tilt limit.
     const double cos_tilt = normal.dot(centre.normalized());  // normal points into the board
-    if (!(cos_tilt >= std::cos(c.max_tilt))) continue;
+    if (!(cos_tilt >= std::cos(rule.max_tilt))) continue;
     double min_edge = 1e18;
     for (int j = 0; j < 4; ++j) min_edge = std::min(min_edge, (px[j] - px[(j + 1) % 4]).norm());
-    if (min_edge >= c.min_tag_px) ++good;
+    if (min_edge >= rule.min_tag_px) good.push_back(id);
   }
   return good;
+}
+
+namespace {
+
+int CountGoodTags(const SimulationConfig& c, const CameraIntrinsics& k, const Eigen::Isometry3d& camera_from_target) {
+  return static_cast<int>(VisibleTags(c.target, k, camera_from_target, VisibilityRule{c.min_tag_px, c.max_tilt}).size());
 }
 
 }  // namespace
@@ -231,8 +254,9 @@ SimulationResult Simulate(const SimulationConfig& c, uint64_t seed, const std::s
     }
     return q;
   };
-  std::vector<int> score(c.candidates, 0);
-  ParallelFor(c.candidates, threads, 1000, [&](size_t begin, size_t end, int) {
+  const int num_candidates = c.joints.empty() ? c.candidates : 0;
+  std::vector<int> score(num_candidates, 0);
+  ParallelFor(num_candidates, threads, 1000, [&](size_t begin, size_t end, int) {
     KinematicsData data(head);
     for (size_t i = begin; i < end; ++i) {
       ForwardKinematics(head, candidate(static_cast<int>(i)), &errors, &data);
@@ -243,9 +267,9 @@ SimulationResult Simulate(const SimulationConfig& c, uint64_t seed, const std::s
     }
   });
   std::vector<int> accepted;
-  for (int i = 0; i < c.candidates; ++i)
+  for (int i = 0; i < num_candidates; ++i)
     if (score[i] >= c.min_tags) accepted.push_back(i);
-  if (static_cast<int>(accepted.size()) < c.frames) {
+  if (c.joints.empty() && static_cast<int>(accepted.size()) < c.frames) {
     throw std::runtime_error("only " + std::to_string(accepted.size()) + " of " + std::to_string(c.candidates) +
                              " joint configurations let every camera see " + std::to_string(c.min_tags) +
                              " tags; " + std::to_string(c.frames) +
@@ -262,9 +286,9 @@ SimulationResult Simulate(const SimulationConfig& c, uint64_t seed, const std::s
   int first = 0;
   for (size_t a = 0; a < accepted.size(); ++a)
     if (score[accepted[a]] > score[accepted[first]]) first = static_cast<int>(a);
-  picked.push_back(first);
+  if (!accepted.empty()) picked.push_back(first);
   std::vector<double> dist(accepted.size(), 1e300);
-  while (static_cast<int>(picked.size()) < c.frames) {
+  while (c.joints.empty() && static_cast<int>(picked.size()) < c.frames) {
     const Eigen::VectorXd& last = qa[picked.back()];
     int best = -1;
     for (size_t a = 0; a < accepted.size(); ++a) {
@@ -298,7 +322,7 @@ SimulationResult Simulate(const SimulationConfig& c, uint64_t seed, const std::s
     char id[32];
     std::snprintf(id, sizeof id, "f%03d", f);
     fr.id = id;
-    const Eigen::VectorXd q = candidate(accepted[picked[f]]);
+    const Eigen::VectorXd q = c.joints.empty() ? candidate(accepted[picked[f]]) : c.joints[f];
     fr.joints = q;
     for (int j = 0; j < nj; ++j)
       if (head.joints()[j].type == JointType::kRevolute)
@@ -346,7 +370,8 @@ SimulationResult Simulate(const SimulationConfig& c, uint64_t seed, const std::s
 
   // Stage images, head and target copies, then the manifest last (committed in that order: a
   // reader never sees a manifest naming images that are not there yet).
-  SimulationResult result{std::move(d), c.candidates, static_cast<int>(accepted.size()), {}};
+  SimulationResult result{std::move(d), c.joints.empty() ? c.candidates : c.frames,
+                          c.joints.empty() ? static_cast<int>(accepted.size()) : c.frames, {}};
   Dataset& ds = result.dataset;
   for (size_t i = 0; i < encoded.size(); ++i) {
     const int f = static_cast<int>(i / nc), cam = static_cast<int>(i % nc);

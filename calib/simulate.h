@@ -19,6 +19,20 @@
 
 namespace avs::calib {
 
+// When a camera counts a tag as seen (the one rule of `avs simulate`'s frame selection and of
+// the capture planner, calib/capture_plan.h): all four corners at least 1 mm in front of the
+// camera and 1 px inside the image, the tag's centre within [near_mm, far_mm] along the optical
+// axis (the lens' focus range), its normal within max_tilt of the line of sight, and its
+// shortest edge at least min_tag_px long.
+struct VisibilityRule {
+  double min_tag_px = 20;   // px
+  double max_tilt = 1.047;  // rad
+  double near_mm = 0, far_mm = 1e300;  // mm
+};
+// The ids of the tags `camera_from_target` (target frame → camera frame, mm) shows by the rule.
+std::vector<int> VisibleTags(const Target& target, const CameraIntrinsics& intrinsics,
+                             const Eigen::Isometry3d& camera_from_target, const VisibilityRule& rule);
+
 // A simulation configuration file (YAML; docs/capture.md, datasets/triclops-sim/simulation.yaml).
 struct SimulationConfig {
   std::string path;
@@ -37,6 +51,9 @@ struct SimulationConfig {
   Eigen::Isometry3d base_from_target = Eigen::Isometry3d::Identity();
   std::vector<CameraIntrinsics> cameras;  // per head camera
   int frames = 45;
+  // Explicit joint positions, one per frame (rad, mm; `joints:` in the file, in its units): when
+  // given, no selection is made and the frames are these, in order (avs plan-capture writes them).
+  std::vector<Eigen::VectorXd> joints;
   int candidates = 100000;             // joint configurations tried
   int min_tags = 24;                   // tags fully in view (and big enough) per camera
   double min_tag_px = 20;              // shortest edge of a counted tag, px

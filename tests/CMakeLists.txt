@@ -58,6 +58,8 @@ if(AVS_BUILD_APPS)
       calib/board_paper_test.cc
       calib/board_test.cc
       calib/camera_files_test.cc
+      calib/capture_plan_test.cc
+      calib/capture_plan_statistics_test.cc
       calib/camera_model_test.cc
       calib/dataset_import_test.cc
       calib/dataset_test.cc

@@ -1,0 +1,222 @@
+// The capture planner (calib/capture_plan.h, issue 14): its σ are identify's, its visibility is
+// avs simulate's, its selection bound holds against brute force.
+#include "calib/capture_plan.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <random>
+
+#include "calib/as_built.h"
+#include "calib/identify.h"
+#include "model/io/head_file.h"
+#include "model/io/plan_file.h"
+#include "model/kinematics.h"
+#include "model/statistics.h"
+#include "model/units.h"
+#include "random_capture.h"
+#include "random_head.h"
+
+namespace avs {
+namespace {
+
+const Head& Triclops() {
+  static const io::HeadFile file = io::LoadHeadFile("datasets/heads/triclops.yaml");
+  return file.head;
+}
+
+// The identify parameter vector of a random capture's truth (link errors, mount corrections
+// nominal⁻¹·true as (t; ω), target correction 0 about the true pose).
+Eigen::VectorXd TruthPoint(const Head& head, const testing::RandomCapture& s) {
+  const IdentifyLayout layout(head, false);
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(layout.size());
+  x.head(head.num_errors()) = s.link_errors;
+  for (int c = 0; c < head.num_cameras(); ++c) {
+    const Eigen::Isometry3d d = head.cameras()[c].link_from_camera.inverse() * s.link_from_camera[c];
+    const Eigen::AngleAxisd aa(d.linear());
+    x.segment<3>(layout.MountOffset(c)) = d.translation();
+    x.segment<3>(layout.MountOffset(c) + 3) = aa.angle() * aa.axis();
+  }
+  return x;
+}
+
+struct Case {
+  std::string name;
+  Head head;
+};
+
+std::vector<Case> Heads() {
+  std::vector<Case> out = {{"triclops", Triclops()}};
+  std::mt19937_64 rng(14);
+  out.push_back({"skew-vergence", testing::RandomCameraHead(testing::HeadFamily::kSkewVergence, &rng)});
+  out.push_back({"slide", testing::RandomCameraHead(testing::HeadFamily::kSlide, &rng)});
+  return out;
+}
+
+// Step 1 of issue 14: the predicted σ of every measured error is identify's reported σ on a
+// simulated capture of the same frames (the planner linearised at the truth, with identify's
+// estimated pixel σ and the encoder σ it was given), and both agree on what is measured.
+TEST(CapturePlan, PredictedSigmaIsIdentifysSigma) {
+  for (const Case& hc : Heads()) {
+    SCOPED_TRACE(hc.name);
+    const Head& head = hc.head;
+    std::mt19937_64 rng(3);
+    const Eigen::VectorXd errors = testing::RandomErrors(head, &rng, DegToRad(0.3), 0.3);
+    testing::RandomCaptureOptions o;
+    o.frames = 20;
+    o.seed = 5;
+    const testing::RandomCapture s = testing::MakeRandomCapture(head, errors, o);
+    IdentifyOptions io;
+    io.joint_noise = testing::EncoderSigma(head, o);
+    const IdentificationResult r = IdentifyHead(s.data, io);
+    ASSERT_TRUE(r.converged) << r.message;
+
+    calib::PlanNoise noise;
+    noise.pixel_sigma = r.noise.pixel_sigma;
+    noise.joint_sigma = io.joint_noise;
+    const calib::CandidateInformation info =
+        calib::InformationOfCapture(s.data, s.base_from_target, TruthPoint(head, s), noise, false);
+    ASSERT_EQ(info.size(), s.data.num_frames());
+    std::vector<int> all(info.size());
+    for (int f = 0; f < info.size(); ++f) all[f] = f;
+    calib::PlanOptions po;
+    po.joint_noise_given = true;
+    const calib::CapturePrediction p = calib::PredictCapture(info, all, head, nullptr, po);
+    int measured = 0;
+    for (int i = 0; i < head.num_errors(); ++i) {
+      SCOPED_TRACE(head.ErrorLabel(i));
+      EXPECT_EQ(p.errors[i].measured, r.measured[i]);
+      if (!p.errors[i].measured || !r.measured[i]) continue;
+      ++measured;
+      // Linearised at the truth vs at identify's estimate, and the few corners its robust loss
+      // drops: a fraction of a percent apart.
+      EXPECT_NEAR(p.errors[i].sigma / r.sigma[i], 1.0, 0.02);
+    }
+    EXPECT_GT(measured, 0);
+    ASSERT_EQ(p.combinations.size(), r.combinations.size());
+    for (size_t k = 0; k < p.combinations.size(); ++k)
+      EXPECT_NEAR(p.combinations[k].sigma / r.combinations[k].sigma, 1.0, 0.02);
+    EXPECT_TRUE(p.trusted);
+  }
+}
+
+// The unmeasured errors of TRICLOPS are the last links against their mounts: the planner says
+// so, with identify's words, and no capture of candidates can change it.
+TEST(CapturePlan, TriclopsLastLinksNeverDecidable) {
+  const Head& head = Triclops();
+  const io::PlanFile plans = io::LoadPlanFile("datasets/plans/triclops-table1.yaml", head);
+  const TolerancePlan& plan = *plans.Find("1");
+  calib::SimulationConfig cfg = calib::LoadSimulationConfig("datasets/triclops-sim/simulation.yaml");
+  const calib::PlanScene scene = calib::SceneFromSimulation(cfg);
+  calib::PlanNoise noise;
+  noise.joint_sigma = Eigen::VectorXd::Constant(head.num_joints(), DegToRad(0.01));
+  const calib::CandidateInformation info =
+      calib::EvaluateCandidates(scene, calib::RandomCandidates(head, 20000, 1), noise, false);
+  ASSERT_GT(info.size(), 50);
+  const calib::Reach reach = calib::AnalyseReach(info, plan.ToleranceVector(head), calib::PlanOptions{});
+  ASSERT_FALSE(reach.never.empty());
+  for (size_t k = 0; k < reach.never.size(); ++k) {
+    SCOPED_TRACE(head.ErrorLabel(reach.never[k]));
+    const std::string& why = reach.never_why[k];
+    EXPECT_TRUE(why.find("mount") != std::string::npos || why.find("target") != std::string::npos) << why;
+  }
+  // Every error of the last links (3L, 3R) trades with its camera's mount; the base link's
+  // dθ and dd with the target pose (the base frame exists only through the target).
+  for (const char* link : {"3L", "3R"})
+    for (const char* e : {"dtheta", "dd", "dr", "dalpha"}) {
+      const std::string label = std::string(e) + "[" + link + "]";
+      bool found = false;
+      for (size_t k = 0; k < reach.never.size(); ++k)
+        if (head.ErrorLabel(reach.never[k]) == label) found = reach.never_why[k].find("mount") != std::string::npos;
+      EXPECT_TRUE(found) << label;
+    }
+  EXPECT_FALSE(reach.targets.empty());
+}
+
+// Visibility is avs simulate's rule: every kept candidate shows every camera at least min_tags
+// whole tags inside the image (checked here by projecting the corners directly), and the
+// candidates dropped show some camera fewer.
+TEST(CapturePlan, VisibilityFollowsTheSimulationRule) {
+  const calib::SimulationConfig cfg = calib::LoadSimulationConfig("datasets/triclops-sim/simulation.yaml");
+  calib::PlanScene scene = calib::SceneFromSimulation(cfg);
+  scene.visibility.max_tilt = DegToRad(90);
+  scene.visibility.min_tag_px = 0;
+  const Head& head = *scene.head;
+  const std::vector<Eigen::VectorXd> grid = calib::RandomCandidates(head, 20000, 2);
+  std::vector<int> kept;
+  const CaptureData d = calib::PredictedObservations(scene, grid, calib::NominalPoint(scene, false), false, &kept);
+  KinematicsData kin(head);
+  size_t next = 0;
+  int corners = 0;
+  for (size_t i = 0; i < grid.size(); ++i) {
+    ForwardKinematics(head, grid[i], nullptr, &kin);
+    int worst = 1 << 30;
+    for (int c = 0; c < head.num_cameras(); ++c) {
+      const Eigen::Isometry3d cam = (kin.base_from_link[head.cameras()[c].link] * head.cameras()[c].link_from_camera).inverse();
+      int whole = 0;
+      for (int id : scene.target.TagIds()) {
+        bool in = true;
+        const auto tag_corners = *calib::TagCorners(scene.target, id);
+        for (const Eigen::Vector3d& x : tag_corners) {
+          const Eigen::Vector3d p = cam * scene.base_from_target * x;
+          const Eigen::Vector2d u = Project(scene.intrinsics[c], p);
+          in = in && p.z() > 1 && u.x() >= 1 && u.y() >= 1 && u.x() <= scene.intrinsics[c].width - 2 &&
+               u.y() <= scene.intrinsics[c].height - 2;
+        }
+        whole += in;
+      }
+      worst = std::min(worst, whole);
+      if (next < kept.size() && kept[next] == static_cast<int>(i)) corners += 4 * whole;
+    }
+    const bool expect = worst >= scene.min_tags;
+    const bool got = next < kept.size() && kept[next] == static_cast<int>(i);
+    EXPECT_EQ(got, expect) << "candidate " << i;
+    if (got) ++next;
+  }
+  EXPECT_EQ(static_cast<int>(d.observations.size()), corners);
+  EXPECT_GT(kept.size(), 10u);
+}
+
+// The selection's guarantee on a case small enough for brute force: bound <= the best subset's
+// max σ/tol <= achieved, and the achieved is the best or close to it.
+TEST(CapturePlan, SelectionBoundHoldsAgainstBruteForce) {
+  std::mt19937_64 rng(21);
+  const Head head = testing::RandomCameraHead(testing::HeadFamily::kParallelRig, &rng);
+  testing::RandomCaptureOptions o;
+  o.frames = 12;
+  o.seed = 8;
+  const testing::RandomCapture s = testing::MakeRandomCapture(head, Eigen::VectorXd::Zero(head.num_errors()), o);
+  calib::PlanNoise noise;
+  noise.pixel_sigma = 0.3;
+  noise.joint_sigma = testing::EncoderSigma(head, o);
+  const calib::CandidateInformation info =
+      calib::InformationOfCapture(s.data, s.base_from_target, TruthPoint(head, s), noise, false);
+  const Eigen::VectorXd tol = Eigen::VectorXd::Constant(head.num_errors(), DegToRad(0.5));
+  const calib::PlanOptions po;
+  const calib::Reach reach = calib::AnalyseReach(info, tol, po);
+  ASSERT_FALSE(reach.targets.empty());
+  for (int n : {4, 6}) {
+    SCOPED_TRACE(n);
+    double best = std::numeric_limits<double>::infinity();
+    std::vector<int> pick;
+    std::function<void(int)> rec = [&](int from) {
+      if (static_cast<int>(pick.size()) == n) {
+        best = std::min(best, calib::MaxSigmaRatio(info, pick, tol, reach.targets, po));
+        return;
+      }
+      for (int f = from; f < info.size(); ++f) pick.push_back(f), rec(f + 1), pick.pop_back();
+    };
+    rec(0);
+    const calib::Selection sel = calib::SelectFrames(info, tol, reach.targets, n, po);
+    ASSERT_EQ(static_cast<int>(sel.chosen.size()), n);
+    EXPECT_LE(sel.bound, best * (1 + 1e-6));
+    EXPECT_GE(sel.achieved, best * (1 - 1e-9));
+    EXPECT_LE(sel.achieved, 1.10 * best);
+    EXPECT_LE(sel.bound, sel.relaxed * (1 + 1e-9));
+  }
+}
+
+}  // namespace
+}  // namespace avs
