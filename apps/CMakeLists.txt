@@ -13,6 +13,7 @@ set(AVS_COMMAND_SOURCES
   cmd_import.cc
   cmd_kinematics.cc
   cmd_optimize.cc
+  cmd_plan_capture.cc
   cmd_report.cc
   cmd_simulate.cc
   cmd_target.cc
