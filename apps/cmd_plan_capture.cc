@@ -18,7 +18,7 @@
 #include "model/units.h"
 
 DEFINE_string(targets, "", "more target placements (simulation files, comma-separated) to choose from beside --target");
-DEFINE_int32(frames, 0, "number of frames (joint positions) to plan");
+DEFINE_int32(frames, 0, "number of frames (joint positions) to plan; 0: the smallest capture deciding every decidable error");
 DEFINE_string(candidates, "random:100000", "candidate positions: random:N (drawn over the joint ranges, --seed), a grid "
               "'7' (levels per joint) or 'pan=9,tilt=5:-30:10,...' (levels[:lo:hi], deg / mm)");
 DEFINE_int32(max_candidates, 4000, "keep at most this many candidates the cameras see (memory grows with it)");
@@ -113,6 +113,7 @@ struct PlacementPlan {
   calib::Selection selection;
   calib::CapturePrediction prediction, farthest, grid;
   calib::SmallestCapture smallest;
+  int frames = 0;
 };
 
 std::string Ratio(double r) {
@@ -128,7 +129,8 @@ int RunPlanCapture() {
   if (FLAGS_target.empty())
     throw std::runtime_error("--target is required: a target placement, written as a simulation file (the board, "
                              "base_from_target, the cameras, the selection rule), e.g. datasets/triclops-sim/simulation.yaml");
-  if (FLAGS_frames < 1) throw std::runtime_error("--frames: expected the number of frames to plan (>= 1)");
+  if (FLAGS_frames < 0) throw std::runtime_error("--frames: expected the number of frames to plan (>= 1, or 0: the smallest deciding capture)");
+  if (FLAGS_frames == 0 && !FLAGS_smallest) throw std::runtime_error("--frames=0 plans the smallest deciding capture: it needs --smallest");
   const io::HeadFile hf = io::LoadHeadFile(FLAGS_head);
   const Head& head = hf.head;  // the nominal head: the planner designs before anything is built
   const io::PlanFile plans = io::LoadPlanFile(FLAGS_plans, head);
@@ -187,26 +189,43 @@ int RunPlanCapture() {
       ProgressBar bar("candidates", FLAGS_progress);
       pp.info = calib::EvaluateCandidates(scene, candidates, noise, false, {}, bar.Callback(), FLAGS_max_candidates);
     }
-    if (pp.info.size() < FLAGS_frames)
+    if (pp.info.size() < std::max(1, FLAGS_frames))
       throw std::runtime_error(path + ": only " + std::to_string(pp.info.size()) + " of " + std::to_string(candidates.size()) +
                                " candidate positions let every camera see " + std::to_string(scene.min_tags) + " tags; " +
                                std::to_string(FLAGS_frames) + " frames are asked for (more candidates, or lower selection.min_tags)");
     pp.reach = calib::AnalyseReach(pp.info, tol, options);
     if (pp.reach.targets.empty())
       throw std::runtime_error("no toleranced error of plan '" + plan->name + "' can be measured on its own from " + path);
-    pp.selection = calib::SelectFrames(pp.info, tol, pp.reach.targets, FLAGS_frames, options);
-    pp.prediction = calib::PredictCapture(pp.info, pp.selection.chosen, head, plan, options, pp.reach.targets);
-    pp.farthest = calib::PredictCapture(pp.info, calib::FarthestPointSubset(pp.info, head, FLAGS_frames), head, plan, options,
-                                        pp.reach.targets);
     if (FLAGS_smallest) {
       ProgressBar bar("smallest capture", FLAGS_progress);
       pp.smallest = calib::FindSmallestCapture(pp.info, head, *plan, options, {}, bar.Callback());
     }
+    if (FLAGS_frames == 0 && !pp.smallest.possible) {
+      if (paths.size() == 1) throw std::runtime_error("--frames=0: no capture from these candidates decides every measurable error: " + pp.smallest.why);
+      continue;  // another placement may
+    }
+    pp.frames = FLAGS_frames ? FLAGS_frames : pp.smallest.frames;
+    pp.selection = FLAGS_frames ? calib::SelectFrames(pp.info, tol, pp.reach.targets, pp.frames, options) : pp.smallest.plan;
+    pp.prediction = calib::PredictCapture(pp.info, pp.selection.chosen, head, plan, options, pp.reach.targets);
+    pp.farthest = calib::PredictCapture(pp.info, calib::FarthestPointSubset(pp.info, head, pp.frames), head, plan, options,
+                                        pp.reach.targets);
+    {  // A regular grid of the same size, as a naive capture would take it.
+      const calib::CandidateInformation grid =
+          calib::EvaluateCandidates(scene, calib::RegularGridPositions(scene, pp.frames), noise, false);
+      std::vector<int> all(grid.size());
+      for (int f = 0; f < grid.size(); ++f) all[f] = f;
+      pp.grid = calib::PredictCapture(grid, all, head, plan, options, pp.reach.targets);
+    }
     placed.push_back(std::move(pp));
   }
+  if (placed.empty()) throw std::runtime_error("--frames=0: no placement allows a capture that decides every measurable error");
+  // The placement of the best plan: the fewest frames when planning the smallest capture, else
+  // the lowest max sigma/tol.
   size_t best = 0;
   for (size_t i = 1; i < placed.size(); ++i)
-    if (placed[i].selection.achieved < placed[best].selection.achieved) best = i;
+    if (FLAGS_frames ? placed[i].selection.achieved < placed[best].selection.achieved : placed[i].frames < placed[best].frames)
+      best = i;
+  const int frames = placed[best].frames;
   const PlacementPlan& pb = placed[best];
 
   // The report.
@@ -233,7 +252,7 @@ int RunPlanCapture() {
   out << "candidates: " << candidates.size() << " (" << candidate_source << ")\n";
   for (const PlacementPlan& pp : placed) {
     out << "placement " << pp.path << ": " << pp.info.size() << " candidates let every camera see the target; max sigma/tol at "
-        << FLAGS_frames << " frames " << Ratio(pp.selection.achieved);
+        << pp.frames << " frames " << Ratio(pp.selection.achieved);
     if (pp.smallest.possible) out << "; smallest deciding capture " << pp.smallest.frames << " frames";
     out << "\n";
   }
@@ -244,20 +263,21 @@ int RunPlanCapture() {
       out << "  " << head.ErrorLabel(pb.reach.never[i]) << ": " << pb.reach.never_why[i] << "\n";
   }
   const calib::Selection& s = pb.selection;
-  out << "plan: " << FLAGS_frames << " frames, " << pb.prediction.corners << " corners; max sigma/tol " << Ratio(s.achieved)
+  out << "plan: " << frames << " frames, " << pb.prediction.corners << " corners; max sigma/tol " << Ratio(s.achieved)
       << " over the " << pb.reach.targets.size() << " errors a capture can measure; relaxation bound " << Ratio(s.bound)
-      << " (no " << FLAGS_frames << " of these candidates do better), achieved/bound " << Ratio(s.achieved / s.bound) << "\n";
-  out << "beside it: avs simulate's farthest-point choice of " << FLAGS_frames << " of the same candidates: max sigma/tol "
-      << Ratio(pb.farthest.max_ratio) << "\n";
+      << " (no " << frames << " of these candidates do better), achieved/bound " << Ratio(s.achieved / s.bound) << "\n";
+  out << "beside it: avs simulate's farthest-point choice of " << frames << " of the same candidates: max sigma/tol "
+      << Ratio(pb.farthest.max_ratio) << "; a regular grid of " << frames << " positions: " << Ratio(pb.grid.max_ratio)
+      << "\n";
   char line[256];
-  std::snprintf(line, sizeof line, "%-16s %12s %12s %10s %10s  %s\n", "error", "tolerance", "sigma", "sigma/tol", "farthest",
-                "decidable");
+  std::snprintf(line, sizeof line, "%-16s %12s %12s %10s %10s %10s  %s\n", "error", "tolerance", "sigma", "sigma/tol", "farthest",
+                "grid", "decidable");
   out << line;
   for (int i : pb.reach.targets) {
     const calib::ErrorPrediction& e = pb.prediction.errors[i];
-    std::snprintf(line, sizeof line, "%-16s %12s %12s %10s %10s  %s\n", e.label.c_str(), in_units(i, e.tolerance).c_str(),
+    std::snprintf(line, sizeof line, "%-16s %12s %12s %10s %10s %10s  %s\n", e.label.c_str(), in_units(i, e.tolerance).c_str(),
                   e.measured ? in_units(i, e.sigma).c_str() : "-", Ratio(e.ratio).c_str(),
-                  Ratio(pb.farthest.errors[i].ratio).c_str(), e.decidable ? "yes" : "no");
+                  Ratio(pb.farthest.errors[i].ratio).c_str(), Ratio(pb.grid.errors[i].ratio).c_str(), e.decidable ? "yes" : "no");
     out << line;
   }
   if (!pb.prediction.combinations.empty()) {
@@ -282,7 +302,7 @@ int RunPlanCapture() {
   std::vector<Eigen::VectorXd> joints;
   for (int f : s.chosen) joints.push_back(pb.info.joints[f]);
   std::ostringstream comment;
-  comment << "avs plan-capture: " << FLAGS_frames << " frames for " << head.name() << ", plan '" << plan->name
+  comment << "avs plan-capture: " << frames << " frames for " << head.name() << ", plan '" << plan->name
           << "', placement " << pb.path << "\nmax sigma/tol " << Ratio(s.achieved) << " (bound " << Ratio(s.bound)
           << "), pixel noise " << FLAGS_pixel_noise << " px";
   if (!joints_out.empty()) {
@@ -296,13 +316,18 @@ int RunPlanCapture() {
   if (!FLAGS_json.empty()) {
     nlohmann::json j;
     j["schema_version"] = 1;
-    j["head"] = head.name(), j["plan"] = plan->name, j["placement"] = pb.path, j["frames"] = FLAGS_frames;
+    j["head"] = head.name(), j["plan"] = plan->name, j["placement"] = pb.path, j["frames"] = frames;
     j["confidence"] = FLAGS_confidence, j["k"] = k, j["pixel_noise_px"] = FLAGS_pixel_noise;
     j["max_sigma_over_tol"] = s.achieved, j["bound"] = s.bound, j["farthest_point_max_sigma_over_tol"] = pb.farthest.max_ratio;
+    j["grid_max_sigma_over_tol"] = pb.grid.max_ratio;
+    j["decidable_below"] = 1 / k;
     for (const calib::ErrorPrediction& e : pb.prediction.errors) {
       nlohmann::json o = {{"error", e.label}, {"tolerance", e.tolerance}, {"measured", e.measured}, {"decidable", e.decidable}};
       if (e.measured) o["sigma"] = e.sigma;
-      if (e.measured && e.tolerance > 0) o["sigma_over_tol"] = e.ratio, o["farthest_sigma_over_tol"] = pb.farthest.errors[e.index].ratio;
+      if (e.measured && e.tolerance > 0) o["sigma_over_tol"] = e.ratio;
+      for (const auto& [key, pred] : {std::pair<const char*, const calib::CapturePrediction*>{"farthest_sigma_over_tol", &pb.farthest},
+                                      {"grid_sigma_over_tol", &pb.grid}})
+        if (pred->errors[e.index].measured && e.tolerance > 0) o[key] = pred->errors[e.index].ratio;
       if (!e.measured) o["weak"] = e.weak;
       j["errors"].push_back(o);
     }

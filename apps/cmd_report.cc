@@ -29,6 +29,7 @@ DEFINE_string(optimize, "", "optimisation results (`avs optimize --json`)");
 DEFINE_string(identify, "", "identification results (`avs identify --json`)");
 DEFINE_string(check, "", "tolerance check results (`avs check --json`)");
 DEFINE_string(as_built_design, "", "as-built study results (`avs design --as_built ... --json`)");
+DEFINE_string(plan_capture, "", "capture plan (`avs plan-capture --json`)");
 DEFINE_string(as_built_csv, "", "per-configuration as-built results (`avs design --as_built ... --csv`)");
 DEFINE_string(png_dir, "", "also write every plot as a PNG file into this folder");
 DEFINE_string(title, "avs report", "title of the report");
@@ -74,7 +75,8 @@ int RunReport() {
                                      {FLAGS_identify, "--identify", "identify.json"},
                                      {FLAGS_check, "--check", "check.json"},
                                      {FLAGS_as_built_design, "--as-built-design", "as-built-design.json"},
-                                     {FLAGS_as_built_csv, "--as-built-csv", "as-built-design.csv"}};
+                                     {FLAGS_as_built_csv, "--as-built-csv", "as-built-design.csv"},
+                                     {FLAGS_plan_capture, "--plan-capture", "plan-capture.json"}};
   if (!FLAGS_from.empty() && !fs::is_directory(FLAGS_from)) {
     std::cerr << "avs report: --from " << FLAGS_from << ": not a folder\n";
     return kExitBadInput;
@@ -138,7 +140,7 @@ int RunReport() {
 
 AVS_COMMAND("report", "one self-contained HTML report (plots inline) from the other commands' outputs",
             "avs report --from=out --out=out/report.html --title=\"TRICLOPS\"",
-            {"from", "design", "design_csv", "optimize", "identify", "check", "as_built_design", "as_built_csv", "out",
+            {"from", "design", "design_csv", "optimize", "identify", "check", "as_built_design", "as_built_csv", "plan_capture", "out",
              "png_dir", "title", "summary"},
             RunReport);
 

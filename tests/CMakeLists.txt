@@ -123,7 +123,7 @@ endif()
 if(AVS_BUILD_BENCHMARKS AND AVS_BUILD_CALIB)
   find_package(benchmark REQUIRED)
   # Each benchmark is its own program (not run by CTest), built into build/tests/benchmarks/.
-  foreach(name detect_benchmark identify_benchmark sweep_benchmark)
+  foreach(name capture_plan_benchmark detect_benchmark identify_benchmark sweep_benchmark)
     add_executable(${name} benchmarks/${name}.cc)
     target_link_libraries(${name} PRIVATE avs_calib avs_model avs_model_io avs_optimize avs_test_support benchmark::benchmark)
     target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR})

@@ -810,6 +810,50 @@ def as_built_section(rep, ab_design, maps, axes, norm):
                "its covariance). The star marks each map's maximum; white: left out." + hidden_axes_note(axes))
 
 
+def plan_capture_section(rep, plan):
+    """Predicted sigma/tol per toleranced error of the planned capture beside avs simulate's
+    farthest-point choice and a regular grid of the same size (`avs plan-capture --json`)."""
+    rep.h2("Capture plan: predicted sigma / tolerance", "plan-capture")
+    if not plan:
+        missing(rep, "no capture plan given (plan-capture JSON)")
+        return
+    errors = [e for e in plan.need("errors") if e.get("sigma_over_tol") is not None]
+    never = [e for e in plan.need("errors") if not e.get("measured") and e.get("tolerance")]
+    limit = plan.need("decidable_below")
+    rep.p(f"{html.escape(str(plan.need('frames')))} frames for {html.escape(str(plan.need('head')))}, plan "
+          f"{html.escape(str(plan.need('plan')))}, placement {html.escape(str(plan.need('placement')))}: max sigma/tol "
+          f"{plan.need('max_sigma_over_tol'):.3g} (no capture of as many of the candidates does better than "
+          f"{plan.need('bound'):.3g}); avs simulate's farthest-point choice "
+          f"{plan.need('farthest_point_max_sigma_over_tol'):.3g}, a regular grid {plan.need('grid_max_sigma_over_tol'):.3g}. "
+          f"An error is decidable (a PASS is reachable) below sigma/tol = 1/k = {limit:.3g}.")
+    if errors:
+        fig, ax = plt.subplots(figsize=(max(6, 0.6 * len(errors) + 2), 3.8), layout="constrained")
+        x = np.arange(len(errors))
+        series = (("planned", "sigma_over_tol", "#1565c0"), ("farthest-point (avs simulate)", "farthest_sigma_over_tol", "#ef9a9a"),
+                  ("regular grid", "grid_sigma_over_tol", "#bdbdbd"))
+        for k, (name, key, colour) in enumerate(series):
+            ax.bar(x + (k - 1) * 0.27, [e.get(key) or np.nan for e in errors], width=0.27, label=name, color=colour)
+        ax.axhline(limit, color="#c62828", lw=1, ls="--", label=f"decidable below {limit:.3g}")
+        ax.set_yscale("log")
+        ax.set_xticks(x, [e["error"] for e in errors], rotation=45, fontsize=8)
+        ax.set_ylabel("predicted sigma / tolerance (log)")
+        ax.legend(fontsize=8)
+        rep.figure(fig, "plan-capture", "predicted sigma/tol per toleranced error: planned capture, farthest-point "
+                   "choice and regular grid of the same size")
+        rep.table(["error", "planned", "farthest-point", "grid", "decidable"],
+                  [[e["error"], f"{e['sigma_over_tol']:.3g}", f"{e.get('farthest_sigma_over_tol', float('nan')):.3g}",
+                    f"{e.get('grid_sigma_over_tol', float('nan')):.3g}", "yes" if e.get("decidable") else "no"] for e in errors])
+    if never:
+        rep.p("Never decidable from this placement (no capture of it measures them on their own):")
+        rep.table(["error", "why"], [[e["error"], e.get("weak", "")] for e in never])
+    sm = plan.get("smallest")
+    if sm and sm.get("possible"):
+        rep.p(f"Smallest capture deciding every decidable error: {sm['frames']} frames (no capture of fewer than "
+              f"{sm['lower_bound']} of the candidates can).")
+    elif sm:
+        rep.p(f"No capture from these candidates decides every measurable error: {html.escape(sm.get('why', ''))}")
+
+
 def main(argv):
     ap = argparse.ArgumentParser(prog="avs report", description=__doc__.split("\n")[0])
     ap.add_argument("--out", help="the HTML report to write")
@@ -821,6 +865,7 @@ def main(argv):
     ap.add_argument("--check")
     ap.add_argument("--as-built-design")
     ap.add_argument("--as-built-csv")
+    ap.add_argument("--plan-capture")
     ap.add_argument("--png-dir")
     ap.add_argument("--report-file", help="with --summary alone: the report the summary names")
     ap.add_argument("--title", default="avs report")
@@ -830,6 +875,7 @@ def main(argv):
     try:
         design, optimize = load_json(a.design), load_json(a.optimize)
         identify, check, ab_design = load_json(a.identify), load_json(a.check), load_json(a.as_built_design)
+        plan_capture = load_json(a.plan_capture)
         s = summarise(design, optimize, identify, check, ab_design)
         report_path = a.out or a.report_file
         if report_path:
@@ -870,6 +916,7 @@ def main(argv):
         identification_section(rep, identify, check, length_unit(design, ab_design, optimize))
         residuals_section(rep, identify)
         as_built_section(rep, ab_design, maps, ab_axes, norm)
+        plan_capture_section(rep, plan_capture)
     except InputError as e:
         sys.stderr.write(f"avs report: {e}\n")
         return 2
