@@ -18,6 +18,12 @@
 #include "model/units.h"
 #include "random_capture.h"
 #include "random_head.h"
+#include "temp_dir.h"
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
 
 namespace avs {
 namespace {
@@ -216,6 +222,93 @@ TEST(CapturePlan, SelectionBoundHoldsAgainstBruteForce) {
     EXPECT_LE(sel.achieved, 1.10 * best);
     EXPECT_LE(sel.bound, sel.relaxed * (1 + 1e-9));
   }
+}
+
+// The joint list: what FormatJointList writes ParseJointList reads back exactly; every mistake
+// names the file, line and field.
+TEST(CapturePlan, JointListRoundTripAndErrors) {
+  const Head& head = Triclops();
+  const std::vector<Eigen::VectorXd> q = calib::RandomCandidates(head, 5, 3);
+  const std::string text = calib::FormatJointList(head, q, "test\nsecond line");
+  const std::vector<Eigen::VectorXd> back = calib::ParseJointList(text, "j.txt", head);
+  ASSERT_EQ(back.size(), q.size());
+  for (size_t i = 0; i < q.size(); ++i) EXPECT_LE((back[i] - q[i]).cwiseAbs().maxCoeff(), 1e-15) << i;
+  // Columns in another order are fine.
+  const auto swapped = calib::ParseJointList("frame tilt pan verge_right verge_left\nf 1 2 3 4\n", "j.txt", head);
+  EXPECT_NEAR(swapped[0][head.FindJoint("pan")], DegToRad(2), 1e-15);
+  EXPECT_NEAR(swapped[0][head.FindJoint("verge_left")], DegToRad(4), 1e-15);
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {"f0 1 2 3 4\n", "j.txt:1: expected the header line"},
+      {"frame pan tilt verge_left\n", "j.txt:1: joint 'verge_right' has no column"},
+      {"frame pan tilt verge_left wrist\n", "j.txt:1: wrist: the head has no joint"},
+      {"frame pan tilt verge_left verge_right\nf0 1 2 3\n", "j.txt:2: expected a frame id and 4 joint values"},
+      {"frame pan tilt verge_left verge_right\n# c\nf0 1 2 x 4\n", "j.txt:3: verge_left: expected a number"},
+      {"frame pan tilt verge_left verge_right\nf0 1 200 3 4\n", "j.txt:2: tilt: outside the joint's limits"},
+      {"frame pan tilt verge_left verge_right\n", "no joint positions listed"},
+  };
+  for (const auto& [t, want] : bad) {
+    try {
+      calib::ParseJointList(t, "j.txt", head);
+      ADD_FAILURE() << "accepted: " << t;
+    } catch (const io::InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(want), std::string::npos) << e.what();
+    }
+  }
+}
+
+// The manifest skeleton is a simulation file avs simulate loads as it stands, with the planned
+// joints exactly; a joints list that disagrees with `frames` is an error naming the field.
+TEST(CapturePlan, SkeletonLoadsAsASimulationFile) {
+  const calib::SimulationConfig cfg = calib::LoadSimulationConfig("datasets/triclops-sim/simulation.yaml");
+  const std::vector<Eigen::VectorXd> q = calib::RandomCandidates(cfg.head->head, 3, 9);
+  const std::string dir = testing::UniqueTempDir("skeleton");
+  const std::string text = calib::FormatSimulationSkeleton(cfg, cfg.head_path, cfg.plan_path, "1", q, DegToRad(0.01), dir,
+                                                           "a \"quoted\" description");
+  {
+    std::ofstream(dir + "/simulation.yaml") << text;
+  }
+  const calib::SimulationConfig back = calib::LoadSimulationConfig(dir + "/simulation.yaml");
+  ASSERT_EQ(back.joints.size(), q.size());
+  EXPECT_EQ(back.frames, 3);
+  for (size_t i = 0; i < q.size(); ++i) EXPECT_LE((back.joints[i] - q[i]).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_NEAR(back.encoder_noise_sigma, DegToRad(0.01), 1e-15);
+  EXPECT_LE((back.base_from_target.matrix() - cfg.base_from_target.matrix()).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_EQ(back.description, "a \"quoted\" description");
+  std::string wrong = text;
+  wrong.replace(wrong.find("frames: 3"), 9, "frames: 4");
+  std::ofstream(dir + "/wrong.yaml") << wrong;
+  try {
+    calib::LoadSimulationConfig(dir + "/wrong.yaml");
+    ADD_FAILURE() << "accepted a joints list of the wrong length";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("frames is 4 but 3 joint positions are listed"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove_all(dir);
+}
+
+// The command: missing or bad flags exit 2 with a message that says what is expected.
+TEST(CapturePlan, CommandRejectsBadInput) {
+  const std::string dir = testing::UniqueTempDir("plan-cmd");
+  const std::string base = std::string(AVS_BINARY) +
+                           " plan-capture --progress=never --head=datasets/heads/triclops.yaml "
+                           "--plans=datasets/plans/triclops-table1.yaml --plan=1 ";
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"--frames=12", "--target is required"},
+      {"--target=datasets/triclops-sim/simulation.yaml --frames=-1", "--frames: expected"},
+      {"--target=datasets/triclops-sim/simulation.yaml --frames=12 --candidates=pan=3", "no levels for joint 'tilt'"},
+      {"--target=datasets/triclops-sim/simulation.yaml --frames=12 --candidates=random:x", "expected a whole number"},
+      {"--target=datasets/triclops-sim/simulation.yaml --frames=12 --encoder_noise=-1", "--encoder_noise: expected a positive number"},
+      {"--target=datasets/targets/triclops-6x8.yaml --frames=12", "triclops-6x8.yaml"},
+  };
+  for (const auto& [args, want] : cases) {
+    const std::string out = dir + "/out.txt";
+    const int rc = std::system((base + args + " > " + out + " 2>&1").c_str());
+    std::stringstream text;
+    text << std::ifstream(out).rdbuf();
+    EXPECT_EQ(WEXITSTATUS(rc), 2) << args << "\n" << text.str();
+    EXPECT_NE(text.str().find(want), std::string::npos) << args << "\n" << text.str();
+  }
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace
