@@ -337,7 +337,7 @@ int RunPlanCapture() {
       j["smallest"] = {{"possible", pb.smallest.possible}, {"frames", pb.smallest.frames},
                        {"lower_bound", pb.smallest.lower_bound}, {"why", pb.smallest.why}};
     }
-    for (const Eigen::VectorXd& q : joints) j["joints"].push_back(std::vector<double>(q.data(), q.data() + q.size()));
+    for (const Eigen::VectorXd& q : joints) j["joints_rad_mm"].push_back(std::vector<double>(q.data(), q.data() + q.size()));
     outputs.Stage(FLAGS_json, j.dump(2) + "\n");
   }
   for (const std::string& p : outputs.Commit()) std::cout << "wrote " << p << "\n";

@@ -233,10 +233,8 @@ IdentifyProblem BuildIdentifyProblem(const CaptureData& data, const IdentifyOpti
   if (!options.IsValid(&why)) throw IdentifyError("identify options: " + why);
   CheckData(data, options);
   const Head& head = *data.head;
-  IdentifyProblem p;
-  p.data = &data;
-  p.layout = IdentifyLayout(head, options.estimate_intrinsics);
-  const int n = p.layout.size();
+  std::vector<std::string> warnings;
+  const int n = IdentifyLayout(head, options.estimate_intrinsics).size();
   const int m = static_cast<int>(data.observations.size());
   // Coverage: every camera must see the target somewhere; report views with no tag.
   std::vector<std::vector<int>> per_view(data.num_frames(), std::vector<int>(head.num_cameras(), 0));
@@ -246,7 +244,7 @@ IdentifyProblem BuildIdentifyProblem(const CaptureData& data, const IdentifyOpti
     for (int c = 0; c < head.num_cameras(); ++c) {
       per_camera[c] += per_view[f][c];
       if (per_view[f][c] == 0)
-        p.warnings.push_back("frame " + data.FrameName(f) + ": camera '" + head.cameras()[c].name + "' sees no tag");
+        warnings.push_back("frame " + data.FrameName(f) + ": camera '" + head.cameras()[c].name + "' sees no tag");
     }
   for (int c = 0; c < head.num_cameras(); ++c)
     if (per_camera[c] == 0)
@@ -256,9 +254,9 @@ IdentifyProblem BuildIdentifyProblem(const CaptureData& data, const IdentifyOpti
     throw IdentifyError(std::to_string(m) + " corners (" + std::to_string(2 * m) + " residuals) cannot determine " +
                         std::to_string(n) + " unknowns; add frames");
   // Start: nominal head, nominal mounts, the target from solvePnP.
-  IdentifyProblem q = BuildIdentifyProblemAt(data, options, StartTargetPose(data));
-  q.warnings = std::move(p.warnings);
-  return q;
+  IdentifyProblem p = BuildIdentifyProblemAt(data, options, StartTargetPose(data));
+  p.warnings = std::move(warnings);
+  return p;
 }
 
 IdentifyProblem BuildIdentifyProblemAt(const CaptureData& data, const IdentifyOptions& options,
