@@ -813,10 +813,9 @@ def as_built_section(rep, ab_design, maps, axes, norm):
 def plan_capture_section(rep, plan):
     """Predicted sigma/tol per toleranced error of the planned capture beside avs simulate's
     farthest-point choice and a regular grid of the same size (`avs plan-capture --json`)."""
-    rep.h2("Capture plan: predicted sigma / tolerance", "plan-capture")
-    if not plan:
-        missing(rep, "no capture plan given (plan-capture JSON)")
+    if not plan:  # an optional section (the main job does not plan a capture): drawn only when given
         return
+    rep.h2("Capture plan: predicted sigma / tolerance", "plan-capture")
     errors = [e for e in plan.need("errors") if e.get("sigma_over_tol") is not None]
     never = [e for e in plan.need("errors") if not e.get("measured") and e.get("tolerance")]
     limit = plan.need("decidable_below")
