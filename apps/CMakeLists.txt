@@ -23,6 +23,7 @@ set(AVS_CALIB_COMMAND_SOURCES
   cmd_export.cc
   cmd_identify.cc
   cmd_import.cc
+  cmd_plan_capture.cc
   cmd_simulate.cc
   cmd_target.cc
 )

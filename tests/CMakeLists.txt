@@ -61,6 +61,8 @@ if(AVS_BUILD_APPS)
       calib/board_paper_test.cc
       calib/board_test.cc
       calib/camera_files_test.cc
+      calib/capture_plan_test.cc
+      calib/capture_plan_statistics_test.cc
       calib/camera_model_test.cc
       calib/dataset_import_test.cc
       calib/dataset_test.cc
@@ -130,7 +132,7 @@ if(AVS_BUILD_BENCHMARKS AND AVS_BUILD_CALIB)
   # Whole-process CPU and peak RSS, alternating runs (docs/performance.md, start-up).
   add_executable(alternate benchmarks/alternate.cc)
   set_target_properties(alternate PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/benchmarks)
-  foreach(name detect_benchmark identify_benchmark sweep_benchmark)
+  foreach(name capture_plan_benchmark detect_benchmark identify_benchmark sweep_benchmark)
     add_executable(${name} benchmarks/${name}.cc)
     target_link_libraries(${name} PRIVATE avs_calib avs_model avs_model_io avs_optimize avs_test_support benchmark::benchmark)
     target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR})
