@@ -197,6 +197,39 @@ TEST_F(SmallProblems, PaperModeTwoAnglesMatchesGridSearch) {
   EXPECT_LE(r.cost - r.lower_bound, 1e-6 * r.cost);
 }
 
+// The cost-accuracy curve solves its points one per thread: the points must not depend on the
+// number of threads (each solve is independent and deterministic), and TSan runs this test
+// (tests/run-all --tsan) to check the threads share nothing they write.
+TEST_F(SmallProblems, CurvePointsDoNotDependOnThreads) {
+  const ToleranceProblem p = BuildProblem(hf.head, domain, Free({{1, kAlpha}, {2, kAlpha}}), 1);
+  const Requirement req = FractionOfPlan1(hf.head, p, StudyMode::kPaper, 0.97);
+  const std::vector<double> scales = {1.0, 1.25, 1.5, 2.0};
+  std::vector<std::vector<optimize::CurvePoint>> runs;
+  for (int threads : {1, 2}) {
+    OptimizeOptions o;
+    o.threads = threads;
+    runs.push_back(optimize::CostAccuracyCurve(p, p, req, scales, o));
+  }
+  ASSERT_EQ(runs[0].size(), scales.size());
+  ASSERT_EQ(runs[1].size(), scales.size());
+  for (size_t i = 0; i < scales.size(); ++i) {
+    const optimize::CurvePoint &a = runs[0][i], &b = runs[1][i];
+    EXPECT_EQ(a.scale, b.scale);
+    ASSERT_EQ(a.feasible, b.feasible) << "scale " << a.scale;
+    if (!a.feasible) continue;
+    EXPECT_EQ(a.optimum.cost, b.optimum.cost) << "scale " << a.scale;
+    EXPECT_EQ(a.optimum.x, b.optimum.x) << "scale " << a.scale;
+    EXPECT_EQ(a.ratio_optimisation, b.ratio_optimisation);
+    EXPECT_EQ(a.ratio_study, b.ratio_study);
+  }
+  // A looser requirement never costs more (each point is a certified optimum).
+  for (size_t i = 1; i < scales.size(); ++i) {
+    if (runs[0][i - 1].feasible && runs[0][i].feasible) {
+      EXPECT_LE(runs[0][i].optimum.cost, runs[0][i - 1].optimum.cost * (1 + 1e-9));
+    }
+  }
+}
+
 // Worst signs, an angle and a length that may go rough: cutting planes plus the fine/rough choice.
 TEST_F(SmallProblems, WorstModeAngleAndRoughLengthMatchesBruteForce) {
   for (SweepAxis& a : domain.axes) a.step = DegToRad(a.name == "tilt" ? 30 : 11);  // the exact worst case is O(n³)
