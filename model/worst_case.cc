@@ -90,10 +90,13 @@ void ConsiderSectors(int n, int j, const Eigen::Vector3d& u, double sx, double s
 
 // Four lanes of doubles (GCC/Clang vector extensions: SSE2 pairs by default; the search is also
 // compiled for AVX2 and picked at load time where GCC can). Lanes are summed in the same order
-// whichever is used, so the result does not depend on the machine.
+// whichever is used, so the result does not depend on the machine. Not under ThreadSanitizer:
+// target_clones picks the version in an ifunc resolver that the dynamic loader runs before the
+// TSan runtime is initialised, and the instrumented resolver crashes the test binary at load.
 typedef double Lanes __attribute__((vector_size(32)));
 typedef long long LaneMask __attribute__((vector_size(32)));
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__) && \
+    !defined(__SANITIZE_THREAD__)
 #define AVS_CLONE_FOR_AVX2 __attribute__((target_clones("avx2", "default")))
 #else
 #define AVS_CLONE_FOR_AVX2
