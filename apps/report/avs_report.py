@@ -741,20 +741,79 @@ def residuals_section(rep, identify):
                f"RMS reprojection error per frame and per camera, before (nominal head) and after identification; "
                f"overall {identify.data['rms_before_px']:.3f} \u2192 {identify.data['rms_after_px']:.3f} px.")
 
-    fig, axs = plt.subplots(1, 2, figsize=(10, 3.4), layout="constrained")
-    for ax, v, name, c in ((axs[0], before, "before", "#ef9a9a"), (axs[1], after, "after", "#1565c0")):
-        ax.hist(v, bins=min(20, max(5, len(v) // 3)), color=c, edgecolor="k", lw=0.5)
-        ax.set_xlabel("per-frame RMS reprojection error (px)")
-        ax.set_ylabel("frames")
-        ax.set_title(f"{name} identification (median {np.median(v):.3f} px)")
-    rep.figure(fig, "residuals-histogram",
-               "Histogram of the per-frame RMS reprojection errors. identify.json holds no per-corner residuals "
-               "(only the per-frame and per-camera RMS and the corners down-weighted by the robust loss), so the "
-               "histogram is over frames, not corners.")
+    corner_rows = identify.get("corner_residuals", "rows", default=None)
+    if corner_rows:
+        # |r| of every corner at the solution (identify.json "corner_residuals": reprojected - observed, px).
+        cols = identify.data["corner_residuals"].get("columns", [])
+        try:
+            i_du, i_dv = cols.index("du_px"), cols.index("dv_px")
+        except ValueError:
+            raise InputError(f"{identify.path}: corner_residuals.columns must name du_px and dv_px")
+        mag = np.hypot([r[i_du] for r in corner_rows], [r[i_dv] for r in corner_rows])
+        fig, ax = plt.subplots(figsize=(7, 3.4), layout="constrained")
+        ax.hist(mag, bins=40, color="#1565c0", edgecolor="k", lw=0.3)
+        ax.set_yscale("log")
+        ax.set_xlabel("|reprojected - observed| at the solution (px)")
+        ax.set_ylabel("corners (log)")
+        stats = (f"{len(mag)} corners: median {np.median(mag):.3f} px, "
+                 f"95th percentile {np.percentile(mag, 95):.3f} px, max {mag.max():.3f} px")
+        ax.set_title(stats)
+        rep.figure(fig, "residuals-histogram",
+                   f"Histogram of every corner's residual length after identification ({stats}; identify.json "
+                   "corner_residuals). Corners down-weighted by the robust loss are the long tail.")
+    else:
+        fig, axs = plt.subplots(1, 2, figsize=(10, 3.4), layout="constrained")
+        for ax, v, name, c in ((axs[0], before, "before", "#ef9a9a"), (axs[1], after, "after", "#1565c0")):
+            ax.hist(v, bins=min(20, max(5, len(v) // 3)), color=c, edgecolor="k", lw=0.5)
+            ax.set_xlabel("per-frame RMS reprojection error (px)")
+            ax.set_ylabel("frames")
+            ax.set_title(f"{name} identification (median {np.median(v):.3f} px)")
+        rep.figure(fig, "residuals-histogram",
+                   "Histogram of the per-frame RMS reprojection errors (this identify.json has no per-corner "
+                   "residuals: it comes from an older avs), so the histogram is over frames, not corners.")
+    coverage_figure(rep, identify)
     dw = identify.get("down_weighted", default=[])
     if dw:
         rep.p(f"{len(dw)} corner(s) down-weighted by the robust loss (largest residual "
               f"{max(d['residual_px'] for d in dw):.2f} px).")
+
+
+def coverage_figure(rep, identify):
+    """Where in each image the corners fell: identify.json "coverage" (a grid of cells per camera,
+    counts row-major from the top-left). Empty cells are where distortion and the camera model are
+    not constrained by this capture."""
+    coverage = identify.get("coverage", default=None)
+    if not coverage:
+        return
+    fig, axs = plt.subplots(1, len(coverage), figsize=(4.2 * len(coverage), 3.4), layout="constrained",
+                            squeeze=False)
+    notes = []
+    for ax, c in zip(axs[0], coverage):
+        rows, cols = c.get("rows"), c.get("cols")
+        counts = c.get("counts")
+        if not isinstance(rows, int) or not isinstance(cols, int) or not isinstance(counts, list) \
+                or len(counts) != rows * cols or rows <= 0 or cols <= 0:
+            raise InputError(f"{identify.path}: coverage of camera {c.get('camera')!r}: expected rows, cols "
+                             f"and rows*cols counts")
+        grid = np.array(counts, dtype=float).reshape(rows, cols)
+        w, h = c.get("image_size", [cols, rows])
+        masked = np.ma.masked_where(grid == 0, grid)
+        cmap = plt.get_cmap("viridis").copy()
+        cmap.set_bad("#eeeeee")
+        im = ax.imshow(masked, cmap=cmap, extent=(0, w, h, 0), aspect="equal")
+        for (i, j), n in np.ndenumerate(grid):
+            ax.text((j + 0.5) * w / cols, (i + 0.5) * h / rows, f"{int(n)}", ha="center", va="center",
+                    fontsize=7, color="k" if n == 0 else "w")
+        ax.set_title(f"{c.get('camera')}: {int((grid > 0).sum())} of {rows * cols} cells")
+        ax.set_xlabel("u (px)")
+        ax.set_ylabel("v (px)")
+        fig.colorbar(im, ax=ax, shrink=0.8, label="corners")
+        if (grid == 0).any():
+            notes.append(f"{c.get('camera')}: {int((grid == 0).sum())} empty")
+    rep.figure(fig, "coverage",
+               "Image coverage of the detected corners per camera (grey: no corner). "
+               + ("Empty cells: " + ", ".join(notes) + "; distortion there is extrapolated." if notes
+                  else "Every cell holds corners."))
 
 
 def as_built_maps(design_rows, ab_rows):

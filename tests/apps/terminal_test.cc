@@ -197,6 +197,34 @@ TEST(Report, AMissingFieldIsNamedWithItsFile) {
   EXPECT_EQ(r.output.find("Traceback"), std::string::npos) << r.output;
 }
 
+// identify.json's per-corner residuals and coverage map (issue 12): a histogram over corners and
+// one coverage panel per camera, with the empty cells named; a malformed map is a named error.
+TEST(Report, IdentifyResidualsAndCoverageAreDrawn) {
+  const std::string dir = TempDir("report-coverage");
+  const std::string head = R"({"schema_version": 2, "frames": 2, "corners": 4, "rms_before_px": 3.0,
+  "rms_after_px": 0.2, "parameters": [],
+  "rms_per_frame": [{"frame": "f0", "before": 3.0, "after": 0.2}, {"frame": "f1", "before": 3.1, "after": 0.25}],
+  "rms_per_camera": [{"camera": "left", "before": 3.0, "after": 0.2}],
+  "corner_residuals": {"columns": ["frame", "camera", "tag", "corner", "u_px", "v_px", "du_px", "dv_px"],
+    "rows": [["f0", "left", 1, 0, 10, 10, 0.3, 0.4], ["f0", "left", 1, 1, 100, 10, 0.1, 0.0],
+             ["f1", "left", 1, 2, 100, 100, 0.0, 0.2], ["f1", "left", 1, 3, 10, 100, 0.6, 0.8]]},
+  "coverage": [{"camera": "left", "cols": 2, "rows": 1, "image_size": [640, 480], )";
+  Write(dir + "/id.json", head + R"("counts": [4, 0], "cells_covered": 1}]})");
+  CliResult r = RunAvs("report --identify=" + dir + "/id.json --out=" + dir + "/r.html");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const std::string html = ReadFile(dir + "/r.html");
+  EXPECT_NE(html.find("<figure data-plot=\"coverage\">"), std::string::npos);
+  EXPECT_NE(html.find("Empty cells: left: 1 empty"), std::string::npos);
+  // Median of |r| over the four corners (0.5, 0.1, 0.2, 1.0) is 0.35 px.
+  EXPECT_NE(html.find("4 corners: median 0.350 px"), std::string::npos);
+
+  Write(dir + "/bad.json", head + R"("counts": [4], "cells_covered": 1}]})");
+  r = RunAvs("report --identify=" + dir + "/bad.json --out=" + dir + "/bad.html");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.output.find(dir + "/bad.json: coverage of camera 'left'"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("Traceback"), std::string::npos) << r.output;
+}
+
 TEST(Report, APythonWithoutMatplotlibGetsAMessageNotATraceback) {
   // A module path whose matplotlib cannot be imported, as on a machine without python3-matplotlib.
   const ReportFixture f = MakeReportFixture("report-nompl");
