@@ -1,6 +1,6 @@
 # install(): the libraries, their headers, the avs executable and an exported package, so
 # another project can write find_package(avs) and link avs::model (avs::model_io, avs::optimize,
-# avs::calib when those layers were built). Tested by tests/consumer/ (CTest: Install.Consumer).
+# avs::calib, avs::urdf when those layers were built). Tested by tests/consumer/ (CTest: Install.Consumer).
 include(CMakePackageConfigHelpers)
 
 set(avs_install_targets avs_model avs_optimize)
@@ -14,6 +14,11 @@ endif()
 if(AVS_BUILD_CALIB)
   list(APPEND avs_install_targets avs_calib)
   install(DIRECTORY calib/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/calib
+          FILES_MATCHING PATTERN "*.h")
+endif()
+if(AVS_BUILD_URDF)
+  list(APPEND avs_install_targets avs_urdf)
+  install(DIRECTORY urdf/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/urdf
           FILES_MATCHING PATTERN "*.h")
 endif()
 if(AVS_BUILD_APPS)

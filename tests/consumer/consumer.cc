@@ -5,6 +5,9 @@
 #include "calib/camera_model.h"
 #include "model/dh.h"
 #include "model/io/parse_number.h"
+#ifdef AVS_CONSUMER_URDF
+#include "urdf/urdf_head.h"
+#endif
 
 int main() {
   // A pure 90° rotation about z (θ = π/2, d = r = α = 0) maps x to y.
@@ -18,6 +21,21 @@ int main() {
   const bool ok = std::abs(y.x()) < 1e-12 && std::abs(y.y() - 1) < 1e-12 &&
                   std::abs(uv.x() - 320) < 1e-12 && std::abs(uv.y() - 240) < 1e-12 &&
                   parsed && *parsed == 2.5;
+  bool urdf_ok = true;
+#ifdef AVS_CONSUMER_URDF
+  // urdfdom through avs::urdf: a valid one-link robot parses, a malformed one is refused.
+  try {
+    avs::urdfio::CheckUrdfText("<robot name='r'><link name='base'/></robot>", "consumer");
+  } catch (const std::exception&) {
+    urdf_ok = false;
+  }
+  try {
+    avs::urdfio::CheckUrdfText("<robot name='r'><joint name='j'/></robot>", "consumer");
+    urdf_ok = false;
+  } catch (const std::exception&) {
+  }
+  std::printf("avs consumer: urdf layer %s\n", urdf_ok ? "ok" : "WRONG");
+#endif
   std::printf("avs consumer: %s\n", ok ? "ok" : "WRONG");
-  return ok ? 0 : 1;
+  return ok && urdf_ok ? 0 : 1;
 }
