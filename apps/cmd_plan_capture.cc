@@ -28,6 +28,8 @@ DEFINE_string(encoder_noise, "", "sigma of the joint readings: one value or 'pan
                                  "prismatic); default the placement's encoder_noise_sigma");
 DEFINE_bool(joint_noise_given, false, "the identification will be given --joint_noise (else it estimates the joint "
                                       "sigma, which needs enough frames to be trusted)");
+// Shared with `avs identify` (same module): plan for the identification that will be run.
+DECLARE_bool(estimate_intrinsics);
 DEFINE_bool(smallest, true, "also answer the inverse question: the smallest capture deciding every decidable error");
 
 namespace avs::app {
@@ -187,7 +189,7 @@ int RunPlanCapture() {
     }
     {
       ProgressBar bar("candidates", FLAGS_progress);
-      pp.info = calib::EvaluateCandidates(scene, candidates, noise, false, {}, bar.Callback(), FLAGS_max_candidates);
+      pp.info = calib::EvaluateCandidates(scene, candidates, noise, FLAGS_estimate_intrinsics, {}, bar.Callback(), FLAGS_max_candidates);
     }
     if (pp.info.size() < std::max(1, FLAGS_frames))
       throw std::runtime_error(path + ": only " + std::to_string(pp.info.size()) + " of " + std::to_string(candidates.size()) +
@@ -211,7 +213,7 @@ int RunPlanCapture() {
                                         pp.reach.targets);
     {  // A regular grid of the same size, as a naive capture would take it.
       const calib::CandidateInformation grid =
-          calib::EvaluateCandidates(scene, calib::RegularGridPositions(scene, pp.frames), noise, false);
+          calib::EvaluateCandidates(scene, calib::RegularGridPositions(scene, pp.frames), noise, FLAGS_estimate_intrinsics);
       std::vector<int> all(grid.size());
       for (int f = 0; f < grid.size(); ++f) all[f] = f;
       pp.grid = calib::PredictCapture(grid, all, head, plan, options, pp.reach.targets);
@@ -249,6 +251,8 @@ int RunPlanCapture() {
         << (rev ? " deg" : " mm");
   }
   out << (FLAGS_joint_noise_given ? " (to be given to identify)\n" : " (identify estimates them)\n");
+  out << "intrinsics: " << (FLAGS_estimate_intrinsics ? "estimated by identify (--estimate_intrinsics)" : "held at the placement's")
+      << "\n";
   out << "candidates: " << candidates.size() << " (" << candidate_source << ")\n";
   for (const PlacementPlan& pp : placed) {
     out << "placement " << pp.path << ": " << pp.info.size() << " candidates let every camera see the target; max sigma/tol at "
@@ -318,6 +322,7 @@ int RunPlanCapture() {
     j["schema_version"] = 1;
     j["head"] = head.name(), j["plan"] = plan->name, j["placement"] = pb.path, j["frames"] = frames;
     j["confidence"] = FLAGS_confidence, j["k"] = k, j["pixel_noise_px"] = FLAGS_pixel_noise;
+    j["estimate_intrinsics"] = FLAGS_estimate_intrinsics;
     j["max_sigma_over_tol"] = s.achieved, j["bound"] = s.bound, j["farthest_point_max_sigma_over_tol"] = pb.farthest.max_ratio;
     j["grid_max_sigma_over_tol"] = pb.grid.max_ratio;
     j["decidable_below"] = 1 / k;
@@ -350,7 +355,7 @@ AVS_COMMAND("plan-capture", "plan a capture: joint positions that make the toler
             "avs plan-capture --head=datasets/heads/triclops.yaml --plans=datasets/plans/triclops-table1.yaml --plan=1 "
             "--target=datasets/triclops-sim/simulation.yaml --frames=45 --out=my-plan",
             {"head", "plans", "plan", "target", "targets", "frames", "candidates", "max_candidates", "seed", "joints_file", "pixel_noise",
-             "encoder_noise", "joint_noise_given", "confidence", "smallest", "out", "json", "progress"},
+             "encoder_noise", "joint_noise_given", "estimate_intrinsics", "confidence", "smallest", "out", "json", "progress"},
             RunPlanCapture);
 
 }  // namespace avs::app

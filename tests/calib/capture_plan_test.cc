@@ -9,6 +9,8 @@
 #include <functional>
 #include <random>
 
+#include <nlohmann/json.hpp>
+
 #include "calib/as_built.h"
 #include "calib/identify.h"
 #include "model/io/head_file.h"
@@ -106,6 +108,54 @@ TEST(CapturePlan, PredictedSigmaIsIdentifysSigma) {
       EXPECT_NEAR(p.combinations[k].sigma / r.combinations[k].sigma, 1.0, 0.02);
     EXPECT_TRUE(p.trusted);
   }
+}
+
+// The same with the intrinsics estimated too (`avs plan-capture --estimate_intrinsics`, as
+// `avs identify --estimate_intrinsics` will solve): σ of the link errors and of every intrinsic
+// are identify's, and both agree on what is measured.
+TEST(CapturePlan, PredictedSigmaIsIdentifysSigmaWithIntrinsics) {
+  const Head& head = Triclops();
+  std::mt19937_64 rng(3);
+  const Eigen::VectorXd errors = testing::RandomErrors(head, &rng, DegToRad(0.3), 0.3);
+  testing::RandomCaptureOptions o;
+  o.frames = 20;
+  o.seed = 5;
+  const testing::RandomCapture s = testing::MakeRandomCapture(head, errors, o);
+  IdentifyOptions io;
+  io.joint_noise = testing::EncoderSigma(head, o);
+  io.estimate_intrinsics = true;
+  const IdentificationResult r = IdentifyHead(s.data, io);
+  ASSERT_TRUE(r.converged) << r.message;
+  calib::PlanNoise noise;
+  noise.pixel_sigma = r.noise.pixel_sigma;
+  noise.joint_sigma = io.joint_noise;
+  // Linearised at identify's solution: with the intrinsics free and 20 frames the lengths are
+  // weak (σ ≈ 0.6 mm against 0.3 mm errors), and the truth is a noticeably different point.
+  const calib::CandidateInformation info =
+      calib::InformationOfCapture(s.data, r.start_base_from_target, r.estimate, noise, true);
+  std::vector<int> all(info.size());
+  for (int f = 0; f < info.size(); ++f) all[f] = f;
+  calib::PlanOptions po;
+  po.joint_noise_given = true;
+  const calib::CapturePrediction p = calib::PredictCapture(info, all, head, nullptr, po);
+  int measured = 0;
+  for (int i = 0; i < head.num_errors(); ++i) {
+    SCOPED_TRACE(head.ErrorLabel(i));
+    EXPECT_EQ(p.errors[i].measured, r.measured[i]);
+    if (!p.errors[i].measured || !r.measured[i]) continue;
+    ++measured;
+    EXPECT_NEAR(p.errors[i].sigma / r.sigma[i], 1.0, 0.01);
+  }
+  EXPECT_GT(measured, 0);
+  // Estimating the intrinsics costs precision: at the same point, no link error is better
+  // determined than with the intrinsics held (the intrinsics come last in the layout).
+  const calib::CandidateInformation held = calib::InformationOfCapture(
+      s.data, r.start_base_from_target, r.estimate.head(IdentifyLayout(head, false).size()), noise, false);
+  const calib::CapturePrediction ph = calib::PredictCapture(held, all, head, nullptr, po);
+  for (int i = 0; i < head.num_errors(); ++i)
+    if (p.errors[i].measured) {
+      EXPECT_GE(p.errors[i].sigma, ph.errors[i].sigma * (1 - 1e-9)) << head.ErrorLabel(i);
+    }
 }
 
 // The unmeasured errors of TRICLOPS are the last links against their mounts: the planner says
@@ -283,6 +333,35 @@ TEST(CapturePlan, SkeletonLoadsAsASimulationFile) {
   } catch (const std::exception& e) {
     EXPECT_NE(std::string(e.what()).find("frames is 4 but 3 joint positions are listed"), std::string::npos) << e.what();
   }
+  std::filesystem::remove_all(dir);
+}
+
+// `--estimate_intrinsics` plans for an identification that estimates the intrinsics: the command
+// says so and records it, and the lengths need more frames (dd[2L]'s σ/tol grows).
+TEST(CapturePlan, CommandPlansForEstimatedIntrinsics) {
+  const std::string dir = testing::UniqueTempDir("plan-intr");
+  const std::string base = std::string(AVS_BINARY) +
+                           " plan-capture --progress=never --head=datasets/heads/triclops.yaml "
+                           "--plans=datasets/plans/triclops-table1.yaml --plan=1 --frames=24 --smallest=false "
+                           "--candidates=random:3000 --target=datasets/triclops-sim/simulation.yaml ";
+  double dd2l[2] = {0, 0};
+  for (int e = 0; e < 2; ++e) {
+    const std::string json = dir + "/p" + std::to_string(e) + ".json", out = dir + "/out.txt";
+    const int rc = std::system((base + "--estimate_intrinsics=" + (e ? "true" : "false") + " --json=" + json + " > " +
+                                out + " 2>&1").c_str());
+    std::stringstream text;
+    text << std::ifstream(out).rdbuf();
+    ASSERT_EQ(WEXITSTATUS(rc), 0) << text.str();
+    EXPECT_NE(text.str().find(e ? "intrinsics: estimated by identify" : "intrinsics: held"), std::string::npos) << text.str();
+    std::stringstream js;
+    js << std::ifstream(json).rdbuf();
+    const nlohmann::json j = nlohmann::json::parse(js.str());
+    EXPECT_EQ(j["estimate_intrinsics"].get<bool>(), e == 1);
+    for (const auto& err : j["errors"])
+      if (err["error"] == "dd[2L]") dd2l[e] = err["sigma_over_tol"].get<double>();
+  }
+  EXPECT_GT(dd2l[0], 0);
+  EXPECT_GT(dd2l[1], 1.5 * dd2l[0]);
   std::filesystem::remove_all(dir);
 }
 
