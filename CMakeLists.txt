@@ -79,7 +79,7 @@ if(AVS_BUILD_CALIB)
   # Not imgcodecs: on Debian it pulls GDAL and ~120 more shared libraries into every command's
   # start-up (0.15 s CPU, 40 MiB). calib/image_io.cc reads and writes PNG and JPEG through
   # libpng and libjpeg directly, the libraries imgcodecs itself uses for them.
-  find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc calib3d)
+  find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc calib3d aruco)
   find_package(PNG REQUIRED)
   find_package(JPEG REQUIRED)
   find_package(apriltag REQUIRED)

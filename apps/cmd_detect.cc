@@ -1,4 +1,5 @@
-// avs detect: AprilTag detection on every image of a dataset (calib/detection.h).
+// avs detect: every target (AprilTag grids, chessboards, ChArUco boards) in every image of a
+// dataset (calib/detection.h).
 #include <iostream>
 
 #include "apps/command.h"
@@ -53,7 +54,7 @@ int RunDetect() {
 }
 
 AVS_COMMAND("detect",
-            "detect AprilTags in a dataset's images (bad images skipped and listed; exit 1 only if none was read)",
+            "detect the targets (AprilTag, chessboard, ChArUco) in a dataset's images (bad images and boards not found listed; exit 1 only if none was read)",
             "avs detect --dataset=datasets/triclops-sim --threads=2",
             {"dataset", "threads", "progress", "detect_decimate", "detect_cache", "detect_max_problems", "overlay"}, RunDetect);
 

@@ -1,4 +1,5 @@
-// avs target: a printable board of an AprilTag target (calib/board.h).
+// avs target: a printable board of a target of any kind: AprilTag grid, chessboard, ChArUco
+// (calib/board.h).
 #include <filesystem>
 #include <iostream>
 
@@ -51,13 +52,15 @@ int RunTarget() {
   }
   io::WriteFileAtomically(FLAGS_out, bytes, {FLAGS_target});
   const calib::BoardPage page = calib::LayoutBoard(t);
-  std::cout << "avs target: " << FLAGS_out << ": " << t.rows << " x " << t.cols << " " << t.family << " tags on a "
-            << page.width_mm << " x " << page.height_mm << " mm page (print at 100 %; scale bar " << page.scale_bar_mm
+  const std::string what = t.is_apriltag() ? t.family + " tags"
+                           : t.kind == calib::TargetKind::kCharuco ? "ChArUco squares (" + t.dictionary + ")"
+                                                                   : "chessboard squares";
+  std::cout << "avs target: " << FLAGS_out << ": " << t.rows << " x " << t.cols << " " << what << " on a " << page.width_mm << " x " << page.height_mm << " mm page (print at 100 %; scale bar " << page.scale_bar_mm
             << " mm)\n";
   return kExitOk;
 }
 
-AVS_COMMAND("target", "write a printable AprilTag board (PDF, SVG or PNG) at exact size",
+AVS_COMMAND("target", "write a printable AprilTag, chessboard or ChArUco board (PDF, SVG or PNG) at exact size",
             "avs target --target=datasets/targets/triclops-6x8.yaml --paper A3 --out=board.pdf",
             {"target", "out", "target_dpi", "paper"}, RunTarget);
 

@@ -1,4 +1,4 @@
-# avs_calib: AprilTag targets, capture datasets, rendering, detection and identification.
+# avs_calib: AprilTag, chessboard and ChArUco targets, capture datasets, rendering, detection and identification.
 # OpenCV, libapriltag and Ceres are linked here and nowhere below.
 add_library(avs_calib
   apriltag_adapter.cc
@@ -19,6 +19,7 @@ add_library(avs_calib
   identify_report.cc
   image_io.cc
   lens.cc
+  opencv_board_detect.cc
   overlay.cc
   render.cc
   simulate.cc

@@ -22,36 +22,15 @@ struct BoardAxes {
   double x0, y0, length;
 };
 BoardAxes LayoutAxes(const Target& t, const BoardPage& page) {
-  const TagFamilyInfo fam = *FindTagFamily(t.family);
-  const double quiet = t.tag_size_mm / fam.width_at_border * (fam.total_width - fam.width_at_border) / 2;
-  const double off = quiet + kBoardMarginMm / 3;
+  const double off = TargetQuietZoneMm(t) + kBoardMarginMm / 3;
   return {page.tags_left_mm - off, page.tags_top_mm - off, std::min(30.0, std::min(t.width_mm(), t.height_mm()))};
 }
 
 // Every black area of the board: runs of black cells merged along rows.
 std::vector<Rect> BlackRects(const Target& t, const BoardPage& page) {
-  const TagFamilyInfo fam = *FindTagFamily(t.family);
-  const double cell = t.tag_size_mm / fam.width_at_border;
-  const double quiet = cell * (fam.total_width - fam.width_at_border) / 2;
   std::vector<Rect> out;
-  for (int id : t.TagIds()) {
-    const int k = id - t.first_id, row = k / t.cols, col = k % t.cols;
-    const std::vector<uint8_t> bits = TagBitmap(t.family, id);
-    const double x0 = page.tags_left_mm + col * t.pitch_mm() - quiet, y0 = page.tags_top_mm + row * t.pitch_mm() - quiet;
-    for (int y = 0; y < fam.total_width; ++y) {
-      int x = 0;
-      while (x < fam.total_width) {
-        if (bits[y * fam.total_width + x]) {
-          ++x;
-          continue;
-        }
-        int e = x;
-        while (e < fam.total_width && !bits[y * fam.total_width + e]) ++e;
-        out.push_back({x0 + x * cell, y0 + y * cell, (e - x) * cell, cell});
-        x = e;
-      }
-    }
-  }
+  for (const InkRect& r : TargetInk(t))
+    out.push_back({page.tags_left_mm + r.x0, page.tags_top_mm + r.y0, r.x1 - r.x0, r.y1 - r.y0});
   // The target frame's axes, in the margins beside the first tag (never in a quiet zone): x along
   // the top edge, y down the left edge, each a line with a stepped arrowhead, meeting at the
   // origin's row and column.
@@ -116,8 +95,7 @@ double CaptionTop(const BoardPage& page) { return page.height_mm - kBoardMarginM
 }  // namespace
 
 BoardPage LayoutBoard(const Target& t) {
-  const TagFamilyInfo fam = *FindTagFamily(t.family);
-  const double quiet = t.tag_size_mm / fam.width_at_border * (fam.total_width - fam.width_at_border) / 2;
+  const double quiet = TargetQuietZoneMm(t);
   BoardPage p;
   p.tags_left_mm = kBoardMarginMm + quiet;
   p.tags_top_mm = kBoardMarginMm + quiet;
@@ -136,14 +114,19 @@ BoardPage LayoutBoard(const Target& t) {
 
 std::vector<BoardLabel> BoardLabels(const Target& t) {
   const BoardPage page = LayoutBoard(t);
-  const TagFamilyInfo fam = *FindTagFamily(t.family);
-  const double quiet = t.tag_size_mm / fam.width_at_border * (fam.total_width - fam.width_at_border) / 2;
+  const double quiet = TargetQuietZoneMm(t);
   std::vector<BoardLabel> out;
   const BoardAxes ax = LayoutAxes(t, page);
   const double ox = page.tags_left_mm, oy = page.tags_top_mm;
   out.push_back({ox + ax.length + 1, ax.y0 + 1, 2.8, "x"});
   out.push_back({ax.x0 - 1, oy + ax.length + 3, 2.8, "y"});
   out.push_back({ox + 0.6, ax.y0 - 1.0, 2.0, "origin"});
+  if (!t.is_apriltag()) {
+    // Corner ids: each inner row's first id in the left margin, level with its corners.
+    for (int row = 0; row + 1 < t.rows; ++row)
+      out.push_back({1.5, page.tags_top_mm + (row + 1) * t.square_mm + 1, 2.5, std::to_string(row * (t.cols - 1))});
+    return out;
+  }
   // Tag ids: under each tag, in the white gap between neighbouring quiet zones when there is room
   // for text there; else each row's first id in the left margin.
   const double gap = t.spacing_mm - 2 * quiet;
@@ -167,6 +150,21 @@ std::vector<std::string> BoardCaption(const Target& t, const std::string& title)
   const double u = t.unit.millimetres;
   const std::string un = t.unit.name;
   std::vector<std::string> lines;
+  if (!t.is_apriltag()) {
+    const bool charuco = t.kind == TargetKind::kCharuco;
+    lines.push_back(title + ": " + TargetKindName(t.kind) + ", " + std::to_string(t.rows) + " x " + std::to_string(t.cols) +
+                    " squares, inner corners 0-" + std::to_string(t.num_features() - 1) + " (row-major from the top left)" +
+                    (charuco ? ", markers " + t.dictionary + " " + std::to_string(t.first_id) + "-" +
+                                   std::to_string(t.first_id + t.num_markers() - 1)
+                             : std::string()));
+    lines.push_back("square_size " + Fmt(t.square_mm / u) + " " + un +
+                    (charuco ? ", marker_size " + Fmt(t.marker_mm / u) + " " + un + " (black border's outer edge)" : std::string()));
+    const BoardPage p = LayoutBoard(t);
+    lines.push_back("Print at 100 % (no fit to page). Scale bar: " + Fmt(p.scale_bar_mm) + " mm; check it and one square with a ruler.");
+    lines.push_back("Target frame: origin at the top-left corner of the top-left black square (the x arrow starts above it), "
+                    "x right, y down, z into the board.");
+    return lines;
+  }
   lines.push_back(title + ": " + t.family + ", " + std::to_string(t.rows) + " x " + std::to_string(t.cols) + " tags, ids " +
                   std::to_string(t.first_id) + "-" + std::to_string(t.first_id + t.num_tags() - 1) + " (row-major from the top left)");
   lines.push_back("tag_size " + Fmt(t.tag_size_mm / u) + " " + un + " (black square), spacing " + Fmt(t.spacing_mm / u) + " " +
@@ -317,10 +315,13 @@ PaperFit FitOnPaper(const Target& t, const Paper& paper) {
                Fmt(f.spare_height_mm) + " mm down; print at 100 % (no fit to page) and check the scale bar";
     return f;
   }
-  // What would fit: the largest tag size with the same spacing ratio, or fewer tags at this size.
-  const TagFamilyInfo fam = *FindTagFamily(t.family);
-  const double qf = (fam.total_width - fam.width_at_border) / (2.0 * fam.width_at_border);
-  const double rho = t.spacing_mm / t.tag_size_mm;
+  // What would fit: the largest tag (square) size with the same spacing ratio, or fewer tags
+  // (squares) at this size.
+  const bool tags = t.is_apriltag();
+  const double size_mm = tags ? t.tag_size_mm : t.square_mm;
+  const double qf = TargetQuietZoneMm(t) / size_mm;
+  const double rho = tags ? t.spacing_mm / t.tag_size_mm : 0;
+  const double spacing_mm = tags ? t.spacing_mm : 0;
   const double cw = t.cols + (t.cols - 1) * rho + 2 * qf, ch = t.rows + (t.rows - 1) * rho + 2 * qf;
   const double m = kBoardMarginMm, band = kBoardTextBandMm;
   auto largest = [&](double pw, double ph) { return std::min((pw - 2 * m) / cw, (ph - 2 * m - band) / ch); };
@@ -328,9 +329,9 @@ PaperFit FitOnPaper(const Target& t, const Paper& paper) {
   const bool land = a_land > a_port;
   const double a = std::max(a_port, a_land);
   const double pw = land ? paper.height_mm : paper.width_mm, ph = land ? paper.width_mm : paper.height_mm;
-  const double quiet = t.tag_size_mm * qf;
-  const int cols = static_cast<int>(std::floor((pw - 2 * m - 2 * quiet + t.spacing_mm) / t.pitch_mm()));
-  const int rows = static_cast<int>(std::floor((ph - 2 * m - band - 2 * quiet + t.spacing_mm) / t.pitch_mm()));
+  const double quiet = size_mm * qf;
+  const int cols = static_cast<int>(std::floor((pw - 2 * m - 2 * quiet + spacing_mm) / t.pitch_mm()));
+  const int rows = static_cast<int>(std::floor((ph - 2 * m - band - 2 * quiet + spacing_mm) / t.pitch_mm()));
   const double u = t.unit.millimetres;
   f.suggested_tag_size_mm = std::floor(a / u * 10) / 10 * u;
   f.suggested_spacing_mm = std::floor(a * rho / u * 10) / 10 * u;
@@ -338,12 +339,13 @@ PaperFit FitOnPaper(const Target& t, const Paper& paper) {
   f.max_cols = std::max(0, std::min(cols, t.cols));
   f.suggestion_landscape = land;
   f.advice = "the board (" + size + ", its 15 mm margins and caption included) does not fit on " + paper_size +
-             " in either orientation. Change one of: tag_size to at most " + Fmt(std::floor(a / u * 10) / 10) + " " +
-             t.unit.name + " with spacing " + Fmt(std::floor(a * rho / u * 10) / 10) + " " + t.unit.name +
+             " in either orientation. Change one of: " + (tags ? "tag_size" : "square_size") + " to at most " +
+             Fmt(std::floor(a / u * 10) / 10) + " " + t.unit.name +
+             (tags ? " with spacing " + Fmt(std::floor(a * rho / u * 10) / 10) + " " + t.unit.name : std::string()) +
              " (the same proportions, " + (land ? "landscape" : "portrait") + ")";
   if (cols >= 1 && rows >= 1)
     f.advice += "; or at most " + std::to_string(std::min(rows, t.rows)) + " rows x " + std::to_string(std::min(cols, t.cols)) +
-                " cols at this tag size (" + (land ? "landscape" : "portrait") + ")";
+                " cols at this " + (tags ? "tag" : "square") + " size (" + (land ? "landscape" : "portrait") + ")";
   f.advice += paper.width_mm * paper.height_mm < 297.0 * 420.0 ? "; or a larger paper (A3 is 297 x 420 mm, or --paper WxHmm)"
                                                                 : "; or a larger sheet (--paper WxHmm, e.g. for a plotter)";
   return f;

@@ -47,13 +47,54 @@ Eigen::VectorXd ReadJoints(const io::YamlNode& n, const Head& head, const io::Fi
 
 }  // namespace
 
+namespace {
+
+// `target: file` (one target, as before) or `targets: [a, b, ...]`; refuses targets a detector
+// could confuse, naming both files and the shared id.
+template <typename Rel>
+void LoadManifestTargets(const io::YamlNode& root, const Rel& rel, Dataset* d) {
+  if (root.Has("target") == root.Has("targets"))
+    root.Fail("give exactly one of target (a target file) or targets (a list of target files)");
+  std::vector<io::YamlNode> nodes;
+  if (auto one = root.Optional("target")) nodes.push_back(*one);
+  if (auto many = root.Optional("targets")) {
+    nodes = many->Sequence();
+    if (nodes.empty()) many->Fail("expected at least one target file");
+  }
+  std::error_code ec;
+  for (const io::YamlNode& tn : nodes) {
+    const std::string tp = rel(tn);
+    if (!fs::exists(tp, ec)) tn.Fail("target file '" + tp + "' does not exist");
+    d->targets.push_back(LoadTargetFile(tp));
+    for (size_t i = 0; i + 1 < d->targets.size(); ++i) {
+      const std::string why = TargetConflict(d->targets[i], d->targets.back());
+      if (!why.empty()) tn.Fail(why);
+    }
+  }
+}
+
+// ground_truth.base_from_target (one target) or base_from_targets (one pose per target).
+void ReadTargetPoses(const io::YamlNode& gt, const io::FileUnits& units, const Dataset& d, GroundTruth* t) {
+  if (d.targets.size() == 1) {
+    t->base_from_targets = {io::ReadPose(gt["base_from_target"], units)};
+    return;
+  }
+  const io::YamlNode list = gt["base_from_targets"];
+  const std::vector<io::YamlNode> poses = list.Sequence();
+  if (poses.size() != d.targets.size())
+    list.Fail("expected one pose per target (" + std::to_string(d.targets.size()) + "), got " + std::to_string(poses.size()));
+  for (const io::YamlNode& p : poses) t->base_from_targets.push_back(io::ReadPose(p, units));
+}
+
+}  // namespace
+
 Dataset LoadDataset(const std::string& path) {
   std::string manifest = path;
   std::error_code ec;
   if (fs::is_directory(path, ec)) manifest = (fs::path(path) / kManifestName).string();
   if (!fs::exists(manifest, ec)) throw io::IoError(manifest + ": no such dataset manifest");
   const io::YamlNode root = io::YamlNode::LoadFile(manifest);
-  root.CheckKeys({"format", "description", "head", "target", "units", "cameras", "frames", "ground_truth"});
+  root.CheckKeys({"format", "description", "head", "target", "targets", "units", "cameras", "frames", "ground_truth"});
   const std::string dir = fs::path(manifest).parent_path().empty() ? "." : fs::path(manifest).parent_path().string();
   const std::string format = root["format"].String();
   if (format != kManifestFormat)
@@ -71,12 +112,7 @@ Dataset LoadDataset(const std::string& path) {
   d.manifest_path = manifest;
   d.dir = dir;
   if (auto desc = root.Optional("description")) d.description = desc->String();
-  {
-    const io::YamlNode tn = root["target"];
-    const std::string tp = rel(tn);
-    if (!fs::exists(tp, ec)) tn.Fail("target file '" + tp + "' does not exist");
-    d.target = LoadTargetFile(tp);
-  }
+  LoadManifestTargets(root, rel, &d);
   const Head& head = d.head.head;
   const int nc = head.num_cameras();
   d.image_size.assign(nc, {0, 0});
@@ -129,7 +165,8 @@ Dataset LoadDataset(const std::string& path) {
   if (d.frames.empty()) frames.Fail("a dataset needs at least one frame");
 
   if (auto gt = root.Optional("ground_truth")) {
-    gt->CheckKeys({"link_errors", "mounts", "base_from_target", "pixel_noise_sigma", "encoder_noise_sigma", "frames"});
+    gt->CheckKeys({"link_errors", "mounts", "base_from_target", "base_from_targets", "pixel_noise_sigma",
+                   "encoder_noise_sigma", "frames"});
     GroundTruth t;
     t.link_errors = Eigen::VectorXd::Zero(head.num_errors());
     std::vector<bool> have_link(head.num_links(), false);
@@ -153,7 +190,7 @@ Dataset LoadDataset(const std::string& path) {
     }
     for (int c = 0; c < nc; ++c)
       if (!have_mount[c]) (*gt)["mounts"].Fail("camera '" + head.cameras()[c].name + "' is missing");
-    t.base_from_target = io::ReadPose((*gt)["base_from_target"], units);
+    ReadTargetPoses(*gt, units, d, &t);
     t.pixel_noise_sigma = (*gt)["pixel_noise_sigma"].NonNegative();
     t.encoder_noise_sigma = (*gt)["encoder_noise_sigma"].Angle(units, io::Sign::kNonNegative);
     const io::YamlNode gframes = (*gt)["frames"];
@@ -170,13 +207,22 @@ Dataset LoadDataset(const std::string& path) {
         const int c = head.FindCamera(cname);
         if (c < 0) list.Fail("frame '" + id + "': unknown camera '" + cname + "'");
         for (const io::YamlNode& e : list.Sequence()) {
-          const std::vector<io::YamlNode> v = e.Sequence();
-          if (v.size() != 4) e.Fail("frame '" + id + "': expected [tag_id, corner, u, v]");
+          std::vector<io::YamlNode> v = e.Sequence();
           TrueCorner tc;
+          if (d.targets.size() > 1) {  // [target, id, corner, u, v]
+            if (v.size() != 5) e.Fail("frame '" + id + "': expected [target, id, corner, u, v]");
+            tc.target = v[0].Int(0, static_cast<long>(d.targets.size()) - 1);
+            v.erase(v.begin());
+          } else if (v.size() != 4) {
+            e.Fail("frame '" + id + "': expected [tag_id, corner, u, v]");
+          }
+          const Target& target = d.targets[tc.target];
           tc.tag_id = static_cast<int>(v[0].Int());
           tc.corner = static_cast<int>(v[1].Int());
-          if (!d.target.HasTag(tc.tag_id)) v[0].Fail("frame '" + id + "': tag " + std::to_string(tc.tag_id) + " is not on the target");
-          if (tc.corner < 0 || tc.corner > 3) v[1].Fail("frame '" + id + "': corner must be 0 to 3");
+          if (!target.HasFeature(tc.tag_id))
+            v[0].Fail("frame '" + id + "': feature " + std::to_string(tc.tag_id) + " is not on " + target.path);
+          if (tc.corner < 0 || tc.corner >= target.corners_per_feature())
+            v[1].Fail("frame '" + id + "': corner must be 0 to " + std::to_string(target.corners_per_feature() - 1));
           tc.pixel = Eigen::Vector2d(v[2].Scaled(1, io::kMaxPixels, "px"), v[3].Scaled(1, io::kMaxPixels, "px"));
           per_cam[c].push_back(tc);
         }
@@ -209,9 +255,15 @@ void WriteJoints(std::ostringstream& s, const Head& head, const Eigen::VectorXd&
 }
 
 
+std::string JoinQuoted(const std::vector<std::string>& v) {
+  std::string s;
+  for (const std::string& x : v) s += (s.empty() ? "" : ", ") + io::YamlQuote(x);
+  return s;
+}
+
 }  // namespace
 
-std::string FormatManifest(const Dataset& d, const std::string& head_path, const std::string& target_path,
+std::string FormatManifest(const Dataset& d, const std::string& head_path, const std::vector<std::string>& target_paths,
                            const std::string& header_comment) {
   const Head& head = d.model();
   std::ostringstream s;
@@ -219,7 +271,8 @@ std::string FormatManifest(const Dataset& d, const std::string& head_path, const
   s << "format: " << kManifestFormat << "\n";
   if (!d.description.empty()) s << "description: " << io::YamlQuote(d.description) << "\n";
   s << "head: " << io::YamlQuote(head_path) << "\n"
-    << "target: " << io::YamlQuote(target_path) << "\n"
+    << (target_paths.size() == 1 ? "target: " + io::YamlQuote(target_paths[0]) : "targets: [" + JoinQuoted(target_paths) + "]")
+    << "\n"
     << "# Joint readings and ground-truth poses: lengths in mm, angles in deg. Pixels: OpenCV's\n"
        "# convention (pixel centres at integer coordinates).\n"
     << "units: {length: mm, angle: deg}\n"
@@ -258,21 +311,30 @@ std::string FormatManifest(const Dataset& d, const std::string& head_path, const
       s << "    " << io::YamlQuote(head.cameras()[c].name) << ":\n";
       WritePose(s, "      ", t.link_from_camera[c]);
     }
-    s << "  base_from_target:\n";
-    WritePose(s, "    ", t.base_from_target);
+    if (t.base_from_targets.size() == 1) {
+      s << "  base_from_target:\n";
+      WritePose(s, "    ", t.base_from_targets[0]);
+    } else {
+      s << "  base_from_targets:   # per target, in the order of targets\n";
+      for (const Eigen::Isometry3d& pose : t.base_from_targets) {
+        s << "    -\n";
+        WritePose(s, "      ", pose);
+      }
+    }
     s << "  pixel_noise_sigma: " << ExactNumber(t.pixel_noise_sigma) << "   # grey levels\n"
       << "  encoder_noise_sigma: " << ExactNumber(RadToDeg(t.encoder_noise_sigma)) << "   # deg\n"
       << "  frames:\n";
     for (size_t i = 0; i < d.frames.size(); ++i) {
       s << "    - id: " << io::YamlQuote(d.frames[i].id) << "\n      true_joints: ";
       WriteJoints(s, head, t.true_joints[i]);
-      s << "\n      corners:   # [tag_id, corner, u, v]\n";
+      const bool several = d.targets.size() > 1;
+      s << (several ? "\n      corners:   # [target, id, corner, u, v]\n" : "\n      corners:   # [tag_id, corner, u, v]\n");
       for (int c = 0; c < head.num_cameras(); ++c) {
         s << "        " << io::YamlQuote(head.cameras()[c].name) << ":";
         if (t.corners[i][c].empty()) s << " []";
         s << "\n";
         for (const TrueCorner& tc : t.corners[i][c])
-          s << "          - [" << tc.tag_id << ", " << tc.corner << ", " << ExactNumber(tc.pixel.x()) << ", "
+          s << "          - [" << (several ? std::to_string(tc.target) + ", " : "") << tc.tag_id << ", " << tc.corner << ", " << ExactNumber(tc.pixel.x()) << ", "
             << ExactNumber(tc.pixel.y()) << "]\n";
       }
     }

@@ -11,6 +11,7 @@
 #include <map>
 #include <sstream>
 
+#include "calib/opencv_board_detect.h"
 #include "model/io/atomic_file.h"
 #include "model/io/head_file.h"
 #include "model/io/yaml_node.h"
@@ -43,6 +44,8 @@ std::string DetectionSummary::BriefReport() const {
   s << images_ok << " of " << images << " images detected (" << images_from_cache << " from the cache, "
     << images_skipped << " skipped); " << tags << " tags kept, " << dropped_unknown << " dropped as not on the target, "
     << dropped_duplicate << " dropped as seen twice";
+  if (points > 0 || boards_missed > 0)
+    s << "; " << points << " chessboard/ChArUco corners kept, " << boards_missed << " chessboards not found";
   return s.str();
 }
 
@@ -57,7 +60,7 @@ void DetectImage(const AprilTagDetector& detector, const Target& target, const c
     } else if (count[r.tag_id] > 1) {
       dropped->push_back({r.tag_id, "seen twice in the image"});
     } else {
-      kept->push_back(TagDetection{r.tag_id, r.corners, r.decision_margin, r.hamming});
+      kept->push_back(TagDetection{0, r.tag_id, r.corners, r.decision_margin, r.hamming});
     }
   }
   std::sort(kept->begin(), kept->end(), [](const TagDetection& a, const TagDetection& b) { return a.tag_id < b.tag_id; });
@@ -66,7 +69,96 @@ void DetectImage(const AprilTagDetector& detector, const Target& target, const c
   });
 }
 
+TargetDetectors::TargetDetectors(const std::vector<Target>& targets, const AprilTagSettings& settings)
+    : targets_(targets), settings_(settings), apriltag_(targets.size()) {}
+TargetDetectors::~TargetDetectors() = default;
+
+void TargetDetectors::Detect(const cv::Mat& gray, ImageDetections* im) {
+  const int nt = static_cast<int>(targets_.size());
+  // AprilTag boards: one detector per family, each tag given to the board that carries its id.
+  std::vector<bool> done(nt, false);
+  for (int i = 0; i < nt; ++i) {
+    if (!targets_[i].is_apriltag() || done[i]) continue;
+    const std::string& family = targets_[i].family;
+    if (!apriltag_[i]) apriltag_[i] = std::make_unique<AprilTagDetector>(family, settings_);
+    const std::vector<RawTagDetection> raw = apriltag_[i]->Detect(gray);
+    std::map<int, int> count;
+    for (const RawTagDetection& r : raw) ++count[r.tag_id];
+    for (const RawTagDetection& r : raw) {
+      int owner = -1;
+      for (int j = i; j < nt && owner < 0; ++j)
+        if (targets_[j].is_apriltag() && targets_[j].family == family && targets_[j].HasFeature(r.tag_id)) owner = j;
+      if (owner < 0) {
+        im->dropped.push_back({r.tag_id, "not on the target"});
+      } else if (count[r.tag_id] > 1) {
+        im->dropped.push_back({r.tag_id, "seen twice in the image"});
+      } else {
+        im->tags.push_back(TagDetection{owner, r.tag_id, r.corners, r.decision_margin, r.hamming});
+      }
+    }
+    for (int j = i; j < nt; ++j) done[j] = done[j] || (targets_[j].is_apriltag() && targets_[j].family == family);
+  }
+  // ChArUco boards: markers once per dictionary; a marker id seen twice is dropped before any
+  // corner is interpolated from it.
+  for (int i = 0; i < nt; ++i) {
+    if (targets_[i].kind != TargetKind::kCharuco || done[i]) continue;
+    const std::string& dict = targets_[i].dictionary;
+    ArucoMarkers all = DetectArucoMarkers(dict, gray), kept;
+    std::map<int, int> count;
+    for (int id : all.ids) ++count[id];
+    for (size_t k = 0; k < all.ids.size(); ++k) {
+      const int id = all.ids[k];
+      bool on_board = false;
+      for (int j = i; j < nt; ++j)
+        on_board = on_board || (targets_[j].kind == TargetKind::kCharuco && targets_[j].dictionary == dict &&
+                                id >= targets_[j].first_id && id < targets_[j].first_id + targets_[j].num_markers());
+      if (!on_board) {
+        im->dropped.push_back({id, "not on the target"});
+      } else if (count[id] > 1) {
+        im->dropped.push_back({id, "seen twice in the image"});
+      } else {
+        kept.ids.push_back(id), kept.corners.push_back(all.corners[k]);
+      }
+    }
+    for (int j = i; j < nt; ++j) {
+      if (targets_[j].kind != TargetKind::kCharuco || targets_[j].dictionary != dict) continue;
+      done[j] = true;
+      for (const PointFeature& p : DetectCharucoCorners(targets_[j], kept, gray)) im->points.push_back({j, p.id, p.pixel});
+    }
+  }
+  // Chessboards, largest first; a smaller one is refused where it is part of a larger pattern.
+  std::vector<int> chess;
+  for (int i = 0; i < nt; ++i)
+    if (targets_[i].kind == TargetKind::kChessboard) chess.push_back(i);
+  std::stable_sort(chess.begin(), chess.end(),
+                   [&](int a, int b) { return targets_[a].num_features() > targets_[b].num_features(); });
+  for (int i : chess) {
+    std::vector<PointFeature> corners;
+    std::string why;
+    if (!DetectChessboard(targets_[i], gray, &corners, &why)) {
+      im->missed.push_back({i, why});
+      continue;
+    }
+    for (const PointFeature& p : corners) im->points.push_back({i, p.id, p.pixel});
+  }
+  std::sort(im->tags.begin(), im->tags.end(), [](const TagDetection& a, const TagDetection& b) {
+    return a.target != b.target ? a.target < b.target : a.tag_id < b.tag_id;
+  });
+  std::sort(im->points.begin(), im->points.end(), [](const PointDetection& a, const PointDetection& b) {
+    return a.target != b.target ? a.target < b.target : a.id < b.id;
+  });
+  std::sort(im->dropped.begin(), im->dropped.end(), [](const DroppedTag& a, const DroppedTag& b) {
+    return a.tag_id != b.tag_id ? a.tag_id < b.tag_id : a.reason < b.reason;
+  });
+}
+
 namespace {
+
+// The OpenCV detectors' fixed settings (calib/opencv_board_detect.cc): part of the cache key.
+constexpr const char* kOpenCvDetectors =
+    "{chessboard: findChessboardCorners ADAPTIVE_THRESH+NORMALIZE_IMAGE else findChessboardCornersSB "
+    "NORMALIZE_IMAGE+EXHAUSTIVE, cornerSubPix square/4; charuco: detectMarkers NONE, interpolateCornersCharuco "
+    "minMarkers 2, marker homography, cornerSubPix 0.8 gap}";
 
 std::string Hex(uint64_t v) {
   char buf[32];
@@ -80,35 +172,43 @@ std::string SettingsText(const AprilTagSettings& s) {
          ", max_hamming: " + std::to_string(s.max_hamming) + "}";
 }
 
-// What a detection depends on besides the image bytes: the tag family, the ids on the board
-// (tags off the target are dropped) and the detector settings.
+// What a detection depends on besides the image bytes and the detector settings: each target's
+// kind and every parameter of it, in the manifest's order, and the OpenCV detectors' flags.
 std::string TargetKey(const Target& t) {
-  return "{family: " + io::YamlQuote(t.family) + ", rows: " + std::to_string(t.rows) + ", cols: " + std::to_string(t.cols) +
-         ", first_id: " + std::to_string(t.first_id) + "}";
+  std::string s = std::string(TargetKindName(t.kind)) + " rows=" + std::to_string(t.rows) + " cols=" + std::to_string(t.cols);
+  if (t.is_apriltag())
+    s += " family=" + t.family + " tag_size_mm=" + ExactNumber(t.tag_size_mm) + " spacing_mm=" + ExactNumber(t.spacing_mm);
+  else
+    s += " square_mm=" + ExactNumber(t.square_mm);
+  if (t.kind == TargetKind::kCharuco) s += " marker_mm=" + ExactNumber(t.marker_mm) + " dictionary=" + t.dictionary;
+  if (t.kind != TargetKind::kChessboard) s += " first_id=" + std::to_string(t.first_id);
+  if (!t.is_apriltag()) s += " opencv=" + std::string(kOpenCvDetectors);
+  return s;
+}
+
+std::vector<std::string> TargetKeys(const std::vector<Target>& targets) {
+  std::vector<std::string> keys;
+  for (const Target& t : targets) keys.push_back(TargetKey(t));
+  return keys;
 }
 
 struct CachedImage {
   uint64_t size = 0, fnv1a = 0;
   int width = 0, height = 0;
   std::vector<TagDetection> tags;
+  std::vector<PointDetection> points;
   std::vector<DroppedTag> dropped;
+  std::vector<MissedTarget> missed;
 };
 
 // Parses a cache file: entries by image path. Throws io::InputError when malformed.
-std::map<std::string, CachedImage> ParseCache(const io::YamlNode& root, std::string* family, AprilTagSettings* settings,
-                                              Target* target) {
-  root.CheckKeys({"format", "family", "target", "settings", "pixel_convention", "images"});
+std::map<std::string, CachedImage> ParseCache(const io::YamlNode& root, std::vector<std::string>* target_keys,
+                                              AprilTagSettings* settings) {
+  root.CheckKeys({"format", "targets", "settings", "pixel_convention", "images"});
   if (root["format"].String() != kDetectionsFormat)
     root["format"].Fail("expected '" + std::string(kDetectionsFormat) + "' (a cache of an older avs is recomputed)");
-  *family = root["family"].String();
-  {
-    const io::YamlNode t = root["target"];
-    t.CheckKeys({"family", "rows", "cols", "first_id"});
-    target->family = t["family"].String();
-    target->rows = t["rows"].Int(1, 1000);
-    target->cols = t["cols"].Int(1, 1000);
-    target->first_id = t["first_id"].Int(0, 2147483647);
-  }
+  for (const io::YamlNode& t : root["targets"].Sequence()) target_keys->push_back(t.String());
+  const int nt = static_cast<int>(target_keys->size());
   const io::YamlNode s = root["settings"];
   s.CheckKeys({"quad_decimate", "quad_sigma", "refine_edges", "decode_sharpening", "max_hamming"});
   settings->quad_decimate = s["quad_decimate"].Double();
@@ -116,9 +216,10 @@ std::map<std::string, CachedImage> ParseCache(const io::YamlNode& root, std::str
   settings->refine_edges = s["refine_edges"].Bool();
   settings->decode_sharpening = s["decode_sharpening"].Double();
   settings->max_hamming = s["max_hamming"].Int(0, 3);
+  const auto pixel = [](const io::YamlNode& n) { return n.Scaled(1, io::kMaxPixels, "px"); };
   std::map<std::string, CachedImage> out;
   for (const io::YamlNode& im : root["images"].Sequence()) {
-    im.CheckKeys({"path", "frame", "camera", "size", "image_size", "fnv1a", "tags", "dropped"});
+    im.CheckKeys({"path", "frame", "camera", "size", "image_size", "fnv1a", "tags", "points", "dropped", "missed"});
     CachedImage c;
     const long long bytes = im["size"].Long();
     if (bytes < 0) im["size"].Fail("must not be negative");
@@ -133,19 +234,29 @@ std::map<std::string, CachedImage> ParseCache(const io::YamlNode& root, std::str
       im["fnv1a"].Fail("expected a hexadecimal hash");
     for (const io::YamlNode& t : im["tags"].Sequence()) {
       const std::vector<io::YamlNode> v = t.Sequence();
-      if (v.size() != 11) t.Fail("expected [id, hamming, decision_margin, x0, y0, x1, y1, x2, y2, x3, y3]");
+      if (v.size() != 12) t.Fail("expected [target, id, hamming, decision_margin, x0, y0, x1, y1, x2, y2, x3, y3]");
       TagDetection d;
-      d.tag_id = v[0].Int(0, 2147483647);
-      d.hamming = v[1].Int(0, 3);
-      d.decision_margin = v[2].Double();
-      for (int k = 0; k < 4; ++k)
-        d.corners[k] = Eigen::Vector2d(v[3 + 2 * k].Scaled(1, io::kMaxPixels, "px"), v[4 + 2 * k].Scaled(1, io::kMaxPixels, "px"));
+      d.target = v[0].Int(0, nt - 1);
+      d.tag_id = v[1].Int(0, 2147483647);
+      d.hamming = v[2].Int(0, 3);
+      d.decision_margin = v[3].Double();
+      for (int k = 0; k < 4; ++k) d.corners[k] = Eigen::Vector2d(pixel(v[4 + 2 * k]), pixel(v[5 + 2 * k]));
       c.tags.push_back(d);
+    }
+    for (const io::YamlNode& t : im["points"].Sequence()) {
+      const std::vector<io::YamlNode> v = t.Sequence();
+      if (v.size() != 4) t.Fail("expected [target, id, x, y]");
+      c.points.push_back({v[0].Int(0, nt - 1), v[1].Int(0, 2147483647), Eigen::Vector2d(pixel(v[2]), pixel(v[3]))});
     }
     for (const io::YamlNode& t : im["dropped"].Sequence()) {
       const std::vector<io::YamlNode> v = t.Sequence();
       if (v.size() != 2) t.Fail("expected [id, reason]");
       c.dropped.push_back({static_cast<int>(v[0].Int()), v[1].String()});
+    }
+    for (const io::YamlNode& t : im["missed"].Sequence()) {
+      const std::vector<io::YamlNode> v = t.Sequence();
+      if (v.size() != 2) t.Fail("expected [target, reason]");
+      c.missed.push_back({v[0].Int(0, nt - 1), v[1].String()});
     }
     out[im["path"].String()] = std::move(c);
   }
@@ -154,16 +265,17 @@ std::map<std::string, CachedImage> ParseCache(const io::YamlNode& root, std::str
 
 std::string FormatCache(const Dataset& d, const DatasetDetections& r) {
   std::ostringstream s;
-  s << "# Tag detections of " << fs::path(d.manifest_path).filename().string() << ", written by `avs detect`.\n"
+  s << "# Detections of " << fs::path(d.manifest_path).filename().string() << ", written by `avs detect`.\n"
     << "# Reused for images whose bytes (size, FNV-1a hash) and decoded size are unchanged, for the same\n"
-    << "# target and detector settings.\n"
-    << "# tags: [id, hamming, decision_margin, x0, y0, x1, y1, x2, y2, x3, y3]; corners in px, in the\n"
-    << "# corner order of calib/target.h TagCorners.\n"
+    << "# targets (every parameter, in the manifest's order) and detector settings.\n"
+    << "# tags: [target, id, hamming, decision_margin, x0, y0, x1, y1, x2, y2, x3, y3]; corners in px, in\n"
+    << "# the corner order of calib/target.h TagCorners. points (chessboard, ChArUco): [target, id, x, y].\n"
+    << "# missed: [target, reason] for a chessboard not found. target: index into the manifest's targets.\n"
     << "format: " << kDetectionsFormat << "\n"
     << "pixel_convention: opencv (pixel centres at integer coordinates; libapriltag's corners minus 0.5)\n"
-    << "family: " << io::YamlQuote(d.target.family) << "\n"
-    << "target: " << TargetKey(d.target) << "\n"
-    << "settings: " << SettingsText(r.settings) << "\n"
+    << "targets:\n";
+  for (const std::string& k : TargetKeys(d.targets)) s << "  - " << io::YamlQuote(k) << "\n";
+  s << "settings: " << SettingsText(r.settings) << "\n"
     << "images:\n";
   for (const auto& frame : r.images) {
     for (const ImageDetections& im : frame) {
@@ -176,12 +288,17 @@ std::string FormatCache(const Dataset& d, const DatasetDetections& r) {
         << "    fnv1a: \"" << Hex(im.fnv1a) << "\"\n"
         << "    tags:" << (im.tags.empty() ? " []" : "") << "\n";
       for (const TagDetection& t : im.tags) {
-        s << "      - [" << t.tag_id << ", " << t.hamming << ", " << ExactNumber(t.decision_margin);
+        s << "      - [" << t.target << ", " << t.tag_id << ", " << t.hamming << ", " << ExactNumber(t.decision_margin);
         for (const auto& c : t.corners) s << ", " << ExactNumber(c.x()) << ", " << ExactNumber(c.y());
         s << "]\n";
       }
+      s << "    points:" << (im.points.empty() ? " []" : "") << "\n";
+      for (const PointDetection& p : im.points)
+        s << "      - [" << p.target << ", " << p.id << ", " << ExactNumber(p.pixel.x()) << ", " << ExactNumber(p.pixel.y()) << "]\n";
       s << "    dropped:" << (im.dropped.empty() ? " []" : "") << "\n";
       for (const DroppedTag& t : im.dropped) s << "      - [" << t.tag_id << ", " << io::YamlQuote(t.reason) << "]\n";
+      s << "    missed:" << (im.missed.empty() ? " []" : "") << "\n";
+      for (const MissedTarget& m : im.missed) s << "      - [" << m.target << ", " << io::YamlQuote(m.reason) << "]\n";
     }
   }
   return s.str();
@@ -212,11 +329,10 @@ DatasetDetections DetectDataset(const Dataset& d, const DetectOptions& o) {
   std::error_code ec;
   if (o.read_cache && fs::exists(r.cache_path, ec)) {
     try {
-      std::string family;
+      std::vector<std::string> keys;
       AprilTagSettings settings;
-      Target target;
-      auto parsed = ParseCache(io::YamlNode::LoadFile(r.cache_path), &family, &settings, &target);
-      if (family == d.target.family && settings == o.detector && TargetKey(target) == TargetKey(d.target))
+      auto parsed = ParseCache(io::YamlNode::LoadFile(r.cache_path), &keys, &settings);
+      if (settings == o.detector && keys == TargetKeys(d.targets))
         cache = std::move(parsed);
       else
         cache_note = r.cache_path + ": cache made with another target or detector settings; not used";
@@ -226,15 +342,13 @@ DatasetDetections DetectDataset(const Dataset& d, const DetectOptions& o) {
   }
 
   r.images.assign(nf, std::vector<ImageDetections>(nc));
-  const AprilTagSettings settings = o.detector;
-  const std::string family = d.target.family;
-  // One detector per worker thread, made when first needed (making one builds libapriltag's
-  // decoding table, which costs more than detecting an image).
-  std::vector<std::unique_ptr<AprilTagDetector>> detectors(ResolveThreads(o.threads));
+  // One set of detectors per worker thread, made when first needed (making a libapriltag detector
+  // builds its decoding table, which costs more than detecting an image).
+  std::vector<std::unique_ptr<TargetDetectors>> detectors(ResolveThreads(o.threads));
   ParallelFor(
       static_cast<size_t>(nf) * nc, o.threads, 1,
       [&](size_t begin, size_t end, int thread) {
-        std::unique_ptr<AprilTagDetector>& detector = detectors[thread];
+        std::unique_ptr<TargetDetectors>& detector = detectors[thread];
         for (size_t i = begin; i < end; ++i) {
           const int f = static_cast<int>(i / nc), c = static_cast<int>(i % nc);
           ImageDetections& im = r.images[f][c];
@@ -264,7 +378,9 @@ DatasetDetections DetectDataset(const Dataset& d, const DetectOptions& o) {
               hit->second.width == d.image_size[c][0] && hit->second.height == d.image_size[c][1]) {
             im.width = hit->second.width, im.height = hit->second.height;
             im.tags = hit->second.tags;
+            im.points = hit->second.points;
             im.dropped = hit->second.dropped;
+            im.missed = hit->second.missed;
             im.from_cache = true;
             continue;
           }
@@ -283,8 +399,8 @@ DatasetDetections DetectDataset(const Dataset& d, const DetectOptions& o) {
                          std::to_string(d.image_size[c][0]) + "x" + std::to_string(d.image_size[c][1]);
             continue;
           }
-          if (!detector) detector = std::make_unique<AprilTagDetector>(family, settings);
-          DetectImage(*detector, d.target, gray, &im.tags, &im.dropped);
+          if (!detector) detector = std::make_unique<TargetDetectors>(d.targets, o.detector);
+          detector->Detect(gray, &im);
         }
       },
       o.progress);
@@ -302,6 +418,13 @@ DatasetDetections DetectDataset(const Dataset& d, const DetectOptions& o) {
       ++s.images_ok;
       if (im.from_cache) ++s.images_from_cache;
       s.tags += static_cast<int>(im.tags.size());
+      s.points += static_cast<int>(im.points.size());
+      for (const MissedTarget& m : im.missed) {
+        ++s.boards_missed;
+        s.problems.push_back("skipped " + std::string(TargetKindName(d.targets[m.target].kind)) + " '" +
+                             d.targets[m.target].path + "' in frame '" + d.frames[im.frame].id + "', camera '" +
+                             head.cameras()[im.camera].name + "' ('" + im.path + "'): " + m.reason);
+      }
       for (const DroppedTag& t : im.dropped) {
         (t.reason == "not on the target" ? s.dropped_unknown : s.dropped_duplicate) += 1;
         s.problems.push_back("dropped tag " + std::to_string(t.tag_id) + " in frame '" + d.frames[im.frame].id +
@@ -320,12 +443,11 @@ DatasetDetections DetectDataset(const Dataset& d, const DetectOptions& o) {
 }
 
 DatasetDetections LoadDetections(const std::string& path, const Dataset& d) {
-  std::string family;
   DatasetDetections r;
-  Target target;
-  const auto cache = ParseCache(io::YamlNode::LoadFile(path), &family, &r.settings, &target);
-  if (family != d.target.family || TargetKey(target) != TargetKey(d.target))
-    throw io::InputError(path, 1, "target", "detections made for another target than " + d.target.path);
+  std::vector<std::string> keys;
+  const auto cache = ParseCache(io::YamlNode::LoadFile(path), &keys, &r.settings);
+  if (keys != TargetKeys(d.targets))
+    throw io::InputError(path, 1, "targets", "detections made for other targets than " + d.manifest_path + "'s");
   r.cache_path = path;
   const int nc = d.model().num_cameras();
   r.images.assign(d.frames.size(), std::vector<ImageDetections>(nc));
@@ -350,6 +472,7 @@ DatasetDetections LoadDetections(const std::string& path, const Dataset& d) {
         continue;
       }
       im.tags = it->second.tags, im.dropped = it->second.dropped;
+      im.points = it->second.points, im.missed = it->second.missed;
     }
   }
   return r;

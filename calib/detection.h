@@ -1,10 +1,13 @@
 #pragma once
-// Detection front end (`avs detect`): libapriltag on every image of a dataset, in parallel,
-// with a cache beside the manifest. Corners are in avs's pixel convention (OpenCV's: pixel
-// centres at integer coordinates; the one conversion from libapriltag's is in
-// calib/apriltag_adapter.cc) and in the corner order of TagCorners (calib/target.h).
+// Detection front end (`avs detect`): every target of a dataset (AprilTag boards through
+// libapriltag, chessboards and ChArUco boards through OpenCV, calib/opencv_board_detect.h) in
+// every image, in parallel, with a cache beside the manifest. Each detection names its target
+// (index into Dataset::targets). Corners are in avs's pixel convention (OpenCV's: pixel centres
+// at integer coordinates; the one conversion from libapriltag's is in calib/apriltag_adapter.cc)
+// and in the corner order of TagCorners / FeaturePoint (calib/target.h).
 #include <Eigen/Core>
 #include <array>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -17,9 +20,12 @@ namespace avs::calib {
 inline constexpr const char* kDetectionsName = "detections.yaml";
 // -2: keyed also on each image's decoded size and on the target's layout (ids on the board), so
 // a cache is never reused for a manifest or target it was not computed from.
-inline constexpr const char* kDetectionsFormat = "avs-detections-2";
+// -3: several targets of every kind: keyed on each target's kind and all its parameters (and the
+// OpenCV detectors' flags); tags carry their target index; point features and boards not found.
+inline constexpr const char* kDetectionsFormat = "avs-detections-3";
 
 struct TagDetection {
+  int target = 0;                          // index into Dataset::targets
   int tag_id = -1;
   std::array<Eigen::Vector2d, 4> corners;  // px, OpenCV convention, TagCorners order
   double decision_margin = 0;              // libapriltag's decision margin (higher: more certain)
@@ -35,6 +41,19 @@ struct DroppedTag {
   std::string reason;  // "not on the target" or "seen twice in the image"
 };
 
+// A chessboard or ChArUco inner corner (calib/target.h feature id).
+struct PointDetection {
+  int target = 0;                          // index into Dataset::targets
+  int id = 0;
+  Eigen::Vector2d pixel = Eigen::Vector2d::Zero();  // px, OpenCV convention
+};
+
+// A target that was looked for and not found in an image (chessboards: all inner corners or none).
+struct MissedTarget {
+  int target = 0;
+  std::string reason;
+};
+
 struct ImageDetections {
   int frame = 0, camera = 0;
   std::string path;          // relative to the dataset folder, as in the manifest
@@ -44,14 +63,17 @@ struct ImageDetections {
   uint64_t size = 0;         // bytes of the image file
   uint64_t fnv1a = 0;        // 64-bit FNV-1a of its bytes
   int width = 0, height = 0; // decoded size, px (0 when not decoded)
-  std::vector<TagDetection> tags;  // kept detections, sorted by tag id
+  std::vector<TagDetection> tags;  // kept AprilTag detections, sorted by (target, tag id)
+  std::vector<PointDetection> points;  // kept chessboard / ChArUco corners, sorted by (target, id)
   std::vector<DroppedTag> dropped;
+  std::vector<MissedTarget> missed;    // chessboards not found (listed skips, never partial)
 };
 
 struct DetectionSummary {
   int images = 0, images_ok = 0, images_skipped = 0, images_from_cache = 0;
   int tags = 0, dropped_unknown = 0, dropped_duplicate = 0;
-  std::vector<std::string> problems;  // one line per skipped image or dropped tag
+  int points = 0, boards_missed = 0;  // chessboard / ChArUco corners kept; chessboards not found
+  std::vector<std::string> problems;  // one line per skipped image, dropped tag or board not found
   double seconds = 0;                 // wall time of the detection itself
   std::string BriefReport() const;
 };
@@ -83,9 +105,26 @@ struct DetectOptions {
 // cannot be written.
 DatasetDetections DetectDataset(const Dataset& dataset, const DetectOptions& options);
 
-// Detects one decoded grey image against a target: kept and dropped tags.
+// Detects one decoded grey image against an AprilTag target: kept and dropped tags.
 void DetectImage(const AprilTagDetector& detector, const Target& target, const cv::Mat& gray,
                  std::vector<TagDetection>* kept, std::vector<DroppedTag>* dropped);
+
+// The detectors of a list of targets (one libapriltag detector per family, made when first
+// needed). Not thread-safe: one per thread. Detect fills im->tags, points, dropped and missed:
+// an AprilTag or ArUco marker id is assigned to the one target carrying it (LoadDataset refuses
+// targets that share ids), ids on no target and ids seen twice are dropped; chessboards are
+// looked for largest first, and one not found entirely is a MissedTarget, never a partial grid.
+class TargetDetectors {
+ public:
+  TargetDetectors(const std::vector<Target>& targets, const AprilTagSettings& settings);
+  ~TargetDetectors();
+  void Detect(const cv::Mat& gray, ImageDetections* im);
+
+ private:
+  const std::vector<Target>& targets_;
+  AprilTagSettings settings_;
+  std::vector<std::unique_ptr<AprilTagDetector>> apriltag_;  // per target (shared per family)
+};
 
 // The cache file, read back (for tools). Throws io::InputError for a malformed file.
 DatasetDetections LoadDetections(const std::string& path, const Dataset& dataset);

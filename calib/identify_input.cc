@@ -28,7 +28,8 @@ bool IsDataset(const std::string& path) {
 std::unique_ptr<IdentificationInput> ObservationsFromDetections(const calib::Dataset& ds,
                                                                 const calib::DatasetDetections& det) {
   auto in = std::make_unique<IdentificationInput>(IdentificationInput{ds.head, ReadText(ds.head.path), {}, {}, std::nullopt, std::nullopt});
-  in->inputs = {ds.manifest_path, ds.head.path, ds.target.path};
+  in->inputs = {ds.manifest_path, ds.head.path};
+  for (const calib::Target& t : ds.targets) in->inputs.push_back(t.path);
   const Head& head = in->head_file.head;
   CaptureData& d = in->data;
   d.head = &head;
@@ -47,20 +48,23 @@ std::unique_ptr<IdentificationInput> ObservationsFromDetections(const calib::Dat
       in->inputs.push_back(ds.ImagePath(static_cast<int>(f), c));
       const calib::ImageDetections& img = det.images[f][c];
       if (img.status != calib::ImageStatus::kOk) continue;
-      for (const calib::TagDetection& tag : img.tags) {
-        const auto corners = calib::TagCorners(ds.target, tag.tag_id);
-        if (!corners) continue;  // DetectDataset already dropped tags off the target
-        for (int k = 0; k < 4; ++k) {
-          CornerObservation o;
-          o.frame = static_cast<int>(f);
-          o.camera = c;
-          o.tag_id = tag.tag_id;
-          o.corner = k;
-          o.target_point = (*corners)[k];
-          o.pixel = tag.corners[k];
-          d.observations.push_back(o);
-        }
-      }
+      // Every kept feature corner of every target (DetectDataset already dropped ids off the targets).
+      const auto add = [&](int target, int id, int corner, const Eigen::Vector2d& pixel) {
+        const auto point = calib::FeaturePoint(ds.targets[target], id, corner);
+        if (!point) return;
+        CornerObservation o;
+        o.frame = static_cast<int>(f);
+        o.camera = c;
+        o.target = target;
+        o.tag_id = id;
+        o.corner = corner;
+        o.target_point = *point;
+        o.pixel = pixel;
+        d.observations.push_back(o);
+      };
+      for (const calib::TagDetection& tag : img.tags)
+        for (int k = 0; k < 4; ++k) add(tag.target, tag.tag_id, k, tag.corners[k]);
+      for (const calib::PointDetection& p : img.points) add(p.target, p.id, 0, p.pixel);
     }
   }
   in->detection = det.summary;

@@ -17,6 +17,7 @@ namespace avs {
 struct CornerObservation {
   int frame = 0;                   // index into CaptureData::frame_joints
   int camera = 0;                  // head camera index
+  int target = 0;  // index into the capture's targets
   int tag_id = 0;                  // AprilTag id (for reports)
   int corner = 0;                  // 0..3, the tag's corner (for reports)
   Eigen::Vector3d target_point = Eigen::Vector3d::Zero();  // mm, target frame

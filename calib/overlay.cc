@@ -11,7 +11,8 @@
 
 namespace avs::calib {
 
-cv::Mat DrawDetections(const cv::Mat& gray, const std::vector<TagDetection>& tags) {
+cv::Mat DrawDetections(const cv::Mat& gray, const std::vector<TagDetection>& tags,
+                       const std::vector<PointDetection>& points) {
   cv::Mat out = gray.clone();
   const int scale = std::max(1, static_cast<int>(std::lround(std::max(gray.cols, gray.rows) / 640.0)));
   // Sub-pixel drawing: 4 fractional bits, so a corner lands where the detector put it.
@@ -38,6 +39,15 @@ cv::Mat DrawDetections(const cv::Mat& gray, const std::vector<TagDetection>& tag
     cv::putText(out, id, at, cv::FONT_HERSHEY_SIMPLEX, font, cv::Scalar(0), 3 * scale, cv::LINE_AA);
     cv::putText(out, id, at, cv::FONT_HERSHEY_SIMPLEX, font, cv::Scalar(255), scale, cv::LINE_AA);
   }
+  // Chessboard / ChArUco corners: a ring on each, its id beside it.
+  for (const PointDetection& p : points) {
+    for (int pass = 0; pass < 2; ++pass) {
+      const cv::Scalar colour(pass ? 255 : 0);
+      cv::circle(out, pt(p.pixel), 4 * scale << kShift, colour, pass ? scale : 3 * scale, cv::LINE_AA, kShift);
+      cv::putText(out, std::to_string(p.id), cv::Point(static_cast<int>(p.pixel.x()) + 5 * scale, static_cast<int>(p.pixel.y()) - 5 * scale),
+                  cv::FONT_HERSHEY_SIMPLEX, 0.35 * scale, colour, pass ? scale : 3 * scale, cv::LINE_AA);
+    }
+  }
   return out;
 }
 
@@ -55,7 +65,7 @@ std::vector<std::string> StageDetectionOverlays(const Dataset& dataset, const Da
       const cv::Mat gray = DecodeGrayImage(io::ReadInputFile(dataset.dir + "/" + im.path));
       if (gray.empty()) continue;
       const std::string path = dir + "/" + dataset.frames[f].id + "-" + dataset.head.head.cameras()[im.camera].name + ".png";
-      outputs->Stage(path, EncodeOverlayPng(DrawDetections(gray, im.tags)));
+      outputs->Stage(path, EncodeOverlayPng(DrawDetections(gray, im.tags, im.points)));
       staged.push_back(path);
     }
   return staged;

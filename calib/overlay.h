@@ -17,7 +17,8 @@ class OutputSet;
 namespace avs::calib {
 
 // The image with the detections drawn on it (black with a white core, visible on any background).
-cv::Mat DrawDetections(const cv::Mat& gray, const std::vector<TagDetection>& tags);
+cv::Mat DrawDetections(const cv::Mat& gray, const std::vector<TagDetection>& tags,
+                       const std::vector<PointDetection>& points = {});
 
 // The one place overlays are encoded (PNG).
 std::string EncodeOverlayPng(const cv::Mat& gray);

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <Eigen/LU>
 #include <cmath>
+#include <limits>
+#include <stdexcept>
 #include <opencv2/imgproc.hpp>
 
 #include "calib/apriltag_adapter.h"
@@ -23,18 +25,39 @@ std::string ValidateRenderOptions(const RenderOptions& o) {
 }
 
 BoardTexture::BoardTexture(const Target& target, double margin_mm) : target_(target) {
-  const auto fam = FindTagFamily(target.family);
-  if (!fam) throw std::invalid_argument("unknown tag family " + target.family);
-  total_width_ = fam->total_width;
-  cell_ = target.tag_size_mm / fam->width_at_border;
-  quiet_ = cell_ * (fam->total_width - fam->width_at_border) / 2;
-  margin_ = margin_mm >= 0 ? margin_mm : std::max(target.spacing_mm, 2 * cell_ + quiet_);
-  for (int id : target.TagIds()) bitmaps_.push_back(TagBitmap(target.family, id));
+  if (target.is_apriltag()) {
+    const auto fam = FindTagFamily(target.family);
+    if (!fam) throw std::invalid_argument("unknown tag family " + target.family);
+    total_width_ = fam->total_width;
+    cell_ = target.tag_size_mm / fam->width_at_border;
+    quiet_ = cell_ * (fam->total_width - fam->width_at_border) / 2;
+    margin_ = margin_mm >= 0 ? margin_mm : std::max(target.spacing_mm, 2 * cell_ + quiet_);
+    for (int id : target.TagIds()) bitmaps_.push_back(TagBitmap(target.family, id));
+    return;
+  }
+  const std::string why = ValidateTarget(target);
+  if (!why.empty()) throw std::invalid_argument(why);
+  margin_ = margin_mm >= 0 ? margin_mm : target.square_mm / 2;
+  squares_.resize(static_cast<size_t>(target.rows) * target.cols);
+  const double s = target.square_mm;
+  for (const InkRect& r : TargetInk(target)) {
+    const int row = std::clamp(static_cast<int>(std::floor((r.y0 + r.y1) / 2 / s)), 0, target.rows - 1);
+    const int col = std::clamp(static_cast<int>(std::floor((r.x0 + r.x1) / 2 / s)), 0, target.cols - 1);
+    squares_[static_cast<size_t>(row) * target.cols + col].push_back(r);
+  }
 }
 
 double BoardTexture::At(double x, double y) const {
   if (!(x >= -margin_ && y >= -margin_ && x <= target_.width_mm() + margin_ && y <= target_.height_mm() + margin_))
     return -1;
+  if (!target_.is_apriltag()) {
+    const double s = target_.square_mm;
+    const double fx = std::floor(x / s), fy = std::floor(y / s);
+    if (fx < 0 || fy < 0 || fx >= target_.cols || fy >= target_.rows) return 1;
+    for (const InkRect& r : squares_[static_cast<size_t>(fy) * target_.cols + static_cast<size_t>(fx)])
+      if (x >= r.x0 && x < r.x1 && y >= r.y0 && y < r.y1) return 0;
+    return 1;
+  }
   const double p = target_.pitch_mm(), s = target_.tag_size_mm;
   const int col = std::clamp(static_cast<int>(std::floor((x - s / 2) / p + 0.5)), 0, target_.cols - 1);
   const int row = std::clamp(static_cast<int>(std::floor((y - s / 2) / p + 0.5)), 0, target_.rows - 1);
@@ -47,10 +70,21 @@ double BoardTexture::At(double x, double y) const {
 
 cv::Mat RenderView(const BoardTexture& board, const CameraIntrinsics& k, const Eigen::Isometry3d& camera_from_target,
                    const RenderOptions& o, const RenderKey& key) {
+  return RenderView(std::vector<const BoardTexture*>{&board}, k, std::vector<Eigen::Isometry3d>{camera_from_target}, o, key);
+}
+
+cv::Mat RenderView(const std::vector<const BoardTexture*>& boards, const CameraIntrinsics& k,
+                   const std::vector<Eigen::Isometry3d>& camera_from_targets, const RenderOptions& o, const RenderKey& key) {
+  if (boards.size() != camera_from_targets.size()) throw std::invalid_argument("RenderView: one pose per board");
   const int w = k.width, h = k.height, s = o.supersample;
-  const Eigen::Isometry3d target_from_camera = camera_from_target.inverse();
-  const Eigen::Matrix3d rot = target_from_camera.linear();
-  const Eigen::Vector3d origin = target_from_camera.translation();
+  const size_t nb = boards.size();
+  std::vector<Eigen::Matrix3d> rots(nb);
+  std::vector<Eigen::Vector3d> origins(nb);
+  for (size_t b = 0; b < nb; ++b) {
+    const Eigen::Isometry3d target_from_camera = camera_from_targets[b].inverse();
+    rots[b] = target_from_camera.linear();
+    origins[b] = target_from_camera.translation();
+  }
   const auto grey = [&](double reflectance) {
     return reflectance < 0 ? o.background : o.black + (o.white - o.black) * reflectance;
   };
@@ -78,13 +112,17 @@ cv::Mat RenderView(const BoardTexture& board, const CameraIntrinsics& k, const E
             // pixel [u-0.5, u+0.5] x [v-0.5, v+0.5].
             const double du = (i + ToUnit(hsh)) / s - 0.5, dv = (j + ToUnit(MixBits64(hsh))) / s - 0.5;
             const Eigen::Vector2d n = n0 + jinv * Eigen::Vector2d(du, dv);
-            const Eigen::Vector3d dir = rot * Eigen::Vector3d(n.x(), n.y(), 1.0);
-            const double lambda = -origin.z() / dir.z();
-            if (!(lambda > 0) || !std::isfinite(lambda)) {
-              sum += o.background;
-              continue;
+            // The nearest board the ray meets (lambda: depth along the camera's z).
+            double nearest = std::numeric_limits<double>::infinity(), reflectance = -1;
+            for (size_t b = 0; b < nb; ++b) {
+              const Eigen::Vector3d dir = rots[b] * Eigen::Vector3d(n.x(), n.y(), 1.0);
+              const double lambda = -origins[b].z() / dir.z();
+              if (!(lambda > 0) || !std::isfinite(lambda) || !(lambda < nearest)) continue;
+              const double r = boards[b]->At(origins[b].x() + lambda * dir.x(), origins[b].y() + lambda * dir.y());
+              if (r < 0) continue;
+              nearest = lambda, reflectance = r;
             }
-            sum += grey(board.At(origin.x() + lambda * dir.x(), origin.y() + lambda * dir.y()));
+            sum += grey(reflectance);
           }
         }
       }

@@ -46,9 +46,13 @@ struct RenderKey {
   uint64_t camera = 0;
 };
 
-// The printed board's reflectance, built once per target.
+// The printed board's reflectance, built once per target, for every kind (calib/target.h). An
+// AprilTag board is looked up in its tags' bitmaps; a chessboard or ChArUco board in its ink
+// (TargetInk), bucketed by square.
 class BoardTexture {
  public:
+  // margin_mm: paper beyond the pattern (< 0: AprilTag max(spacing, 2 cells + quiet zone);
+  // chessboard and ChArUco half a square).
   explicit BoardTexture(const Target& target, double margin_mm = -1);
   // Reflectance at a target-frame point (mm, z = 0): 0 ink, 1 paper, -1 beyond the board.
   double At(double x_mm, double y_mm) const;
@@ -58,13 +62,20 @@ class BoardTexture {
   Target target_;
   int total_width_ = 0;
   double cell_ = 0, quiet_ = 0, margin_ = 0;
-  std::vector<std::vector<uint8_t>> bitmaps_;  // per tag, row-major, 255 white
+  std::vector<std::vector<uint8_t>> bitmaps_;  // AprilTag: per tag, row-major, 255 white
+  std::vector<std::vector<InkRect>> squares_;  // chessboard, ChArUco: the ink in each square, row-major
 };
 
 // An 8-bit grey image (intrinsics.width × intrinsics.height) of the board seen from
 // camera_from_target (target frame → camera frame, mm).
 cv::Mat RenderView(const BoardTexture& board, const CameraIntrinsics& intrinsics,
                    const Eigen::Isometry3d& camera_from_target, const RenderOptions& options,
+                   const RenderKey& key);
+// Several boards in one view: each sample sees the nearest board its ray meets (boards may hide
+// one another). boards[i] is seen from camera_from_targets[i]. With one board, the same image as
+// above, byte for byte.
+cv::Mat RenderView(const std::vector<const BoardTexture*>& boards, const CameraIntrinsics& intrinsics,
+                   const std::vector<Eigen::Isometry3d>& camera_from_targets, const RenderOptions& options,
                    const RenderKey& key);
 
 }  // namespace avs::calib

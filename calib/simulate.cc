@@ -20,10 +20,37 @@
 namespace avs::calib {
 namespace fs = std::filesystem;
 
+namespace {
+
+// more_targets: [{target: file, base_from_target: pose}, ...]; targets a detector could confuse
+// are refused here as LoadDataset would refuse the dataset.
+template <typename Existing>
+void LoadMoreTargets(const io::YamlNode& root, const io::FileUnits& units, const Existing& existing, SimulationConfig* c) {
+  const auto more = root.Optional("more_targets");
+  if (!more) return;
+  std::vector<const Target*> all = {&c->target};
+  c->more_targets.reserve(more->Sequence().size());
+  for (const io::YamlNode& n : more->Sequence()) {
+    n.CheckKeys({"target", "base_from_target"});
+    SimulationConfig::MoreTarget m;
+    m.path = existing(n["target"]);
+    m.target = LoadTargetFile(m.path);
+    m.base_from_target = io::ReadPose(n["base_from_target"], units);
+    for (const Target* t : all) {
+      const std::string why = TargetConflict(*t, m.target);
+      if (!why.empty()) n["target"].Fail(why);
+    }
+    c->more_targets.push_back(std::move(m));
+    all.push_back(&c->more_targets.back().target);
+  }
+}
+
+}  // namespace
+
 SimulationConfig LoadSimulationConfig(const std::string& path) {
   const io::YamlNode root = io::YamlNode::LoadFile(path);
   root.CheckKeys({"description", "units", "head", "target", "as_built", "base_from_target", "cameras", "frames",
-                  "joints", "selection", "encoder_noise_sigma", "render", "image"});
+                  "joints", "selection", "encoder_noise_sigma", "render", "image", "more_targets"});
   SimulationConfig c;
   c.path = path;
   const fs::path dir = fs::path(path).parent_path();
@@ -75,6 +102,7 @@ SimulationConfig LoadSimulationConfig(const std::string& path) {
     if (auto m = ab.Optional("mount_translation")) c.mount_translation = m->Tolerance(units, false);
   }
   c.base_from_target = io::ReadPose(root["base_from_target"], units);
+  LoadMoreTargets(root, units, existing, &c);
 
   c.cameras.assign(head.num_cameras(), CameraIntrinsics{});
   std::vector<bool> seen(head.num_cameras(), false);
@@ -172,7 +200,7 @@ std::vector<int> VisibleTags(const Target& target, const CameraIntrinsics& k, co
   std::vector<int> good;
   const Eigen::Vector3d normal = camera_from_target.linear().col(2);
   for (int id : target.TagIds()) {
-    const auto corners = *TagCorners(target, id);
+    const auto corners = *FeatureQuad(target, id);
     Eigen::Vector3d centre = Eigen::Vector3d::Zero();
     std::array<Eigen::Vector2d, 4> px;
     bool ok = true;
@@ -197,6 +225,53 @@ std::vector<int> VisibleTags(const Target& target, const CameraIntrinsics& k, co
 
 namespace {
 
+// The dataset's targets: [target, more_targets...], their source files, the names of their
+// copies in the dataset folder, and their poses in the base frame.
+struct SimulatedTargets {
+  std::vector<Target> targets;
+  std::vector<std::string> paths, copies;
+  std::vector<Eigen::Isometry3d> poses;
+};
+
+SimulatedTargets AllTargets(const SimulationConfig& c) {
+  SimulatedTargets s{{c.target}, {c.target_path}, {"target.yaml"}, {c.base_from_target}};
+  for (size_t i = 0; i < c.more_targets.size(); ++i) {
+    s.targets.push_back(c.more_targets[i].target);
+    s.paths.push_back(c.more_targets[i].path);
+    s.copies.push_back("target-" + std::to_string(i + 2) + ".yaml");
+    s.poses.push_back(c.more_targets[i].base_from_target);
+  }
+  return s;
+}
+
+// Every target's pose in a camera whose pose makes camera_from_first of the first target: the
+// first exactly that (so a one-target simulation computes what it always did).
+std::vector<Eigen::Isometry3d> CameraFromTargets(const SimulatedTargets& s, const Eigen::Isometry3d& camera_from_first) {
+  std::vector<Eigen::Isometry3d> out = {camera_from_first};
+  for (size_t i = 1; i < s.poses.size(); ++i) out.push_back(camera_from_first * s.poses[0].inverse() * s.poses[i]);
+  return out;
+}
+
+// Every feature corner of every target whose true pixel lies inside the image and in front of
+// the camera.
+std::vector<TrueCorner> TrueCorners(const SimulatedTargets& s, const CameraIntrinsics& k,
+                                    const std::vector<Eigen::Isometry3d>& camera_from_targets) {
+  std::vector<TrueCorner> out;
+  for (size_t i = 0; i < s.targets.size(); ++i) {
+    const Eigen::Isometry3d& camera_from_target = camera_from_targets[i];
+    for (int id : s.targets[i].FeatureIds()) {
+      for (int j = 0; j < s.targets[i].corners_per_feature(); ++j) {
+        const Eigen::Vector3d p = camera_from_target * *FeaturePoint(s.targets[i], id, j);
+        if (!(p.z() > 0)) continue;
+        const Eigen::Vector2d px = Project(k, p);
+        if (px.x() >= 0 && px.y() >= 0 && px.x() <= k.width - 1 && px.y() <= k.height - 1)
+          out.push_back(TrueCorner{static_cast<int>(i), id, j, px});
+      }
+    }
+  }
+  return out;
+}
+
 int CountGoodTags(const SimulationConfig& c, const CameraIntrinsics& k, const Eigen::Isometry3d& camera_from_target) {
   return static_cast<int>(VisibleTags(c.target, k, camera_from_target, VisibilityRule{c.min_tag_px, c.max_tilt}).size());
 }
@@ -211,8 +286,11 @@ SimulationResult Simulate(const SimulationConfig& c, uint64_t seed, const std::s
   // the end (model/io/atomic_file.h): a failure or a signal leaves nothing new behind.
   std::vector<std::string> inputs = {c.path, c.head_path, c.target_path};
   if (!c.plan_path.empty()) inputs.push_back(c.plan_path);
+  const SimulatedTargets targets = AllTargets(c);
+  for (size_t i = 1; i < targets.paths.size(); ++i) inputs.push_back(targets.paths[i]);
   io::OutputSet outputs(inputs);
-  for (const char* name : {"head.yaml", "target.yaml", kManifestName}) outputs.Check((fs::path(out_dir) / name).string());
+  for (const char* name : {"head.yaml", kManifestName}) outputs.Check((fs::path(out_dir) / name).string());
+  for (const std::string& name : targets.copies) outputs.Check((fs::path(out_dir) / name).string());
   // As-built errors and mounts.
   Eigen::VectorXd errors(head.num_errors());
   if (c.link_errors) {
@@ -301,7 +379,7 @@ SimulationResult Simulate(const SimulationConfig& c, uint64_t seed, const std::s
   io::HeadFile head_copy = *c.head;
   Dataset d(head_copy);
   d.description = c.description;
-  d.target = c.target;
+  d.targets = targets.targets;
   d.image_size.resize(nc);
   d.intrinsics.resize(nc);
   for (int cam = 0; cam < nc; ++cam) {
@@ -311,7 +389,7 @@ SimulationResult Simulate(const SimulationConfig& c, uint64_t seed, const std::s
   GroundTruth t;
   t.link_errors = errors;
   t.link_from_camera = mounts;
-  t.base_from_target = c.base_from_target;
+  t.base_from_targets = targets.poses;
   t.pixel_noise_sigma = c.render.noise_sigma;
   t.encoder_noise_sigma = c.encoder_noise_sigma;
   std::vector<std::vector<Eigen::Isometry3d>> poses(c.frames, std::vector<Eigen::Isometry3d>(nc));
@@ -332,17 +410,7 @@ SimulationResult Simulate(const SimulationConfig& c, uint64_t seed, const std::s
     for (int cam = 0; cam < nc; ++cam) {
       fr.images.push_back("images/" + fr.id + "-" + head.cameras()[cam].name + ext);
       poses[f][cam] = camera_from_target(data, cam);
-      const CameraIntrinsics& k = c.cameras[cam];
-      for (int tag : c.target.TagIds()) {
-        const auto tc = *TagCorners(c.target, tag);
-        for (int j = 0; j < 4; ++j) {
-          const Eigen::Vector3d p = poses[f][cam] * tc[j];
-          if (!(p.z() > 0)) continue;
-          const Eigen::Vector2d px = Project(k, p);
-          if (px.x() >= 0 && px.y() >= 0 && px.x() <= k.width - 1 && px.y() <= k.height - 1)
-            corners[cam].push_back(TrueCorner{tag, j, px});
-        }
-      }
+      corners[cam] = TrueCorners(targets, c.cameras[cam], CameraFromTargets(targets, poses[f][cam]));
     }
     t.true_joints.push_back(q);
     t.corners.push_back(std::move(corners));
@@ -351,14 +419,17 @@ SimulationResult Simulate(const SimulationConfig& c, uint64_t seed, const std::s
   d.truth = t;
 
   // Render every image (in parallel; each image depends only on its own key).
-  const BoardTexture board(c.target, c.render.board_margin_mm);
+  std::vector<BoardTexture> textures;
+  for (const Target& target : targets.targets) textures.emplace_back(target, c.render.board_margin_mm);
+  std::vector<const BoardTexture*> boards;
+  for (const BoardTexture& b : textures) boards.push_back(&b);
   std::vector<std::vector<uchar>> encoded(static_cast<size_t>(c.frames) * nc);
   ParallelFor(
       encoded.size(), threads, 1,
       [&](size_t begin, size_t end, int) {
         for (size_t i = begin; i < end; ++i) {
           const int f = static_cast<int>(i / nc), cam = static_cast<int>(i % nc);
-          const cv::Mat img = RenderView(board, c.cameras[cam], poses[f][cam], c.render,
+          const cv::Mat img = RenderView(boards, c.cameras[cam], CameraFromTargets(targets, poses[f][cam]), c.render,
                                          RenderKey{seed, static_cast<uint64_t>(f), static_cast<uint64_t>(cam)});
           encoded[i] = c.image_format == "png" ? EncodePng(img, 6) : EncodeJpeg(img, c.jpeg_quality);
         }
@@ -376,9 +447,9 @@ SimulationResult Simulate(const SimulationConfig& c, uint64_t seed, const std::s
     outputs.Stage(p, std::string(encoded[i].begin(), encoded[i].end()));
   }
   const std::string head_out = (fs::path(out_dir) / "head.yaml").string();
-  const std::string target_out = (fs::path(out_dir) / "target.yaml").string();
   outputs.Stage(head_out, io::ReadInputFile(c.head_path));
-  outputs.Stage(target_out, io::ReadInputFile(c.target_path));
+  for (size_t i = 0; i < targets.paths.size(); ++i)
+    outputs.Stage((fs::path(out_dir) / targets.copies[i]).string(), io::ReadInputFile(targets.paths[i]));
   std::ostringstream header;
   header << "# Synthetic capture dataset written by `avs simulate` (docs/dataset-format.md).\n"
          << "# Simulation file: " << fs::path(c.path).filename().string() << ", seed " << seed << ".\n"
@@ -388,7 +459,7 @@ SimulationResult Simulate(const SimulationConfig& c, uint64_t seed, const std::s
     header << "# As-built link errors drawn uniformly within plan '" << c.plan_name << "' of "
            << fs::path(c.plan_path).filename().string() << ".\n";
   const std::string manifest = (fs::path(out_dir) / kManifestName).string();
-  outputs.Stage(manifest, FormatManifest(ds, "head.yaml", "target.yaml", header.str()));
+  outputs.Stage(manifest, FormatManifest(ds, "head.yaml", targets.copies, header.str()));
   result.written = outputs.Commit();
   ds.manifest_path = manifest;
   ds.dir = out_dir;

@@ -30,6 +30,8 @@ struct VisibilityRule {
   double near_mm = 0, far_mm = 1e300;  // mm
 };
 // The ids of the tags `camera_from_target` (target frame → camera frame, mm) shows by the rule.
+// For a chessboard or ChArUco board the "tags" are its inner corners, each judged by the square
+// of one square_size centred on it (calib/target.h FeatureQuad).
 std::vector<int> VisibleTags(const Target& target, const CameraIntrinsics& intrinsics,
                              const Eigen::Isometry3d& camera_from_target, const VisibilityRule& rule);
 
@@ -60,6 +62,15 @@ struct SimulationConfig {
   double max_tilt = 1.047;             // rad: largest angle between a counted tag's normal and its line of sight
   double encoder_noise_sigma = 0;      // rad (revolute) — prismatic joints: mm
   RenderOptions render;
+  // Further targets, each fixed in the base frame (`more_targets:` in the file, a list of
+  // {target: file, base_from_target: pose}); the dataset's targets are [target, more_targets...].
+  // They are rendered and get true corners; frames are selected on `target` alone.
+  struct MoreTarget {
+    std::string path;
+    Target target;
+    Eigen::Isometry3d base_from_target = Eigen::Isometry3d::Identity();
+  };
+  std::vector<MoreTarget> more_targets;
   std::string image_format = "png";    // png or jpg
   int jpeg_quality = 95;
 };
@@ -77,8 +88,8 @@ struct SimulationResult {
 };
 
 // Simulates and writes the dataset into out_dir (created if needed): manifest.yaml, copies of
-// the head and target files (head.yaml, target.yaml, byte for byte, so the folder is
-// self-contained), images/<frame>-<camera>.png. Throws io::IoError when it cannot write, and
+// the head and target files (head.yaml, target.yaml, and target-2.yaml ... for more_targets,
+// byte for byte, so the folder is self-contained), images/<frame>-<camera>.png. Throws io::IoError when it cannot write, and
 // std::runtime_error when too few configurations see the target.
 SimulationResult Simulate(const SimulationConfig& config, uint64_t seed, const std::string& out_dir, int threads,
                           const ProgressFn& progress = {});

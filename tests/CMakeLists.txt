@@ -59,6 +59,8 @@ if(AVS_BUILD_APPS)
       calib/apriltag_adapter_test.cc
       calib/apriltag_photos_test.cc
       calib/board_paper_test.cc
+      calib/board_kinds_dataset_test.cc
+      calib/board_kinds_test.cc
       calib/board_test.cc
       calib/camera_files_test.cc
       calib/capture_plan_test.cc

@@ -27,7 +27,7 @@ Eigen::Isometry3d TrueCameraFromTarget(const Dataset& d, int frame, int camera) 
   ForwardKinematics(head, d.truth->true_joints[frame], &d.truth->link_errors, &data);
   const Eigen::Isometry3d base_from_camera =
       data.base_from_link[head.cameras()[camera].link] * d.truth->link_from_camera[camera];
-  return base_from_camera.inverse() * d.truth->base_from_target;
+  return base_from_camera.inverse() * d.truth->base_from_targets[0];
 }
 
 TEST(ShippedDataset, LoadsWithGroundTruth) {
@@ -68,7 +68,7 @@ TEST(ShippedDataset, TrueCornersAreOpenCvProjections) {
       const cv::Mat dist = (cv::Mat_<double>(1, 5) << k.k1, k.k2, k.p1, k.p2, k.k3);
       std::vector<cv::Point3d> obj;
       for (const TrueCorner& tc : d.truth->corners[f][c]) {
-        const Eigen::Vector3d p = (*TagCorners(d.target, tc.tag_id))[tc.corner];
+        const Eigen::Vector3d p = (*TagCorners(d.targets[0], tc.tag_id))[tc.corner];
         obj.emplace_back(p.x(), p.y(), p.z());
       }
       if (obj.empty()) continue;

@@ -50,7 +50,7 @@ TEST_F(Detect, FindsTheTagsOfEveryImage) {
   EXPECT_TRUE(fs::exists(r.cache_path));
   for (const auto& frame : r.images)
     for (const ImageDetections& im : frame)
-      for (const TagDetection& t : im.tags) EXPECT_TRUE(d.target.HasTag(t.tag_id));
+      for (const TagDetection& t : im.tags) EXPECT_TRUE(d.targets[0].HasTag(t.tag_id));
   // The thread count changes nothing.
   DetectOptions one = Options();
   one.threads = 1;

@@ -36,7 +36,7 @@ calib::GroundTruth TruthOf(const testing::SyntheticCapture& s) {
   calib::GroundTruth t;
   t.link_errors = s.link_errors;
   t.link_from_camera = s.link_from_camera;
-  t.base_from_target = s.base_from_target;
+  t.base_from_targets = {s.base_from_target};
   return t;
 }
 

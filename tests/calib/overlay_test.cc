@@ -18,10 +18,10 @@ TEST(Overlay, MarksEveryDetectedCorner) {
   const cv::Mat gray = DecodeGrayImage(io::ReadInputFile(d.dir + "/" + d.frames[0].images[0]));
   ASSERT_FALSE(gray.empty());
   DetectOptions options;
-  AprilTagDetector detector(d.target.family, options.detector);
+  AprilTagDetector detector(d.targets[0].family, options.detector);
   std::vector<TagDetection> tags;
   std::vector<DroppedTag> dropped;
-  DetectImage(detector, d.target, gray, &tags, &dropped);
+  DetectImage(detector, d.targets[0], gray, &tags, &dropped);
   ASSERT_GT(tags.size(), 10u);
   const cv::Mat back = DecodeGrayImage(EncodeOverlayPng(DrawDetections(gray, tags)));
   ASSERT_EQ(back.size(), gray.size());
