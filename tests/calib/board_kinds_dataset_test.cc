@@ -114,6 +114,11 @@ TEST(BoardKindsDataset, ChessboardSimulateDetectIdentifyOnTriclops) {
   ASSERT_EQ(again->data.observations.size(), in->data.observations.size());
   for (size_t i = 0; i < in->data.observations.size(); ++i)
     EXPECT_EQ(again->data.observations[i].pixel, in->data.observations[i].pixel);
+  // The cache is keyed on every target parameter: another square size detects again.
+  std::ofstream(dir + "/ds/target.yaml") << "kind: chessboard\nrows: 7\ncols: 10\nunits: {length: mm}\nsquare_size: 31\n";
+  const auto changed = LoadCaptureForIdentification(dir + "/ds", DetectOptions{});
+  EXPECT_EQ(changed->detection->images_from_cache, 0);
+  EXPECT_DOUBLE_EQ(changed->data.observations[0].target_point.x(), 31 * (1 + changed->data.observations[0].tag_id % 9));
 }
 
 TEST(BoardKindsDataset, CharucoSimulateDetectIdentifyOnTriclops) {

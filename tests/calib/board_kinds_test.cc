@@ -14,6 +14,8 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "calib/apriltag_adapter.h"
+#include "calib/board.h"
 #include "calib/dataset.h"
 #include "calib/detection.h"
 #include "calib/opencv_board_detect.h"
@@ -352,6 +354,33 @@ TEST(BoardKindsDetect, SeveralTargetsInOneImageEachFeatureToItsBoard) {
   }
   EXPECT_GE(per_target[1], h.num_features() - 4);  // corners whose gap is under 2 px (tilted) are skipped
   EXPECT_EQ(per_target[2], c.num_features());
+}
+
+// `avs target` for every kind: the page, the ink where TargetInk says, the fit-to-paper check.
+TEST(BoardKindsPrint, ChessboardAndCharucoPagesCarryTheirInkAndFitCheck) {
+  for (const Target& t : {Chessboard(7, 10, 25), Charuco(7, 10, 40, 30)}) {
+    const BoardPage page = LayoutBoard(t);
+    EXPECT_DOUBLE_EQ(page.tags_left_mm, kBoardMarginMm);  // no quiet zone beyond the squares
+    EXPECT_DOUBLE_EQ(page.width_mm, t.width_mm() + 2 * kBoardMarginMm);
+    const std::string svg = BoardSvg(t, "test");
+    EXPECT_NE(svg.find(TargetKindName(t.kind)), std::string::npos);
+    // PNG at 254 dpi (10 px per mm): the centre of square (0, 0) is ink, of square (0, 1) paper.
+    const std::string png = BoardPng(t, "test", 254);
+    const cv::Mat img = DecodeGrayImage(png);
+    ASSERT_FALSE(img.empty());
+    const auto at = [&](double x_mm, double y_mm) {
+      return img.at<uint8_t>(static_cast<int>((page.tags_top_mm + y_mm) * 10), static_cast<int>((page.tags_left_mm + x_mm) * 10));
+    };
+    EXPECT_LT(at(0.5 * t.square_mm, 0.5 * t.square_mm), 50);
+    EXPECT_GT(at(1.5 * t.square_mm, 0.5 * t.square_mm - 0.45 * t.square_mm), 200);
+    EXPECT_FALSE(BoardCaption(t, "test").empty());
+  }
+  const PaperFit a4 = FitOnPaper(Chessboard(7, 10, 21), *ParsePaper("A4"));
+  EXPECT_TRUE(a4.fits) << a4.advice;
+  EXPECT_FALSE(FitOnPaper(Chessboard(7, 10, 25), *ParsePaper("A4")).fits);
+  const PaperFit no = FitOnPaper(Charuco(7, 10, 40, 30), *ParsePaper("A4"));
+  EXPECT_FALSE(no.fits);
+  EXPECT_NE(no.advice.find("square_size to at most"), std::string::npos) << no.advice;
 }
 
 // ---------------------------------------------------------------------------------------------
