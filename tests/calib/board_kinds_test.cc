@@ -445,3 +445,20 @@ TEST(BoardKindsDataset, TargetsListLoadsAndConflictsAreRefusedNamingBothFilesAnd
 
 }  // namespace
 }  // namespace avs::calib
+
+namespace avs::calib {
+namespace {
+
+// The fuzz seed (tests/fuzz/seeds/detections.yaml) is a valid cache of the current format.
+TEST(BoardKindsDataset, DetectionsSeedReadsBack) {
+  const Dataset d = LoadDataset("datasets/triclops-sim");
+  const DatasetDetections r = LoadDetections("tests/fuzz/seeds/detections.yaml", d);
+  ASSERT_EQ(r.images[0][0].status, ImageStatus::kOk);
+  ASSERT_EQ(r.images[0][0].tags.size(), 3u);
+  EXPECT_EQ(r.images[0][0].tags[2].tag_id, 2);
+  EXPECT_EQ(r.images[0][0].tags[2].target, 0);
+  EXPECT_EQ(r.images[0][1].dropped.size(), 1u);
+}
+
+}  // namespace
+}  // namespace avs::calib
