@@ -186,26 +186,23 @@ std::string FormatTargetFile(const Target& t) {
         << "first_id: " << t.first_id << "\n";
       break;
     case TargetKind::kChessboard:
-      s << "# Chessboard target (avs, docs/capture.md). Target frame: origin at the top-left corner of\n"
-           "# the top-left (black) square, x right, y down, z into the board; inner corners row-major.\n"
-        << "kind: chessboard\n"
+    case TargetKind::kCharuco: {
+      const bool charuco = t.kind == TargetKind::kCharuco;
+      s << (charuco ? "# ChArUco target (avs, docs/capture.md). Target frame: OpenCV 4.6's CharucoBoard frame,\n"
+                      "# origin at the top-left corner of the top-left (black) square, x right, y down.\n"
+                    : "# Chessboard target (avs, docs/capture.md). Target frame: origin at the top-left corner of\n"
+                      "# the top-left (black) square, x right, y down, z into the board; inner corners row-major.\n")
+        << "kind: " << TargetKindName(t.kind) << "\n"
         << "rows: " << t.rows << "   # squares\n"
         << "cols: " << t.cols << "   # squares\n"
         << "units: {length: " << t.unit.name << "}\n"
         << "square_size: " << Number(t.square_mm / u) << "\n";
+      if (charuco)
+        s << "marker_size: " << Number(t.marker_mm / u) << "\n"
+          << "dictionary: " << t.dictionary << "\n"
+          << "first_id: " << t.first_id << "   # first marker id\n";
       break;
-    case TargetKind::kCharuco:
-      s << "# ChArUco target (avs, docs/capture.md). Target frame: OpenCV 4.6's CharucoBoard frame,\n"
-           "# origin at the top-left corner of the top-left (black) square, x right, y down.\n"
-        << "kind: charuco\n"
-        << "rows: " << t.rows << "   # squares\n"
-        << "cols: " << t.cols << "   # squares\n"
-        << "units: {length: " << t.unit.name << "}\n"
-        << "square_size: " << Number(t.square_mm / u) << "\n"
-        << "marker_size: " << Number(t.marker_mm / u) << "\n"
-        << "dictionary: " << t.dictionary << "\n"
-        << "first_id: " << t.first_id << "   # first marker id\n";
-      break;
+    }
   }
   return s.str();
 }

@@ -13,6 +13,7 @@
 #include "calib/identify_input.h"
 #include "calib/identify_report.h"
 #include "calib/simulate.h"
+#include "model/io/input_error.h"
 #include "sim_fixture.h"
 
 namespace avs::calib {
@@ -167,6 +168,25 @@ TEST(BoardKindsDataset, SeveralTargetsEachObservationNamesItsBoardAndTruthRecord
   EXPECT_LE(m.unmatched, 2) << m.first_unmatched;
   EXPECT_LT(m.worst, 0.8);
   std::printf("[ detect   ] apriltag + charuco: %d + %d observations, RMS %.3f px\n", per_target[0], per_target[1], m.rms);
+}
+
+TEST(BoardKindsDataset, SimulationRefusesTargetsADetectorCouldConfuse) {
+  const std::string dir = testing_support::MakeTempDir("board-kinds-conflict");
+  std::ofstream(dir + "/same.yaml") << "family: tag36h11\nrows: 2\ncols: 3\nunits: {length: mm}\ntag_size: 60\nspacing: 20\nfirst_id: 5\n";
+  const std::string more =
+      "more_targets:\n  - target: same.yaml\n    base_from_target: {rotation: {matrix: [[0, 0, 1], [-1, 0, 0], [0, -1, 0]]}, "
+      "translation: [950, -120, 80]}\n";
+  const std::string config =
+      WriteConfig(dir, "family: tag36h11\nrows: 2\ncols: 3\nunits: {length: mm}\ntag_size: 60\nspacing: 20\n", 220, 140, 4, 4, more);
+  try {
+    LoadSimulationConfig(config);
+    ADD_FAILURE() << "accepted";
+  } catch (const io::InputError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("same.yaml"), std::string::npos) << what;
+    EXPECT_NE(what.find("board.yaml"), std::string::npos) << what;
+    EXPECT_NE(what.find("tag 5"), std::string::npos) << what;
+  }
 }
 
 TEST(BoardKindsDataset, ShippedCharucoExampleWithin3SigmaOfTheTruth) {
