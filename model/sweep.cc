@@ -3,13 +3,125 @@
 #include <algorithm>
 #include <cmath>
 #include <sstream>
+#include <new>
 #include <stdexcept>
+#include <type_traits>
+
+#ifdef __linux__
+#include <sys/mman.h>
+#endif
 
 #include "model/parallel.h"
 #include "model/random.h"
 #include "model/worst_case.h"
 
 namespace avs {
+
+namespace {
+
+// One block for every column of a RunSweeps. On Linux a large block is an anonymous mapping the
+// kernel faults in with one call (MAP_POPULATE): profiled on the 2-core VM, touching a fresh page
+// at a time cost a trap per 4 KiB, 15 % of `avs design --mode paper`.
+std::shared_ptr<void> AllocateBlock(size_t bytes) {
+#ifdef __linux__
+  if (bytes >= (size_t{1} << 20)) {
+    void* p = mmap(nullptr, bytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS | MAP_POPULATE, -1, 0);
+    if (p != MAP_FAILED) return std::shared_ptr<void>(p, [bytes](void* q) { munmap(q, bytes); });
+  }
+#endif
+  constexpr std::align_val_t kAlign{64};
+  return std::shared_ptr<void>(::operator new(std::max<size_t>(bytes, 1), kAlign),
+                               [](void* q) { ::operator delete(q, kAlign); });
+}
+
+}  // namespace
+
+// Lays out the RecordTable columns of every input in one block (each column 64-byte aligned),
+// and stores records into them: every index of every present column is written exactly once.
+class SweepWriter {
+ public:
+  SweepWriter(size_t total, size_t n_points, const std::vector<SweepInput>& inputs, const SweepOptions& opt,
+              std::vector<SweepResult>* results)
+      : cols_(inputs.size()) {
+    // Two passes: offsets (from 64, so that 0 means absent), then the block and the pointers.
+    size_t bytes = 64;
+    auto carve = [&](auto** column, bool present) {
+      using T = std::remove_pointer_t<std::remove_reference_t<decltype(*column)>>;
+      if (!present) return;
+      *column = reinterpret_cast<T*>(bytes);
+      bytes += (total * sizeof(T) + 63) / 64 * 64;
+    };
+    carve(&status_, true);
+    carve(&point_, true);
+    for (size_t p = 0; p < inputs.size(); ++p) {
+      const SweepInput& in = inputs[p];
+      Columns& c = cols_[p];
+      const bool tol = in.tolerances.size() > 0, mc = tol && opt.monte_carlo.samples > 0;
+      carve(&c.status, in.true_head != nullptr);
+      carve(&c.fixed, in.fixed_errors.size() || in.true_head);
+      carve(&c.rss, tol);
+      carve(&c.worst, tol && opt.worst);
+      carve(&c.mc_mean, mc);
+      carve(&c.mc_percentile, mc);
+      carve(&c.mc_max, mc);
+      carve(&c.covariance, in.covariance.size() > 0);
+    }
+    storage_ = AllocateBlock(bytes);
+    char* base = static_cast<char*>(storage_.get());
+    auto rebase = [&](auto** column) {
+      using T = std::remove_pointer_t<std::remove_reference_t<decltype(*column)>>;
+      if (*column) *column = reinterpret_cast<T*>(base + reinterpret_cast<size_t>(*column));
+    };
+    rebase(&status_);
+    rebase(&point_);
+    for (size_t p = 0; p < inputs.size(); ++p) {
+      Columns& c = cols_[p];
+      for (double** col : {&c.rss, &c.worst, &c.mc_mean, &c.mc_percentile, &c.mc_max, &c.covariance}) rebase(col);
+      rebase(&c.status);
+      rebase(&c.fixed);
+      RecordTable& t = (*results)[p].records;
+      t.size_ = total;
+      t.n_points_ = n_points;
+      t.storage_ = storage_;
+      t.status_ = c.status ? c.status : status_;
+      t.point_ = point_;
+      t.fixed_ = c.fixed;
+      t.rss_ = c.rss;
+      t.worst_ = c.worst;
+      t.mc_mean_ = c.mc_mean;
+      t.mc_percentile_ = c.mc_percentile;
+      t.mc_max_ = c.mc_max;
+      t.covariance_ = c.covariance;
+    }
+  }
+  // The plan-independent columns of index i.
+  void StoreShared(size_t i, PointStatus status, const Eigen::Vector3d& p) {
+    status_[i] = status;
+    new (&point_[i]) Eigen::Vector3d(status == PointStatus::kOk ? p : Eigen::Vector3d::Zero());
+  }
+  // Every present column of input `input`'s record i.
+  void Store(size_t input, size_t i, const ConfigurationRecord& r) {
+    Columns& c = cols_[input];
+    if (c.status) c.status[i] = r.status;
+    if (c.fixed) new (&c.fixed[i]) Eigen::Vector3d(r.fixed_error);
+    if (c.rss) c.rss[i] = r.rss;
+    if (c.worst) c.worst[i] = r.worst;
+    if (c.mc_mean) c.mc_mean[i] = r.mc_mean, c.mc_percentile[i] = r.mc_percentile, c.mc_max[i] = r.mc_max;
+    if (c.covariance) c.covariance[i] = r.covariance_rms;
+  }
+
+ private:
+  struct Columns {
+    PointStatus* status = nullptr;
+    Eigen::Vector3d* fixed = nullptr;
+    double *rss = nullptr, *worst = nullptr, *mc_mean = nullptr, *mc_percentile = nullptr, *mc_max = nullptr,
+           *covariance = nullptr;
+  };
+  std::shared_ptr<void> storage_;
+  PointStatus* status_ = nullptr;
+  Eigen::Vector3d* point_ = nullptr;
+  std::vector<Columns> cols_;
+};
 
 namespace {
 
@@ -176,8 +288,8 @@ CoverageVerdict CheckCoverage(const Coverage& c, const SweepDomain& domain, cons
 
 std::vector<DepthBin> DepthProfile(const SweepResult& r, double (*value)(const ConfigurationRecord&), int bins) {
   double lo = INFINITY, hi = -INFINITY;
-  for (const ConfigurationRecord& rec : r.records)
-    if (rec.status == PointStatus::kOk) lo = std::min(lo, rec.Range()), hi = std::max(hi, rec.Range());
+  for (size_t i = 0; i < r.records.size(); ++i)
+    if (r.records.status(i) == PointStatus::kOk) lo = std::min(lo, r.records.Range(i)), hi = std::max(hi, r.records.Range(i));
   if (!(hi >= lo) || bins < 1) return {};
   std::vector<DepthBin> out(bins);
   const double width = (hi - lo) / bins;
@@ -185,8 +297,9 @@ std::vector<DepthBin> DepthProfile(const SweepResult& r, double (*value)(const C
     out[b].min_range = lo + b * width;
     out[b].max_range = b + 1 == bins ? hi : lo + (b + 1) * width;
   }
-  for (const ConfigurationRecord& rec : r.records) {
-    if (rec.status != PointStatus::kOk) continue;
+  for (size_t i = 0; i < r.records.size(); ++i) {
+    if (r.records.status(i) != PointStatus::kOk) continue;
+    const ConfigurationRecord rec = r.records[i];
     const int b = width > 0 ? std::min(bins - 1, static_cast<int>((rec.Range() - lo) / width)) : 0;
     DepthBin& bin = out[b];
     ++bin.count;
@@ -218,8 +331,8 @@ ModeSummary Summarise(const SweepResult& r, double (*value)(const ConfigurationR
   rel_v.reserve(r.coverage.valid);
   double best_abs = -1, best_rel = -1;
   for (size_t i = 0; i < r.records.size(); ++i) {
-    const ConfigurationRecord& rec = r.records[i];
-    if (rec.status != PointStatus::kOk) continue;
+    if (r.records.status(i) != PointStatus::kOk) continue;
+    const ConfigurationRecord rec = r.records[i];
     const double a = value(rec), rel = a / rec.Range();
     abs_v.push_back(a);
     rel_v.push_back(rel);
@@ -266,10 +379,8 @@ std::vector<SweepResult> RunSweeps(const Head& head, const SweepDomain& domain, 
   for (const SweepInput& in : inputs) need_gradient = need_gradient || in.tolerances.size() || in.covariance.size();
   std::vector<SweepResult> results(inputs.size());
   const size_t total = domain.NumConfigurations() * domain.NumPoints();
-  for (SweepResult& r : results) {
-    r.model = options.model;
-    r.records.resize(total);
-  }
+  for (SweepResult& r : results) r.model = options.model;
+  SweepWriter writer(total, domain.NumPoints(), inputs, options, &results);
   const std::vector<std::vector<double>> grid = domain.Grid();
   const int threads = ResolveThreads(options.threads);
   std::vector<ThreadState> states;
@@ -283,9 +394,13 @@ std::vector<SweepResult> RunSweeps(const Head& head, const SweepDomain& domain, 
           // P^N and G once per configuration, for every input and the visitor.
           Triangulation nominal;
           const PointStatus status = EvaluateNominal(head, domain, need_gradient, grid, i, st, &nominal);
+          writer.StoreShared(i, status, nominal.point);
           if (visit && status == PointStatus::kOk) visit(thread, i, nominal, st->ws.gradient);
-          for (size_t p = 0; p < inputs.size(); ++p)
-            Evaluate(head, domain, inputs[p], options, i, status, nominal, st, &results[p].records[i]);
+          for (size_t p = 0; p < inputs.size(); ++p) {
+            ConfigurationRecord rec;
+            Evaluate(head, domain, inputs[p], options, i, status, nominal, st, &rec);
+            writer.Store(p, i, rec);
+          }
         }
       },
       options.progress);
@@ -293,7 +408,7 @@ std::vector<SweepResult> RunSweeps(const Head& head, const SweepDomain& domain, 
   for (size_t p = 0; p < inputs.size(); ++p) {
     const SweepInput& input = inputs[p];
     SweepResult& result = results[p];
-    for (const ConfigurationRecord& r : result.records) result.coverage.Count(r.status);
+    for (size_t i = 0; i < result.records.size(); ++i) result.coverage.Count(result.records.status(i));
     if (input.fixed_errors.size() || input.true_head)
       result.fixed = Summarise(result, [](const ConfigurationRecord& r) { return r.fixed_error.norm(); });
     if (input.tolerances.size()) {

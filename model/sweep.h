@@ -20,6 +20,8 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <functional>
+#include <iterator>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -77,6 +79,66 @@ struct ConfigurationRecord {
   double Range() const { return nominal_point.norm(); }
 };
 
+// A sweep's records, stored by column (issue 15): the plan-independent columns (status, P^N) once
+// for all the inputs of one RunSweeps, and of the per-input columns only the modes that input
+// computes. A record of 6 plans in paper mode costs 25 + 6 × 32 bytes instead of 6 × 112, and
+// nothing is zeroed before the sweep (profiled: allocating and zeroing 6 × 112 bytes per
+// configuration, with its page faults, was 45 % of `avs design --mode paper`). Read-only:
+// `records[i]` and iteration give ConfigurationRecord values (absent modes read as 0, as before).
+class RecordTable {
+ public:
+  size_t size() const { return size_; }
+  bool empty() const { return size_ == 0; }
+  ConfigurationRecord operator[](size_t i) const {
+    ConfigurationRecord r;
+    r.configuration = static_cast<uint32_t>(i / n_points_);
+    r.point = static_cast<uint32_t>(i % n_points_);
+    r.status = status(i);
+    r.nominal_point = point_[i];
+    if (fixed_) r.fixed_error = fixed_[i];
+    if (worst_) r.worst = worst_[i];
+    if (rss_) r.rss = rss_[i];
+    if (mc_mean_) r.mc_mean = mc_mean_[i], r.mc_percentile = mc_percentile_[i], r.mc_max = mc_max_[i];
+    if (covariance_) r.covariance_rms = covariance_[i];
+    return r;
+  }
+  PointStatus status(size_t i) const { return status_[i]; }
+  double Range(size_t i) const { return point_[i].norm(); }
+
+  class const_iterator {
+   public:
+    using value_type = ConfigurationRecord;
+    using difference_type = std::ptrdiff_t;
+    using reference = ConfigurationRecord;
+    using pointer = void;
+    using iterator_category = std::input_iterator_tag;
+    const_iterator(const RecordTable* t, size_t i) : t_(t), i_(i) {}
+    ConfigurationRecord operator*() const { return (*t_)[i_]; }
+    const_iterator& operator++() { return ++i_, *this; }
+    bool operator==(const const_iterator& o) const { return i_ == o.i_; }
+    bool operator!=(const const_iterator& o) const { return i_ != o.i_; }
+
+   private:
+    const RecordTable* t_;
+    size_t i_;
+  };
+  const_iterator begin() const { return {this, 0}; }
+  const_iterator end() const { return {this, size_}; }
+
+ private:
+  friend class SweepWriter;
+  // Columns point into one block (model/sweep.cc: mapped pre-faulted where the system allows),
+  // written once, by index, by the sweep's workers, then shared read-only by copies of the table.
+  // Absent columns are null.
+  size_t size_ = 0, n_points_ = 1;
+  std::shared_ptr<const void> storage_;
+  const PointStatus* status_ = nullptr;        // the input's (a real head's rays may fail), or the shared one
+  const Eigen::Vector3d* point_ = nullptr;     // P^N where the nominal point is evaluated, else 0 (shared)
+  const Eigen::Vector3d* fixed_ = nullptr;
+  const double *worst_ = nullptr, *rss_ = nullptr, *mc_mean_ = nullptr, *mc_percentile_ = nullptr,
+               *mc_max_ = nullptr, *covariance_ = nullptr;
+};
+
 // Statistics of one mode over the valid configurations.
 struct ModeSummary {
   bool present = false;
@@ -96,7 +158,7 @@ struct Coverage {
 
 struct SweepResult {
   ErrorModel model = ErrorModel::kFirstOrder;
-  std::vector<ConfigurationRecord> records;  // configuration-major, then study point
+  RecordTable records;  // configuration-major, then study point
   Coverage coverage;
   ModeSummary fixed, worst, rss, monte_carlo, covariance;
 };
