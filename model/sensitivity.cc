@@ -42,9 +42,12 @@ void SensitivityRanking::Add(int thread, size_t i, const Eigen::Matrix3Xd& gradi
   const double rel = e.norm() / range;
   // Ties go to the lower index so the result does not depend on threads.
   if (rel > acc.peak || (rel == acc.peak && i < acc.argmax)) acc.peak = rel, acc.argmax = i;
+  // Written only when larger (the same maxima as std::max): the threads' partials are then
+  // mostly read, so their neighbouring cache lines are not bounced between cores.
   for (size_t k = 0; k < part_.size(); ++k) {
-    acc.alone[k] = std::max(acc.alone[k], gen.col(k).norm() / range);
-    acc.without[k] = std::max(acc.without[k], (e - gen.col(k)).norm() / range);
+    const double alone = gen.col(k).norm() / range, without = (e - gen.col(k)).norm() / range;
+    if (alone > acc.alone[k]) acc.alone[k] = alone;
+    if (without > acc.without[k]) acc.without[k] = without;
   }
 }
 

@@ -50,7 +50,7 @@ class SensitivityRanking {
   SensitivityResult Finish(const Head& head, const SweepDomain& domain) const;
 
  private:
-  struct Partial {
+  struct alignas(64) Partial {  // one per thread, on cache lines of its own
     double peak = -1;
     size_t argmax = 0;
     std::vector<double> alone, without;

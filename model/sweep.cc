@@ -383,13 +383,15 @@ std::vector<SweepResult> RunSweeps(const Head& head, const SweepDomain& domain, 
   SweepWriter writer(total, domain.NumPoints(), inputs, options, &results);
   const std::vector<std::vector<double>> grid = domain.Grid();
   const int threads = ResolveThreads(options.threads);
-  std::vector<ThreadState> states;
-  states.reserve(threads);
-  for (int t = 0; t < threads; ++t) states.emplace_back(head);
+  // Each worker builds its own state on first use: its buffers then come from that thread's heap
+  // arena, not interleaved with another worker's (writes to neighbouring buffers of two threads
+  // share cache lines: false sharing).
+  std::vector<std::unique_ptr<ThreadState>> states(threads);
   ParallelFor(
       total, threads, 256,
       [&](size_t begin, size_t end, int thread) {
-        ThreadState* st = &states[thread];
+        if (!states[thread]) states[thread] = std::make_unique<ThreadState>(head);
+        ThreadState* st = states[thread].get();
         for (size_t i = begin; i < end; ++i) {
           // P^N and G once per configuration, for every input and the visitor.
           Triangulation nominal;

@@ -58,8 +58,16 @@ class Scaled {
 
   // Σ f_j at y, and its gradient and (diagonal) Hessian in y when asked.
   double Cost(const Eigen::VectorXd& y, Eigen::VectorXd* g, Eigen::VectorXd* h) const {
+    Eigen::VectorXd x;
+    return Cost(y, g, h, &x);
+  }
+  // The same with a caller's buffer for x (no allocation per call).
+  template <typename Y>
+  double Cost(const Y& y, Eigen::VectorXd* g, Eigen::VectorXd* h, Eigen::VectorXd* x_buffer) const {
     if (!p_.cost) return 0;
-    const Eigen::VectorXd x = X(y);
+    Eigen::VectorXd& x = *x_buffer;
+    x = p_.lower;
+    for (int k = 0; k < nf_; ++k) x[free_[k]] += width_[k] * y[k];
     double total = 0;
     for (int j = 0; j < static_cast<int>(x.size()); ++j) {
       double f = 0, df = 0, d2 = 0;
@@ -88,17 +96,27 @@ class Scaled {
   std::vector<Eigen::MatrixXd> gram_;
 };
 
+// Buffers of Barrier and Centre, sized once per solve: the solver takes hundreds of thousands of
+// steps of a few dozen variables, where allocating per call was a third of its time (profiled).
+struct Workspace {
+  Eigen::VectorXd y, cg, ch, x, gh, v, g, dz, trial;
+  Eigen::MatrixXd H;
+  Eigen::LDLT<Eigen::MatrixXd> ldlt;
+};
+
 // The barrier function of either phase at z = [y] (Phase II) or [y; s] (Phase I). Returns false
-// outside the domain (a slack ≤ 0 or y outside (0, 1)).
+// outside the domain (a slack ≤ 0 or y outside (0, 1)). phi null: the value is not wanted (the
+// caller has it from the line search at this very z), so its logarithms are skipped.
 bool Barrier(const Scaled& sp, const Eigen::VectorXd& z, double t, bool phase1, double* phi,
-             Eigen::VectorXd* grad, Eigen::MatrixXd* hess) {
+             Eigen::VectorXd* grad, Eigen::MatrixXd* hess, Workspace* w) {
   const int nf = sp.nf(), nz = static_cast<int>(z.size());
-  const Eigen::VectorXd y = z.head(nf);
+  Eigen::VectorXd& y = w->y;  // a copy (the products below keep their dense kernels)
+  y = z.head(nf);
   const double s = phase1 ? z[nf] : 0;
   double value = 0;
   for (int k = 0; k < nf; ++k) {
     if (!(y[k] > 0 && y[k] < 1)) return false;
-    value -= std::log(y[k]) + std::log(1 - y[k]);
+    if (phi) value -= std::log(y[k]) + std::log(1 - y[k]);
   }
   if (grad) {
     grad->setZero(nz);
@@ -112,14 +130,16 @@ bool Barrier(const Scaled& sp, const Eigen::VectorXd& z, double t, bool phase1, 
     value += t * s;
     if (grad) (*grad)[nf] += t;
   } else {
-    Eigen::VectorXd cg, ch;
-    value += t * sp.Cost(y, grad ? &cg : nullptr, grad ? &ch : nullptr);
+    Eigen::VectorXd &cg = w->cg, &ch = w->ch;
+    value += t * sp.Cost(y, grad ? &cg : nullptr, grad ? &ch : nullptr, &w->x);
     if (grad) {
       grad->head(nf) += t * cg;
       hess->topLeftCorner(nf, nf).diagonal() += t * ch;
     }
   }
-  Eigen::VectorXd gh(nz), v;
+  Eigen::VectorXd &gh = w->gh, &v = w->v;
+  gh.resize(nz);
+  double* H = hess ? hess->data() : nullptr;
   for (int i = 0; i < sp.m(); ++i) {
     const ConvexConstraint& c = sp.cons()[i];
     double h;
@@ -140,7 +160,7 @@ bool Barrier(const Scaled& sp, const Eigen::VectorXd& z, double t, bool phase1, 
     }
     const double slack = (phase1 ? s : 0) - h;
     if (!(slack > 0)) return false;
-    value -= std::log(slack);
+    if (phi) value -= std::log(slack);
     if (!grad) continue;
     // −log(slack): gradient ∇h/slack (minus e_s/slack in Phase I), Hessian ∇h∇hᵀ/slack² + ∇²h/slack.
     if (c.linear) {
@@ -155,28 +175,48 @@ bool Barrier(const Scaled& sp, const Eigen::VectorXd& z, double t, bool phase1, 
     }
     if (phase1) gh[nf] = -1;
     *grad += gh / slack;
-    hess->selfadjointView<Eigen::Lower>().rankUpdate(gh, 1 / (slack * slack));
-    if (!c.linear) hess->topLeftCorner(nf, nf) += (2 / (c.r * c.r * slack)) * sp.gram(i);
+    // The lower triangle only (symmetrised below), in the arithmetic of Eigen's rank-1 update
+    // (selfadjoint_rank1_update: H(k, j) += (α·u_j)·u_k) and of `H += s·AᵀA`, element by element,
+    // without their per-call overhead at this size.
+    const double alpha = 1 / (slack * slack);
+    const double* u = gh.data();
+    for (int j = 0; j < nz; ++j) {
+      const double au = alpha * u[j];
+      double* col = H + static_cast<size_t>(j) * nz;
+      for (int k = j; k < nz; ++k) col[k] += au * u[k];
+    }
+    if (!c.linear) {
+      const double sg = 2 / (c.r * c.r * slack);
+      const Eigen::MatrixXd& G = sp.gram(i);
+      for (int j = 0; j < nf; ++j) {
+        double* col = H + static_cast<size_t>(j) * nz;
+        const double* gcol = G.data() + static_cast<size_t>(j) * nf;
+        for (int k = j; k < nf; ++k) col[k] += sg * gcol[k];
+      }
+    }
   }
   if (grad) *hess = hess->selfadjointView<Eigen::Lower>();
-  *phi = value;
+  if (phi) *phi = value;
   return true;
 }
 
 // Newton's method on the barrier at fixed t. Returns false if no progress could be made.
 // `stop` (optional) ends the centring early (Phase I: a strictly feasible point was found).
 bool Centre(const Scaled& sp, Eigen::VectorXd* z, double t, bool phase1, int* newton_left,
-            const std::function<bool(const Eigen::VectorXd&)>& stop, int* steps) {
-  Eigen::VectorXd g;
-  Eigen::MatrixXd H;
+            const std::function<bool(const Eigen::VectorXd&)>& stop, int* steps, Workspace* w) {
+  Eigen::VectorXd &g = w->g, &dz = w->dz, &trial = w->trial;
+  Eigen::MatrixXd& H = w->H;
   double phi;
+  bool have_phi = false;  // φ at *z from the accepted line-search trial (same z, same t)
   while (*newton_left > 0) {
-    if (!Barrier(sp, *z, t, phase1, &phi, &g, &H)) return false;
+    if (!Barrier(sp, *z, t, phase1, have_phi ? nullptr : &phi, &g, &H, w)) return false;
     --*newton_left;
     ++*steps;
     const double reg = 1e-14 * std::max(1.0, H.diagonal().cwiseAbs().maxCoeff());
     H.diagonal().array() += reg;
-    const Eigen::VectorXd dz = -H.ldlt().solve(g);
+    w->ldlt.compute(H);
+    dz = w->ldlt.solve(g);
+    dz = -dz;
     const double dec2 = -g.dot(dz);
     if (!std::isfinite(dec2)) return false;
     // The decrement's floor at large t is the rounding of t·∇f (about 1e-10): centred enough,
@@ -186,11 +226,10 @@ bool Centre(const Scaled& sp, Eigen::VectorXd* z, double t, bool phase1, int* ne
     // φ ≈ t·f (large t); there a pure Newton step is taken, which is what converges
     // quadratically in that region (Newton decrement below 0.1).
     double alpha = 1, phi_new;
-    Eigen::VectorXd trial;
     bool accepted = false;
     for (; alpha > 1e-14; alpha *= 0.5) {
       trial = *z + alpha * dz;
-      if (!Barrier(sp, trial, t, phase1, &phi_new, nullptr, nullptr)) continue;
+      if (!Barrier(sp, trial, t, phase1, &phi_new, nullptr, nullptr, w)) continue;
       if (phi_new <= phi - 0.25 * alpha * dec2) {
         accepted = true;
         break;
@@ -202,6 +241,8 @@ bool Centre(const Scaled& sp, Eigen::VectorXd* z, double t, bool phase1, int* ne
     }
     if (!accepted) return dec2 < 1e-6;  // stalled: accept when nearly centred
     *z = trial;
+    phi = phi_new;
+    have_phi = true;
     if (stop && stop(*z)) return true;
   }
   return true;
@@ -222,6 +263,7 @@ BarrierResult SolveBarrier(const BarrierProblem& problem, const BarrierOptions& 
   out.lambda = Eigen::VectorXd::Zero(problem.constraints.size());
   out.lambda_lower = out.lambda_upper = Eigen::VectorXd::Zero(problem.lower.size());
   int newton_left = options.max_newton;
+  Workspace ws;
 
   Eigen::VectorXd y = Eigen::VectorXd::Constant(nf, 0.5);
   // ---- Phase I: min s s.t. h_i(y) ≤ s.
@@ -244,7 +286,7 @@ BarrierResult SolveBarrier(const BarrierProblem& problem, const BarrierOptions& 
       const int total = m + 2 * nf;
       double t = 1;
       for (;;) {
-        const bool ok = Centre(sp, &z, t, true, &newton_left, stop, &out.newton_steps);
+        const bool ok = Centre(sp, &z, t, true, &newton_left, stop, &out.newton_steps, &ws);
         if (stop(z)) break;
         if (!ok || newton_left <= 0) break;
         if (total / t < 1e-11) {
@@ -275,7 +317,7 @@ BarrierResult SolveBarrier(const BarrierProblem& problem, const BarrierOptions& 
   }
   double t = total / std::max(1.0, std::abs(f0));
   for (;;) {
-    const bool ok = Centre(sp, &y, t, false, &newton_left, {}, &out.newton_steps);
+    const bool ok = Centre(sp, &y, t, false, &newton_left, {}, &out.newton_steps, &ws);
     const double f = sp.Cost(y, nullptr, nullptr);
     if (!ok || newton_left <= 0) break;
     if (total / t < options.gap * std::max(1.0, std::abs(f))) {

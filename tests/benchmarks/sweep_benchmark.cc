@@ -117,11 +117,11 @@ void BM_BaselineFiniteDifferences(benchmark::State& state) {
   state.counters["threads"] = 1;
 }
 
-const int kAll = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+// Arg: threads (issue 15 compares 2 with 1; tests/benchmarks/two_core.sh).
 BENCHMARK(BM_BaselineFiniteDifferences)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_SweepFirstOrder)->Arg(1)->Arg(kAll)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_SweepExact)->Arg(1)->Arg(kAll)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_SweepFirstOrderWithWorstAndRss)->Arg(1)->Arg(kAll)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_SweepFirstOrder)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_SweepExact)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_SweepFirstOrderWithWorstAndRss)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 }  // namespace avs
