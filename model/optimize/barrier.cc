@@ -9,7 +9,11 @@ namespace avs::optimize {
 
 double ConvexConstraint::Value(const Eigen::VectorXd& x) const {
   if (linear) return (a.dot(x) + b0) / r - 1;
-  return ((A * x + b).squaredNorm() + c) / (r * r) - 1;
+  // (A x + b) as Eigen evaluates it into a temporary (zeroed, then the matrix-vector kernel),
+  // in a buffer of this thread: the solver's Phase I calls this for every constraint per step.
+  thread_local Eigen::VectorXd ax;
+  ax.noalias() = A * x;
+  return ((ax + b).squaredNorm() + c) / (r * r) - 1;
 }
 
 namespace {
