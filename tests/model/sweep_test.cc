@@ -51,6 +51,55 @@ TEST(SweepDomain, PathMovesEveryAxisTogether) {
   EXPECT_NEAR(q[vr], axis[1], 1e-15);
 }
 
+// The column records (RecordTable): inputs with different modes in one RunSweeps each read
+// what a sweep of their own gives, absent modes read 0, a real head's failed rays change only
+// that input's status, and a copy of a result outlives the others (shared storage).
+TEST(Sweep, RecordColumnsMatchSeparateSweepsAndOutliveTheirSiblings) {
+  Study s;
+  const SweepDomain d = s.Coarse();
+  const Eigen::VectorXd t = s.plans.plans[0].ToleranceVector(s.hf.head);
+  Head built = s.hf.head.WithErrors(0.5 * t);
+  std::vector<SweepInput> inputs(3);
+  inputs[0].fixed_errors = t;                 // paper only
+  inputs[1].tolerances = t;                   // RSS and worst
+  inputs[2].true_head = &built;               // a real head: its own status column
+  inputs[2].covariance = Eigen::MatrixXd::Identity(t.size(), t.size()) * 1e-6;
+  SweepOptions o;
+  o.threads = 2;
+  SweepResult kept;
+  {
+    const std::vector<SweepResult> all = RunSweeps(s.hf.head, d, inputs, o);
+    kept = all[2];
+  }
+  for (size_t p = 0; p < inputs.size(); ++p) {
+    const SweepResult alone = RunSweep(s.hf.head, d, inputs[p], o);
+    const SweepResult together = p == 2 ? kept : RunSweeps(s.hf.head, d, inputs, o)[p];
+    ASSERT_EQ(alone.records.size(), d.NumConfigurations() * d.NumPoints());
+    ASSERT_EQ(together.records.size(), alone.records.size());
+    size_t i = 0;
+    for (const ConfigurationRecord& x : together.records) {
+      const ConfigurationRecord y = alone.records[i];
+      ASSERT_EQ(x.configuration, i / d.NumPoints());
+      EXPECT_EQ(x.status, y.status) << p << " " << i;
+      EXPECT_EQ(x.nominal_point, y.nominal_point);
+      EXPECT_EQ(x.fixed_error, y.fixed_error);
+      EXPECT_EQ(x.worst, y.worst);
+      EXPECT_EQ(x.rss, y.rss);
+      EXPECT_EQ(x.covariance_rms, y.covariance_rms);
+      EXPECT_EQ(x.mc_mean, 0);
+      if (p == 0) {
+        EXPECT_EQ(x.rss, 0);
+      }
+      if (p == 1) {
+        EXPECT_EQ(x.fixed_error, Eigen::Vector3d::Zero());
+      }
+      EXPECT_EQ(together.records.status(i), x.status);
+      ++i;
+    }
+    EXPECT_EQ(i, alone.records.size());
+  }
+}
+
 // The same bytes on 1 and 2 threads, Monte Carlo included.
 TEST(Sweep, ResultsDoNotDependOnThreads) {
   Study s;
