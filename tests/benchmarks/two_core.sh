@@ -47,11 +47,16 @@ bm() {  # name program filter
   python3 - "$tmp/$prog.json" "$name" "$l0" "$(load)" <<'EOF'
 import json, sys
 runs = json.load(open(sys.argv[1]))["benchmarks"]
-med = {}
+med, single = {}, {}
+scale = {"ns": 1e-6, "us": 1e-3, "ms": 1.0, "s": 1e3}
 for b in runs:
+    arg = b["run_name"].split("/")[1]  # BM_X/threads[/real_time...]
+    t = b["real_time"] * scale[b["time_unit"]]
     if b.get("aggregate_name") == "median":
-        arg = b["run_name"].split("/")[1]  # BM_X/threads[/real_time...]
-        med[arg] = b["real_time"] if b["time_unit"] == "ms" else b["real_time"] / 1e6
+        med[arg] = t
+    elif b.get("run_type") == "iteration":
+        single[arg] = t  # one repetition: no aggregates
+med = med or single
 if "1" in med and "2" in med:
     print(f"| {sys.argv[2]} | {med['1']:.1f} ms | {med['2']:.1f} ms | **{med['1'] / med['2']:.2f}x** | {sys.argv[3]} / {sys.argv[4]} |")
 else:
