@@ -16,6 +16,7 @@ add_library(avs_calib
   identify.cc
   identify_cost.cc
   identify_input.cc
+  plausibility.cc
   identify_report.cc
   image_io.cc
   lens.cc

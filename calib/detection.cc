@@ -218,6 +218,7 @@ std::map<std::string, CachedImage> ParseCache(const io::YamlNode& root, std::vec
   settings->max_hamming = s["max_hamming"].Int(0, 3);
   const auto pixel = [](const io::YamlNode& n) { return n.Scaled(1, io::kMaxPixels, "px"); };
   std::map<std::string, CachedImage> out;
+  std::map<std::string, int> line_of;  // path -> line of its entry
   for (const io::YamlNode& im : root["images"].Sequence()) {
     im.CheckKeys({"path", "frame", "camera", "size", "image_size", "fnv1a", "tags", "points", "dropped", "missed"});
     CachedImage c;
@@ -258,7 +259,13 @@ std::map<std::string, CachedImage> ParseCache(const io::YamlNode& root, std::vec
       if (v.size() != 2) t.Fail("expected [target, reason]");
       c.missed.push_back({v[0].Int(0, nt - 1), v[1].String()});
     }
-    out[im["path"].String()] = std::move(c);
+    // Two entries for one image: which one is right cannot be known (issue 16), so neither is used.
+    const std::string path = im["path"].String();
+    if (const auto seen = line_of.find(path); seen != line_of.end())
+      im["path"].Fail("'" + io::Excerpt(path) + "' has two entries, at lines " + std::to_string(seen->second) + " and " +
+                      std::to_string(im.line()));
+    line_of[path] = im.line();
+    out[path] = std::move(c);
   }
   return out;
 }

@@ -11,6 +11,7 @@
 #include <opencv2/calib3d.hpp>
 #include <sstream>
 
+#include "calib/plausibility.h"
 #include "model/kinematics.h"
 #include "model/units.h"
 
@@ -673,6 +674,8 @@ IdentificationResult IdentifyHead(const CaptureData& data, const IdentifyOptions
     res.intrinsics.push_back(layout.intrinsics ? CameraIntrinsics::FromArray(presented.data() + layout.IntrinsicsOffset(c),
                                                                              data.intrinsics[c].width, data.intrinsics[c].height)
                                                : data.intrinsics[c]);
+  for (std::string& w : calib::ImplausibleSizeWarnings(head, res.link_errors, res.link_from_camera, res.base_from_target))
+    res.warnings.push_back(std::move(w));  // lengths 1000x off (issue 16; calib/plausibility.h)
   std::ostringstream msg;
   msg << (res.converged ? "converged" : "did not converge") << " after " << res.summary.iterations << " iterations in "
       << res.summary.solves << " re-weighted solve(s) (" << res.summary.termination << "); reprojection RMS "

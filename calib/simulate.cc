@@ -8,6 +8,7 @@
 #include <sstream>
 
 
+#include "calib/detection.h"
 #include "calib/image_io.h"
 #include "calib/lens.h"
 #include "model/io/atomic_file.h"
@@ -278,6 +279,30 @@ int CountGoodTags(const SimulationConfig& c, const CameraIntrinsics& k, const Ei
 
 }  // namespace
 
+// The files of the dataset a simulation replaces (docs/limits.md, "Outputs"): its manifest, the
+// images it names, and its detections cache. They are not carried into the new dataset; every
+// other file of the folder is (a simulation file or notes kept there). A manifest that cannot be
+// read names no images: its images are then carried over, unused.
+namespace {
+std::vector<std::string> OldDatasetFiles(const std::string& dir) {
+  std::vector<std::string> files = {kManifestName, kDetectionsName};
+  const std::string manifest = (fs::path(dir) / kManifestName).string();
+  std::error_code ec;
+  if (!fs::is_regular_file(manifest, ec)) return files;
+  try {
+    const io::YamlNode root = io::YamlNode::LoadFile(manifest);
+    if (const auto frames = root.Optional("frames"); frames && frames->IsSequence())
+      for (const io::YamlNode& f : frames->Sequence())
+        if (const auto images = f.Optional("images"); images && images->IsMap())
+          for (const auto& [camera, image] : images->Map())
+            if (image.IsScalar()) files.push_back(image.String());
+  } catch (const io::InputError&) {
+  } catch (const io::IoError&) {
+  }
+  return files;
+}
+}  // namespace
+
 SimulationResult Simulate(const SimulationConfig& c, uint64_t seed, const std::string& out_dir, int threads,
                           const ProgressFn& progress) {
   const Head& head = c.head->head;
@@ -288,9 +313,7 @@ SimulationResult Simulate(const SimulationConfig& c, uint64_t seed, const std::s
   if (!c.plan_path.empty()) inputs.push_back(c.plan_path);
   const SimulatedTargets targets = AllTargets(c);
   for (size_t i = 1; i < targets.paths.size(); ++i) inputs.push_back(targets.paths[i]);
-  io::OutputSet outputs(inputs);
-  for (const char* name : {"head.yaml", kManifestName}) outputs.Check((fs::path(out_dir) / name).string());
-  for (const std::string& name : targets.copies) outputs.Check((fs::path(out_dir) / name).string());
+  io::FolderCommit outputs(out_dir, inputs);  // made now: an unwritable folder fails before the work
   // As-built errors and mounts.
   Eigen::VectorXd errors(head.num_errors());
   if (c.link_errors) {
@@ -443,13 +466,10 @@ SimulationResult Simulate(const SimulationConfig& c, uint64_t seed, const std::s
   Dataset& ds = result.dataset;
   for (size_t i = 0; i < encoded.size(); ++i) {
     const int f = static_cast<int>(i / nc), cam = static_cast<int>(i % nc);
-    const std::string p = (fs::path(out_dir) / ds.frames[f].images[cam]).string();
-    outputs.Stage(p, std::string(encoded[i].begin(), encoded[i].end()));
+    outputs.Stage(ds.frames[f].images[cam], std::string(encoded[i].begin(), encoded[i].end()));
   }
-  const std::string head_out = (fs::path(out_dir) / "head.yaml").string();
-  outputs.Stage(head_out, io::ReadInputFile(c.head_path));
-  for (size_t i = 0; i < targets.paths.size(); ++i)
-    outputs.Stage((fs::path(out_dir) / targets.copies[i]).string(), io::ReadInputFile(targets.paths[i]));
+  outputs.Stage("head.yaml", io::ReadInputFile(c.head_path));
+  for (size_t i = 0; i < targets.paths.size(); ++i) outputs.Stage(targets.copies[i], io::ReadInputFile(targets.paths[i]));
   std::ostringstream header;
   header << "# Synthetic capture dataset written by `avs simulate` (docs/dataset-format.md).\n"
          << "# Simulation file: " << fs::path(c.path).filename().string() << ", seed " << seed << ".\n"
@@ -459,8 +479,8 @@ SimulationResult Simulate(const SimulationConfig& c, uint64_t seed, const std::s
     header << "# As-built link errors drawn uniformly within plan '" << c.plan_name << "' of "
            << fs::path(c.plan_path).filename().string() << ".\n";
   const std::string manifest = (fs::path(out_dir) / kManifestName).string();
-  outputs.Stage(manifest, FormatManifest(ds, "head.yaml", targets.copies, header.str()));
-  result.written = outputs.Commit();
+  outputs.Stage(kManifestName, FormatManifest(ds, "head.yaml", targets.copies, header.str()));
+  result.written = outputs.Commit(OldDatasetFiles(out_dir));
   ds.manifest_path = manifest;
   ds.dir = out_dir;
   return result;

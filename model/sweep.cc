@@ -265,8 +265,19 @@ CoverageVerdict CheckCoverage(const Coverage& c, const SweepDomain& domain, cons
      << c.total << " study points (" << std::lround(100.0 * left_out / std::max<size_t>(1, c.total)) << " %) — "
      << c.degenerate << " degenerate (parallel rays or no gaze), " << c.behind << " behind a camera, "
      << c.not_visible << " outside the field of view, " << c.outside_depth << " outside the depth range";
+  // Two cameras on one link at the same mount position share their centre in every
+  // configuration: no baseline, whatever the study points (issue 16).
+  std::string twins;
+  for (int a = 0; a < head.num_cameras() && twins.empty(); ++a)
+    for (int b = a + 1; b < head.num_cameras() && twins.empty(); ++b)
+      if (head.cameras()[a].link == head.cameras()[b].link &&
+          (head.cameras()[a].link_from_camera.translation() - head.cameras()[b].link_from_camera.translation()).norm() < 1e-9)
+        twins = "'" + head.cameras()[a].name + "' and '" + head.cameras()[b].name + "'";
   if (head.num_cameras() < 2) {
     os << ". The head has " << head.num_cameras() << " camera(s): triangulation needs two or more";
+  } else if (!twins.empty() && c.degenerate * 2 > left_out) {
+    os << ". The centres of cameras " << twins << " coincide (the same link and mount position): there is no "
+          "baseline, and no choice of study points can triangulate";
   } else if (c.degenerate * 2 > left_out && domain.point_kind == StudyPointKind::kImage) {
     os << ". The study uses the paper's image points (the same (u, v) in every camera), whose rays do not meet "
           "on a head with parallel or diverging optical axes: study task-space points instead (study "

@@ -69,6 +69,7 @@ if(AVS_BUILD_APPS)
       calib/dataset_import_test.cc
       calib/dataset_test.cc
       calib/detection_test.cc
+      calib/dataset_commit_test.cc
       calib/evaluate_test.cc
       calib/folds_test.cc
       calib/hostile_input_test.cc

@@ -12,9 +12,12 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <mutex>
+#include <sstream>
 #include <random>
 #include <set>
+#include <stdio.h>  // renameat2
 
 #include "model/io/input_error.h"
 
@@ -33,6 +36,7 @@ enum SlotState : int { kFree = 0, kLive = 1, kDone = 2 };
 struct Slot {
   std::atomic<int> state{kFree};
   std::atomic<const char*> path{nullptr};
+  std::atomic<bool> folder{false};  // a staging folder (FolderCommit): removed after the files in it
 };
 std::atomic<Slot*> g_chunks[kMaxChunks];
 std::atomic<int> g_next_slot{0};
@@ -40,14 +44,22 @@ std::once_flag g_install_once;
 constexpr int kSignals[] = {SIGINT, SIGTERM, SIGHUP};
 
 void RemoveLiveTemporaries() {
+  int last = -1;
   for (int c = 0; c < kMaxChunks; ++c) {
     Slot* chunk = g_chunks[c].load();
     if (!chunk) break;
     for (int i = 0; i < kChunk; ++i)
       if (chunk[i].state.load() == kLive) {
+        last = c * kChunk + i;
         const char* p = chunk[i].path.load();
-        if (p) ::unlink(p);
+        if (p && !chunk[i].folder.load()) ::unlink(p);
       }
+  }
+  // Folders last, innermost (registered later) first; rmdir removes only an empty one.
+  for (int slot = last; slot >= 0; --slot) {
+    Slot& s = g_chunks[slot / kChunk].load()[slot % kChunk];
+    const char* p = s.path.load();
+    if (s.state.load() == kLive && s.folder.load() && p) ::rmdir(p);
   }
 }
 
@@ -74,7 +86,7 @@ Slot& SlotAt(int slot) { return g_chunks[slot / kChunk].load()[slot % kChunk]; }
 
 std::mutex g_chunk_mutex;
 
-int RegisterTemporary(const std::string& path) {
+int RegisterTemporary(const std::string& path, bool folder = false) {
   std::call_once(g_install_once, InstallHandlers);
   const int slot = g_next_slot.fetch_add(1);
   if (slot >= kChunk * kMaxChunks) throw IoError(path + ": too many temporary files in one run");
@@ -84,6 +96,7 @@ int RegisterTemporary(const std::string& path) {
   }
   Slot& s = SlotAt(slot);
   s.path.store(::strdup(path.c_str()));
+  s.folder.store(folder);
   s.state.store(kLive);
   return slot;
 }
@@ -265,6 +278,161 @@ void WriteFileAtomically(const std::string& path, const std::string& contents,
   OutputSet out(inputs);
   out.Stage(path, contents);
   out.Commit();
+}
+
+
+// ---- FolderCommit ------------------------------------------------------------------------
+
+FolderCommit::FolderCommit(std::string folder, std::vector<std::string> inputs)
+    : folder_(std::move(folder)), inputs_(std::move(inputs)) {
+  while (folder_.size() > 1 && folder_.back() == '/') folder_.pop_back();
+  std::error_code ec;
+  const fs::path p(folder_);
+  if (fs::exists(p, ec) && !fs::is_directory(p, ec)) throw IoError(folder_ + ": is a file, not a folder");
+  fs::path parent = fs::absolute(p, ec).parent_path();
+  if (!fs::exists(parent, ec)) {
+    fs::create_directories(parent, ec);
+    if (ec) throw IoError(folder_ + ": cannot create folder '" + parent.string() + "' (" + ec.message() + ")");
+  }
+  if (::access(parent.c_str(), W_OK | X_OK) != 0)
+    throw IoError(folder_ + ": cannot write in folder '" + parent.string() + "' (" + Why() + ")");
+  static std::atomic<unsigned> counter{0};
+  std::random_device rd;
+  char buf[64];
+  std::snprintf(buf, sizeof buf, ".new.%ld.%u.%08x", static_cast<long>(::getpid()), counter.fetch_add(1), rd());
+  staging_ = (parent / ("." + fs::absolute(p, ec).filename().string() + buf)).string();
+  MakeFolder(staging_);
+}
+
+FolderCommit::~FolderCommit() { Discard(); }
+
+void FolderCommit::MakeFolder(const std::string& path) {
+  const int slot = RegisterTemporary(path, /*folder=*/true);
+  if (::mkdir(path.c_str(), 0777) != 0 && errno != EEXIST) {
+    const std::string why = Why();
+    ReleaseTemporary(slot);
+    throw IoError(path + ": cannot create folder (" + why + ")");
+  }
+  temporaries_.push_back({path, slot});
+}
+
+void FolderCommit::Discard() {
+  if (committed_) return;
+  // Files first, then folders innermost first (the order they were made in, reversed).
+  for (auto it = temporaries_.rbegin(); it != temporaries_.rend(); ++it) {
+    std::error_code ec;
+    if (fs::is_directory(fs::symlink_status(it->first, ec))) ::rmdir(it->first.c_str());
+    else ::unlink(it->first.c_str());
+    ReleaseTemporary(it->second);
+  }
+  temporaries_.clear();
+}
+
+void FolderCommit::Stage(const std::string& relative, const std::string& contents) {
+  const fs::path rel = fs::path(relative).lexically_normal();
+  if (rel.empty() || rel.is_absolute() || *rel.begin() == "..")
+    throw IoError(folder_ + "/" + relative + ": not a path inside the folder");
+  for (const std::string& s : staged_)
+    if (s == rel.string()) throw IoError(folder_ + "/" + relative + ": the same output is written twice");
+  // An input in the folder may only be replaced by its own bytes.
+  const std::string old_path = (fs::path(folder_) / rel).string();
+  for (const std::string& in : inputs_)
+    if (!in.empty() && SameFile(in, old_path)) {
+      std::ifstream f(in, std::ios::binary);
+      std::stringstream ss;
+      ss << f.rdbuf();
+      if (!f || ss.str() != contents) throw IoError(old_path + ": refusing to overwrite an input file");
+    }
+  fs::path dir = fs::path(staging_);
+  for (auto it = rel.begin(); std::next(it) != rel.end(); ++it) {
+    dir /= *it;
+    std::error_code ec;
+    if (!fs::is_directory(dir, ec)) MakeFolder(dir.string());
+  }
+  const std::string path = (fs::path(staging_) / rel).string();
+  const int slot = RegisterTemporary(path);
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+  if (fd < 0) {
+    const std::string why = Why();
+    ReleaseTemporary(slot);
+    throw IoError(old_path + ": cannot write (" + why + ")");
+  }
+  temporaries_.push_back({path, slot});
+  try {
+    WriteAll(fd, contents, old_path);
+  } catch (...) {
+    ::close(fd);
+    throw;
+  }
+  if (::close(fd) != 0) throw IoError(old_path + ": write failed (" + Why() + ")");
+  staged_.push_back(rel.string());
+}
+
+std::vector<std::string> FolderCommit::Commit(const std::vector<std::string>& drop) {
+  std::set<std::string> skip(staged_.begin(), staged_.end());
+  for (const std::string& d : drop) {
+    const std::string rel = fs::path(d).lexically_normal().string();
+    bool input = false;
+    for (const std::string& in : inputs_) input = input || (!in.empty() && SameFile(in, (fs::path(folder_) / rel).string()));
+    if (!input) skip.insert(rel);
+  }
+  HoldSignals hold;
+  std::error_code ec;
+  const bool exists = fs::is_directory(folder_, ec);
+  if (exists) {
+    // Carry over the old folder's other files, as hard links (a copy where links are refused).
+    for (auto it = fs::recursive_directory_iterator(folder_, ec); !ec && it != fs::recursive_directory_iterator();
+         it.increment(ec)) {
+      const fs::path rel = it->path().lexically_relative(folder_);
+      const fs::path to = fs::path(staging_) / rel;
+      std::error_code e2;
+      if (it->is_directory(e2) && !it->is_symlink(e2)) {
+        if (!fs::is_directory(to, e2)) MakeFolder(to.string());
+        continue;
+      }
+      if (skip.count(rel.string())) continue;
+      const int slot = RegisterTemporary(to.string());
+      if (::link(it->path().c_str(), to.c_str()) != 0) {
+        fs::copy(it->path(), to, fs::copy_options::copy_symlinks, e2);
+        if (e2) {
+          ReleaseTemporary(slot);
+          throw IoError(it->path().string() + ": cannot carry over into the new folder (" + e2.message() + "); nothing was changed");
+        }
+      }
+      temporaries_.push_back({to.string(), slot});
+    }
+    if (ec) throw IoError(folder_ + ": cannot read the old folder (" + ec.message() + "); nothing was changed");
+  }
+  for (const auto& [path, slot] : temporaries_)
+    if (fs::is_directory(fs::symlink_status(path, ec))) FsyncFolder(path);
+  // The swap: one atomic exchange where the filesystem has it; else two renames (a crash between
+  // them leaves the old folder under the hidden name and no folder at the path).
+  std::string old_copy;
+  if (!exists) {
+    if (std::rename(staging_.c_str(), folder_.c_str()) != 0)
+      throw IoError(folder_ + ": cannot rename the new folder into place (" + Why() + "); nothing was written");
+  } else if (::renameat2(AT_FDCWD, staging_.c_str(), AT_FDCWD, folder_.c_str(), RENAME_EXCHANGE) == 0) {
+    old_copy = staging_;
+  } else if (errno == EINVAL || errno == ENOSYS || errno == ENOTSUP) {
+    old_copy = staging_ + ".old";
+    if (std::rename(folder_.c_str(), old_copy.c_str()) != 0)
+      throw IoError(folder_ + ": cannot move the old folder aside (" + Why() + "); nothing was changed");
+    if (std::rename(staging_.c_str(), folder_.c_str()) != 0) {
+      const std::string why = Why();
+      std::rename(old_copy.c_str(), folder_.c_str());
+      throw IoError(folder_ + ": cannot rename the new folder into place (" + why + "); the old folder is kept");
+    }
+  } else {
+    throw IoError(folder_ + ": cannot swap in the new folder (" + Why() + "); nothing was changed");
+  }
+  committed_ = true;
+  for (const auto& [path, slot] : temporaries_) ReleaseTemporary(slot);
+  temporaries_.clear();
+  FsyncFolder(FolderOf(folder_));
+  if (!old_copy.empty()) fs::remove_all(old_copy, ec);  // the old folder; its carried files live on as links
+  std::vector<std::string> done;
+  for (const std::string& rel : staged_) done.push_back((fs::path(folder_) / rel).string());
+  return done;
 }
 
 }  // namespace avs::io

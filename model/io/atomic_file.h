@@ -49,6 +49,40 @@ class OutputSet {
   std::vector<Staged> staged_;
 };
 
+// A folder written all or nothing (`avs simulate --out` over an existing dataset; docs/limits.md).
+// Every file goes into a new hidden folder beside it (".<name>.new.<pid>.<random>"); Commit then
+// carries over every file of the old folder that is neither written anew nor listed in `drop`
+// (as hard links, so an input that lives in the folder is never deleted, e.g. a simulation file
+// inside the dataset it simulates), and swaps the two folders in one atomic step (Linux
+// renameat2 RENAME_EXCHANGE); the old folder is removed last. A reader therefore sees the old
+// folder or the new one, never a mix. On SIGINT/SIGTERM/SIGHUP before the swap the new folder is
+// removed; SIGKILL can leave the hidden folder (never the dataset itself half-written), which can
+// be deleted. Inputs: a staged file may replace an input in the folder only with the same bytes
+// (a head copied over itself); any other overwrite of an input is refused (IoError).
+class FolderCommit {
+ public:
+  FolderCommit(std::string folder, std::vector<std::string> inputs);
+  FolderCommit(const FolderCommit&) = delete;
+  FolderCommit& operator=(const FolderCommit&) = delete;
+  ~FolderCommit();  // removes the new folder unless committed
+
+  const std::string& folder() const { return folder_; }
+  // `relative`: a path inside the folder ("images/f000-left.png"), written and fsynced now.
+  void Stage(const std::string& relative, const std::string& contents);
+  // Returns the committed paths (folder/relative, staging order). `drop`: relative paths of old
+  // files not to carry over (the old dataset's images and manifest); an input is always kept.
+  std::vector<std::string> Commit(const std::vector<std::string>& drop);
+
+ private:
+  void MakeFolder(const std::string& path);
+  void Discard();
+  std::string folder_, staging_;
+  std::vector<std::string> inputs_;
+  std::vector<std::string> staged_;           // relative paths
+  std::vector<std::pair<std::string, int>> temporaries_;  // path in staging, signal slot (files, then folders)
+  bool committed_ = false;
+};
+
 // One output: an OutputSet of one file, committed at once. Throws IoError (model/io/input_error.h)
 // when the file cannot be written or would overwrite one of `inputs`.
 void WriteFileAtomically(const std::string& path, const std::string& contents,

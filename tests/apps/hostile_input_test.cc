@@ -153,5 +153,56 @@ TEST(HostileInput, DetectionCacheIsNotReusedForAnotherImageSize) {
   EXPECT_NE(second.output.find("wrong size"), std::string::npos) << second.output;
 }
 
+
+// Two cameras whose centres and rays coincide (the right camera moved onto the left one's link
+// and mount): nothing can be triangulated; an error saying why, exit 2, never "plan 1 0.00 %".
+// (Parallel optical axes: DesignCli.ParallelRigImagePointIsAnErrorNamingTheRemedy.)
+TEST(HostileInput, DesignWithCoincidentCamerasIsAnError) {
+  const std::string dir = TempDir("coincident");
+  std::string head = ReadFile("datasets/heads/triclops.yaml");
+  const size_t at = head.find("link: \"3R\"");
+  ASSERT_NE(at, std::string::npos);
+  head.replace(at, 10, "link: \"3L\"");
+  { std::ofstream(dir + "/twin.yaml") << head; }
+  const CliResult r = RunAvs("design --head " + dir + "/twin.yaml --plans datasets/plans/triclops-table1.yaml "
+                             "--progress never --mc_samples 0 --steps tilt=8,vergence=8");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("nothing evaluated"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("coincide"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("0.00 %"), std::string::npos) << r.output;
+}
+
+// A tiny optimisation grid step: refused before any work (it was undefined behaviour: an empty
+// axis indexed at -1), like --steps tilt=1e-300.
+TEST(HostileInput, OptimizeStepsOfOneE300AreRefused) {
+  ExpectRefused("optimize --head datasets/heads/triclops.yaml --plans datasets/plans/triclops-optimize.yaml "
+                "--steps tilt=4,vergence=4 --optimize_steps tilt=1e-300 --requirement 6.5% --curve_points 0 --mode paper "
+                "--progress never",
+                "beyond any machine");
+}
+
+
+// The same in a head file's own study (a step of 1e-300: refused before any work), and a tiny
+// joint coefficient, which used to reach the same undefined behaviour and is a valid study.
+TEST(HostileInput, HeadStudyWithTinyStepOrCoefficient) {
+  const std::string dir = TempDir("tinystep");
+  const std::string head = ReadFile("datasets/heads/triclops.yaml");
+  std::string step = head, coefficient = head;
+  const std::string axis = "{name: tilt, joints: {tilt: 1}, step: 0.5}";
+  ASSERT_NE(step.find(axis), std::string::npos);
+  step.replace(step.find(axis), axis.size(), "{name: tilt, joints: {tilt: 1}, step: 1e-300}");
+  const std::string joints = "joints: {verge_left: -1, verge_right: 1}";
+  ASSERT_NE(coefficient.find(joints), std::string::npos);
+  coefficient.replace(coefficient.find(joints), joints.size(), "joints: {verge_left: -1e-300, verge_right: 1}");
+  { std::ofstream(dir + "/step.yaml") << step; }
+  { std::ofstream(dir + "/coefficient.yaml") << coefficient; }
+  ExpectRefused("design --head " + dir + "/step.yaml --plans datasets/plans/triclops-table1.yaml --progress never",
+                "beyond any machine");
+  const CliResult r = RunAvs("design --head " + dir + "/coefficient.yaml --plans datasets/plans/triclops-table1.yaml "
+                             "--progress never --mc_samples 0 --steps tilt=8,vergence=8");
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("lowest paper max error"), std::string::npos) << r.output;
+}
+
 }  // namespace
 }  // namespace avs::testing

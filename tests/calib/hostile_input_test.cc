@@ -6,9 +6,13 @@
 #include <fstream>
 #include <sstream>
 
+#include "calib/dataset.h"
+#include "calib/detection.h"
 #include "calib/identify.h"
 #include "calib/identify_input.h"
 #include "calib/identify_report.h"
+#include "calib/simulate.h"
+#include "model/io/plan_file.h"
 #include "identify_synthetic.h"
 #include "model/io/head_file.h"
 #include "model/io/input_error.h"
@@ -99,6 +103,139 @@ TEST(HostileIdentify, LargeShareOfDownWeightedCornersIsWarned) {
     EXPECT_NE(report.find("a warning above 20 %"), std::string::npos);
     EXPECT_NE(FormatIdentificationJson(r, cap.data, ctx).find("more than the 20 %"), std::string::npos);
   }
+}
+
+
+std::string ReadText(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// Two entries for the same image in a detections cache: the last one used to win silently.
+TEST(HostileDetections, TwoEntriesForOneImageAreAnErrorNamingBothLines) {
+  const calib::Dataset d = calib::LoadDataset(std::string(AVS_SOURCE_DIR) + "/datasets/triclops-sim");
+  std::string text = ReadText(std::string(AVS_SOURCE_DIR) + "/tests/fuzz/seeds/detections.yaml");
+  const size_t at = text.find("images/f000-right.png");
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, 21, "images/f000-left.png");
+  const std::string path = "/tmp/avs-detections-dup-" + std::to_string(::getpid()) + ".yaml";
+  { std::ofstream(path) << text; }
+  try {
+    calib::LoadDetections(path, d);
+    FAIL() << "accepted a cache with two entries for one image";
+  } catch (const io::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("two entries, at lines 11 and 22"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove(path);
+}
+
+// Two "3L": entries in an as-built block: the first used to win silently (issue 16).
+TEST(HostileAsBuilt, TwoEntriesForOneLinkAreAnErrorNamingBothLines) {
+  std::string text = ReadText(std::string(AVS_SOURCE_DIR) + "/tests/fuzz/seeds/as_built.yaml");
+  const size_t at = text.find("    \"3R\":\n      dtheta");
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, 9, "    \"3L\":");
+  try {
+    io::ParseHeadFile(io::YamlNode::LoadString(text, "as_built.yaml"));
+    FAIL() << "accepted two \"3L\" entries";
+  } catch (const io::InputError& e) {
+    EXPECT_EQ(e.line(), 62) << e.what();
+    EXPECT_NE(std::string(e.what()).find("duplicate key (first given at line 57"), std::string::npos) << e.what();
+  }
+}
+
+
+// An observations file in mm that says `units: {length: m}` (issue 16: dd[2L] = -5515 in, exit 0):
+// the identified lengths no head can have are warned about, naming the field and the units.
+TEST(HostileIdentify, LengthsAThousandTimesOffAreWarnedNamingTheField) {
+  static const io::HeadFile triclops = io::LoadHeadFile(std::string(AVS_SOURCE_DIR) + "/datasets/heads/triclops.yaml");
+  testing::SyntheticOptions so;
+  so.seed = 7;
+  so.frames = 20;
+  const testing::SyntheticCapture cap = testing::MakeSyntheticCapture(triclops.head, so);
+  const std::string dir = "/tmp/avs-units-" + std::to_string(::getpid());
+  std::filesystem::create_directories(dir);
+  std::filesystem::copy_file(std::string(AVS_SOURCE_DIR) + "/datasets/heads/triclops.yaml", dir + "/head.yaml",
+                             std::filesystem::copy_options::overwrite_existing);
+  const std::string text = FormatObservationsFile(cap.data, "head.yaml");
+  for (const std::string unit : {"mm", "m"}) {
+    std::string t = text;
+    const size_t at = t.find("units: {length: mm");
+    ASSERT_NE(at, std::string::npos);
+    t.replace(at, 18, "units: {length: " + unit);
+    { std::ofstream(dir + "/obs.yaml") << t; }
+    const auto input = LoadCaptureForIdentification(dir + "/obs.yaml", calib::DetectOptions{});
+    const IdentificationResult r = IdentifyHead(input->data, IdentifyOptions{});
+    std::vector<std::string> warned;
+    for (const std::string& w : r.warnings)
+      if (w.find("check the units") != std::string::npos) warned.push_back(w);
+    if (unit == "mm") {
+      EXPECT_TRUE(warned.empty()) << warned.front();
+      continue;
+    }
+    ASSERT_FALSE(warned.empty()) << "units: m accepted without a word";
+    bool named = false;
+    for (const std::string& w : warned) {
+      std::printf("%s\n", w.c_str());
+      named = named || w.rfind("dd[", 0) == 0 || w.rfind("dr[", 0) == 0 || w.rfind("mount[", 0) == 0 ||
+              w.rfind("target:", 0) == 0;
+    }
+    EXPECT_TRUE(named);
+  }
+  std::filesystem::remove_all(dir);
+}
+
+
+// The issue's remaining out-of-range values, each refused at load naming its field (they used to
+// be truncated to int or accepted): a simulation's supersample 2^32, image width 2^32 + 640 and
+// 1e18 frames, a part quantity of 1e18, 2^31 and 2^32.
+TEST(HostileValues, OutOfRangeNumbersAreRefusedNamingTheField) {
+  const std::string src = AVS_SOURCE_DIR;
+  const std::string dir = "/tmp/avs-values-" + std::to_string(::getpid());
+  for (const char* d : {"heads", "targets", "plans", "sim"}) std::filesystem::create_directories(dir + "/" + d);
+  std::filesystem::copy_file(src + "/datasets/heads/triclops.yaml", dir + "/heads/triclops.yaml",
+                             std::filesystem::copy_options::overwrite_existing);
+  std::filesystem::copy_file(src + "/datasets/targets/triclops-6x8.yaml", dir + "/targets/triclops-6x8.yaml",
+                             std::filesystem::copy_options::overwrite_existing);
+  std::filesystem::copy_file(src + "/datasets/plans/triclops-table1.yaml", dir + "/plans/triclops-table1.yaml",
+                             std::filesystem::copy_options::overwrite_existing);
+  const std::string sim = ReadText(src + "/datasets/triclops-sim/simulation.yaml");
+  struct Case {
+    std::string from, to, field;
+  };
+  for (const Case& c : {Case{"supersample: 4", "supersample: 4294967296", "render.supersample"},
+                        Case{"image_size: [640, 480]", "image_size: [4294967936, 480]", "cameras[0].image_size[0]"},
+                        Case{"frames: 45", "frames: 1e18", "frames"}}) {
+    std::string t = sim;
+    const size_t at = t.find(c.from);
+    ASSERT_NE(at, std::string::npos) << c.from;
+    t.replace(at, c.from.size(), c.to);
+    { std::ofstream(dir + "/sim/simulation.yaml") << t; }
+    try {
+      calib::LoadSimulationConfig(dir + "/sim/simulation.yaml");
+      ADD_FAILURE() << "accepted " << c.to;
+    } catch (const io::InputError& e) {
+      EXPECT_EQ(e.field(), c.field) << e.what();
+    }
+  }
+  const io::HeadFile head = io::LoadHeadFile(src + "/datasets/heads/triclops.yaml");
+  const std::string plan = ReadText(src + "/datasets/plans/triclops-table1.yaml");
+  for (const char* q : {"1e18", "2147483648", "4294967296"}) {
+    std::string t = plan;
+    const std::string from = "links: [\"1\"]}";
+    const size_t at = t.find(from);
+    ASSERT_NE(at, std::string::npos);
+    t.replace(at, from.size(), std::string("links: [\"1\"], quantity: ") + q + "}");
+    try {
+      io::ParsePlanFile(io::YamlNode::LoadString(t, "plan.yaml"), head.head);
+      ADD_FAILURE() << "accepted quantity " << q;
+    } catch (const io::InputError& e) {
+      EXPECT_EQ(e.field(), "parts[0].quantity") << e.what();
+    }
+  }
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

@@ -8,8 +8,8 @@
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace avs;
   static const bool ready = [] {
-    fuzz::CopyIntoWorkDir(AVS_SOURCE_DIR "/datasets/triclops-sim/head.yaml", "head.yaml");
-    fuzz::CopyIntoWorkDir(AVS_SOURCE_DIR "/datasets/triclops-sim/target.yaml", "target.yaml");
+    fuzz::CopyIntoWorkDir(AVS_SOURCE_DIR "/tests/fuzz/seeds/small/head.yaml", "head.yaml");
+    fuzz::CopyIntoWorkDir(AVS_SOURCE_DIR "/tests/fuzz/seeds/small/target.yaml", "target.yaml");
     return true;
   }();
   (void)ready;

@@ -5,7 +5,7 @@
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace avs;
   static const bool ready = [] {
-    fuzz::CopyIntoWorkDir(AVS_SOURCE_DIR "/datasets/heads/triclops.yaml", "head.yaml");
+    fuzz::CopyIntoWorkDir(AVS_SOURCE_DIR "/tests/fuzz/seeds/small/head.yaml", "head.yaml");
     return true;
   }();
   (void)ready;

@@ -8,9 +8,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   static const bool ready = [] {
     // The layout of datasets/, so the shipped simulation.yaml (../heads/...) is a valid seed.
     for (const char* d : {"heads", "targets", "plans", "sim"}) std::filesystem::create_directories(fuzz::WorkDir() + "/" + d);
-    fuzz::CopyIntoWorkDir(AVS_SOURCE_DIR "/datasets/heads/triclops.yaml", "heads/triclops.yaml");
-    fuzz::CopyIntoWorkDir(AVS_SOURCE_DIR "/datasets/targets/triclops-6x8.yaml", "targets/triclops-6x8.yaml");
-    fuzz::CopyIntoWorkDir(AVS_SOURCE_DIR "/datasets/plans/triclops-table1.yaml", "plans/triclops-table1.yaml");
+    fuzz::CopyIntoWorkDir(AVS_SOURCE_DIR "/tests/fuzz/seeds/small/head.yaml", "heads/triclops.yaml");
+    fuzz::CopyIntoWorkDir(AVS_SOURCE_DIR "/tests/fuzz/seeds/small/target.yaml", "targets/triclops-6x8.yaml");
+    fuzz::CopyIntoWorkDir(AVS_SOURCE_DIR "/tests/fuzz/seeds/small/plan.yaml", "plans/triclops-table1.yaml");
     return true;
   }();
   (void)ready;
