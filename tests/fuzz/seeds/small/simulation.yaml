@@ -8,7 +8,7 @@ as_built:
   mount_rotation: 0.3
   mount_translation: 0.5
 base_from_target:
-  rotation: {matrix: [[-0.258819, -0.134431, 0.956526],
+  rotation: {matrix: [[-0.258819045103, -0.134430892542, 0.956525502547],
                       [-0.965926, 0.0360206, -0.2563],
                       [0.0, -0.990268, -0.139173]]}
   translation: [1022.45, 159.71392, 108.54021]
