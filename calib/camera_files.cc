@@ -91,6 +91,15 @@ std::vector<CameraFileEntry> LoadOpenCv(const std::string& path) {
   if (km.empty()) fail_at("camera_matrix")("missing: expected a 3×3 opencv-matrix camera_matrix");
   const auto [dm, dname] = node({"distortion_coefficients", "distCoeffs"});
   if (dm.empty()) fail_at("distortion_coefficients")("missing: expected the distortion coefficients k1 k2 p1 p2 k3");
+  // OpenCV allocates rows x cols before it reads a matrix: `cols: 1000000000` in a 1 KB file asked
+  // for 85 GB (found by tests/fuzz/fuzz_camera_file). A camera file's matrices are small.
+  for (const auto& [m, name] : {std::pair{km, kname}, std::pair{dm, dname}}) {
+    if (!m.isMap()) continue;  // a plain list: its size is its length
+    const cv::FileNode rows = m["rows"], cols = m["cols"];
+    if (!rows.isInt() || !cols.isInt() || static_cast<int>(rows) < 1 || static_cast<int>(cols) < 1 ||
+        static_cast<long long>(static_cast<int>(rows)) * static_cast<int>(cols) > 16)
+      fail_at(name)("expected an opencv-matrix of at most 16 elements (rows and cols from 1)");
+  }
   cv::Mat k, d;
   try {
     km >> k;

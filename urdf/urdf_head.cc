@@ -1,4 +1,7 @@
 #include "urdf/urdf_head.h"
+#include "model/io/yaml_node.h"
+
+#include <algorithm>
 
 #include <console_bridge/console.h>
 #include <tinyxml.h>
@@ -77,6 +80,11 @@ Robot LoadRobot(const std::string& path) {
   Robot r;
   r.path = path;
   r.text = ReadText(path);
+  // Names go into the head file: text that is not UTF-8 would be written into a head file avs
+  // itself then refuses (found by tests/fuzz/fuzz_urdf).
+  if (const size_t bad = io::FirstInvalidUtf8(r.text); bad != r.text.size())
+    throw io::InputError(path, 1 + static_cast<int>(std::count(r.text.begin(), r.text.begin() + bad, '\n')), "",
+                         "text is not valid UTF-8 (byte " + std::to_string(bad + 1) + ")");
   TiXmlDocument doc;
   doc.Parse(r.text.c_str());
   if (doc.Error())

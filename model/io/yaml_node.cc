@@ -29,11 +29,6 @@ struct Tree {
 
 }  // namespace detail
 
-namespace {
-
-using detail::Node;
-
-// The first byte at which `s` stops being valid UTF-8 (s.size() when it is valid).
 size_t FirstInvalidUtf8(const std::string& s) {
   const auto* p = reinterpret_cast<const unsigned char*>(s.data());
   const size_t n = s.size();
@@ -65,6 +60,10 @@ size_t FirstInvalidUtf8(const std::string& s) {
   }
   return n;
 }
+
+namespace {
+
+using detail::Node;
 
 // Converts yaml-cpp's tree into ours, enforcing the file-wide rules (header comment).
 class Converter {

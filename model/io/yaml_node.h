@@ -115,6 +115,10 @@ class YamlNode {
 // whole foreign file (`--head /etc/passwd`).
 std::string Excerpt(const std::string& text, size_t max_chars = 40);
 
+// The first byte at which `s` stops being valid UTF-8 (s.size() when it is valid): the rule every
+// YAML file follows, for the other formats avs reads (URDF).
+size_t FirstInvalidUtf8(const std::string& s);
+
 // units: {length: in, angle: deg} — both required where a file holds lengths and angles.
 struct FileUnits {
   LengthUnit length;

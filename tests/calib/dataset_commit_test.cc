@@ -138,11 +138,14 @@ TEST(DatasetCommit, KillAtAnyMomentLeavesTheOldOrTheNewDatasetSlow) {
         }
         ::_exit(0);
       }
-      std::this_thread::sleep_for(std::chrono::duration<double>(seconds * 1.1 * k / 10));
-      ::kill(child, sig);
+      // k = 10: no signal (the run completes; under load a child may take longer than the
+      // uninterrupted run did, so a late signal alone does not promise a new dataset).
+      std::this_thread::sleep_for(std::chrono::duration<double>(seconds * k / 10));
+      if (k < 10) ::kill(child, sig);
       int status = 0;
       ::waitpid(child, &status, 0);
       ASSERT_FALSE(WIFEXITED(status) && WEXITSTATUS(status) == 3) << "the simulation failed by itself";
+      SCOPED_TRACE("signal " + std::to_string(sig) + " after " + std::to_string(k) + "/10 of the run");
       const std::string m = Read(ds + "/manifest.yaml");
       ASSERT_TRUE(m == old_manifest || m == new_manifest) << "signal " << sig << " at " << k << "/10: a mixed manifest";
       (m == old_manifest ? saw_old : saw_new)++;

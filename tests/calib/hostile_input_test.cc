@@ -6,6 +6,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "calib/camera_files.h"
 #include "calib/dataset.h"
 #include "calib/detection.h"
 #include "calib/identify.h"
@@ -236,6 +237,26 @@ TEST(HostileValues, OutOfRangeNumbersAreRefusedNamingTheField) {
     }
   }
   std::filesystem::remove_all(dir);
+}
+
+
+// An OpenCV camera file asking for a 5 x 1000000000 matrix: OpenCV allocated 85 GB before reading
+// it (tests/fuzz/fuzz_camera_file). Refused, naming the field.
+TEST(HostileCameraFile, HugeOpenCvMatrixIsRefusedBeforeAllocating) {
+  const std::string path = "/tmp/avs-camera-huge-" + std::to_string(::getpid()) + ".yaml";
+  {
+    std::ofstream(path) << "%YAML:1.0\n---\nimage_width: 640\nimage_height: 480\ncamera_matrix: !!opencv-matrix\n"
+                           "   rows: 3\n   cols: 3\n   dt: d\n   data: [ 905.2, 0., 321.4, 0., 903.6, 238.2, 0., 0., 1. ]\n"
+                           "distortion_coefficients: !!opencv-matrix\n   rows: 5\n   cols: 1000000000\n   dt: d\n"
+                           "   data: [ -0.16, 0.09, 6e-4, -4e-4, 0. ]\n";
+  }
+  try {
+    calib::LoadCameraFile(path);
+    FAIL() << "accepted";
+  } catch (const io::InputError& e) {
+    EXPECT_EQ(e.field(), "distortion_coefficients") << e.what();
+  }
+  std::filesystem::remove(path);
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 // urdf_test_support.h, computed from the joints' origins and axes, not from DH) puts it.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -377,6 +378,31 @@ TEST(UrdfImportErrors, NotAUrdf) {
   Case c = PanTilt();
   c.joints.push_back(J("island", "fixed", "island_a", "island_b", k0, k0, kZ));  // urdfdom: two root links
   ExpectImportError(c, "robot", "not a URDF urdfdom can read");
+}
+
+
+// A joint name that is not UTF-8 was imported and written into a head file avs then refused
+// (tests/fuzz/fuzz_urdf): the URDF is refused at load, naming the line.
+TEST(UrdfImport, TextThatIsNotUtf8IsRefusedNamingTheLine) {
+  std::ifstream in(std::string(AVS_SOURCE_DIR) + "/datasets/urdf/stereo-head.urdf");
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const size_t at = text.find("<joint name=\"pan\"");
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, 17, "<joint name=\"p\xff\xfen\"");
+  const int line = 1 + static_cast<int>(std::count(text.begin(), text.begin() + at, '\n'));
+  const std::string path = ::testing::TempDir() + "/not-utf8.urdf";
+  { std::ofstream(path) << text; }
+  urdfio::ImportOptions o;
+  o.base = "base_link";
+  o.camera_frames = {"left_camera_optical_frame", "right_camera_optical_frame"};
+  o.focal_length_mm = 15;
+  try {
+    urdfio::ImportUrdf(path, o);
+    FAIL() << "imported a URDF whose text is not UTF-8";
+  } catch (const io::InputError& e) {
+    EXPECT_EQ(e.line(), line) << e.what();
+    EXPECT_NE(std::string(e.what()).find("not valid UTF-8"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace
