@@ -17,6 +17,7 @@ set(AVS_COMMAND_SOURCES
   cmd_report.cc
 )
 set(AVS_CALIB_COMMAND_SOURCES
+  cmd_calibrate.cc
   cmd_dataset.cc
   cmd_detect.cc
   cmd_evaluate.cc

@@ -13,6 +13,7 @@
 #include "apps/flags.h"
 #include "apps/support_joint_noise.h"
 #include "apps/support_capture.h"
+#include "apps/support_identify.h"
 #include "apps/terminal.h"
 #include "calib/as_built.h"
 #include "calib/as_built_io.h"
@@ -46,13 +47,8 @@ DEFINE_int32(folds, 0, "if >= 2: k-fold repeatability, the spread of every measu
                        "(each on K-1 folds of the frames) against its sigma (calib/folds.h, docs/validation.md)");
 
 namespace avs::app {
-namespace {
 
-int RunIdentify() {
-  if (FLAGS_dataset.empty()) throw std::runtime_error("--dataset is required");
-  if (FLAGS_out.empty()) throw std::runtime_error("--out (the as-built head file to write) is required");
-  const auto input = LoadDatasetCapture();
-  const Head& head = input->head_file.head;
+IdentifyOptions IdentifyOptionsFromFlags(const Head& head) {
   IdentifyOptions opt;
   if (FLAGS_loss == "huber") opt.loss = LossKind::kHuber;
   else if (FLAGS_loss == "cauchy") opt.loss = LossKind::kCauchy;
@@ -72,6 +68,29 @@ int RunIdentify() {
   // --threads 0: every core, as the flag says.
   opt.num_threads = FLAGS_threads > 0 ? FLAGS_threads : std::max(1u, std::thread::hardware_concurrency());
   if (!FLAGS_joint_noise.empty()) opt.joint_noise = ParseJointNoise(FLAGS_joint_noise, head, "--joint_noise");
+  return opt;
+}
+
+void WriteAsBuiltHead(const IdentificationResult& r, const IdentificationInput& input, const std::string& command,
+                      io::OutputSet* outputs) {
+  std::time_t now = std::time(nullptr);
+  char date[32];
+  std::strftime(date, sizeof date, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
+  io::AsBuiltBlock block = MakeAsBuiltBlock(r, "avs " + command + " --dataset " + FLAGS_dataset + " (" + date + ")");
+  AddTargetAndIntrinsics(r, &block);  // target pose and intrinsics with σ (calib/as_built_io.h)
+  outputs->Stage(FLAGS_out, io::FormatAsBuiltHeadFile(input.head_text, input.head_file.head, input.head_file.units, block));
+  outputs->Commit();
+  std::cout << "wrote " << FLAGS_out << (FLAGS_json.empty() ? "" : " and " + FLAGS_json) << "\n";
+}
+
+namespace {
+
+int RunIdentify() {
+  if (FLAGS_dataset.empty()) throw std::runtime_error("--dataset is required");
+  if (FLAGS_out.empty()) throw std::runtime_error("--out (the as-built head file to write) is required");
+  const auto input = LoadDatasetCapture();
+  const Head& head = input->head_file.head;
+  IdentifyOptions opt = IdentifyOptionsFromFlags(head);
   ReportContext ctx;
   ctx.head = &head;
   ctx.units = input->head_file.units;
@@ -161,14 +180,7 @@ int RunIdentify() {
     std::cerr << "avs identify: the solve did not converge (" << r.summary.termination << "); nothing written\n";
     return kExitNoConvergence;
   }
-  std::time_t now = std::time(nullptr);
-  char date[32];
-  std::strftime(date, sizeof date, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
-  io::AsBuiltBlock block = MakeAsBuiltBlock(r, "avs identify --dataset " + FLAGS_dataset + " (" + date + ")");
-  AddTargetAndIntrinsics(r, &block);  // target pose and intrinsics with σ (calib/as_built_io.h)
-  outputs.Stage(FLAGS_out, io::FormatAsBuiltHeadFile(input->head_text, head, input->head_file.units, block));
-  outputs.Commit();
-  std::cout << "wrote " << FLAGS_out << (FLAGS_json.empty() ? "" : " and " + FLAGS_json) << "\n";
+  WriteAsBuiltHead(r, *input, "identify", &outputs);
   return kExitOk;
 }
 

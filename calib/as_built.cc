@@ -36,10 +36,12 @@ std::string WeakDirectionNote(const IdentificationResult& r, int i) {
   }
   if (parts.size() > 6) s << ", ...";
   for (const auto& [k, c] : parts) {
-    if (layout.IsLinkError(k)) link = true;
-    else if (k < layout.TargetOffset()) mount = true;
-    else if (k < layout.TargetOffset() + 6) target = true;
-    else intr = true;
+    switch (layout.KindOf(k)) {
+      case IdentifyLayout::Kind::kLinkError: link = true; break;
+      case IdentifyLayout::Kind::kMount: mount = true; break;
+      case IdentifyLayout::Kind::kTarget: target = true; break;
+      case IdentifyLayout::Kind::kIntrinsics: intr = true; break;
+    }
   }
   std::vector<std::string> close;
   if (mount) close.push_back("a measured mount");

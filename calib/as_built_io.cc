@@ -25,12 +25,15 @@ io::AsBuiltIntrinsics FromCameraIntrinsics(const CameraIntrinsics& k, bool estim
 
 void AddTargetAndIntrinsics(const IdentificationResult& r, io::AsBuiltBlock* b) {
   const IdentifyLayout& layout = r.layout;
-  io::AsBuiltTarget t;
-  t.base_from_target = r.base_from_target;
-  for (int i = 0; i < 6; ++i) {
-    t.sigma[i] = SigmaOf(r, layout.TargetOffset() + i);
+  // The first target's pose when it is static (the as-built file records one board's pose).
+  if (!layout.target_block.empty() && r.targets.size() > 0 && r.targets[0].placement == TargetPlacement::kStatic) {
+    io::AsBuiltTarget t;
+    t.base_from_target = r.base_from_target;
+    for (int i = 0; i < 6; ++i) {
+      t.sigma[i] = SigmaOf(r, layout.TargetOffset() + i);
+    }
+    b->target = t;
   }
-  b->target = t;
   b->intrinsics.clear();
   for (size_t c = 0; c < r.intrinsics.size(); ++c) {
     io::AsBuiltIntrinsics k = FromCameraIntrinsics(r.intrinsics[c], layout.intrinsics);

@@ -72,7 +72,7 @@ CaptureData PredictedObservations(const PlanScene& scene, const std::vector<Eige
     ForwardKinematics(head, joints[i], &errors, &kin);
     bool enough = true;
     for (int c = 0; c < head.num_cameras() && enough; ++c) {
-      pose[c] = (kin.base_from_link[head.cameras()[c].link] * mounts[c]).inverse() * base_from_target;
+      pose[c] = (BaseFromLink(kin, head.cameras()[c].link) * mounts[c]).inverse() * base_from_target;
       tags[c] = VisibleTags(scene.target, lens[c], pose[c], scene.visibility);
       enough = static_cast<int>(tags[c].size()) >= scene.min_tags;
     }

@@ -25,6 +25,7 @@ Measured MeasuredOf(const IdentificationResult& r, const Eigen::Isometry3d& refe
   const Eigen::Isometry3d d = r.base_from_target * reference_start.inverse();
   const Eigen::AngleAxisd aa(d.linear());
   const int t = r.layout.TargetOffset();
+  if (t < 0) return m;  // no static first target (cross-validation compares a static board's pose)
   m.estimate.segment<3>(t) = d.translation();
   m.estimate.segment<3>(t + 3) = aa.angle() * aa.axis();
   for (int i = 0; i < m.sigma.size(); ++i)
@@ -34,8 +35,8 @@ Measured MeasuredOf(const IdentificationResult& r, const Eigen::Isometry3d& refe
 
 std::string UnitOf(const IdentifyLayout& layout, int i) {
   if (layout.IsLinkError(i)) return DhIsAngular(i % 4) ? "rad" : "mm";
-  if (i < layout.IntrinsicsOffset(0)) {  // mounts and target: (t; ω)
-    const int j = (i - layout.MountOffset(0)) % 6;
+  if (i < layout.IntrinsicsOffset(0)) {  // mounts and targets: (t; ω)
+    const int j = i - layout.BlockStart(i);
     return j < 3 ? "mm" : "rad";
   }
   const int j = (i - layout.IntrinsicsOffset(0)) % kIntrinsicsSize;

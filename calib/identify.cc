@@ -48,12 +48,25 @@ bool IdentifyOptions::IsValid(std::string* why) const {
 }
 
 IdentifyLayout::IdentifyLayout(const Head& head, bool estimate_intrinsics)
+    : IdentifyLayout(head, std::vector<TargetMount>{TargetMount{}}, estimate_intrinsics) {}
+
+IdentifyLayout::IdentifyLayout(const Head& head, const std::vector<TargetMount>& targets, bool estimate_intrinsics)
     : num_links(head.num_links()), num_cameras(head.num_cameras()), intrinsics(estimate_intrinsics) {
   for (int k = 0; k < head.num_errors(); ++k) labels.push_back(head.ErrorLabel(k));
   static const char* kPose[6] = {"tx", "ty", "tz", "rx", "ry", "rz"};
   for (const Camera& c : head.cameras())
     for (const char* p : kPose) labels.push_back("mount[" + c.name + "]." + p);
-  for (const char* p : kPose) labels.push_back(std::string("target.") + p);
+  // One default static target keeps the labels of the arrangement before issue 13: "target.tx".
+  const bool plain = targets.size() == 1 && targets[0].name == "target";
+  for (const TargetMount& t : targets) {
+    if (t.placement == TargetPlacement::kFree) {
+      target_block.push_back(-1);
+      continue;
+    }
+    target_block.push_back(num_target_blocks++);
+    const std::string prefix = plain ? std::string("target.") : "target[" + t.name + "].";
+    for (const char* p : kPose) labels.push_back(prefix + p);
+  }
   if (estimate_intrinsics) {
     static const char* kIntr[kIntrinsicsSize] = {"fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3"};
     for (const Camera& c : head.cameras())
@@ -61,12 +74,80 @@ IdentifyLayout::IdentifyLayout(const Head& head, bool estimate_intrinsics)
   }
 }
 
+IdentifyLayout::Kind IdentifyLayout::KindOf(int i) const {
+  if (i < 4 * num_links) return Kind::kLinkError;
+  if (i < MountOffset(0) + 6 * num_cameras) return Kind::kMount;
+  if (i < IntrinsicsOffset(0)) return Kind::kTarget;
+  return Kind::kIntrinsics;
+}
+
+int IdentifyLayout::BlockSize(int i) const {
+  switch (KindOf(i)) {
+    case Kind::kLinkError: return 4;
+    case Kind::kMount:
+    case Kind::kTarget: return 6;
+    case Kind::kIntrinsics: return kIntrinsicsSize;
+  }
+  return 0;
+}
+
+int IdentifyLayout::BlockStart(int i) const {
+  switch (KindOf(i)) {
+    case Kind::kLinkError: return 4 * (i / 4);
+    case Kind::kMount: return MountOffset((i - MountOffset(0)) / 6);
+    case Kind::kTarget: {
+      const int base = MountOffset(0) + 6 * num_cameras;
+      return base + 6 * ((i - base) / 6);
+    }
+    case Kind::kIntrinsics: return IntrinsicsOffset((i - IntrinsicsOffset(0)) / kIntrinsicsSize);
+  }
+  return 0;
+}
+
+int IdentifyLayout::TargetOf(int i) const {
+  const int block = (i - (MountOffset(0) + 6 * num_cameras)) / 6;
+  for (size_t t = 0; t < target_block.size(); ++t)
+    if (target_block[t] == block) return static_cast<int>(t);
+  return -1;
+}
+
+int IdentifyProblem::LocalSize(int frame) const {
+  return data->head->num_joints() + 6 * static_cast<int>(frame_free[frame].size());
+}
+
+int IdentifyProblem::LocalTargetOffset(int frame, int target) const {
+  const std::vector<int>& f = frame_free[frame];
+  for (size_t k = 0; k < f.size(); ++k)
+    if (f[k] == target) return data->head->num_joints() + 6 * static_cast<int>(k);
+  return -1;
+}
+
+std::vector<Eigen::VectorXd> IdentifyProblem::ZeroLocal() const {
+  std::vector<Eigen::VectorXd> v(data->num_frames());
+  for (int f = 0; f < data->num_frames(); ++f) v[f] = Eigen::VectorXd::Zero(LocalSize(f));
+  return v;
+}
+
 namespace {
 
 void CheckData(const CaptureData& data, const IdentifyOptions& options) {
   if (!data.head) throw IdentifyError("no head given");
   const Head& head = *data.head;
-  if (head.num_joints() < 1) throw IdentifyError("the head has no joints: nothing moves the cameras between frames");
+  const std::vector<TargetMount> targets = data.Targets();
+  bool any_free = false;
+  for (size_t t = 0; t < targets.size(); ++t) {
+    const TargetMount& tm = targets[t];
+    any_free |= tm.placement == TargetPlacement::kFree;
+    if (tm.placement == TargetPlacement::kOnLink && (tm.link < 0 || tm.link >= head.num_links()))
+      throw IdentifyError("target '" + tm.name + "': carried by link " + std::to_string(tm.link) + ", the head has " +
+                          std::to_string(head.num_links()) + " links");
+    if (tm.placement != TargetPlacement::kOnLink && tm.link != -1)
+      throw IdentifyError("target '" + tm.name + "': a " + TargetPlacementName(tm.placement) +
+                          " target hangs from no link (link must be -1)");
+  }
+  if (head.num_joints() < 1 && !any_free)
+    throw IdentifyError("the head has no joints and no target moves: nothing changes between frames (a camera or "
+                        "rig is calibrated with a moving target: avs calibrate)");
   if (static_cast<int>(data.intrinsics.size()) != head.num_cameras())
     throw IdentifyError("intrinsics: " + std::to_string(data.intrinsics.size()) + " given, the head has " +
                         std::to_string(head.num_cameras()) + " cameras");
@@ -79,57 +160,184 @@ void CheckData(const CaptureData& data, const IdentifyOptions& options) {
   for (int f = 0; f < data.num_frames(); ++f)
     if (data.frame_joints[f].size() != head.num_joints())
       throw IdentifyError("frame " + data.FrameName(f) + ": " + std::to_string(data.frame_joints[f].size()) +
-                          " joint values, the head has " + std::to_string(head.num_joints()));
+                          " joint values, the head has " + std::to_string(head.num_joints()) +
+                          (data.frame_joints[f].size() == 0 ? " (a frame without joint readings)" : ""));
   for (size_t i = 0; i < data.observations.size(); ++i) {
     const CornerObservation& o = data.observations[i];
     if (o.frame < 0 || o.frame >= data.num_frames() || o.camera < 0 || o.camera >= head.num_cameras())
       throw IdentifyError("observation " + std::to_string(i) + ": frame or camera index out of range");
+    if (o.target < 0 || o.target >= static_cast<int>(targets.size()))
+      throw IdentifyError("observation " + std::to_string(i) + ": target " + std::to_string(o.target) + ", the capture has " +
+                          std::to_string(targets.size()) + " target(s)");
     if (!o.pixel.allFinite() || !o.target_point.allFinite())
       throw IdentifyError("observation " + std::to_string(i) + ": not a finite number");
   }
 }
 
-// The parameter blocks of a corner's residual, as pointers into x (and dq, its frame's offsets).
-std::vector<double*> Blocks(const IdentifyProblem& p, int camera, double* x, double* dq) {
+// Pointers for a residual's blocks into x and the frame's local vector.
+std::vector<double*> Pointers(const std::vector<BlockRef>& refs, double* x, double* local) {
   std::vector<double*> b;
-  for (int link : p.data->head->chain(camera)) b.push_back(x + p.layout.LinkOffset(link));
-  b.push_back(x + p.layout.MountOffset(camera));
-  b.push_back(x + p.layout.TargetOffset());
-  b.push_back(p.layout.intrinsics ? x + p.layout.IntrinsicsOffset(camera)
-                                  : const_cast<double*>(p.fixed_intrinsics[camera].data()));
-  b.push_back(dq);
+  for (const BlockRef& r : refs) {
+    switch (r.where) {
+      case BlockRef::Where::kGlobal: b.push_back(x + r.offset); break;
+      case BlockRef::Where::kLocal: b.push_back(local ? local + r.offset : nullptr); break;
+      case BlockRef::Where::kConstant: b.push_back(const_cast<double*>(r.constant)); break;
+    }
+  }
   return b;
 }
 
-// r = w ⊙ δq: the joint-reading prior of one frame, whitened (w = 1/σ_j).
+// The Ceres face of a residual: its global and constant blocks as they are, its frame-local
+// blocks (joint offsets, free-target poses) as slices of the frame's one local block (so Schur
+// group 0 is an independent set; a zero-size block, e.g. no joints, disappears).
+class LocalSliceCost : public ceres::CostFunction {
+ public:
+  LocalSliceCost(std::unique_ptr<ceres::CostFunction> inner, std::vector<BlockRef> refs, int local_size)
+      : inner_(std::move(inner)), refs_(std::move(refs)), local_size_(local_size) {
+    set_num_residuals(inner_->num_residuals());
+    for (const BlockRef& r : refs_)
+      if (r.where != BlockRef::Where::kLocal) mutable_parameter_block_sizes()->push_back(r.size);
+    if (local_size_ > 0) mutable_parameter_block_sizes()->push_back(local_size_);
+  }
+  bool Evaluate(double const* const* params, double* residuals, double** jacobians) const override {
+    const int rows = num_residuals(), nb = static_cast<int>(refs_.size());
+    const int local_index = static_cast<int>(parameter_block_sizes().size()) - 1;
+    const double* local = local_size_ > 0 ? params[local_index] : nullptr;
+    std::vector<const double*> inner(nb);
+    std::vector<double*> jac(nb, nullptr);
+    std::vector<std::vector<double>> storage(nb);
+    static const double kNone = 0;
+    for (int k = 0, o = 0; k < nb; ++k) {
+      const BlockRef& r = refs_[k];
+      if (r.where == BlockRef::Where::kLocal) {
+        inner[k] = local ? local + r.offset : &kNone;
+        if (jacobians && jacobians[local_index] && r.size > 0) {
+          storage[k].assign(rows * r.size, 0.0);
+          jac[k] = storage[k].data();
+        }
+      } else {
+        inner[k] = params[o];
+        if (jacobians) jac[k] = jacobians[o];
+        ++o;
+      }
+    }
+    if (!inner_->Evaluate(inner.data(), residuals, jacobians ? jac.data() : nullptr)) return false;
+    if (jacobians && local_size_ > 0 && jacobians[local_index]) {
+      double* out = jacobians[local_index];
+      std::fill(out, out + rows * local_size_, 0.0);
+      for (int k = 0; k < nb; ++k) {
+        if (!jac[k] || refs_[k].where != BlockRef::Where::kLocal) continue;
+        for (int r = 0; r < rows; ++r)
+          for (int c = 0; c < refs_[k].size; ++c) out[r * local_size_ + refs_[k].offset + c] += jac[k][r * refs_[k].size + c];
+      }
+    }
+    return true;
+  }
+
+ private:
+  std::unique_ptr<ceres::CostFunction> inner_;
+  std::vector<BlockRef> refs_;
+  int local_size_;
+};
+
+// A ResidualTerm's evaluate function as a cost function.
+class TermCost : public ceres::CostFunction {
+ public:
+  explicit TermCost(const IdentifyProblem::ResidualTerm& t) : term_(t) {
+    set_num_residuals(t.rows);
+    for (const BlockRef& r : t.blocks) mutable_parameter_block_sizes()->push_back(r.size);
+  }
+  bool Evaluate(double const* const* p, double* r, double** j) const override { return term_.evaluate(p, r, j); }
+
+ private:
+  const IdentifyProblem::ResidualTerm& term_;
+};
+
+// The cost as Ceres sees it, and its parameter blocks (pointers into x and the frame block).
+ceres::CostFunction* CeresCost(std::unique_ptr<ceres::CostFunction> inner, const std::vector<BlockRef>& refs,
+                               int local_size, double* x, double* local, std::vector<double*>* blocks) {
+  int locals = 0;
+  bool whole = false;
+  for (const BlockRef& r : refs)
+    if (r.where == BlockRef::Where::kLocal) ++locals, whole = r.offset == 0 && r.size == local_size && r.size > 0;
+  const std::vector<double*> all = Pointers(refs, x, local);
+  if ((locals == 1 && whole) || (locals == 0 && local_size == 0)) {
+    *blocks = all;
+    return inner.release();
+  }
+  blocks->clear();
+  for (size_t k = 0; k < refs.size(); ++k)
+    if (refs[k].where != BlockRef::Where::kLocal) blocks->push_back(all[k]);
+  if (local_size > 0) blocks->push_back(local);
+  return new LocalSliceCost(std::move(inner), refs, local_size);
+}
+
+}  // namespace
+
+std::vector<BlockRef> CornerBlockRefs(const IdentifyProblem& p, int i) {
+  const CornerObservation& o = p.data->observations[i];
+  const Head& head = *p.data->head;
+  const CornerResidualData& d = p.corners[i];
+  std::vector<BlockRef> b;
+  for (int link : ResidualLinks(head, head.cameras()[o.camera].link, d.target_link))
+    b.push_back({BlockRef::Where::kGlobal, p.layout.LinkOffset(link), 4, nullptr});
+  b.push_back({BlockRef::Where::kGlobal, p.layout.MountOffset(o.camera), 6, nullptr});
+  if (p.layout.target_block[o.target] >= 0)
+    b.push_back({BlockRef::Where::kGlobal, p.layout.TargetOffset(o.target), 6, nullptr});
+  else
+    b.push_back({BlockRef::Where::kLocal, p.LocalTargetOffset(o.frame, o.target), 6, nullptr});
+  if (p.layout.intrinsics)
+    b.push_back({BlockRef::Where::kGlobal, p.layout.IntrinsicsOffset(o.camera), kIntrinsicsSize, nullptr});
+  else
+    b.push_back({BlockRef::Where::kConstant, 0, kIntrinsicsSize, p.fixed_intrinsics[o.camera].data()});
+  b.push_back({BlockRef::Where::kLocal, 0, head.num_joints(), nullptr});
+  return b;
+}
+
+namespace {
+
+// r = w ⊙ δq: the joint-reading prior of one frame, whitened (w = 1/σ_j), on the first entries
+// of the frame's local block (block_size ≥ the number of joints).
 class JointPrior : public ceres::CostFunction {
  public:
-  explicit JointPrior(const Eigen::VectorXd& w) : w_(w) {
+  JointPrior(const Eigen::VectorXd& w, int block_size) : w_(w), block_size_(block_size) {
     set_num_residuals(static_cast<int>(w.size()));
-    mutable_parameter_block_sizes()->push_back(static_cast<int>(w.size()));
+    mutable_parameter_block_sizes()->push_back(block_size);
   }
   bool Evaluate(double const* const* p, double* r, double** j) const override {
     const int n = static_cast<int>(w_.size());
     for (int k = 0; k < n; ++k) r[k] = w_[k] * p[0][k];
     if (j && j[0]) {
-      Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> jm(j[0], n, n);
-      jm = w_.asDiagonal();
+      Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> jm(j[0], n, block_size_);
+      jm.setZero();
+      jm.leftCols(n) = w_.asDiagonal();
     }
     return true;
   }
 
  private:
   Eigen::VectorXd w_;
+  int block_size_;
 };
 
-std::vector<std::vector<int>> CornersByFrame(const CaptureData& data, const std::vector<bool>* include) {
-  std::vector<std::vector<int>> by(data.num_frames());
-  for (size_t i = 0; i < data.observations.size(); ++i)
-    if (!include || (*include)[i]) by[data.observations[i].frame].push_back(static_cast<int>(i));
+// Per frame, the observations in the problem (p.use) and with include[i] (all when null).
+std::vector<std::vector<int>> CornersByFrame(const IdentifyProblem& p, const std::vector<bool>* include) {
+  std::vector<std::vector<int>> by(p.data->num_frames());
+  for (size_t i = 0; i < p.data->observations.size(); ++i)
+    if (p.use[i] && (!include || (*include)[i])) by[p.data->observations[i].frame].push_back(static_cast<int>(i));
   return by;
 }
 
-// One re-weighted Ceres solve of x and dq (in place) with the gauge held by `resolved`.
+// Per frame, whether it has any residual (used corners or extra terms).
+std::vector<bool> FramesInProblem(const IdentifyProblem& p, const std::vector<std::vector<int>>& by_frame) {
+  std::vector<bool> in(p.data->num_frames(), false);
+  for (int f = 0; f < p.data->num_frames(); ++f) in[f] = !by_frame[f].empty();
+  for (const IdentifyProblem::ResidualTerm& t : p.extra_terms) in[t.frame] = true;
+  return in;
+}
+
+// One re-weighted Ceres solve of x and the frames' local vectors dq (in place) with the gauge
+// held by `resolved` (and the reference, p.reference).
 SolverSummary Solve(const IdentifyProblem& p, const IdentifyOptions& options, const NoiseModel& noise,
                     const std::vector<int>& resolved, Eigen::VectorXd* xp, std::vector<Eigen::VectorXd>* dq) {
   const Head& head = *p.data->head;
@@ -140,10 +348,13 @@ SolverSummary Solve(const IdentifyProblem& p, const IdentifyOptions& options, co
   auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
   for (int l = 0; l < head.num_links(); ++l) problem.AddParameterBlock(x.data() + layout.LinkOffset(l), 4);
   for (int c = 0; c < head.num_cameras(); ++c) problem.AddParameterBlock(x.data() + layout.MountOffset(c), 6);
-  problem.AddParameterBlock(x.data() + layout.TargetOffset(), 6);
+  for (size_t t = 0; t < layout.target_block.size(); ++t)
+    if (layout.target_block[t] >= 0) problem.AddParameterBlock(x.data() + layout.TargetOffset(static_cast<int>(t)), 6);
   std::vector<double*> intr(head.num_cameras());
+  std::map<const double*, double*> constant_copy;
   for (int c = 0; c < head.num_cameras(); ++c) {
     intr[c] = layout.intrinsics ? x.data() + layout.IntrinsicsOffset(c) : fixed[c].data();
+    constant_copy[p.fixed_intrinsics[c].data()] = fixed[c].data();
     problem.AddParameterBlock(intr[c], kIntrinsicsSize);
     if (!layout.intrinsics) problem.SetParameterBlockConstant(intr[c]);
   }
@@ -153,43 +364,66 @@ SolverSummary Solve(const IdentifyProblem& p, const IdentifyOptions& options, co
   if (options.loss == LossKind::kCauchy) base = new ceres::CauchyLoss(options.loss_scale);
   // Whitening by the pixel σ: ρ(|r|²)/σ², the robust threshold staying in px.
   ceres::LossFunction* loss = new ceres::ScaledLoss(base, inv_var, ceres::TAKE_OWNERSHIP);
-  const std::vector<std::vector<int>> by_frame = CornersByFrame(*p.data, nullptr);
+  const std::vector<std::vector<int>> by_frame = CornersByFrame(p, nullptr);
+  const std::vector<bool> in_problem = FramesInProblem(p, by_frame);
+  std::vector<std::vector<const IdentifyProblem::ResidualTerm*>> extra(p.data->num_frames());
+  for (const IdentifyProblem::ResidualTerm& t : p.extra_terms) extra[t.frame].push_back(&t);
+  auto remap = [&](std::vector<double*>* blocks) {
+    for (double*& b : *blocks) {
+      auto it = constant_copy.find(b);
+      if (it != constant_copy.end()) b = it->second;
+    }
+  };
+  bool loss_used = false;
   for (int f = 0; f < p.data->num_frames(); ++f) {
-    if (by_frame[f].empty()) continue;
-    double* q = (*dq)[f].data();
-    problem.AddParameterBlock(q, head.num_joints());
-    ordering->AddElementToGroup(q, 0);
-    problem.AddResidualBlock(new JointPrior(noise.joint_sigma.cwiseInverse()), nullptr, q);
+    if (!in_problem[f]) continue;
+    const int local_size = p.LocalSize(f);
+    double* q = local_size > 0 ? (*dq)[f].data() : nullptr;
+    if (q) {
+      problem.AddParameterBlock(q, local_size);
+      ordering->AddElementToGroup(q, 0);
+    }
+    if (head.num_joints() > 0) problem.AddResidualBlock(new JointPrior(noise.joint_sigma.cwiseInverse(), local_size), nullptr, q);
+    std::vector<double*> blocks;
     for (int i : by_frame[f]) {
-      std::vector<double*> blocks = Blocks(p, p.data->observations[i].camera, x.data(), q);
-      if (!layout.intrinsics) blocks[blocks.size() - 2] = intr[p.data->observations[i].camera];
-      problem.AddResidualBlock(MakeCornerCost(options.jacobian, p.corners[i]).release(), loss, blocks);
+      ceres::CostFunction* cost = CeresCost(MakeCornerCost(options.jacobian, p.corners[i]), CornerBlockRefs(p, i),
+                                            local_size, x.data(), q, &blocks);
+      remap(&blocks);
+      problem.AddResidualBlock(cost, loss, blocks);
+      loss_used = true;
+    }
+    for (const IdentifyProblem::ResidualTerm* t : extra[f]) {
+      ceres::CostFunction* cost = CeresCost(std::make_unique<TermCost>(*t), t->blocks, local_size, x.data(), q, &blocks);
+      remap(&blocks);
+      problem.AddResidualBlock(cost, nullptr, blocks);
     }
   }
+  if (!loss_used) delete loss;  // Ceres owns it only once a residual uses it
   for (int l = 0; l < head.num_links(); ++l) ordering->AddElementToGroup(x.data() + layout.LinkOffset(l), 1);
   for (int c = 0; c < head.num_cameras(); ++c) ordering->AddElementToGroup(x.data() + layout.MountOffset(c), 1);
-  ordering->AddElementToGroup(x.data() + layout.TargetOffset(), 1);
+  for (size_t t = 0; t < layout.target_block.size(); ++t)
+    if (layout.target_block[t] >= 0) ordering->AddElementToGroup(x.data() + layout.TargetOffset(static_cast<int>(t)), 1);
   for (int c = 0; c < head.num_cameras(); ++c) ordering->AddElementToGroup(intr[c], 1);
-  // The gauge: one parameter per null direction held at its current value.
+  // The gauge: one parameter per null direction held at its current value; the reference too.
   std::map<double*, std::vector<int>> held;
   std::map<double*, int> size_of;
-  for (int i : resolved) {
-    double* b;
-    int size;
-    if (layout.IsLinkError(i)) b = x.data() + 4 * (i / 4), size = 4;
-    else if (i < layout.TargetOffset()) b = x.data() + layout.MountOffset((i - layout.MountOffset(0)) / 6), size = 6;
-    else if (i < layout.TargetOffset() + 6) b = x.data() + layout.TargetOffset(), size = 6;
-    else b = x.data() + layout.IntrinsicsOffset((i - layout.IntrinsicsOffset(0)) / kIntrinsicsSize), size = kIntrinsicsSize;
+  std::vector<int> hold = resolved;
+  hold.insert(hold.end(), p.reference.begin(), p.reference.end());
+  std::sort(hold.begin(), hold.end());
+  hold.erase(std::unique(hold.begin(), hold.end()), hold.end());
+  for (int i : hold) {
+    double* b = x.data() + layout.BlockStart(i);
     held[b].push_back(static_cast<int>(x.data() + i - b));
-    size_of[b] = size;
+    size_of[b] = layout.BlockSize(i);
   }
   for (const auto& [b, idx] : held) {
     if (static_cast<int>(idx.size()) == size_of[b]) problem.SetParameterBlockConstant(b);
     else problem.SetManifold(b, new ceres::SubsetManifold(size_of[b], idx));
   }
+  const bool schur = ordering->NumGroups() == 2;
   ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_SCHUR;
-  so.linear_solver_ordering = ordering;
+  so.linear_solver_type = schur ? ceres::DENSE_SCHUR : ceres::DENSE_QR;
+  if (schur) so.linear_solver_ordering = ordering;
   so.max_num_iterations = options.max_iterations;
   so.num_threads = options.num_threads;
   so.function_tolerance = 1e-12;
@@ -222,10 +456,13 @@ Eigen::VectorXd DefaultJointSigma(const Head& head) {
 Eigen::VectorXd GaugeBound(const IdentifyLayout& layout) {
   Eigen::VectorXd b(layout.size());
   for (int i = 0; i < layout.size(); ++i) {
-    if (layout.IsLinkError(i)) b[i] = DhIsAngular(i % 4) ? DegToRad(5) : 10;
-    else if (i < layout.TargetOffset()) b[i] = (i - layout.MountOffset(0)) % 6 < 3 ? 20 : DegToRad(10);
-    else if (i < layout.TargetOffset() + 6) b[i] = (i - layout.TargetOffset()) < 3 ? 200 : DegToRad(20);
-    else b[i] = (i - layout.IntrinsicsOffset(0)) % kIntrinsicsSize < 4 ? 100 : 1;
+    const int k = i - layout.BlockStart(i);
+    switch (layout.KindOf(i)) {
+      case IdentifyLayout::Kind::kLinkError: b[i] = DhIsAngular(i % 4) ? DegToRad(5) : 10; break;
+      case IdentifyLayout::Kind::kMount: b[i] = k < 3 ? 20 : DegToRad(10); break;
+      case IdentifyLayout::Kind::kTarget: b[i] = k < 3 ? 200 : DegToRad(20); break;
+      case IdentifyLayout::Kind::kIntrinsics: b[i] = k < 4 ? 100 : 1; break;
+    }
   }
   return b;
 }
@@ -235,10 +472,11 @@ IdentifyProblem BuildIdentifyProblem(const CaptureData& data, const IdentifyOpti
   if (!options.IsValid(&why)) throw IdentifyError("identify options: " + why);
   CheckData(data, options);
   const Head& head = *data.head;
+  const std::vector<TargetMount> targets = data.Targets();
   std::vector<std::string> warnings;
-  const int n = IdentifyLayout(head, options.estimate_intrinsics).size();
+  const int n = IdentifyLayout(head, targets, options.estimate_intrinsics).size();
   const int m = static_cast<int>(data.observations.size());
-  // Coverage: every camera must see the target somewhere; report views with no tag.
+  // Coverage: every camera must see a target somewhere; report views with no tag.
   std::vector<std::vector<int>> per_view(data.num_frames(), std::vector<int>(head.num_cameras(), 0));
   for (const CornerObservation& o : data.observations) ++per_view[o.frame][o.camera];
   std::vector<int> per_camera(head.num_cameras(), 0);
@@ -255,21 +493,41 @@ IdentifyProblem BuildIdentifyProblem(const CaptureData& data, const IdentifyOpti
   if (2 * m < n)
     throw IdentifyError(std::to_string(m) + " corners (" + std::to_string(2 * m) + " residuals) cannot determine " +
                         std::to_string(n) + " unknowns; add frames");
-  // Start: nominal head, nominal mounts, the target from solvePnP.
-  IdentifyProblem p = BuildIdentifyProblemAt(data, options, StartTargetPose(data));
+  // Start: nominal head, nominal mounts, the targets from solvePnP.
+  IdentifyProblem p = BuildIdentifyProblemAt(data, options, StartTargetPoses(data, targets));
+  warnings.insert(warnings.end(), p.skipped.begin(), p.skipped.end());
   p.warnings = std::move(warnings);
   return p;
 }
 
 IdentifyProblem BuildIdentifyProblemAt(const CaptureData& data, const IdentifyOptions& options,
                                        const Eigen::Isometry3d& start_base_from_target) {
+  const std::vector<TargetMount> targets = data.Targets();
+  if (targets.size() != 1 || targets[0].placement != TargetPlacement::kStatic)
+    throw IdentifyError("a start pose for one static target was given, the capture has " +
+                        std::to_string(targets.size()) + " target(s) (first: " +
+                        TargetPlacementName(targets[0].placement) + ")");
+  TargetStarts starts;
+  starts.pose = {start_base_from_target};
+  starts.free.resize(1);
+  return BuildIdentifyProblemAt(data, options, starts);
+}
+
+IdentifyProblem BuildIdentifyProblemAt(const CaptureData& data, const IdentifyOptions& options,
+                                       const TargetStarts& starts) {
   const Head& head = *data.head;
   IdentifyProblem p;
   p.data = &data;
-  p.layout = IdentifyLayout(head, options.estimate_intrinsics);
+  p.targets = data.Targets();
+  const int nt = static_cast<int>(p.targets.size());
+  if (static_cast<int>(starts.pose.size()) != nt || static_cast<int>(starts.free.size()) != nt)
+    throw IdentifyError("target starts: " + std::to_string(starts.pose.size()) + " given for " + std::to_string(nt) +
+                        " target(s)");
+  p.layout = IdentifyLayout(head, p.targets, options.estimate_intrinsics);
+  p.target_starts = starts;
   const int n = p.layout.size();
   const int m = static_cast<int>(data.observations.size());
-  p.start_base_from_target = start_base_from_target;
+  if (p.targets[0].placement == TargetPlacement::kStatic) p.start_base_from_target = starts.pose[0];
   p.start = Eigen::VectorXd::Zero(n);
   p.fixed_intrinsics.resize(head.num_cameras());
   for (int c = 0; c < head.num_cameras(); ++c) {
@@ -278,13 +536,52 @@ IdentifyProblem BuildIdentifyProblemAt(const CaptureData& data, const IdentifyOp
       for (int k = 0; k < kIntrinsicsSize; ++k) p.start[p.layout.IntrinsicsOffset(c) + k] = p.fixed_intrinsics[c][k];
   }
   p.corners.resize(m);
+  p.use.assign(m, true);
+  p.frame_free.assign(data.num_frames(), {});
+  std::map<std::pair<int, int>, int> dropped;  // (frame, free target) → corners left out
   for (int i = 0; i < m; ++i) {
     const CornerObservation& o = data.observations[i];
-    p.corners[i].head = &head;
-    p.corners[i].camera = o.camera;
-    p.corners[i].joints = data.frame_joints[o.frame];
-    p.corners[i].start_base_point = p.start_base_from_target * o.target_point;
-    p.corners[i].pixel = o.pixel;
+    const TargetMount& t = p.targets[o.target];
+    CornerResidualData& c = p.corners[i];
+    c.head = &head;
+    c.camera = o.camera;
+    c.joints = data.frame_joints[o.frame];
+    c.pixel = o.pixel;
+    switch (t.placement) {
+      case TargetPlacement::kStatic: c.start_base_point = starts.pose[o.target] * o.target_point; break;
+      case TargetPlacement::kOnLink:
+        c.target_link = t.link;
+        c.link_from_target = starts.pose[o.target];
+        c.start_base_point = o.target_point;
+        break;
+      case TargetPlacement::kFree: {
+        auto it = starts.free[o.target].find(o.frame);
+        if (it == starts.free[o.target].end()) {
+          p.use[i] = false;
+          ++dropped[{o.frame, o.target}];
+        } else {
+          c.start_base_point = it->second * o.target_point;
+          std::vector<int>& ff = p.frame_free[o.frame];
+          if (std::find(ff.begin(), ff.end(), o.target) == ff.end()) ff.push_back(o.target);
+        }
+        break;
+      }
+    }
+  }
+  for (std::vector<int>& ff : p.frame_free) std::sort(ff.begin(), ff.end());
+  for (const auto& [key, count] : dropped)
+    p.skipped.push_back("frame " + data.FrameName(key.first) + ": target '" + p.targets[key.second].name +
+                        "' moves between frames and no camera sees 4 of its corners there: its " + std::to_string(count) +
+                        " corner(s) are left out");
+  // Nothing but the cameras defines the world when every camera is on the base and every target
+  // moves: the first camera's pose is the reference.
+  bool all_static = true, all_free = true;
+  for (const Camera& c : head.cameras()) all_static &= c.link < 0;
+  for (const TargetMount& t : p.targets) all_free &= t.placement == TargetPlacement::kFree;
+  if (all_static && all_free) {
+    for (int k = 0; k < 6; ++k) p.reference.push_back(p.layout.MountOffset(0) + k);
+    p.reference_note = "mount[" + head.cameras()[0].name + "] is the reference: every camera is static and every target "
+                       "moves, so camera '" + head.cameras()[0].name + "' defines the world frame (held at its nominal pose)";
   }
   return p;
 }
@@ -294,68 +591,98 @@ CornerResiduals EvaluateCorners(const IdentifyProblem& p, const Eigen::VectorXd&
   std::vector<Eigen::VectorXd> dq = dq0;
   CornerResiduals e;
   const int m = static_cast<int>(p.corners.size());
-  e.residuals.resize(m);
-  e.ok.resize(m);
+  e.residuals.assign(m, Eigen::Vector2d::Zero());
+  e.ok.assign(m, false);
   for (int i = 0; i < m; ++i) {
+    if (!p.use[i]) continue;
     const CornerObservation& o = p.data->observations[i];
-    const std::vector<double*> blocks = Blocks(p, o.camera, x.data(), dq[o.frame].data());
+    const std::vector<double*> blocks = Pointers(CornerBlockRefs(p, i), x.data(), dq[o.frame].data());
     std::vector<const double*> cb(blocks.begin(), blocks.end());
     e.ok[i] = EvaluateCornerAnalytic(p.corners[i], cb.data(), e.residuals[i].data(), nullptr);
   }
   return e;
 }
 
+namespace {
+
+// One residual's rows and Jacobian, divided by sigma (whitening), scattered into the frame's [local | global] matrix
+// (columns of reference parameters left at 0). False when it cannot be evaluated.
+bool AddTermRows(const IdentifyProblem& p, const std::vector<BlockRef>& refs, int rows, double sigma,
+                 const std::function<bool(double const* const*, double*, double**)>& evaluate, double* x, double* local,
+                 int local_size, Eigen::MatrixXd* mtx, int row, double* square) {
+  const int nb = static_cast<int>(refs.size());
+  std::vector<std::vector<double>> jac(nb);
+  std::vector<double*> jp(nb, nullptr);
+  for (int b = 0; b < nb; ++b)
+    if (refs[b].where != BlockRef::Where::kConstant && refs[b].size > 0) jac[b].resize(rows * refs[b].size), jp[b] = jac[b].data();
+  const std::vector<double*> blocks = Pointers(refs, x, local);
+  std::vector<const double*> cb(blocks.begin(), blocks.end());
+  Eigen::VectorXd res(rows);
+  if (!evaluate(cb.data(), res.data(), jp.data())) return false;
+  *square += res.squaredNorm();
+  std::vector<bool> is_reference(p.layout.size(), false);
+  for (int i : p.reference) is_reference[i] = true;
+  for (int rr = 0; rr < rows; ++rr)
+    for (int b = 0; b < nb; ++b) {
+      if (!jp[b]) continue;
+      const BlockRef& r = refs[b];
+      for (int k = 0; k < r.size; ++k) {
+        if (r.where == BlockRef::Where::kGlobal && is_reference[r.offset + k]) continue;
+        const int col = r.where == BlockRef::Where::kLocal ? r.offset + k : local_size + r.offset + k;
+        (*mtx)(row + rr, col) += jac[b][rr * r.size + k] / sigma;
+      }
+    }
+  return true;
+}
+
+}  // namespace
+
 FrameInformation ComputeFrameInformation(const IdentifyProblem& p, int f, const std::vector<int>& idx,
                                          const Eigen::VectorXd& x0, const Eigen::VectorXd& dq0, double pixel_sigma,
                                          const Eigen::VectorXd& joint_sigma) {
   const Head& head = *p.data->head;
-  const int n = p.layout.size(), nq = head.num_joints();
+  const int n = p.layout.size(), nq = head.num_joints(), nl = p.LocalSize(f);
+  if (dq0.size() != nl)
+    throw IdentifyError("frame " + p.data->FrameName(f) + ": a local vector of " + std::to_string(dq0.size()) +
+                        " values, the frame has " + std::to_string(nl) + " (joint offsets, free-target poses)");
   Eigen::VectorXd x = x0, dq = dq0;
   FrameInformation out;
-  // [J_q | J_g] of the frame's corners (whitened) over the prior rows [I/σ | 0], QR'd with the
-  // δq columns first; the rows below the first nq of R are the frame's contribution to the
-  // reduced (Schur-complement) system in square-root form, R_qq and R_qg what VCE needs.
-  std::vector<std::vector<double>> jac;
-  std::vector<double*> jp;
-  const int rows = 2 * static_cast<int>(idx.size()) + nq;
-  Eigen::MatrixXd mtx = Eigen::MatrixXd::Zero(rows, nq + n);
+  // [J_l | J_g] of the frame's corners (whitened) and extra terms over the prior rows [I/σ | 0],
+  // QR'd with the local columns ([δq; free poses]) first; the rows below the first nl of R are
+  // the frame's contribution to the reduced (Schur-complement) system in square-root form, R_ll
+  // and R_lg what VCE needs.
+  std::vector<const IdentifyProblem::ResidualTerm*> extra;
+  for (const IdentifyProblem::ResidualTerm& t : p.extra_terms)
+    if (t.frame == f) extra.push_back(&t), out.extra_rows += t.rows;
+  const int rows = 2 * static_cast<int>(idx.size()) + out.extra_rows + nq;
+  Eigen::MatrixXd mtx = Eigen::MatrixXd::Zero(rows, nl + n);
   int r = 0;
   for (int i : idx) {
-    const CornerObservation& o = p.data->observations[i];
-    const std::vector<double*> blocks = Blocks(p, o.camera, x.data(), dq.data());
-    const int nb = static_cast<int>(blocks.size());
-    jac.resize(nb);
-    jp.assign(nb, nullptr);
-    const int chain = static_cast<int>(head.chain(o.camera).size());
-    std::vector<int> sizes(chain, 4);
-    sizes.push_back(6), sizes.push_back(6), sizes.push_back(kIntrinsicsSize), sizes.push_back(nq);
-    for (int b = 0; b < nb; ++b) jac[b].resize(2 * sizes[b]), jp[b] = jac[b].data();
-    if (!p.layout.intrinsics) jp[nb - 2] = nullptr;
-    std::vector<const double*> cb(blocks.begin(), blocks.end());
-    Eigen::Vector2d res;
-    if (!EvaluateCornerAnalytic(p.corners[i], cb.data(), res.data(), jp.data()))
+    const CornerResidualData& cd = p.corners[i];
+    auto evaluate = [&cd](double const* const* params, double* res, double** jac) {
+      return EvaluateCornerAnalytic(cd, params, res, jac);
+    };
+    if (!AddTermRows(p, CornerBlockRefs(p, i), 2, pixel_sigma, evaluate, x.data(), dq.data(), nl, &mtx, r,
+                     &out.pixel_square))
       throw IdentifyError("observation " + std::to_string(i) + " (frame " + p.data->FrameName(f) +
                           "): the corner is behind the camera");
-    out.pixel_square += res.squaredNorm();
-    for (int rr = 0; rr < 2; ++rr) {
-      for (int k = 0; k < nq; ++k) mtx(r + rr, k) = jac[nb - 1][rr * nq + k] / pixel_sigma;
-      for (int b = 0; b < nb - 1; ++b) {
-        if (!jp[b]) continue;
-        const int offset = static_cast<int>(blocks[b] - x.data());
-        for (int k = 0; k < sizes[b]; ++k) mtx(r + rr, nq + offset + k) += jac[b][rr * sizes[b] + k] / pixel_sigma;
-      }
-    }
     r += 2;
+  }
+  double extra_square = 0;
+  for (const IdentifyProblem::ResidualTerm* t : extra) {
+    if (!AddTermRows(p, t->blocks, t->rows, 1.0, t->evaluate, x.data(), dq.data(), nl, &mtx, r, &extra_square))
+      throw IdentifyError(t->name + " (frame " + p.data->FrameName(f) + "): cannot be evaluated");
+    r += t->rows;
   }
   for (int j = 0; j < nq; ++j) mtx(r + j, j) = 1.0 / joint_sigma[j];
   out.pixel_rows = 2 * static_cast<int>(idx.size());
   Eigen::HouseholderQR<Eigen::MatrixXd> qr(mtx);
-  const int top = std::min(rows, nq + n);
-  Eigen::MatrixXd rf = Eigen::MatrixXd::Zero(nq + n, nq + n);
+  const int top = std::min(rows, nl + n);
+  Eigen::MatrixXd rf = Eigen::MatrixXd::Zero(nl + n, nl + n);
   rf.topRows(top) = qr.matrixQR().topRows(top).triangularView<Eigen::Upper>();
-  const Eigen::MatrixXd rqq = rf.topLeftCorner(nq, nq);
-  out.a = rqq.triangularView<Eigen::Upper>().solve(Eigen::MatrixXd::Identity(nq, nq));
-  out.x = out.a * rf.topRightCorner(nq, n);
+  const Eigen::MatrixXd rll = rf.topLeftCorner(nl, nl);
+  out.a = rll.triangularView<Eigen::Upper>().solve(Eigen::MatrixXd::Identity(nl, nl));
+  out.x = out.a * rf.topRightCorner(nl, n);
   out.r = rf.bottomRightCorner(n, n);
   return out;
 }
@@ -368,19 +695,22 @@ WhitenedInformation ComputeWhitenedInformation(const IdentifyProblem& p, const E
   WhitenedInformation info;
   info.joint_square = Eigen::VectorXd::Zero(nq);
   JacobianAccumulator acc(n);
-  const std::vector<std::vector<int>> by_frame = CornersByFrame(*p.data, include);
+  const std::vector<std::vector<int>> by_frame = CornersByFrame(p, include);
+  const std::vector<bool> in_problem = FramesInProblem(p, by_frame);
   for (int f = 0; f < p.data->num_frames(); ++f) {
-    if (by_frame[f].empty()) continue;
+    if (!in_problem[f]) continue;
     FrameInformation fi = ComputeFrameInformation(p, f, by_frame[f], x, dq[f], pixel_sigma, joint_sigma);
     for (int j = 0; j < nq; ++j) info.joint_square[j] += dq[f][j] * dq[f][j];
     info.pixel_square += fi.pixel_square;
     info.pixel_rows += fi.pixel_rows;
+    info.extra_rows += fi.extra_rows;
+    info.local_parameters += p.LocalSize(f) - nq;
     ++info.joint_rows_per_joint;
     info.frame_a.push_back(std::move(fi.a));
     info.frame_x.push_back(std::move(fi.x));
     for (int k = 0; k < n; ++k) acc.NewRow() = fi.r.row(k);
   }
-  info.rows = info.pixel_rows + nq * info.joint_rows_per_joint;
+  info.rows = info.pixel_rows + info.extra_rows + nq * info.joint_rows_per_joint;
   info.r_factor = acc.Finish();
   return info;
 }
@@ -401,7 +731,12 @@ double UpdateNoise(const WhitenedInformation& info, const Estimability& est, con
   const int frames = info.joint_rows_per_joint;
   noise->joint_redundancy = Eigen::VectorXd::Constant(nq, frames) - trace;
   // The total redundancy is rows − (frames·nq + rank); the priors take Σ_j (frames − trace_j).
-  noise->pixel_redundancy = info.pixel_rows - (frames * nq + est.rank - trace.sum());
+  // Free-target poses take their own parameters; rows of extra terms (given σ) share the rest with
+  // the corners in proportion to their rows.
+  noise->pixel_redundancy = info.pixel_rows + info.extra_rows -
+                            (frames * nq + info.local_parameters + est.rank - trace.sum());
+  if (info.extra_rows > 0)
+    noise->pixel_redundancy *= static_cast<double>(info.pixel_rows) / (info.pixel_rows + info.extra_rows);
   double change = 0;
   noise->trusted = true;
   std::ostringstream note;
@@ -436,36 +771,88 @@ double UpdateNoise(const WhitenedInformation& info, const Estimability& est, con
   return change;
 }
 
-Eigen::Isometry3d StartTargetPose(const CaptureData& data) {
+namespace {
+
+// base_from_target through the nominal kinematics from cv::solvePnP in one view (its corners idx).
+Eigen::Isometry3d ViewPose(const CaptureData& data, const std::vector<int>& idx, int frame, int camera) {
   const Head& head = *data.head;
+  std::vector<cv::Point3d> object;
+  std::vector<cv::Point2d> image;
+  for (int i : idx) {
+    const CornerObservation& o = data.observations[i];
+    object.emplace_back(o.target_point.x(), o.target_point.y(), o.target_point.z());
+    image.emplace_back(o.pixel.x(), o.pixel.y());
+  }
+  const CameraIntrinsics& c = data.intrinsics[camera];
+  const cv::Matx33d k(c.fx, 0, c.cx, 0, c.fy, c.cy, 0, 0, 1);
+  const std::vector<double> dist = {c.k1, c.k2, c.p1, c.p2, c.k3};
+  cv::Vec3d rvec, tvec;
+  if (!cv::solvePnP(object, image, k, dist, rvec, tvec, false, cv::SOLVEPNP_ITERATIVE))
+    throw IdentifyError("cv::solvePnP failed for frame " + data.FrameName(frame) + ", camera '" +
+                        head.cameras()[camera].name + "'");
+  Eigen::Isometry3d camera_from_target = Eigen::Isometry3d::Identity();
+  camera_from_target.linear() = AngleAxisToMatrix(Eigen::Vector3d(rvec[0], rvec[1], rvec[2]));
+  camera_from_target.translation() = Eigen::Vector3d(tvec[0], tvec[1], tvec[2]);
+  KinematicsData kin(head);
+  ForwardKinematics(head, data.frame_joints[frame], nullptr, &kin);
+  return BaseFromCamera(head, kin, camera) * camera_from_target;
+}
+
+// Views (frame, camera) → corners of one target.
+std::map<std::pair<int, int>, std::vector<int>> TargetViews(const CaptureData& data, int target) {
   std::map<std::pair<int, int>, std::vector<int>> views;
   for (size_t i = 0; i < data.observations.size(); ++i)
-    views[{data.observations[i].frame, data.observations[i].camera}].push_back(static_cast<int>(i));
+    if (data.observations[i].target == target)
+      views[{data.observations[i].frame, data.observations[i].camera}].push_back(static_cast<int>(i));
+  return views;
+}
+
+}  // namespace
+
+Eigen::Isometry3d StartTargetPose(const CaptureData& data) {
+  const std::map<std::pair<int, int>, std::vector<int>> views = TargetViews(data, 0);
   const std::vector<int>* best = nullptr;
   std::pair<int, int> best_key;
   for (const auto& [key, idx] : views)
     if (!best || idx.size() > best->size()) best = &idx, best_key = key;
   if (!best || best->size() < 4) throw IdentifyError("no frame has 4 corners in one camera: the target's start pose cannot be found");
-  std::vector<cv::Point3d> object;
-  std::vector<cv::Point2d> image;
-  for (int i : *best) {
-    const CornerObservation& o = data.observations[i];
-    object.emplace_back(o.target_point.x(), o.target_point.y(), o.target_point.z());
-    image.emplace_back(o.pixel.x(), o.pixel.y());
+  return ViewPose(data, *best, best_key.first, best_key.second);
+}
+
+TargetStarts StartTargetPoses(const CaptureData& data, const std::vector<TargetMount>& targets) {
+  const Head& head = *data.head;
+  TargetStarts s;
+  s.pose.assign(targets.size(), Eigen::Isometry3d::Identity());
+  s.free.resize(targets.size());
+  for (size_t t = 0; t < targets.size(); ++t) {
+    const int ti = static_cast<int>(t);
+    const std::map<std::pair<int, int>, std::vector<int>> views = TargetViews(data, ti);
+    if (targets[t].placement == TargetPlacement::kFree) {
+      std::map<int, std::pair<int, const std::vector<int>*>> best;  // frame → (camera, corners)
+      for (const auto& [key, idx] : views) {
+        auto it = best.find(key.first);
+        if (idx.size() >= 4 && (it == best.end() || idx.size() > it->second.second->size())) best[key.first] = {key.second, &idx};
+      }
+      for (const auto& [frame, view] : best) s.free[t][frame] = ViewPose(data, *view.second, frame, view.first);
+      continue;
+    }
+    const std::vector<int>* best = nullptr;
+    std::pair<int, int> best_key;
+    for (const auto& [key, idx] : views)
+      if (!best || idx.size() > best->size()) best = &idx, best_key = key;
+    if (!best || best->size() < 4)
+      throw IdentifyError("target '" + targets[t].name + "': no frame has 4 of its corners in one camera: its start pose "
+                          "cannot be found");
+    const Eigen::Isometry3d base_from_target = ViewPose(data, *best, best_key.first, best_key.second);
+    if (targets[t].placement == TargetPlacement::kStatic) {
+      s.pose[t] = base_from_target;
+    } else {  // on a link: the mount that puts it there at that frame's nominal joints
+      KinematicsData kin(head);
+      ForwardKinematics(head, data.frame_joints[best_key.first], nullptr, &kin);
+      s.pose[t] = BaseFromLink(kin, targets[t].link).inverse() * base_from_target;
+    }
   }
-  const CameraIntrinsics& c = data.intrinsics[best_key.second];
-  const cv::Matx33d k(c.fx, 0, c.cx, 0, c.fy, c.cy, 0, 0, 1);
-  const std::vector<double> dist = {c.k1, c.k2, c.p1, c.p2, c.k3};
-  cv::Vec3d rvec, tvec;
-  if (!cv::solvePnP(object, image, k, dist, rvec, tvec, false, cv::SOLVEPNP_ITERATIVE))
-    throw IdentifyError("cv::solvePnP failed for frame " + data.FrameName(best_key.first) + ", camera '" +
-                        head.cameras()[best_key.second].name + "'");
-  Eigen::Isometry3d camera_from_target = Eigen::Isometry3d::Identity();
-  camera_from_target.linear() = AngleAxisToMatrix(Eigen::Vector3d(rvec[0], rvec[1], rvec[2]));
-  camera_from_target.translation() = Eigen::Vector3d(tvec[0], tvec[1], tvec[2]);
-  KinematicsData kin(head);
-  ForwardKinematics(head, data.frame_joints[best_key.first], nullptr, &kin);
-  return BaseFromCamera(head, kin, best_key.second) * camera_from_target;
+  return s;
 }
 
 
@@ -488,7 +875,13 @@ void Statistics(const IdentifyProblem& p, const IdentifyOptions& options, const 
   std::vector<ReprojectionRms> cams(head.num_cameras()), frames(data.num_frames());
   for (int c = 0; c < head.num_cameras(); ++c) cams[c].name = head.cameras()[c].name;
   for (int f = 0; f < data.num_frames(); ++f) frames[f].name = data.FrameName(f);
+  int used = 0;
   for (int i = 0; i < m; ++i) {
+    if (!p.use[i]) {
+      (*inlier)[i] = false;  // not in the problem (listed in res->skipped)
+      continue;
+    }
+    ++used;
     const CornerObservation& o = data.observations[i];
     const double rb = before.ok[i] ? before.residuals[i].squaredNorm() : NAN;
     const double ra = after.ok[i] ? after.residuals[i].squaredNorm() : NAN;
@@ -504,9 +897,63 @@ void Statistics(const IdentifyProblem& p, const IdentifyOptions& options, const 
       if (r.corners > 0) r.before = std::sqrt(r.before / (2 * r.corners)), r.after = std::sqrt(r.after / (2 * r.corners));
   res->rms_per_camera = cams;
   res->rms_per_frame = frames;
-  res->rms_before = std::sqrt(sum_b / (2.0 * m));
-  res->rms_after = std::sqrt(sum_a / (2.0 * m));
+  res->rms_before = used ? std::sqrt(sum_b / (2.0 * used)) : 0.0;
+  res->rms_after = used ? std::sqrt(sum_a / (2.0 * used)) : 0.0;
 }
+
+// What each non-link block is to a reader: "the pose of static camera 'cam' (mount[cam])".
+std::string BlockDescription(const Head& head, const std::vector<TargetMount>& targets, const IdentifyLayout& layout,
+                             int i) {
+  switch (layout.KindOf(i)) {
+    case IdentifyLayout::Kind::kMount: {
+      const Camera& c = head.cameras()[(i - layout.MountOffset(0)) / 6];
+      return c.link < 0 ? "the pose of static camera '" + c.name + "' (mount[" + c.name + "])"
+                        : "the mount of camera '" + c.name + "' on link '" + head.links()[c.link].name + "' (mount[" +
+                              c.name + "])";
+    }
+    case IdentifyLayout::Kind::kTarget: {
+      const TargetMount& t = targets[layout.TargetOf(i)];
+      const std::string label = layout.labels[layout.BlockStart(i)];
+      const std::string block = label.substr(0, label.rfind('.'));
+      return t.placement == TargetPlacement::kOnLink
+                 ? "the mount of target '" + t.name + "' on link '" + head.links()[t.link].name + "' (" + block + ")"
+                 : "the pose of static target '" + t.name + "' (" + block + ")";
+    }
+    case IdentifyLayout::Kind::kIntrinsics: return "the intrinsics (" + layout.labels[layout.BlockStart(i)] + "...)";
+    case IdentifyLayout::Kind::kLinkError: break;
+  }
+  return layout.labels[i];
+}
+
+}  // namespace
+
+std::vector<std::string> DescribeAbsorption(const Head& head, const std::vector<TargetMount>& targets,
+                                            const IdentifyLayout& layout, const IdentifiabilityAnalysis& a) {
+  // Per absorbing block (in layout order): the link errors whose null directions it takes up.
+  std::map<int, std::vector<int>> by_block;
+  for (const NullDirection& d : a.null_directions) {
+    std::vector<int> blocks, links;
+    for (const auto& [i, c] : d.components) {
+      if (layout.IsLinkError(i)) links.push_back(i);
+      else blocks.push_back(layout.BlockStart(i));
+    }
+    std::sort(blocks.begin(), blocks.end());
+    blocks.erase(std::unique(blocks.begin(), blocks.end()), blocks.end());
+    for (int b : blocks) by_block[b].insert(by_block[b].end(), links.begin(), links.end());
+  }
+  std::vector<std::string> out;
+  for (auto& [b, links] : by_block) {
+    if (links.empty()) continue;
+    std::sort(links.begin(), links.end());
+    links.erase(std::unique(links.begin(), links.end()), links.end());
+    std::string s = BlockDescription(head, targets, layout, b) + " absorbs ";
+    for (size_t k = 0; k < links.size(); ++k) s += (k ? ", " : "") + layout.labels[links[k]];
+    out.push_back(s);
+  }
+  return out;
+}
+
+namespace {
 
 // kPrior: move x along the weak directions (only) to the representative of least
 // Σ_links (x/tol)² (+ 1e-6·Σ_others (x/b)², so directions without link errors are defined too).
@@ -527,14 +974,21 @@ Eigen::VectorXd PriorGaugeRepresentative(const Estimability& e, const IdentifyLa
 }  // namespace
 
 IdentificationResult IdentifyHead(const CaptureData& data, const IdentifyOptions& options) {
-  const IdentifyProblem p = BuildIdentifyProblem(data, options);
+  return IdentifyFromProblem(BuildIdentifyProblem(data, options), options);
+}
+
+IdentificationResult IdentifyFromProblem(const IdentifyProblem& p, const IdentifyOptions& options) {
+  const CaptureData& data = *p.data;
   const Head& head = *data.head;
   IdentificationResult res;
   res.layout = p.layout;
   res.warnings = p.warnings;
   res.start = p.start;
   res.start_base_from_target = p.start_base_from_target;
-  res.num_corners = static_cast<int>(p.corners.size());
+  res.num_corners = static_cast<int>(std::count(p.use.begin(), p.use.end(), true));
+  res.targets = p.targets;
+  res.skipped = p.skipped;
+  res.reference = p.reference_note;
   const IdentifyLayout& layout = res.layout;
   const int n = layout.size(), nq = head.num_joints();
   std::vector<bool> prefer(n, false);
@@ -545,7 +999,7 @@ IdentificationResult IdentifyHead(const CaptureData& data, const IdentifyOptions
   noise.joint_sigma = options.joint_noise.size() ? options.joint_noise : DefaultJointSigma(head);
   noise.joint_sigma_estimated.assign(nq, options.joint_noise.size() == 0);
   Eigen::VectorXd x = p.start;
-  std::vector<Eigen::VectorXd> dq(data.num_frames(), Eigen::VectorXd::Zero(nq));
+  std::vector<Eigen::VectorXd> dq = p.ZeroLocal();
 
   // Identifiability at the start, from the model and the views alone (pixels do not enter): which
   // parameters the fix gauge holds, and whether anything but link errors is undetermined.
@@ -555,11 +1009,19 @@ IdentificationResult IdentifyHead(const CaptureData& data, const IdentifyOptions
     res.before = AnalyseIdentifiability(info.r_factor, prefer, options.rank_tolerance, 1.0, info.rows);
   }
   std::vector<std::string> cannot;
-  for (const NullDirection& d : res.before.null_directions)
-    if (!layout.IsLinkError(d.resolved_by)) cannot.push_back(d.Describe(layout.labels));
+  // A null direction is a failure of the data only when no link error takes part in it (e.g. the
+  // mounts trading with the target): one with a link error is that error absorbed by a pose (a
+  // static camera's pose takes the first link's dθ; its column may be smaller than the pose's,
+  // so the pose's parameter is the one held), reported as such. The reference is no failure.
+  for (const NullDirection& d : res.before.null_directions) {
+    bool link = false;
+    for (const auto& [i, c] : d.components) link |= layout.IsLinkError(i);
+    if (!link && std::find(p.reference.begin(), p.reference.end(), d.resolved_by) == p.reference.end())
+      cannot.push_back(d.Describe(layout.labels));
+  }
   if (!cannot.empty()) {
     std::ostringstream s;
-    s << "the data (" << data.num_frames() << " frames, " << p.corners.size() << " corners) cannot determine ";
+    s << "the data (" << data.num_frames() << " frames, " << res.num_corners << " corners) cannot determine ";
     for (size_t i = 0; i < cannot.size(); ++i) s << (i ? "; " : "") << cannot[i];
     s << " — add frames that move the joints and show the target to every camera";
     throw IdentifyError(s.str());
@@ -609,9 +1071,10 @@ IdentificationResult IdentifyHead(const CaptureData& data, const IdentifyOptions
     res.warnings.push_back(buf);
   }
   res.converged = res.summary.converged;
-  res.cost_before = res.summary.initial_cost / std::max<size_t>(1, p.corners.size());
-  res.cost_after = res.summary.final_cost / std::max<size_t>(1, p.corners.size());
-  res.joint_offsets = dq;
+  res.cost_before = res.summary.initial_cost / std::max(1, res.num_corners);
+  res.cost_after = res.summary.final_cost / std::max(1, res.num_corners);
+  res.frame_local = dq;
+  for (const Eigen::VectorXd& l : dq) res.joint_offsets.push_back(l.head(nq));
 
   res.sigma = Eigen::VectorXd::Constant(n, NAN);
   res.measured.assign(n, false);
@@ -669,7 +1132,27 @@ IdentificationResult IdentifyHead(const CaptureData& data, const IdentifyOptions
   res.link_errors = presented.head(head.num_errors());
   for (int c = 0; c < head.num_cameras(); ++c)
     res.link_from_camera.push_back(head.cameras()[c].link_from_camera * PoseFromBlock(presented.data() + layout.MountOffset(c)));
-  res.base_from_target = PoseFromBlock(presented.data() + layout.TargetOffset()) * res.start_base_from_target;
+  res.target_poses.assign(p.targets.size(), Eigen::Isometry3d::Identity());
+  res.free_target_poses.resize(p.targets.size());
+  for (size_t t = 0; t < p.targets.size(); ++t) {
+    const int ti = static_cast<int>(t);
+    switch (p.targets[t].placement) {
+      case TargetPlacement::kStatic:
+        res.target_poses[t] = PoseFromBlock(presented.data() + layout.TargetOffset(ti)) * p.target_starts.pose[t];
+        break;
+      case TargetPlacement::kOnLink:
+        res.target_poses[t] = p.target_starts.pose[t] * PoseFromBlock(presented.data() + layout.TargetOffset(ti));
+        break;
+      case TargetPlacement::kFree:
+        for (const auto& [f, start] : p.target_starts.free[t]) {
+          const int off = p.LocalTargetOffset(f, ti);
+          if (off >= 0) res.free_target_poses[t][f] = PoseFromBlock(dq[f].data() + off) * start;
+        }
+        break;
+    }
+  }
+  if (p.targets[0].placement == TargetPlacement::kStatic) res.base_from_target = res.target_poses[0];
+  res.absorbed = DescribeAbsorption(head, p.targets, layout, res.before);
   for (int c = 0; c < head.num_cameras(); ++c)
     res.intrinsics.push_back(layout.intrinsics ? CameraIntrinsics::FromArray(presented.data() + layout.IntrinsicsOffset(c),
                                                                              data.intrinsics[c].width, data.intrinsics[c].height)

@@ -1,36 +1,61 @@
 #pragma once
-// Identification of an as-built head (issue 4): the dθ, dd, dr, dα of every link, each camera's
-// mount, the target's pose and optionally the intrinsics, from corner observations, by a Ceres
-// bundle problem whose analytic derivative is the M1..M4 error Jacobian (calib/identify_cost.h).
+// Identification of an as-built head (issues 4, 13): the dθ, dd, dr, dα of every link, each
+// camera's mount, each target's pose and optionally the intrinsics, from corner observations, by
+// a Ceres bundle problem whose analytic derivative is the M1..M4 error Jacobian
+// (calib/identify_cost.h). One problem for every arrangement: cameras on links or on the base
+// (static), targets fixed in the base, carried by a link (eye-to-hand) or moved by hand (free),
+// any number of targets; a head with no joints is a camera or a stereo rig (`avs calibrate`).
 //
 // Parameter vector of a result (IdentifyLayout), in this order:
 //   link errors  4 per link, model/head.h order            "dtheta[2L]" ... (rad, mm)
 //   mounts       6 per camera: (t; ω) correction D(δ) right-multiplied to the nominal mount,
 //                in the camera frame                        "mount[left].tx" ... "mount[left].rz" (mm, rad)
-//   target       6: (t; ω) correction left-multiplied to the start pose, in the base frame
-//                                                           "target.tx" ... "target.rz" (mm, rad)
+//   targets      6 per target that is static or on a link (CaptureData::Targets() order):
+//                static: (t; ω) left-multiplied to the start pose, in the base frame;
+//                on a link: right-multiplied to the start mount, in the target frame
+//                                                           "target.tx" ... (one default target)
+//                                                           "target[far].tx" ... (named targets)
 //   intrinsics   9 per camera, only with estimate_intrinsics "intrinsics[left].fx" ... (px, -)
-//   joint offsets  num_joints per frame are solved for too (errors in variables, below) but are
-//                  eliminated per frame and not part of the vector.
+//   per frame    the frame's local parameters are solved for too but eliminated per frame and not
+//                part of the vector: its joint-reading offsets δq_f (num_joints, errors in
+//                variables, below), then a 6-block per free target seen in the frame (its pose,
+//                left-multiplied to that frame's solvePnP start, base frame). IdentifyProblem::
+//                LocalSize(f) is their number; a frame's local vector is [δq_f; free poses].
 //
 // Errors in variables. Every corner of a frame shares that frame's joint-reading errors, so the
 // corners are not independent. Each frame gets a block δq_f of joint-reading offsets (true joint =
 // reading + δq_f) with the prior δq_f,j / σ_j; corner residuals are whitened by the pixel σ. Both
 // σ come from IdentifyOptions or are estimated by variance-component estimation (Förstner): for
 // each group, σ² = (sum of its squared residuals) / (its share of the redundancy). The covariance
-// of the parameters is then (JᵀWJ)⁺ of the whitened problem, with the δq eliminated (Schur
-// complement in square-root form): honest at any number of frames, with or without intrinsics.
+// of the parameters is then (JᵀWJ)⁺ of the whitened problem, with the frame-local parameters
+// eliminated (Schur complement in square-root form): honest at any number of frames, with or
+// without intrinsics, and cheap with a free target (6 more columns per frame, never global).
+//
+// How a residual kind joins the problem (the hook for pose measurements, calib/pose_cost.h). A
+// residual is an IdentifyProblem::ResidualTerm: its frame, its rows (already whitened), where each
+// of its parameter blocks lives (BlockRef: in x, in the frame's local vector, or constant; the
+// corner's are CornerBlockRefs, in identify_cost.h's order) and an evaluate function. Terms added
+// to IdentifyProblem::extra_terms after BuildIdentifyProblem enter the Ceres solve (Solve: one
+// frame block per frame in Schur group 0, the globals in group 1), the per-frame elimination
+// (ComputeFrameInformation: their rows are stacked under the frame's corners, before the QR) and
+// so the covariance and estimability, through the same code as the corners. Their σ is given
+// (not estimated); the redundancy they add is shared with the corners' in proportion to rows.
 //
 // Estimability, not gauge (calib/identifiability.h). The data never fix every direction (the base
 // frame exists only through the target, a last link's errors trade with its mount, on heads with
-// skew axes a null direction mixes link errors of several links). A linear functional cᵀx is
-// MEASURED only if its component in the weak subspace of the whitened, column-scaled information
-// is negligible against its σ; a single parameter is reported with value and σ only then. The
-// others are reported through the estimable combinations of link errors they enter. The gauge
-// (fix / prior) is resolved after that, and changes only the presentation of the rest.
+// skew axes a null direction mixes link errors of several links, a static camera's pose absorbs
+// the first link's dθ and dd). A linear functional cᵀx is MEASURED only if its component in the
+// weak subspace of the whitened, column-scaled information is negligible against its σ; a single
+// parameter is reported with value and σ only then. The others are reported through the
+// estimable combinations of link errors they enter. The gauge (fix / prior) is resolved after
+// that, and changes only the presentation of the rest. When every camera is static and every
+// target free (camera calibration), nothing defines the world: the first camera's mount is held
+// at its nominal value as the reference (IdentifyProblem::reference) and reported as such.
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <array>
+#include <functional>
+#include <map>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -82,18 +107,33 @@ class IdentifyError : public std::runtime_error {
 
 // Where each quantity lives in a parameter vector, and its label.
 struct IdentifyLayout {
+  enum class Kind { kLinkError, kMount, kTarget, kIntrinsics };
   int num_links = 0, num_cameras = 0;
+  int num_target_blocks = 0;       // targets with a global block (static or on a link)
+  std::vector<int> target_block;   // per target: index of its global block, -1 for a free target
   bool intrinsics = false;
   std::vector<std::string> labels;
 
   IdentifyLayout() = default;
-  IdentifyLayout(const Head& head, bool estimate_intrinsics);
+  IdentifyLayout(const Head& head, bool estimate_intrinsics);  // one static target
+  IdentifyLayout(const Head& head, const std::vector<TargetMount>& targets, bool estimate_intrinsics);
   int size() const { return static_cast<int>(labels.size()); }
   int LinkOffset(int link) const { return 4 * link; }
   int MountOffset(int camera) const { return 4 * num_links + 6 * camera; }
-  int TargetOffset() const { return 4 * num_links + 6 * num_cameras; }
-  int IntrinsicsOffset(int camera) const { return TargetOffset() + 6 + kIntrinsicsSize * camera; }
+  // Offset of a target's global block; -1 for a free target (its poses are frame-local).
+  int TargetOffset(int target = 0) const {
+    return target_block[target] < 0 ? -1 : 4 * num_links + 6 * num_cameras + 6 * target_block[target];
+  }
+  int IntrinsicsOffset(int camera) const {
+    return 4 * num_links + 6 * (num_cameras + num_target_blocks) + kIntrinsicsSize * camera;
+  }
   bool IsLinkError(int i) const { return i < 4 * num_links; }
+  Kind KindOf(int i) const;
+  // The block parameter i is in: its first index and size (4, 6 or 9).
+  int BlockStart(int i) const;
+  int BlockSize(int i) const;
+  // The target whose global block holds parameter i (KindOf(i) == kTarget).
+  int TargetOf(int i) const;
 };
 
 struct ReprojectionRms {
@@ -137,7 +177,10 @@ struct WhitenedInformation {
   int joint_rows_per_joint = 0;    // frames with corners
   double pixel_square = 0;         // Σ |r|² over the included corners (px²)
   int pixel_rows = 0;
-  // Per frame with corners: A = R_qq⁻¹ and X = R_qq⁻¹·R_qg of its δq elimination.
+  int extra_rows = 0;              // rows of extra terms (given σ)
+  int local_parameters = 0;        // Σ_f local parameters beyond δq (free-target poses)
+  // Per frame with corners: A = R_qq⁻¹ and X = R_qq⁻¹·R_qg of its local elimination (rows and
+  // columns: [δq_f; free poses]).
   std::vector<Eigen::MatrixXd> frame_a, frame_x;
 };
 
@@ -157,6 +200,18 @@ struct IdentificationResult {
   std::vector<EstimableCombination> combinations;  // link-error combinations measured only jointly
   NoiseModel noise;
   std::vector<Eigen::VectorXd> joint_offsets;  // per frame δq_f (rad, mm)
+  std::vector<Eigen::VectorXd> frame_local;    // per frame [δq_f; free-target poses] (EvaluateCorners)
+  std::vector<TargetMount> targets;            // the capture's targets (CaptureData::Targets())
+  // Per target: static: base_from_target identified; on a link: link_from_target identified;
+  // free: identity (see free_target_poses). Target 0's static pose is also base_from_target.
+  std::vector<Eigen::Isometry3d> target_poses;
+  // Per free target, per frame: base_from_target identified (frames that saw it; else absent).
+  std::vector<std::map<int, Eigen::Isometry3d>> free_target_poses;
+  // One line per null direction group: which pose absorbs which link errors, e.g. "the pose of
+  // static camera 'cam' (mount[cam]) absorbs dtheta[pan], dd[pan]".
+  std::vector<std::string> absorbed;
+  std::vector<std::string> skipped;            // observations left out, with why (listed skips)
+  std::string reference;                       // what defines the world frame when nothing else does
   double residual_sigma = 0;           // = noise.pixel_sigma (px per axis)
   std::string covariance_method;
   int num_corners = 0;
@@ -196,21 +251,72 @@ inline constexpr double kDownWeightedShareWarning = 0.20;
 // this order; each is usable alone (tests, tools).
 IdentificationResult IdentifyHead(const CaptureData& data, const IdentifyOptions& options);
 
+// Where one parameter block of a residual lives (the hook at the top of this file).
+struct BlockRef {
+  enum class Where { kGlobal, kLocal, kConstant };
+  Where where = Where::kGlobal;
+  int offset = 0;                   // into x (kGlobal) or into the frame's local vector (kLocal)
+  int size = 0;
+  const double* constant = nullptr; // kConstant (e.g. intrinsics held at the dataset's values)
+};
+
+// Start poses of the targets (CaptureData::Targets() order), from cv::solvePnP through the nominal
+// kinematics: static, base_from_target T_0; on a link, link_from_target A_t0; free, per frame.
+struct TargetStarts {
+  std::vector<Eigen::Isometry3d> pose;                 // per target (identity for a free one)
+  std::vector<std::map<int, Eigen::Isometry3d>> free;  // per target, frame → base_from_target
+};
+
 // Step 1: the problem (layout, start vector, per-corner residual data, coverage warnings).
 struct IdentifyProblem {
   const CaptureData* data = nullptr;
   IdentifyLayout layout;
   Eigen::VectorXd start;                             // layout order
-  Eigen::Isometry3d start_base_from_target = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d start_base_from_target = Eigen::Isometry3d::Identity();  // target 0 (static)
+  std::vector<TargetMount> targets;                  // CaptureData::Targets()
+  TargetStarts target_starts;
   std::vector<CornerResidualData> corners;           // per observation
+  std::vector<bool> use;                             // per observation: in the problem (else skipped)
+  std::vector<std::string> skipped;                  // why observations were left out (listed)
   std::vector<std::array<double, kIntrinsicsSize>> fixed_intrinsics;  // per camera
   std::vector<std::string> warnings;
+  // Per frame: the free targets with a local pose block, in target order.
+  std::vector<std::vector<int>> frame_free;
+  // Parameters held at their start by definition (the world frame when nothing else defines it);
+  // their columns are left out of the information.
+  std::vector<int> reference;
+  std::string reference_note;
+
+  // A residual besides the corners (see the top of this file): rows whitened by the caller.
+  struct ResidualTerm {
+    int frame = 0;
+    int rows = 0;
+    std::vector<BlockRef> blocks;
+    std::string name;  // for error messages
+    // Whitened residuals (rows) and Jacobians (rows × blocks[k].size, row-major; null where not
+    // wanted); false where it cannot be evaluated.
+    std::function<bool(double const* const* params, double* residuals, double** jacobians)> evaluate;
+  };
+  std::vector<ResidualTerm> extra_terms;
+
+  int LocalSize(int frame) const;
+  // Offset of a free target's pose in frame f's local vector; -1 when it has none there.
+  int LocalTargetOffset(int frame, int target) const;
+  std::vector<Eigen::VectorXd> ZeroLocal() const;    // per frame, LocalSize zeros
 };
 IdentifyProblem BuildIdentifyProblem(const CaptureData& data, const IdentifyOptions& options);
+// Steps 2.. on a built problem: what IdentifyHead does after BuildIdentifyProblem. A caller that
+// adds residuals (IdentifyProblem::extra_terms, e.g. pose measurements) builds, adds, then calls this.
+IdentificationResult IdentifyFromProblem(const IdentifyProblem& problem, const IdentifyOptions& options);
 // The same problem around a given start pose of the target (no solvePnP, no coverage checks):
-// what a planner uses before any image exists, the target placement being designed.
+// what a planner uses before any image exists, the target placement being designed. One static
+// target (the capture planner's arrangement), or given starts for every target.
 IdentifyProblem BuildIdentifyProblemAt(const CaptureData& data, const IdentifyOptions& options,
                                        const Eigen::Isometry3d& start_base_from_target);
+IdentifyProblem BuildIdentifyProblemAt(const CaptureData& data, const IdentifyOptions& options,
+                                       const TargetStarts& starts);
+// The blocks of observation i's corner residual, identify_cost.h's order.
+std::vector<BlockRef> CornerBlockRefs(const IdentifyProblem& p, int observation);
 
 // Step 2: the whitened information at x (layout order) and joint offsets dq (per frame), from the
 // corners with include[i] (all when null). Throws IdentifyError when a corner falls behind its camera.
@@ -227,6 +333,7 @@ struct FrameInformation {
   Eigen::MatrixXd r, a, x;
   double pixel_square = 0;  // Σ |r|² over the corners (px²)
   int pixel_rows = 0;
+  int extra_rows = 0;       // rows of the frame's extra terms
 };
 FrameInformation ComputeFrameInformation(const IdentifyProblem& p, int frame, const std::vector<int>& corners,
                                          const Eigen::VectorXd& x, const Eigen::VectorXd& dq_frame, double pixel_sigma,
@@ -236,20 +343,29 @@ FrameInformation ComputeFrameInformation(const IdentifyProblem& p, int frame, co
 // errors, 10° and 20 mm for mounts, 20° and 200 mm for the target, 100 px / 1 for intrinsics.
 Eigen::VectorXd GaugeBound(const IdentifyLayout& layout);
 
-// Residuals of every corner at x, dq (px; ok[i] false where the point is behind the camera).
+// Residuals of every corner at x and the frames' local vectors dq (px; ok[i] false where the
+// point is behind the camera or the observation is not used).
 struct CornerResiduals {
   std::vector<Eigen::Vector2d> residuals;
   std::vector<bool> ok;
 };
 CornerResiduals EvaluateCorners(const IdentifyProblem& p, const Eigen::VectorXd& x, const std::vector<Eigen::VectorXd>& dq);
 
+// One line per pose that takes up null directions of link errors (IdentificationResult::absorbed):
+// "the pose of static camera 'cam' (mount[cam]) absorbs dd[pan], dtheta[pan]".
+std::vector<std::string> DescribeAbsorption(const Head& head, const std::vector<TargetMount>& targets,
+                                            const IdentifyLayout& layout, const IdentifiabilityAnalysis& analysis);
+
 // Variance-component estimation: updates the σ not given in `options` from `info` (computed with
 // `noise`'s current σ); returns the largest relative change of a σ.
 double UpdateNoise(const WhitenedInformation& info, const Estimability& estimability, const IdentifyOptions& options,
                    NoiseModel* noise);
 
-// The start pose of the target: cv::solvePnP in the (frame, camera) with the most corners,
+// The start pose of target 0 (static): cv::solvePnP in the (frame, camera) with the most corners,
 // through the nominal kinematics. Throws IdentifyError when no view has 4 corners.
 Eigen::Isometry3d StartTargetPose(const CaptureData& data);
+// Every target's start (see TargetStarts); a free target gets one per frame in which some camera
+// sees 4 or more of its corners (the other frames' corners of it are skipped by the problem).
+TargetStarts StartTargetPoses(const CaptureData& data, const std::vector<TargetMount>& targets);
 
 }  // namespace avs

@@ -46,36 +46,89 @@ Eigen::Isometry3d PoseFromBlock(const double* block) {
   return d;
 }
 
+std::vector<int> ResidualLinks(const Head& head, int sensor_link, int target_link, std::vector<bool>* on_sensor,
+                               std::vector<bool>* on_target) {
+  std::vector<int> links = head.ChainTo(sensor_link);
+  const size_t ns = links.size();
+  std::vector<int> tchain = head.ChainTo(target_link);
+  // The chains share a prefix (a tree): the target's links past it follow the sensor chain.
+  size_t shared = 0;
+  while (shared < tchain.size() && shared < ns && tchain[shared] == links[shared]) ++shared;
+  links.insert(links.end(), tchain.begin() + shared, tchain.end());
+  if (on_sensor) {
+    on_sensor->assign(links.size(), false);
+    std::fill(on_sensor->begin(), on_sensor->begin() + ns, true);
+  }
+  if (on_target) {
+    on_target->assign(links.size(), false);
+    std::fill(on_target->begin(), on_target->begin() + shared, true);
+    std::fill(on_target->begin() + ns, on_target->end(), true);
+  }
+  return links;
+}
+
+void ComputeArrangementFrames(const Head& head, int sensor_link, int target_link,
+                              const Eigen::Isometry3d& link_from_target, const Eigen::VectorXd& joints,
+                              double const* const* link_blocks, const double* dq, KinematicsData* kin,
+                              ArrangementFrames* out) {
+  out->links = ResidualLinks(head, sensor_link, target_link, &out->on_sensor, &out->on_target);
+  for (size_t j = 0; j < out->links.size(); ++j) {
+    const int link = out->links[j];
+    DhParameters p = head.LinkParameters(link, joints);
+    const double* e = link_blocks[j];
+    p.theta += e[0], p.d += e[1], p.r += e[2], p.alpha += e[3];
+    const int joint = head.links()[link].joint;
+    if (joint >= 0 && dq) (head.joints()[joint].type == JointType::kRevolute ? p.theta : p.d) += dq[joint];
+    const int parent = head.links()[link].parent;
+    // Parents come first in the union (a chain, or the shared prefix and then the target's links).
+    const Eigen::Isometry3d frame = parent < 0 ? DhTransform(p) : kin->base_from_link[parent] * DhTransform(p);
+    SetLinkFrame(kin, link, p, frame);
+  }
+  out->base_from_sensor_link = BaseFromLink(*kin, sensor_link);
+  out->base_from_target_frame =
+      target_link < 0 ? Eigen::Isometry3d::Identity() : kin->base_from_link[target_link] * link_from_target;
+}
+
 namespace {
 
 // The residual written once, templated on the scalar, for autodiff and numeric differences.
 struct CornerFunctor {
-  explicit CornerFunctor(CornerResidualData d) : data(std::move(d)) {}
+  explicit CornerFunctor(CornerResidualData d) : data(std::move(d)) {
+    links = ResidualLinks(*data.head, data.head->cameras()[data.camera].link, data.target_link);
+  }
 
   template <typename T>
   bool operator()(T const* const* params, T* residuals) const {
+    using M4 = Eigen::Matrix<T, 4, 4>;
     const Head& head = *data.head;
-    const std::vector<int>& chain = head.chain(data.camera);
-    const int n = static_cast<int>(chain.size());
-    Eigen::Matrix<T, 4, 4> base_from_end = Eigen::Matrix<T, 4, 4>::Identity();
+    const int n = static_cast<int>(links.size());
     const T* dq = params[n + 3];
+    std::vector<M4> frame(head.num_links(), M4::Identity());
     for (int j = 0; j < n; ++j) {
-      const DhParameters p = head.LinkParameters(chain[j], data.joints);
+      const DhParameters p = head.LinkParameters(links[j], data.joints);
       const T* e = params[j];
       T theta = T(p.theta) + e[0], d = T(p.d) + e[1];
-      const int joint = head.links()[chain[j]].joint;
+      const int joint = head.links()[links[j]].joint;
       if (joint >= 0) (head.joints()[joint].type == JointType::kRevolute ? theta : d) += dq[joint];
-      base_from_end = base_from_end * DhMatrix<T>(theta, d, T(p.r) + e[2], T(p.alpha) + e[3]);
+      const int parent = head.links()[links[j]].parent;
+      const M4 a = DhMatrix<T>(theta, d, T(p.r) + e[2], T(p.alpha) + e[3]);
+      frame[links[j]] = parent < 0 ? a : M4(frame[parent] * a);
     }
-    const Eigen::Matrix4d mount0 = head.cameras()[data.camera].link_from_camera.matrix();
-    const Eigen::Matrix<T, 4, 4> base_from_mount = base_from_end * mount0.cast<T>();
-    // Target point in the base frame: R(ω_t)·y + t_t.
+    const Camera& cam = head.cameras()[data.camera];
+    const M4 base_from_end = cam.link < 0 ? M4::Identity() : frame[cam.link];
+    const Eigen::Matrix4d mount0 = cam.link_from_camera.matrix();
+    const M4 base_from_mount = base_from_end * mount0.cast<T>();
+    // Target point in G: R(ω_t)·y + t_t; then into the base frame through T_bG.
     const T* tb = params[n + 1];
     const T y[3] = {T(data.start_base_point.x()), T(data.start_base_point.y()),
                     T(data.start_base_point.z())};
     T ry[3];
     ceres::AngleAxisRotatePoint(tb + 3, y, ry);
-    const Eigen::Matrix<T, 3, 1> pb(ry[0] + tb[0], ry[1] + tb[1], ry[2] + tb[2]);
+    Eigen::Matrix<T, 3, 1> pb(ry[0] + tb[0], ry[1] + tb[1], ry[2] + tb[2]);
+    if (data.target_link >= 0) {
+      const M4 g = frame[data.target_link] * data.link_from_target.matrix().cast<T>();
+      pb = g.template topLeftCorner<3, 3>() * pb + g.template topRightCorner<3, 1>();
+    }
     // Into the nominal-mount frame, then through D(δ_m)⁻¹.
     const Eigen::Matrix<T, 3, 3> r = base_from_mount.template topLeftCorner<3, 3>();
     const Eigen::Matrix<T, 3, 1> q = r.transpose() * (pb - base_from_mount.template topRightCorner<3, 1>());
@@ -92,13 +145,14 @@ struct CornerFunctor {
   }
 
   CornerResidualData data;
+  std::vector<int> links;
 };
 
 class AnalyticCornerCost : public ceres::CostFunction {
  public:
   explicit AnalyticCornerCost(CornerResidualData d) : data_(std::move(d)) {
     set_num_residuals(2);
-    const int n = static_cast<int>(data_.head->chain(data_.camera).size());
+    const int n = CornerCostBlocks(data_) - 4;
     for (int j = 0; j < n; ++j) mutable_parameter_block_sizes()->push_back(kDhParameters);
     mutable_parameter_block_sizes()->push_back(kPoseBlockSize);
     mutable_parameter_block_sizes()->push_back(kPoseBlockSize);
@@ -119,28 +173,22 @@ class AnalyticCornerCost : public ceres::CostFunction {
 bool EvaluateCornerAnalytic(const CornerResidualData& data_, double const* const* params, double* residuals,
                             double** jacobians) {
     const Head& head = *data_.head;
-    const std::vector<int>& chain = head.chain(data_.camera);
-    const int n = static_cast<int>(chain.size());
-    // Exact perturbed kinematics of the chain (only its links are filled in).
+    const Camera& cam = head.cameras()[data_.camera];
+    // Exact perturbed kinematics of the union of both chains (only its links are filled in).
     KinematicsData kin(head);
-    Eigen::Isometry3d base_from_end = Eigen::Isometry3d::Identity();
+    ArrangementFrames fr;
+    const int n = CornerCostBlocks(data_) - 4;
     const double* dq = params[n + 3];
-    for (int j = 0; j < n; ++j) {
-      DhParameters p = head.LinkParameters(chain[j], data_.joints);
-      const double* e = params[j];
-      p.theta += e[0], p.d += e[1], p.r += e[2], p.alpha += e[3];
-      const int joint = head.links()[chain[j]].joint;
-      if (joint >= 0) (head.joints()[joint].type == JointType::kRevolute ? p.theta : p.d) += dq[joint];
-      base_from_end = base_from_end * DhTransform(p);
-      SetLinkFrame(&kin, chain[j], p, base_from_end);
-    }
+    ComputeArrangementFrames(head, cam.link, data_.target_link, data_.link_from_target, data_.joints, params, dq,
+                             &kin, &fr);
     const Eigen::Isometry3d mount_correction = PoseFromBlock(params[n]);
-    const Eigen::Isometry3d base_from_camera =
-        base_from_end * head.cameras()[data_.camera].link_from_camera * mount_correction;
+    const Eigen::Isometry3d base_from_camera = fr.base_from_sensor_link * cam.link_from_camera * mount_correction;
     const double* tb = params[n + 1];
     const Eigen::Vector3d wt(tb[3], tb[4], tb[5]);
     const Eigen::Vector3d ry = AngleAxisToMatrix(wt) * data_.start_base_point;
-    const Eigen::Vector3d pb = ry + Eigen::Vector3d(tb[0], tb[1], tb[2]);
+    const Eigen::Vector3d pg = ry + Eigen::Vector3d(tb[0], tb[1], tb[2]);  // q, in G
+    const bool on_link = data_.target_link >= 0;
+    const Eigen::Vector3d pb = on_link ? Eigen::Vector3d(fr.base_from_target_frame * pg) : pg;
     const Eigen::Matrix3d rc_t = base_from_camera.linear().transpose();
     const Eigen::Vector3d pc = rc_t * (pb - base_from_camera.translation());
     if (!(pc.z() > 1e-9)) return false;
@@ -158,18 +206,28 @@ bool EvaluateCornerAnalytic(const CornerResidualData& data_, double const* const
     dp_dxi.leftCols<3>() = -Eigen::Matrix3d::Identity();
     dp_dxi.rightCols<3>() = Skew(pc);
     const Eigen::Matrix<double, 2, 6> d_twist = d_point * dp_dxi;
+    // d pixel / d point in G (a base target: G is the base), and / d twist of T_bG (in G).
+    Eigen::Matrix<double, 2, 3> d_g = d_point * rc_t;
+    if (on_link) d_g = d_g * fr.base_from_target_frame.linear();
+    Eigen::Matrix<double, 2, 6> d_target_twist;
+    d_target_twist.leftCols<3>() = d_g;
+    d_target_twist.rightCols<3>() = -d_g * Skew(pg);
 
-    // The M1..M4 error Jacobian at the current errors, in the (corrected) camera frame, with the
-    // projection's derivative folded in (model/kinematics.h: LinkErrorJacobian). A joint offset
-    // moves every link its joint drives by dθ (revolute) or dd (prismatic): the same columns.
+    // The M1..M4 error Jacobian at the current errors, through the camera's pose (sensor chain)
+    // and the target's (target chain), with the projection's derivative folded in
+    // (model/kinematics.h: LinkErrorJacobian). A joint offset moves every link its joint drives
+    // by dθ (revolute) or dd (prismatic): the same columns.
     double* jq = jacobians[n + 3];
     const int nq = head.num_joints();
     if (jq) std::fill(jq, jq + 2 * nq, 0.0);
     for (int j = 0; j < n; ++j) {
-      const int joint = head.links()[chain[j]].joint;
+      const int link = fr.links[j];
+      const int joint = head.links()[link].joint;
       const bool want_q = jq && joint >= 0;
       if (!jacobians[j] && !want_q) continue;
-      const Eigen::Matrix<double, 2, 4> jl = LinkErrorJacobian<2>(d_twist, kin, chain[j], base_from_camera);
+      Eigen::Matrix<double, 2, 4> jl = Eigen::Matrix<double, 2, 4>::Zero();
+      if (fr.on_sensor[j]) jl = LinkErrorJacobian<2>(d_twist, kin, link, base_from_camera);
+      if (fr.on_target[j]) jl += LinkErrorJacobian<2>(d_target_twist, kin, link, fr.base_from_target_frame);
       if (jacobians[j]) {
         Eigen::Map<Eigen::Matrix<double, 2, 4, Eigen::RowMajor>> out(jacobians[j]);
         out = jl;
@@ -192,7 +250,7 @@ bool EvaluateCornerAnalytic(const CornerResidualData& data_, double const* const
       dpb.leftCols<3>() = Eigen::Matrix3d::Identity();
       dpb.rightCols<3>() = -Skew(ry) * SO3RightJacobian(wt).transpose();
       Eigen::Map<Eigen::Matrix<double, 2, 6, Eigen::RowMajor>> jt(jacobians[n + 1]);
-      jt = d_point * rc_t * dpb;
+      jt = d_g * dpb;
     }
     if (want_intr) {
       Eigen::Map<Eigen::Matrix<double, 2, kIntrinsicsSize, Eigen::RowMajor>> ji(jacobians[n + 2]);
@@ -204,8 +262,8 @@ bool EvaluateCornerAnalytic(const CornerResidualData& data_, double const* const
 namespace {
 
 template <typename Cost>
-void AddBlocks(Cost* cost, const Head& head, int camera) {
-  for (size_t j = 0; j < head.chain(camera).size(); ++j) cost->AddParameterBlock(kDhParameters);
+void AddBlocks(Cost* cost, const Head& head, int links) {
+  for (int j = 0; j < links; ++j) cost->AddParameterBlock(kDhParameters);
   cost->AddParameterBlock(kPoseBlockSize);
   cost->AddParameterBlock(kPoseBlockSize);
   cost->AddParameterBlock(kIntrinsicsSize);
@@ -218,20 +276,20 @@ void AddBlocks(Cost* cost, const Head& head, int camera) {
 std::unique_ptr<ceres::CostFunction> MakeCornerCost(JacobianKind kind, CornerResidualData data) {
   if (!data.head) throw std::invalid_argument("MakeCornerCost: no head");
   const Head& head = *data.head;
-  const int camera = data.camera;
+  const int links = CornerCostBlocks(data) - 4;
   switch (kind) {
     case JacobianKind::kAnalytic:
       return std::make_unique<AnalyticCornerCost>(std::move(data));
     case JacobianKind::kAutodiff: {
       auto cost = std::make_unique<ceres::DynamicAutoDiffCostFunction<CornerFunctor, 8>>(
           new CornerFunctor(std::move(data)));
-      AddBlocks(cost.get(), head, camera);
+      AddBlocks(cost.get(), head, links);
       return cost;
     }
     case JacobianKind::kNumeric: {
       auto cost = std::make_unique<ceres::DynamicNumericDiffCostFunction<CornerFunctor, ceres::CENTRAL>>(
           new CornerFunctor(std::move(data)));
-      AddBlocks(cost.get(), head, camera);
+      AddBlocks(cost.get(), head, links);
       return cost;
     }
   }

@@ -1,35 +1,48 @@
 #pragma once
-// The reprojection residual of the identification (issue 4) and its three derivatives.
+// The reprojection residual of the identification (issues 4, 13) and its three derivatives.
 //
 // One residual per detected corner: pixel − Project(K, camera_from_base · base_from_target · X).
-// Its parameter blocks, in this order (one block per physical quantity):
-//   [ chain link 0 errors (4), ..., chain link n−1 errors (4),     dθ, dd, dr, dα (rad, mm, mm, rad)
-//     mount correction (6), target pose correction (6), intrinsics (9),
+// The camera (sensor) hangs from a link or from the base (a static camera: empty chain); the
+// target is a base-frame target (fixed in the base, or moved by hand: one pose per frame) or is
+// carried by a link (eye-to-hand). Its parameter blocks, in this order (one per quantity):
+//   [ union link 0 errors (4), ..., union link n−1 errors (4),     dθ, dd, dr, dα (rad, mm, mm, rad)
+//     sensor mount correction (6), target pose correction (6), intrinsics (9),
 //     joint-reading offsets of the corner's frame (head.num_joints()) ]
-// where the chain is head.chain(camera), base to the camera's link. The joint offsets δq are the
-// errors in variables of the identification (calib/identify.h): the true joint value is the
-// reading plus δq, so δq_j enters every link joint j drives as a dθ (revolute) or a dd
-// (prismatic), and its derivative is that link's dθ or dd column of the M1..M4 block.
+// where the union is head.chain(camera) (base to the camera's link) followed by the links of the
+// target's chain that are not on it, base to tip (ResidualLinks). A link on both chains appears
+// once. The joint offsets δq are the errors in variables of the identification (calib/identify.h):
+// the true joint value is the reading plus δq, so δq_j enters every union link joint j drives as
+// a dθ (revolute) or a dd (prismatic), and its derivative is that link's dθ or dd column.
 //
 // Pose blocks are 6-vectors δ = (t; ω): translation t in mm, rotation ω as an angle-axis vector
 // in rad, turned into the rigid transform D(δ) = [R(ω) | t]. They correct a start pose:
-//   mount   link_from_camera = A_c · D(δ_m)      right-multiplied: t, ω in the camera frame
-//   target  base_from_target = D(δ_t) · T_0      left-multiplied:  t, ω in the base frame
+//   mount          link_from_camera = A_c · D(δ_m)       right-multiplied: t, ω in the camera frame
+//                  (a static camera: A_c is base_from_camera)
+//   base target    base_from_target = D(δ_t) · T_0        left-multiplied: t, ω in the base frame
+//   target on link link_from_target = A_t · D(δ_t)        right-multiplied: t, ω in the target frame
 // so a mount label "mount[left].tz" is along the camera's optical axis and "target.rz" is a
-// rotation of the target about the base z axis (the pan axis of a pan/tilt head). T_0 is the
-// start estimate of the target pose; a residual holds the corner as y = T_0 · X (base frame).
+// rotation of a base target about the base z axis (the pan axis of a pan/tilt head). A residual
+// holds the corner as y, in the frame G where the target correction acts: y = T_0 · X (G = the
+// base) for a base target, y = X (G = the frame F_t·A_t, F_t the carrying link's frame) on a link.
+// With q = R(ω_t)·y + t_t the corrected point in G, the corner in the base frame is P = T_bG·q.
 //
 // Derivatives. With p the camera-frame point and T → T·(I + Δ(ξ)) a camera-pose twist
-// ξ = (translation; rotation), dp/dξ = [−I | [p]×]. The link-error part of ξ is the M1..M4
-// error Jacobian (model/kinematics.h ChainErrorJacobian), evaluated at the current errors,
-// where it is exact; the mount's is ξ = (R(ω)ᵀ dt; J_r(ω) dω); the target's moves the base
-// point by dP = dt − [R(ω)y]× J_l(ω) dω. Chained with ProjectWithJacobians' 2×3 and 2×9.
+// ξ = (translation; rotation), dp/dξ = [−I | [p]×]. A twist ζ of T_bG (in G) moves the base point
+// by dP = R_bG·[I | −[q]×]·ζ, i.e. dp = R_bcᵀ·R_bG·[I | −[q]×]·ζ (R_bc the camera's rotation). The link-error part of
+// ξ and of ζ is the M1..M4 error Jacobian (model/kinematics.h LinkErrorJacobian), evaluated at
+// the current errors, where it is exact: a union link contributes through the camera's pose when
+// it is on the sensor chain, through the target's pose when it is on the target chain, and the
+// sum of both when it is on both (the shared prefix of an eye-in-hand/eye-to-hand pair: moving
+// it moves camera and target together, and the two terms cancel to the extent they do). The
+// mount's ξ = (R(ω)ᵀ dt; J_r(ω) dω); the target's moves q by dq = dt − [R(ω)y]× J_l(ω) dω.
+// Chained with ProjectWithJacobians' 2×3 and 2×9.
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <memory>
 
 #include "calib/camera_model.h"
 #include "model/head.h"
+#include "model/kinematics.h"
 
 namespace ceres {
 class CostFunction;
@@ -53,10 +66,35 @@ Eigen::Isometry3d PoseFromBlock(const double* block);
 struct CornerResidualData {
   const Head* head = nullptr;
   int camera = 0;
+  // The link carrying the target (eye-to-hand), with its start mount A_t; -1: a base target.
+  int target_link = -1;
+  Eigen::Isometry3d link_from_target = Eigen::Isometry3d::Identity();
   Eigen::VectorXd joints;                           // internal units
-  Eigen::Vector3d start_base_point = Eigen::Vector3d::Zero();  // y = T_0 · X, mm
+  // y, mm: T_0 · X for a base target (its start pose folded in), X (target frame) on a link.
+  Eigen::Vector3d start_base_point = Eigen::Vector3d::Zero();
   Eigen::Vector2d pixel = Eigen::Vector2d::Zero();  // observed, px
 };
+
+// The union of a sensor's chain (from sensor_link, -1 = the base) and a target's chain (from
+// target_link), in block order: the sensor chain base to tip, then the target-chain links not on
+// it, base to tip. `on_sensor`/`on_target` (optional) say which chain(s) each link is on. The
+// pose residual (calib/pose_cost.h) uses the same union.
+std::vector<int> ResidualLinks(const Head& head, int sensor_link, int target_link,
+                               std::vector<bool>* on_sensor = nullptr, std::vector<bool>* on_target = nullptr);
+// The union links and the target point of a residual at the given link-error blocks (one per
+// union link, DH order) and joint offsets: fills `kin` for every union link and returns
+// base_from_end of the sensor's link (identity for the base) and T_bG (identity for a base
+// target). One place for the perturbed kinematics of both chains.
+struct ArrangementFrames {
+  std::vector<int> links;
+  std::vector<bool> on_sensor, on_target;
+  Eigen::Isometry3d base_from_sensor_link = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d base_from_target_frame = Eigen::Isometry3d::Identity();  // T_bG
+};
+void ComputeArrangementFrames(const Head& head, int sensor_link, int target_link,
+                              const Eigen::Isometry3d& link_from_target, const Eigen::VectorXd& joints,
+                              double const* const* link_blocks, const double* dq, KinematicsData* kin,
+                              ArrangementFrames* out);
 
 // The residual with the chosen derivative; parameter blocks as documented above. The caller
 // owns the returned cost function. A point on or behind the camera's centre plane makes
@@ -68,9 +106,11 @@ std::unique_ptr<ceres::CostFunction> MakeCornerCost(JacobianKind kind, CornerRes
 bool EvaluateCornerAnalytic(const CornerResidualData& data, double const* const* params, double* residuals,
                             double** jacobians);
 
-// Number of parameter blocks (chain links + 4) of a camera's residual.
-inline int CornerCostBlocks(const Head& head, int camera) {
-  return static_cast<int>(head.chain(camera).size()) + 4;
+// Number of parameter blocks (union links + 4) of a corner's residual.
+inline int CornerCostBlocks(const CornerResidualData& d) {
+  return static_cast<int>(ResidualLinks(*d.head, d.head->cameras()[d.camera].link, d.target_link).size()) + 4;
 }
+// The same for a camera and a base target (the arrangement before issue 13).
+inline int CornerCostBlocks(const Head& head, int camera) { return static_cast<int>(head.chain(camera).size()) + 4; }
 
 }  // namespace avs

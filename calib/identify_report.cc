@@ -18,8 +18,8 @@ void UnitOf(const IdentifyLayout& layout, const ReportContext& ctx, int i, doubl
     const bool ang = DhIsAngular(i % 4);
     *scale = ang ? ctx.units.angle.radians : ctx.units.length.millimetres;
     *unit = ang ? ctx.units.angle.name : ctx.units.length.name;
-  } else if (i < layout.TargetOffset() + 6) {
-    const int k = (i - layout.MountOffset(0)) % 6;
+  } else if (layout.KindOf(i) != IdentifyLayout::Kind::kIntrinsics) {
+    const int k = i - layout.BlockStart(i);
     *scale = k < 3 ? ctx.units.length.millimetres : ctx.units.angle.radians;
     *unit = k < 3 ? ctx.units.length.name : ctx.units.angle.name;
   } else {
@@ -82,6 +82,9 @@ std::string FormatIdentificationReport(const IdentificationResult& r, const Capt
   for (const std::string& w : r.warnings) s << "warning: " << w << "\n";
   s << "\nidentifiability before the solve (nominal head, assumed noise):\n" << r.before.Describe(r.layout.labels);
   s << "resolved: " << r.gauge_resolution << "\n";
+  for (const std::string& a : r.absorbed) s << "absorbed: " << a << "\n";
+  if (!r.reference.empty()) s << "reference: " << r.reference << "\n";
+  for (const std::string& k : r.skipped) s << "skipped: " << k << "\n";
   s << "identifiability at the solution:\n" << r.after.Describe(r.layout.labels);
   std::snprintf(buf, sizeof buf,
                 "estimability: %d weak direction(s); a value is MEASURED when its weak part can move it by at most %.0f %% of "
@@ -213,6 +216,29 @@ std::string FormatIdentificationJson(const IdentificationResult& r, const Captur
                     {"corner", f.corner}, {"residual_px", Num(f.residual)}});
   j["down_weighted"] = down;
   j["warnings"] = r.warnings;
+  j["absorbed"] = r.absorbed;
+  j["skipped"] = r.skipped;
+  if (!r.reference.empty()) j["reference"] = r.reference;
+  {
+    nlohmann::json targets = nlohmann::json::array();
+    auto pose = [](const Eigen::Isometry3d& t) {
+      nlohmann::json rot = nlohmann::json::array();
+      for (int i = 0; i < 3; ++i) rot.push_back({t.linear()(i, 0), t.linear()(i, 1), t.linear()(i, 2)});
+      return nlohmann::json{{"rotation", rot}, {"translation_mm", {t.translation().x(), t.translation().y(), t.translation().z()}}};
+    };
+    for (size_t t = 0; t < r.targets.size(); ++t) {
+      nlohmann::json e{{"name", r.targets[t].name}, {"placement", TargetPlacementName(r.targets[t].placement)}};
+      if (r.targets[t].placement == TargetPlacement::kOnLink) e["link_from_target"] = pose(r.target_poses[t]);
+      if (r.targets[t].placement == TargetPlacement::kStatic) e["base_from_target"] = pose(r.target_poses[t]);
+      if (r.targets[t].placement == TargetPlacement::kFree) {
+        nlohmann::json frames = nlohmann::json::array();
+        for (const auto& [f, p] : r.free_target_poses[t]) frames.push_back({{"frame", data.FrameName(f)}, {"base_from_target", pose(p)}});
+        e["frames"] = frames;
+      }
+      targets.push_back(e);
+    }
+    j["targets"] = targets;
+  }
   nlohmann::json corr = nlohmann::json::array();
   for (int i = 0; i < r.correlation.rows(); ++i) {
     nlohmann::json row = nlohmann::json::array();

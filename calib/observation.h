@@ -1,6 +1,7 @@
 #pragma once
-// What the identification reads: corner observations of a known target, seen by the head's
-// cameras in frames taken at known joint values. Adapter-free: the dataset/detection front end
+// What the identification reads: corner observations of known targets, seen by the head's
+// cameras in frames taken at known joint values. Each target is static, carried by a link or
+// moved by hand (model/head.h TargetMount; issue 13). Adapter-free: the dataset/detection front end
 // (or a test) fills a CaptureData and calls IdentifyHead (calib/identify.h).
 //
 // Units: target points in mm (target frame), joints in internal units (rad, mm), pixels in
@@ -17,9 +18,10 @@ namespace avs {
 struct CornerObservation {
   int frame = 0;                   // index into CaptureData::frame_joints
   int camera = 0;                  // head camera index
-  int target = 0;  // index into the capture's targets
-  int tag_id = 0;                  // AprilTag id (for reports)
-  int corner = 0;                  // 0..3, the tag's corner (for reports)
+  int target = 0;                  // index into CaptureData::Targets()
+  int tag_id = 0;                  // the target's feature id: AprilTag id, ChArUco corner id,
+                                   // chessboard inner-corner index (row-major); for reports
+  int corner = 0;                  // 0..3 the tag's corner (AprilTag), 0 otherwise (for reports)
   Eigen::Vector3d target_point = Eigen::Vector3d::Zero();  // mm, target frame
   Eigen::Vector2d pixel = Eigen::Vector2d::Zero();         // px, OpenCV convention
 };
@@ -30,6 +32,15 @@ struct CaptureData {
   std::vector<Eigen::VectorXd> frame_joints;   // per frame, head.num_joints() values
   std::vector<std::string> frame_ids;          // per frame, for reports (may be empty: "#i")
   std::vector<CornerObservation> observations;
+  // The targets observations refer to. Empty: the head's declared targets (Head::targets()), or,
+  // when it declares none, one static target named "target" (the arrangement before issue 13).
+  std::vector<TargetMount> targets;
+
+  std::vector<TargetMount> Targets() const {
+    if (!targets.empty()) return targets;
+    if (head && !head->targets().empty()) return head->targets();
+    return {TargetMount{}};
+  }
 
   int num_frames() const { return static_cast<int>(frame_joints.size()); }
   std::string FrameName(int frame) const {

@@ -74,7 +74,7 @@ std::vector<std::string> StageDetectionOverlays(const Dataset& dataset, const Da
 std::vector<CornerResidual> IdentifiedCornerResiduals(const CaptureData& data, const IdentifyOptions& options,
                                                       const IdentificationResult& result) {
   const IdentifyProblem p = BuildIdentifyProblem(data, options);
-  const CornerResiduals e = EvaluateCorners(p, result.estimate, result.joint_offsets);
+  const CornerResiduals e = EvaluateCorners(p, result.estimate, result.frame_local);
   std::vector<CornerResidual> out(data.observations.size());
   for (size_t i = 0; i < out.size(); ++i) {
     const CornerObservation& o = data.observations[i];

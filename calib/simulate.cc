@@ -340,7 +340,7 @@ SimulationResult Simulate(const SimulationConfig& c, uint64_t seed, const std::s
     mounts[cam] = head.cameras()[cam].link_from_camera * offset;
   }
   const auto camera_from_target = [&](const KinematicsData& data, int cam) {
-    const Eigen::Isometry3d base_from_camera = data.base_from_link[head.cameras()[cam].link] * mounts[cam];
+    const Eigen::Isometry3d base_from_camera = BaseFromLink(data, head.cameras()[cam].link) * mounts[cam];
     return base_from_camera.inverse() * c.base_from_target;
   };
 

@@ -163,7 +163,7 @@ Triangulation PointWithErrors(const Head& head, const Eigen::VectorXd& q, const 
     ws->views.resize(nc);
     for (int c = 0; c < nc; ++c) {
       const Camera& cam = head.cameras()[c];
-      const Eigen::Isometry3d& base_from_end = ws->nominal.base_from_link[cam.link];
+      const Eigen::Isometry3d base_from_end = BaseFromLink(ws->nominal, cam.link);
       ChainErrorJacobian(head, ws->nominal, head.chain(c), base_from_end, ws->camera_jacobian);
       const Vector6d end_error = ws->camera_jacobian * errors;
       const Eigen::Matrix4d real = FirstOrderPose(base_from_end, end_error);

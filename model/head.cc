@@ -5,11 +5,12 @@
 namespace avs {
 
 Head::Head(std::string name, std::vector<Joint> joints, std::vector<Link> links,
-           std::vector<Camera> cameras)
+           std::vector<Camera> cameras, std::vector<TargetMount> targets)
     : name_(std::move(name)),
       joints_(std::move(joints)),
       links_(std::move(links)),
-      cameras_(std::move(cameras)) {
+      cameras_(std::move(cameras)),
+      targets_(std::move(targets)) {
   for (const Joint& j : joints_) {
     if (!(j.lower <= j.upper))
       throw HeadError("joint '" + j.name + "': lower limit above upper limit");
@@ -23,14 +24,32 @@ Head::Head(std::string name, std::vector<Joint> joints, std::vector<Link> links,
   }
   if (cameras_.empty()) throw HeadError("head '" + name_ + "' has no camera");
   for (const Camera& c : cameras_) {
-    if (c.link < 0 || c.link >= num_links())
+    if (c.link < -1 || c.link >= num_links())
       throw HeadError("camera '" + c.name + "': link index out of range");
     if (!(c.focal_length > 0)) throw HeadError("camera '" + c.name + "': focal length must be > 0");
-    std::vector<int> chain;
-    for (int i = c.link; i >= 0; i = links_[i].parent) chain.push_back(i);
-    std::reverse(chain.begin(), chain.end());
-    chains_.push_back(std::move(chain));
+    chains_.push_back(ChainTo(c.link));
   }
+  for (const TargetMount& t : targets_) {
+    if (t.placement == TargetPlacement::kOnLink ? (t.link < 0 || t.link >= num_links()) : t.link != -1)
+      throw HeadError("target '" + t.name + "': link index out of range for a " +
+                      TargetPlacementName(t.placement) + " target");
+  }
+}
+
+const char* TargetPlacementName(TargetPlacement placement) {
+  switch (placement) {
+    case TargetPlacement::kStatic: return "static";
+    case TargetPlacement::kOnLink: return "on-link";
+    case TargetPlacement::kFree: return "free";
+  }
+  return "?";
+}
+
+std::vector<int> Head::ChainTo(int link) const {
+  std::vector<int> chain;
+  for (int i = link; i >= 0; i = links_[i].parent) chain.push_back(i);
+  std::reverse(chain.begin(), chain.end());
+  return chain;
 }
 
 int Head::FindJoint(const std::string& name) const {
@@ -95,7 +114,7 @@ Head Head::WithErrors(const Eigen::VectorXd& errors,
       throw HeadError("one mount per camera expected");
     for (int c = 0; c < num_cameras(); ++c) cameras[c].link_from_camera = link_from_camera[c];
   }
-  return Head(name_, joints_, std::move(links), std::move(cameras));
+  return Head(name_, joints_, std::move(links), std::move(cameras), targets_);
 }
 
 }  // namespace avs

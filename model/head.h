@@ -37,9 +37,29 @@ struct Link {
 
 struct Camera {
   std::string name;
-  int link = -1;                       // the link the camera hangs from
-  Eigen::Isometry3d link_from_camera;  // the fixed mount A_c of eq. 34-35
+  int link = -1;                       // the link the camera hangs from; -1: the base (a static
+                                       // camera, empty chain: head file `link: base`)
+  Eigen::Isometry3d link_from_camera;  // the fixed mount A_c of eq. 34-35 (base_from_camera when
+                                       // static)
   double focal_length = 0;             // mm; image plane at z = f in front of the centre
+};
+
+// Where a calibration target is (issue 13). Identification reads it from the head file's
+// `targets:` list (or from calib's CaptureData::targets).
+enum class TargetPlacement {
+  kStatic,  // fixed in the base (world) frame: one unknown pose for the whole capture
+  kOnLink,  // carried by a link (eye-to-hand): an unknown mount on that link, like a camera's
+  kFree,    // moved by hand between frames: one unknown pose per frame
+};
+const char* TargetPlacementName(TargetPlacement placement);
+
+struct TargetMount {
+  std::string name = "target";
+  TargetPlacement placement = TargetPlacement::kStatic;
+  int link = -1;                        // kOnLink: the carrying link (else -1)
+  // kOnLink: the nominal mount (target frame in the link frame, mm); kStatic: an optional
+  // nominal base_from_target (identification starts from solvePnP either way).
+  Eigen::Isometry3d link_from_target = Eigen::Isometry3d::Identity();
 };
 
 // Thrown for a head that is inconsistent (programmer error or unchecked input). File loaders
@@ -54,7 +74,7 @@ class Head {
   // Links must be in topological order (every parent before its children); model/io sorts the
   // links of a file that way. Throws HeadError naming the offending entry.
   Head(std::string name, std::vector<Joint> joints, std::vector<Link> links,
-       std::vector<Camera> cameras);
+       std::vector<Camera> cameras, std::vector<TargetMount> targets = {});
 
   const std::string& name() const { return name_; }
   const std::vector<Joint>& joints() const { return joints_; }
@@ -64,9 +84,14 @@ class Head {
   int num_links() const { return static_cast<int>(links_.size()); }
   int num_cameras() const { return static_cast<int>(cameras_.size()); }
   int num_errors() const { return 4 * num_links(); }
+  // Targets the head file declares (may be empty: identification then assumes one static target).
+  const std::vector<TargetMount>& targets() const { return targets_; }
 
-  // Links from the base to the camera's link, in order (the camera's serial chain).
+  // Links from the base to the camera's link, in order (the camera's serial chain; empty for a
+  // camera on the base).
   const std::vector<int>& chain(int camera) const { return chains_[camera]; }
+  // Links from the base to `link`, in order (empty for -1, the base).
+  std::vector<int> ChainTo(int link) const;
 
   // Index by name; -1 when absent.
   int FindJoint(const std::string& name) const;
@@ -94,6 +119,7 @@ class Head {
   std::vector<Joint> joints_;
   std::vector<Link> links_;
   std::vector<Camera> cameras_;
+  std::vector<TargetMount> targets_;
   std::vector<std::vector<int>> chains_;
 };
 

@@ -46,10 +46,15 @@ inline void SetLinkFrame(KinematicsData* data, int link, const DhParameters& p,
 void ForwardKinematics(const Head& head, const Eigen::VectorXd& q, const Eigen::VectorXd* errors,
                        KinematicsData* data);
 
+// Frame of `link` in the base frame; the identity for -1 (the base itself: a static camera or target).
+inline Eigen::Isometry3d BaseFromLink(const KinematicsData& data, int link) {
+  return link < 0 ? Eigen::Isometry3d::Identity() : data.base_from_link[link];
+}
+
 // Camera pose in the base frame from computed link frames (eq. 34-35).
 inline Eigen::Isometry3d BaseFromCamera(const Head& head, const KinematicsData& data, int camera) {
   const Camera& c = head.cameras()[camera];
-  return data.base_from_link[c.link] * c.link_from_camera;
+  return BaseFromLink(data, c.link) * c.link_from_camera;
 }
 
 // The one place where link-parameter changes are carried along a chain. For one link, the

@@ -58,6 +58,10 @@ if(AVS_BUILD_APPS)
     SOURCES
       calib/apriltag_adapter_test.cc
       calib/apriltag_photos_test.cc
+      calib/arrangement_calibrate_test.cc
+      calib/arrangement_cost_test.cc
+      calib/arrangement_placement_test.cc
+      calib/arrangement_test.cc
       calib/board_paper_test.cc
       calib/board_kinds_dataset_test.cc
       calib/board_kinds_test.cc

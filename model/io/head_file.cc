@@ -338,7 +338,7 @@ Eigen::MatrixXd ReadCovariance(const YamlNode& node, const std::vector<YamlNode>
 }  // namespace
 
 HeadFile ParseHeadFile(const YamlNode& root) {
-  root.CheckKeys({"name", "description", "units", "joints", "links", "cameras", "study", "as_built"});
+  root.CheckKeys({"name", "description", "units", "joints", "links", "cameras", "targets", "study", "as_built"});
   const FileUnits units = ReadUnits(root);
   const double lu = units.length.millimetres, au = units.angle.radians;
 
@@ -388,7 +388,11 @@ HeadFile ParseHeadFile(const YamlNode& root) {
     raw_index[r.link.name] = static_cast<int>(raw.size());
     raw.push_back(r);
   }
-  if (raw.empty()) root["links"].Fail("a head needs at least one link");
+  // A head without links is a camera or a rig of cameras on the base (`avs calibrate`).
+  bool all_on_base = true;
+  for (const YamlNode& cn : root["cameras"].Sequence()) all_on_base &= cn["link"].String() == "base";
+  if (raw.empty() && !all_on_base)
+    root["links"].Fail("a head needs at least one link (a head without links has every camera on link: base)");
   // Parents, then a topological order (a cycle or an unknown parent is an error).
   for (const RawLink& r : raw) {
     if (r.parent_name != "base" && !raw_index.count(r.parent_name))
@@ -423,9 +427,13 @@ HeadFile ParseHeadFile(const YamlNode& root) {
     c.name = cn["name"].String();
     if (!camera_names.insert(c.name).second) cn["name"].Fail("duplicate camera name '" + c.name + "'");
     const std::string ln = cn["link"].String();
-    auto it = raw_index.find(ln);
-    if (it == raw_index.end()) cn["link"].Fail("unknown link '" + ln + "'");
-    c.link = new_index[it->second];
+    if (ln == "base") {
+      c.link = -1;  // a static camera: its mount is base_from_camera
+    } else {
+      auto it = raw_index.find(ln);
+      if (it == raw_index.end()) cn["link"].Fail("unknown link '" + ln + "' (or 'base' for a static camera)");
+      c.link = new_index[it->second];
+    }
     {
       const YamlNode f = cn["focal_length"];
       c.focal_length = f.Length(units, Sign::kPositive);
@@ -438,8 +446,37 @@ HeadFile ParseHeadFile(const YamlNode& root) {
   }
   if (cameras.empty()) root["cameras"].Fail("a head needs at least one camera");
 
+  // Targets (issue 13): which link carries which target, fixed in the world, or moved by hand.
+  std::vector<TargetMount> targets;
+  std::set<std::string> target_names;
+  if (auto tl = root.Optional("targets")) {
+    for (const YamlNode& tn : tl->Sequence()) {
+      tn.CheckKeys({"name", "link", "mount"});
+      TargetMount t;
+      t.name = tn["name"].String();
+      if (!target_names.insert(t.name).second) tn["name"].Fail("duplicate target name '" + t.name + "'");
+      const std::string ln = tn["link"].String();
+      if (ln == "base") {
+        t.placement = TargetPlacement::kStatic;
+      } else if (ln == "moving") {
+        t.placement = TargetPlacement::kFree;
+        if (tn.Optional("mount")) tn["mount"].Fail("a moving target has no mount (its pose is unknown in every frame)");
+      } else {
+        auto it = raw_index.find(ln);
+        if (it == raw_index.end())
+          tn["link"].Fail("unknown link '" + ln + "' (a link of this head, 'base' for a target fixed in the world, or "
+                          "'moving' for one moved by hand between frames)");
+        t.placement = TargetPlacement::kOnLink;
+        t.link = new_index[it->second];
+        if (!tn.Optional("mount")) tn.Fail("a target on link '" + ln + "' needs its mount (the target frame in the link frame)");
+      }
+      if (auto m = tn.Optional("mount")) t.link_from_target = ReadPose(*m, units);
+      targets.push_back(t);
+    }
+  }
+
   const std::string name = root["name"].String();
-  HeadFile out{root.file(), Head(name, joints, links, cameras), units, std::nullopt, std::nullopt};
+  HeadFile out{root.file(), Head(name, joints, links, cameras, targets), units, std::nullopt, std::nullopt};
   if (auto study = root.Optional("study")) out.study = ReadStudy(*study, out.head, units);
   if (auto ab = root.Optional("as_built")) {
     AsBuiltBlock b;

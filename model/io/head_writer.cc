@@ -147,13 +147,13 @@ std::string FormatHeadFile(const Head& head, const FileUnits& units, const std::
   if (!description.empty()) s << "description: " << YamlQuote(description) << "\n";
   s << "units: {length: " << units.length.name << ", angle: " << units.angle.name << "}\n";
   const double mm = units.length.millimetres, rad = units.angle.radians;
-  s << "joints:\n";
+  s << "joints:" << (head.joints().empty() ? " []" : "") << "\n";
   for (const Joint& j : head.joints()) {
     const double scale = j.type == JointType::kRevolute ? rad : mm;
     s << "  - {name: " << YamlQuote(j.name) << ", type: " << (j.type == JointType::kRevolute ? "revolute" : "prismatic")
       << ", min: " << Num(j.lower / scale) << ", max: " << Num(j.upper / scale) << "}\n";
   }
-  s << "links:\n";
+  s << "links:" << (head.links().empty() ? " []" : "") << "\n";
   for (const Link& l : head.links()) {
     s << "  - {name: " << YamlQuote(l.name) << ", parent: "
       << (l.parent < 0 ? std::string("base") : YamlQuote(head.links()[l.parent].name))
@@ -163,9 +163,20 @@ std::string FormatHeadFile(const Head& head, const FileUnits& units, const std::
   }
   s << "cameras:\n";
   for (const Camera& c : head.cameras()) {
-    s << "  - name: " << YamlQuote(c.name) << "\n    link: " << YamlQuote(head.links()[c.link].name)
+    s << "  - name: " << YamlQuote(c.name) << "\n    link: " << (c.link < 0 ? std::string("base") : YamlQuote(head.links()[c.link].name))
       << "\n    focal_length: " << Num(c.focal_length / mm) << "\n    mount:\n";
     WritePose(s, "      ", c.link_from_camera, units);
+  }
+  if (!head.targets().empty()) s << "targets:\n";
+  for (const TargetMount& t : head.targets()) {
+    s << "  - name: " << YamlQuote(t.name) << "\n    link: "
+      << (t.placement == TargetPlacement::kOnLink ? YamlQuote(head.links()[t.link].name)
+                                                  : std::string(t.placement == TargetPlacement::kFree ? "moving" : "base"))
+      << "\n";
+    if (t.placement != TargetPlacement::kFree) {
+      s << "    mount:\n";
+      WritePose(s, "      ", t.link_from_target, units);
+    }
   }
   return s.str();
 }
