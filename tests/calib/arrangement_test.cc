@@ -100,7 +100,7 @@ EyeToHandRun RunEyeToHand(uint64_t seed) {
 TEST(Arrangement, EyeToHandEstimableLinkErrorsWithin3SigmaAndTheStaticCameraAbsorbsThePan) {
   double sum_sq = 0;
   int count = 0;
-  for (uint64_t seed : {1, 2, 3, 4, 5}) {
+  for (uint64_t seed : {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12}) {
     const EyeToHandRun run = RunEyeToHand(seed);
     const IdentificationResult& r = run.result;
     ASSERT_TRUE(r.converged) << r.message;
@@ -133,7 +133,7 @@ TEST(Arrangement, EyeToHandEstimableLinkErrorsWithin3SigmaAndTheStaticCameraAbso
     EXPECT_NEAR(r.rms_after, 0.3, 0.05);
   }
   const double rms = std::sqrt(sum_sq / count);
-  std::printf("eye-to-hand: %d estimable values over 5 seeds, normalised-error RMS %.2f\n", count, rms);
+  std::printf("eye-to-hand: %d estimable values over 12 seeds, normalised-error RMS %.2f\n", count, rms);
   EXPECT_GT(rms, 0.5);
   EXPECT_LT(rms, 1.6);
 }
