@@ -8,9 +8,15 @@
 #include <cstdio>
 #include <random>
 
+#include <fstream>
+
 #include "arrangement_synthetic.h"
 #include "calib/identify.h"
+#include "model/io/head_file.h"
+#include "model/io/head_writer.h"
+#include "model/io/input_error.h"
 #include "model/units.h"
+#include "temp_dir.h"
 
 namespace avs {
 namespace {
@@ -171,6 +177,86 @@ TEST(Arrangement, AFrameWithoutJointReadingsIsAClearError) {
               std::string::npos)
         << e.what();
   }
+}
+
+// The head-file syntax of docs/arrangements.md: a static camera, a target on a link, one fixed in
+// the world and one moved by hand; it writes back and reads back the same; mistakes name the line.
+constexpr const char* kPositionerFile = R"(name: positioner
+units: {length: mm, angle: deg}
+joints:
+  - {name: pan, type: revolute, min: -35, max: 35}
+  - {name: tilt, type: revolute, min: -25, max: 25}
+links:
+  - {name: pan, parent: base, joint: pan, theta: 0, d: 300, r: 3, alpha: 89}
+  - {name: tilt, parent: pan, joint: tilt, theta: 0, d: 2, r: 40, alpha: 1}
+cameras:
+  - name: cam
+    link: base
+    focal_length: 8
+    mount: {rotation: {rpy: [-90, 0, -90]}, translation: [1200, 0, 350]}
+targets:
+  - name: board
+    link: tilt
+    mount: {rotation: {rpy: [0, 90, 0]}, translation: [150, 0, 0]}
+  - name: wall
+    link: base
+  - name: handheld
+    link: moving
+)";
+
+std::string WriteTemp(const std::string& name, const std::string& text) {
+  const std::string path = avs::testing::UniqueTempDir("arrangement-head") + "/" + name;
+  std::ofstream(path) << text;
+  return path;
+}
+
+TEST(Arrangement, HeadFileDeclaresStaticCamerasAndTargets) {
+  const io::HeadFile f = io::LoadHeadFile(WriteTemp("h.yaml", kPositionerFile));
+  const Head& h = f.head;
+  EXPECT_EQ(h.cameras()[0].link, -1);
+  EXPECT_TRUE(h.chain(0).empty());
+  ASSERT_EQ(h.targets().size(), 3u);
+  EXPECT_EQ(h.targets()[0].placement, TargetPlacement::kOnLink);
+  EXPECT_EQ(h.targets()[0].link, h.FindLink("tilt"));
+  EXPECT_NEAR(h.targets()[0].link_from_target.translation().x(), 150, 1e-12);
+  EXPECT_EQ(h.targets()[1].placement, TargetPlacement::kStatic);
+  EXPECT_EQ(h.targets()[2].placement, TargetPlacement::kFree);
+  // Written and read back: the same head.
+  const io::HeadFile back = io::LoadHeadFile(WriteTemp("back.yaml", io::FormatHeadFile(h, f.units, "", "")));
+  ASSERT_EQ(back.head.targets().size(), 3u);
+  EXPECT_EQ(back.head.cameras()[0].link, -1);
+  EXPECT_LT((back.head.targets()[0].link_from_target.matrix() - h.targets()[0].link_from_target.matrix()).norm(), 1e-9);
+  EXPECT_EQ(back.head.targets()[2].placement, TargetPlacement::kFree);
+  // A camera or a rig with no joints and no links.
+  const std::string rig = "name: rig\nunits: {length: mm, angle: deg}\njoints: []\nlinks: []\ncameras:\n"
+                          "  - {name: left, link: base, focal_length: 6, mount: {rotation: {rpy: [0, 0, 0]}, translation: [0, 0, 0]}}\n";
+  EXPECT_EQ(io::LoadHeadFile(WriteTemp("rig.yaml", rig)).head.num_links(), 0);
+}
+
+TEST(Arrangement, HeadFileTargetMistakesNameTheLine) {
+  auto error = [](const std::string& text) {
+    try {
+      io::LoadHeadFile(WriteTemp("bad.yaml", text));
+    } catch (const io::InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const std::string base = kPositionerFile;
+  auto with = [&](const std::string& from, const std::string& to) {
+    std::string t = base;
+    t.replace(t.find(from), from.size(), to);
+    return t;
+  };
+  EXPECT_NE(error(with("    link: tilt\n", "    link: wrist\n")).find(":16: targets[0].link: unknown link 'wrist'"), std::string::npos)
+      << error(with("    link: tilt\n", "    link: wrist\n"));
+  EXPECT_NE(error(with("    link: tilt\n    mount: {rotation: {rpy: [0, 90, 0]}, translation: [150, 0, 0]}\n", "    link: tilt\n"))
+                .find("needs its mount"),
+            std::string::npos);
+  EXPECT_NE(error(with("    link: moving\n", "    link: moving\n    mount: {rotation: {rpy: [0, 0, 0]}, translation: [0, 0, 0]}\n"))
+                .find("a moving target has no mount"),
+            std::string::npos);
+  EXPECT_NE(error(with("  - name: wall\n", "  - name: board\n")).find("duplicate target name 'board'"), std::string::npos);
 }
 
 }  // namespace
