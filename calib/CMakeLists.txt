@@ -22,6 +22,7 @@ add_library(avs_calib
   lens.cc
   opencv_board_detect.cc
   overlay.cc
+  pose_cost.cc
   render.cc
   simulate.cc
   target.cc
