@@ -23,6 +23,7 @@ add_library(avs_calib
   opencv_board_detect.cc
   overlay.cc
   pose_cost.cc
+  pose_measurements.cc
   render.cc
   simulate.cc
   target.cc
