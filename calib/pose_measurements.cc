@@ -85,12 +85,16 @@ int ReadLink(const YamlNode& n, const Head& head) {
 std::vector<PoseFrameMount> ReadMounts(const YamlNode& node, const Head& head, const io::FileUnits& units) {
   std::vector<PoseFrameMount> out;
   for (const auto& [name, n] : node.Map()) {
-    n.CheckKeys({"link", "pose"});
+    n.CheckKeys({"link", "pose", "known"});
     PoseFrameMount m;
     m.name = name;
     m.line = n.line();
     m.link = ReadLink(n["link"], head);
     if (const auto pose = n.Optional("pose")) m.parent_from_frame = io::ReadPose(*pose, units);
+    if (const auto known = n.Optional("known")) {
+      m.known = known->Bool();
+      if (m.known && !m.parent_from_frame) known->Fail("a known pose needs its pose: {rotation, translation}");
+    }
     out.push_back(m);
   }
   if (out.empty()) node.Fail("expected at least one entry");
@@ -417,6 +421,53 @@ PoseMeasurementSet LoadPoseMeasurements(const std::string& path, const Head& hea
 
 namespace {
 
+void WritePose(std::ostream& s, const Eigen::Isometry3d& p) {
+  const Eigen::AngleAxisd aa(p.linear());
+  const Eigen::Vector3d t = p.translation();
+  s << "{rotation: {axis_angle: [" << io::ExactNumber(aa.axis().x()) << ", " << io::ExactNumber(aa.axis().y()) << ", "
+    << io::ExactNumber(aa.axis().z()) << ", " << io::ExactNumber(aa.angle()) << "]}, translation: ["
+    << io::ExactNumber(t.x()) << ", " << io::ExactNumber(t.y()) << ", " << io::ExactNumber(t.z()) << "]}";
+}
+
+void WriteMounts(std::ostream& s, const char* key, const std::vector<PoseFrameMount>& mounts, const Head& head) {
+  s << key << ":\n";
+  for (const PoseFrameMount& m : mounts) {
+    s << "  " << io::YamlQuote(m.name) << ": {link: " << (m.link < 0 ? "base" : io::YamlQuote(head.links()[m.link].name));
+    if (m.parent_from_frame) s << ", pose: ", WritePose(s, *m.parent_from_frame);
+    if (m.known) s << ", known: true";
+    s << "}\n";
+  }
+}
+
+}  // namespace
+
+std::string FormatPoseMeasurements(const PoseMeasurementSet& set, const Head& head, const std::string& head_path) {
+  std::ostringstream s;
+  s << "# avs pose measurements (docs/pose-measurements.md)\n";
+  if (!head_path.empty()) s << "head: " << io::YamlQuote(head_path) << "\n";
+  s << "units: {length: mm, angle: rad}\n";
+  WriteMounts(s, "devices", set.devices, head);
+  WriteMounts(s, "tools", set.tools, head);
+  s << "frames:\n";
+  for (const PoseMeasurement& m : set.measurements) {
+    s << "  - id: " << io::YamlQuote(m.id) << "\n    joints: {";
+    for (int j = 0; j < head.num_joints(); ++j)
+      s << (j ? ", " : "") << io::YamlQuote(head.joints()[j].name) << ": " << io::ExactNumber(m.joints[j]);
+    s << "}\n    device: " << io::YamlQuote(set.devices[m.device].name) << "\n    tool: "
+      << io::YamlQuote(set.tools[m.tool].name) << "\n";
+    const Eigen::Vector3d p = m.device_from_tool.translation();
+    Eigen::Quaterniond q(m.device_from_tool.linear());
+    if (q.w() < 0) q.coeffs() *= -1;
+    s << "    position: [" << io::ExactNumber(p.x()) << ", " << io::ExactNumber(p.y()) << ", " << io::ExactNumber(p.z())
+      << "]\n    quaternion: {w: " << io::ExactNumber(q.w()) << ", x: " << io::ExactNumber(q.x())
+      << ", y: " << io::ExactNumber(q.y()) << ", z: " << io::ExactNumber(q.z()) << "}\n    sigma: {position: "
+      << io::ExactNumber(m.sigma_position) << ", angle: " << io::ExactNumber(m.sigma_angle) << "}\n";
+  }
+  return s.str();
+}
+
+namespace {
+
 // Chordal mean of rigid transforms: rotations through the SVD of their sum, translations averaged.
 Eigen::Isometry3d MeanPose(const std::vector<Eigen::Isometry3d>& poses) {
   Eigen::Matrix3d sum = Eigen::Matrix3d::Zero();
@@ -486,7 +537,8 @@ PoseResidualData PoseResidualFor(const Head& head, const PoseMeasurementSet& set
   d.device_correction = PoseCorrection::kRight;
   d.tool_link = set.tools[m.tool].link;
   d.parent_from_tool = start.parent_from_tool[m.tool];
-  d.tool_correction = PoseCorrection::kRight;
+  // A tool on the base is corrected in the base frame, like identify's static target.
+  d.tool_correction = d.tool_link < 0 ? PoseCorrection::kLeft : PoseCorrection::kRight;
   d.joints = m.joints;
   d.device_from_tool = m.device_from_tool;
   d.sigma_position = m.sigma_position;

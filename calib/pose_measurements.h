@@ -8,7 +8,7 @@
 //   devices:                                 # what measures: where it hangs, start pose (optional)
 //     tracker: {link: base, pose: {rotation: {rpy: [0, 0, 180]}, translation: [2500, 0, 900]}}
 //   tools:                                   # what is measured: link it hangs from, start pose (optional)
-//     nest: {link: tilt, pose: {rotation: {rpy: [0, 0, 0]}, translation: [0, 0, 120]}}
+//     nest: {link: tilt, pose: {rotation: {rpy: [0, 0, 0]}, translation: [0, 0, 120]}, known: true}
 //   sigma: {position: 0.02, angle: 0.005}    # optional file-wide σ (length, angle units)
 //   frames:                                  # or  frames_csv: poses.csv  (columns below)
 //     - id: f000
@@ -19,7 +19,10 @@
 //       quaternion: {w: 0.9998, x: 0.01, y: 0, z: 0.015}   # or rotation_vector: [rx, ry, rz] (angle unit)
 //       sigma: {position: 0.03, angle: 0.01} # optional per frame, overrides the file's
 //
-// `link: base` hangs a device or tool from the base (world) frame. The measurement is
+// `link: base` hangs a device or tool from the base (world) frame. `known: true` (with a pose)
+// says the pose is calibrated: the identification holds it instead of estimating it (a tracker
+// registered to the base's reference nests; a probe whose offset on the flange was measured), which
+// is what lets poses reach the errors an estimated pose would absorb. The measurement is
 // device_from_tool: x_device = R·x_tool + p. A quaternion must be unit within kQuaternionNormTolerance
 // (it is then normalised; beyond, refused: a norm further off is a typo, a column mix-up or a
 // scaled export, not rounding); q and −q are the same rotation. σ is isotropic: one position σ
@@ -51,7 +54,8 @@ struct PoseFrameMount {
   std::string name;
   int link = -1;
   std::optional<Eigen::Isometry3d> parent_from_frame;
-  int line = 0;  // where it is declared
+  bool known = false;  // the pose is calibrated: held, not estimated (requires parent_from_frame)
+  int line = 0;        // where it is declared
 };
 
 struct PoseMeasurement {
@@ -81,6 +85,10 @@ PoseMeasurementSet LoadPoseMeasurements(const std::string& path, const Head& hea
 // The `head:` of a pose file, resolved, without reading the rest (empty when absent).
 std::string PoseFileHeadPath(const std::string& path);
 
+// The set as a pose file (mm and rad, so numbers read back exactly; quaternions; σ per frame;
+// start poses as axis-angle), e.g. for a simulated dataset. `head_path` is written when not empty.
+std::string FormatPoseMeasurements(const PoseMeasurementSet& set, const Head& head, const std::string& head_path = "");
+
 // Start poses of every device and tool: those the file gives, and the others from the
 // measurements through the nominal kinematics, P = chordal mean over the frames that tie it to a
 // known pose (device from a known tool: base_from_device = base_from_tool(q)·T_m⁻¹; tool from a
@@ -92,8 +100,10 @@ struct PoseStartPoses {
 };
 PoseStartPoses StartPoses(const Head& head, const PoseMeasurementSet& set);
 
-// The residual data of measurement i around the given start poses (calib/pose_cost.h), with
-// both pose blocks right-multiplied: corrections in the device's and the tool's own frames.
+// The residual data of measurement i around the given start poses (calib/pose_cost.h). The device
+// block is right-multiplied (in the device frame, like a camera mount, static or not); the tool
+// block too when the tool is on a link (like a target on a link), left-multiplied in the base
+// frame when the tool is on the base (like identify's static target).
 PoseResidualData PoseResidualFor(const Head& head, const PoseMeasurementSet& set, const PoseStartPoses& start,
                                  int i);
 

@@ -234,6 +234,34 @@ TEST_F(PoseFiles, BadCsvInputIsAClearError) {
   EXPECT_EQ(Error(yaml, cols + ok), "(accepted)");
 }
 
+// What is written reads back to the same values (mm and rad: exact numbers).
+TEST_F(PoseFiles, WrittenFileReadsBack) {
+  const std::string yaml = std::string(kHeader).replace(std::string(kHeader).find("[0, 0, 2]}}"), 11,
+                                                       "[0, 0, 2]}, known: true}") + kFrames;
+  const PoseMeasurementSet a = LoadPoseMeasurements(Write("poses.yaml", yaml), Triclops());
+  EXPECT_TRUE(a.tools[0].known);
+  EXPECT_FALSE(a.devices[0].known);
+  const PoseMeasurementSet b =
+      LoadPoseMeasurements(Write("again.yaml", FormatPoseMeasurements(a, Triclops(), "head.yaml")), Triclops());
+  EXPECT_EQ(b.head_path, dir_ + "/head.yaml");
+  ASSERT_EQ(b.num_measurements(), a.num_measurements());
+  EXPECT_TRUE(b.tools[0].known);
+  EXPECT_LT((b.tools[0].parent_from_frame->matrix() - a.tools[0].parent_from_frame->matrix()).norm(), 1e-12);
+  EXPECT_LT((b.devices[0].parent_from_frame->matrix() - a.devices[0].parent_from_frame->matrix()).norm(), 1e-12);
+  for (int i = 0; i < a.num_measurements(); ++i) {
+    const PoseMeasurement &x = a.measurements[i], &y = b.measurements[i];
+    EXPECT_EQ(x.id, y.id);
+    EXPECT_EQ(x.joints, y.joints);
+    EXPECT_LT((x.device_from_tool.matrix() - y.device_from_tool.matrix()).norm(), 1e-12);
+    EXPECT_EQ(x.sigma_position, y.sigma_position);
+    EXPECT_EQ(x.sigma_angle, y.sigma_angle);
+  }
+  EXPECT_NE(Error("units: {length: mm, angle: deg}\ndevices:\n  t: {link: base, known: true}\ntools:\n  n: {link: 3L}\n"
+                  "frames: []\n")
+                .find("poses.yaml:3: devices.t.known: a known pose needs its pose"),
+            std::string::npos);
+}
+
 // A device without a start pose gets the mean of base_from_tool(q)·T_m⁻¹ through the nominal
 // kinematics: exact for exact measurements. Neither pose given: a clear error.
 TEST_F(PoseFiles, StartPosesFromTheMeasurements) {
@@ -245,8 +273,8 @@ TEST_F(PoseFiles, StartPosesFromTheMeasurements) {
   tool.translation() = Eigen::Vector3d(0, 0, 2 * 25.4);
   PoseMeasurementSet set;
   set.path = "synthetic";
-  set.devices = {{"tracker", -1, std::nullopt, 3}};
-  set.tools = {{"nest", h.FindLink("3L"), tool, 5}};
+  set.devices = {{"tracker", -1, std::nullopt, false, 3}};
+  set.tools = {{"nest", h.FindLink("3L"), tool, false, 5}};
   KinematicsData kin(h);
   for (int f = 0; f < 4; ++f) {
     PoseMeasurement m;

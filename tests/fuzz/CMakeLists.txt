@@ -8,7 +8,7 @@ if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "AVS_FUZZ needs clang (libFuzzer): configure with CXX=clang++")
 endif()
 set(AVS_FUZZ_TARGETS head as_built plan optimize_plan target number dataset detections observations simulation
-    camera_file joint_log)
+    camera_file joint_log poses)
 if(AVS_BUILD_URDF)
   list(APPEND AVS_FUZZ_TARGETS urdf)
 endif()

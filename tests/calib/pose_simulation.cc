@@ -1,0 +1,74 @@
+#include "pose_simulation.h"
+
+#include "model/kinematics.h"
+#include "model/units.h"
+
+namespace avs::testing {
+
+namespace {
+Eigen::Isometry3d Exp(const Eigen::Vector3d& t, const Eigen::Vector3d& w) {
+  Eigen::Isometry3d d = Eigen::Isometry3d::Identity();
+  if (w.norm() > 0) d.linear() = Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix();
+  d.translation() = t;
+  return d;
+}
+}  // namespace
+
+Head TwoAxisPositioner() {
+  std::vector<Joint> joints = {{"azimuth", JointType::kRevolute, DegToRad(-90), DegToRad(90)},
+                               {"elevation", JointType::kRevolute, DegToRad(-50), DegToRad(50)}};
+  std::vector<Link> links = {{"az", -1, 0, {0, 250, 6, DegToRad(88)}},
+                             {"el", 0, 1, {DegToRad(2), 15, 180, DegToRad(1.5)}}};
+  // The camera stands 1.2 m ahead along base x, looking back (its z towards −x), y down.
+  Camera cam;
+  cam.name = "cam";
+  cam.link = 0;  // placeholder until cameras may stand on the base
+  cam.link_from_camera = Eigen::Isometry3d::Identity();
+  cam.focal_length = 12;
+  return Head("positioner", joints, links, {cam});
+}
+
+PoseSimulation SimulatePoses(const Head& head, int tool_link, const Eigen::Isometry3d& base_from_device,
+                             const Eigen::Isometry3d& link_from_tool, const PoseSimulationOptions& o) {
+  std::mt19937_64 rng(o.seed);
+  std::normal_distribution<double> n(0, 1);
+  std::uniform_real_distribution<double> u(-1, 1);
+  PoseSimulation s;
+  s.link_errors.resize(head.num_errors());
+  for (int k = 0; k < head.num_errors(); ++k)
+    s.link_errors[k] = n(rng) * (DhIsAngular(k % 4) ? o.link_angle_error : o.link_length_error);
+  s.base_from_device = base_from_device;
+  s.link_from_tool = link_from_tool * Exp(Eigen::Vector3d(u(rng), u(rng), u(rng)),
+                                          DegToRad(0.5) * Eigen::Vector3d(u(rng), u(rng), u(rng)));
+  PoseMeasurementSet& set = s.set;
+  set.path = "simulated";
+  set.devices = {{"tracker", -1, std::nullopt, false, 1}};
+  set.tools = {{"nest", tool_link, link_from_tool, false, 2}};
+  KinematicsData kin(head);
+  for (int f = 0; f < o.frames; ++f) {
+    Eigen::VectorXd q(head.num_joints()), reading(head.num_joints());
+    for (int j = 0; j < head.num_joints(); ++j) {
+      const Joint& jt = head.joints()[j];
+      q[j] = 0.5 * (jt.lower + jt.upper) + 0.5 * (jt.upper - jt.lower) * u(rng);
+      const bool rev = jt.type == JointType::kRevolute;
+      reading[j] = q[j] + n(rng) * (rev ? o.encoder_noise_angle : o.encoder_noise_length);
+    }
+    ForwardKinematics(head, q, &s.link_errors, &kin);
+    const Eigen::Isometry3d base_from_tool = kin.base_from_link[tool_link] * s.link_from_tool;
+    const Eigen::Isometry3d exact = base_from_device.inverse() * base_from_tool;
+    PoseMeasurement m;
+    m.id = "f" + std::to_string(100 + f).substr(1);
+    m.file = set.path;
+    m.line = f + 1;
+    m.joints = reading;
+    m.device_from_tool = exact * Exp(Eigen::Vector3d::Zero(), o.sigma_angle * Eigen::Vector3d(n(rng), n(rng), n(rng)));
+    m.device_from_tool.translation() += o.sigma_position * Eigen::Vector3d(n(rng), n(rng), n(rng));
+    m.sigma_position = o.sigma_position;
+    m.sigma_angle = o.sigma_angle;
+    set.measurements.push_back(m);
+    s.true_joints.push_back(q);
+  }
+  return s;
+}
+
+}  // namespace avs::testing
