@@ -8,6 +8,7 @@ sigma: {position: 0.02, angle: 0.005}
 frames:
   - id: f000
     joints: {pan: 10, tilt: -5, verge_left: 2, verge_right: -2}
+    device: tracker
     position: [2412.3, -20.5, 103.2]
     quaternion: {w: 0.99985, x: 0.01, y: 0, z: 0.014}
   - id: f001
