@@ -88,6 +88,7 @@ if(AVS_BUILD_APPS)
       calib/pose_cost_test.cc
       calib/pose_measurements_test.cc
       calib/pose_simulation.cc
+      calib/pose_solve_test.cc
       calib/random_capture.cc
       calib/render_test.cc
       calib/simulate_test.cc
