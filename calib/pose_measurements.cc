@@ -275,6 +275,8 @@ void ReadCsvFrames(const std::string& csv, const Head& head, const std::optional
     const std::vector<std::string> f = CsvFields(line);
     if ((f.size() == 1 && f[0].empty()) || (!f[0].empty() && f[0][0] == '#')) continue;
     if (line.find('"') != std::string::npos) throw InputError(csv, ln, "", "quoted fields are not supported");
+    if (const size_t bad = io::FirstInvalidUtf8(line); bad != line.size())
+      throw InputError(csv, ln, "", "text is not valid UTF-8 (byte " + std::to_string(bad + 1) + " of the line)");
     if (columns.empty()) {
       header_line = ln;
       for (size_t i = 0; i < f.size(); ++i) {

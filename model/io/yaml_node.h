@@ -114,9 +114,8 @@ class YamlNode {
 // control characters and invalid UTF-8 shown as '?', "..." when cut. A message never echoes a
 // whole foreign file (`--head /etc/passwd`).
 std::string Excerpt(const std::string& text, size_t max_chars = 40);
-
 // The first byte at which `s` stops being valid UTF-8 (s.size() when it is valid): the rule every
-// YAML file follows, for the other formats avs reads (URDF).
+// YAML file follows, for the other formats avs reads (URDF, CSV rows).
 size_t FirstInvalidUtf8(const std::string& s);
 
 // units: {length: in, angle: deg} — both required where a file holds lengths and angles.

@@ -223,6 +223,7 @@ TEST_F(PoseFiles, BadCsvInputIsAClearError) {
       {"id,pan,tilt\n", "header 'pan': expected id, device, tool"},
       {cols + ok + "\"b\",0,0,0,0,1,2,3,1,0,0,0,0.1,0.01\n", "rows.csv:3: quoted fields are not supported"},
       {"# nothing but a comment\n", "rows.csv:1: no header line"},
+      {cols + ok + "b\xff,0,0,0,0,1,2,3,1,0,0,0,0.1,0.01\n", "rows.csv:3: text is not valid UTF-8 (byte 2"},  // fuzz_poses
       {"id,device,pan[deg],tilt[deg],verge_left[deg],verge_right[deg],px[mm],py[mm],pz[mm],qw,qx,qy,qz,"
        "sigma_position[mm],sigma_angle[deg]\na,laser,0,0,0,0,1,2,3,1,0,0,0,0.1,0.01\n",
        "rows.csv:2: device: unknown device 'laser'"},
