@@ -2,7 +2,6 @@
 
 #include <ceres/ceres.h>
 
-#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -12,14 +11,6 @@
 namespace avs {
 
 namespace {
-
-// Ancestors of `link` and the link itself, base first (empty for the base, −1).
-std::vector<int> ChainToLink(const Head& head, int link) {
-  std::vector<int> chain;
-  for (int l = link; l >= 0; l = head.links()[l].parent) chain.push_back(l);
-  std::reverse(chain.begin(), chain.end());
-  return chain;
-}
 
 Eigen::Isometry3d Corrected(const Eigen::Isometry3d& start, PoseCorrection side, const double* block) {
   const Eigen::Isometry3d d = PoseFromBlock(block);
@@ -37,51 +28,30 @@ Eigen::Matrix<double, 6, 6> BlockTwist(const Eigen::Isometry3d& start, PoseCorre
   return k;
 }
 
-// The frames one evaluation needs.
+// The frames one evaluation needs: the union chains through the identification's one place for
+// the perturbed kinematics of a sensor's and a target's chains (identify_cost.h).
 struct PoseFrames {
-  std::vector<int> links;        // block order
-  int device_chain_size = 0;     // links[0 .. device_chain_size) are the device's chain
-  std::vector<bool> on_tool_chain;  // per entry of links
+  ArrangementFrames chains;  // links in block order, which chain each is on
   Eigen::Isometry3d base_from_device, base_from_tool;
 };
 
 PoseFrames ComputeFrames(const PoseResidualData& data, double const* const* params, KinematicsData* kin) {
   const Head& head = *data.head;
   PoseFrames f;
-  f.links = PoseCostLinks(head, data.device_link, data.tool_link);
-  f.device_chain_size = static_cast<int>(ChainToLink(head, data.device_link).size());
-  const int n = static_cast<int>(f.links.size());
-  const std::vector<int> tool_chain = ChainToLink(head, data.tool_link);
-  const double* dq = params[n + 2];
-  for (int j = 0; j < n; ++j) {
-    const int link = f.links[j];
-    DhParameters p = head.LinkParameters(link, data.joints);
-    const double* e = params[j];
-    p.theta += e[0], p.d += e[1], p.r += e[2], p.alpha += e[3];
-    const int joint = head.links()[link].joint;
-    if (joint >= 0) (head.joints()[joint].type == JointType::kRevolute ? p.theta : p.d) += dq[joint];
-    const int parent = head.links()[link].parent;  // earlier in `links` (the union is closed under parents)
-    const Eigen::Isometry3d base_from_parent =
-        parent < 0 ? Eigen::Isometry3d::Identity() : kin->base_from_link[parent];
-    SetLinkFrame(kin, link, p, base_from_parent * DhTransform(p));
-    f.on_tool_chain.push_back(std::find(tool_chain.begin(), tool_chain.end(), link) != tool_chain.end());
-  }
-  const auto base_from = [&](int link) {
-    return link < 0 ? Eigen::Isometry3d::Identity() : kin->base_from_link[link];
-  };
+  const int n = static_cast<int>(ResidualLinks(head, data.device_link, data.tool_link).size());
+  ComputeArrangementFrames(head, data.device_link, data.tool_link, Eigen::Isometry3d::Identity(), data.joints, params,
+                           params[n + 2], kin, &f.chains);
   f.base_from_device =
-      base_from(data.device_link) * Corrected(data.parent_from_device, data.device_correction, params[n]);
-  f.base_from_tool = base_from(data.tool_link) * Corrected(data.parent_from_tool, data.tool_correction, params[n + 1]);
+      f.chains.base_from_sensor_link * Corrected(data.parent_from_device, data.device_correction, params[n]);
+  f.base_from_tool =
+      f.chains.base_from_target_frame * Corrected(data.parent_from_tool, data.tool_correction, params[n + 1]);
   return f;
 }
 
 }  // namespace
 
 std::vector<int> PoseCostLinks(const Head& head, int device_link, int tool_link) {
-  std::vector<int> links = ChainToLink(head, device_link);
-  for (int l : ChainToLink(head, tool_link))
-    if (std::find(links.begin(), links.end(), l) == links.end()) links.push_back(l);
-  return links;
+  return ResidualLinks(head, device_link, tool_link);
 }
 
 int PoseCostBlocks(const Head& head, int device_link, int tool_link) {
@@ -149,19 +119,20 @@ void EvaluatePoseAnalytic(const PoseResidualData& data, double const* const* par
   g.bottomRightCorner<3, 3>() = wa * SO3RightJacobianInverse(e.tail<3>());
   const Eigen::Matrix<double, 6, 6> h = -g * TwistAdjoint(predicted.inverse());
 
-  const int n = static_cast<int>(f.links.size());
+  const std::vector<int>& links = f.chains.links;
+  const int n = static_cast<int>(links.size());
   double* jq = jacobians[n + 2];
   const int nq = head.num_joints();
   if (jq) std::fill(jq, jq + kPoseResiduals * nq, 0.0);
   for (int j = 0; j < n; ++j) {
-    const int link = f.links[j];
+    const int link = links[j];
     const int joint = head.links()[link].joint;
     const bool want_q = jq && joint >= 0;
     if (!jacobians[j] && !want_q) continue;
     // The M1..M4 columns of each chain the link is on (a link on both moves both ends).
     Eigen::Matrix<double, 6, 4> jl = Eigen::Matrix<double, 6, 4>::Zero();
-    if (j < f.device_chain_size) jl += LinkErrorJacobian<6>(h, kin, link, f.base_from_device);
-    if (f.on_tool_chain[j]) jl += LinkErrorJacobian<6>(g, kin, link, f.base_from_tool);
+    if (f.chains.on_sensor[j]) jl += LinkErrorJacobian<6>(h, kin, link, f.base_from_device);
+    if (f.chains.on_target[j]) jl += LinkErrorJacobian<6>(g, kin, link, f.base_from_tool);
     if (jacobians[j]) {
       Eigen::Map<Eigen::Matrix<double, 6, 4, Eigen::RowMajor>> out(jacobians[j]);
       out = jl;

@@ -24,7 +24,7 @@
 //
 // Parameter blocks, in the order fixed for issue 13 (OWNERS.md, the same as identify_cost.h's):
 //   [ link errors (4: dθ, dd, dr, dα) of every link in the UNION of the device's and the tool's
-//     chains, base to tip, device chain first (PoseCostLinks),
+//     chains, base to tip, device chain first (PoseCostLinks = identify_cost.h's ResidualLinks),
 //     device pose block (6), tool pose block (6), joint-reading offsets δq of the frame (num_joints) ]
 // No intrinsics: nothing is projected.
 //
@@ -73,7 +73,8 @@ struct PoseResidualData {
 };
 
 // The links of the residual's link-error blocks, in block order: the device's chain base to tip,
-// then the tool chain's links not on it, base to tip.
+// then the tool chain's links not on it, base to tip (ResidualLinks of identify_cost.h, whose
+// ComputeArrangementFrames also composes both chains for this residual).
 std::vector<int> PoseCostLinks(const Head& head, int device_link, int tool_link);
 // Number of parameter blocks: links + 3.
 int PoseCostBlocks(const Head& head, int device_link, int tool_link);

@@ -491,7 +491,6 @@ PoseStartPoses StartPoses(const Head& head, const PoseMeasurementSet& set) {
   for (size_t d = 0; d < device.size(); ++d) device[d] = set.devices[d].parent_from_frame;
   for (size_t t = 0; t < tool.size(); ++t) tool[t] = set.tools[t].parent_from_frame;
   KinematicsData kin(head);
-  const auto base_from = [&](int link) { return link < 0 ? Eigen::Isometry3d::Identity() : kin.base_from_link[link]; };
   for (bool changed = true; changed;) {
     changed = false;
     std::vector<std::vector<Eigen::Isometry3d>> dev_votes(device.size()), tool_votes(tool.size());
@@ -500,11 +499,11 @@ PoseStartPoses StartPoses(const Head& head, const PoseMeasurementSet& set) {
       ForwardKinematics(head, m.joints, nullptr, &kin);
       const int dl = set.devices[m.device].link, tl = set.tools[m.tool].link;
       if (tool[m.tool]) {
-        const Eigen::Isometry3d base_from_device = base_from(tl) * *tool[m.tool] * m.device_from_tool.inverse();
-        dev_votes[m.device].push_back(base_from(dl).inverse() * base_from_device);
+        const Eigen::Isometry3d base_from_device = BaseFromLink(kin, tl) * *tool[m.tool] * m.device_from_tool.inverse();
+        dev_votes[m.device].push_back(BaseFromLink(kin, dl).inverse() * base_from_device);
       } else {
-        const Eigen::Isometry3d base_from_tool = base_from(dl) * *device[m.device] * m.device_from_tool;
-        tool_votes[m.tool].push_back(base_from(tl).inverse() * base_from_tool);
+        const Eigen::Isometry3d base_from_tool = BaseFromLink(kin, dl) * *device[m.device] * m.device_from_tool;
+        tool_votes[m.tool].push_back(BaseFromLink(kin, tl).inverse() * base_from_tool);
       }
     }
     for (size_t d = 0; d < device.size(); ++d)

@@ -1,5 +1,6 @@
 #include "pose_simulation.h"
 
+#include "model/io/head_file.h"
 #include "model/kinematics.h"
 #include "model/units.h"
 
@@ -15,17 +16,8 @@ Eigen::Isometry3d Exp(const Eigen::Vector3d& t, const Eigen::Vector3d& w) {
 }  // namespace
 
 Head TwoAxisPositioner() {
-  std::vector<Joint> joints = {{"azimuth", JointType::kRevolute, DegToRad(-90), DegToRad(90)},
-                               {"elevation", JointType::kRevolute, DegToRad(-50), DegToRad(50)}};
-  std::vector<Link> links = {{"az", -1, 0, {0, 250, 6, DegToRad(88)}},
-                             {"el", 0, 1, {DegToRad(2), 15, 180, DegToRad(1.5)}}};
-  // The camera stands 1.2 m ahead along base x, looking back (its z towards −x), y down.
-  Camera cam;
-  cam.name = "cam";
-  cam.link = 0;  // placeholder until cameras may stand on the base
-  cam.link_from_camera = Eigen::Isometry3d::Identity();
-  cam.focal_length = 12;
-  return Head("positioner", joints, links, {cam});
+  static const io::HeadFile file = io::LoadHeadFile("datasets/positioner-poses/head.yaml");
+  return file.head;
 }
 
 PoseSimulation SimulatePoses(const Head& head, int tool_link, const Eigen::Isometry3d& base_from_device,

@@ -11,9 +11,9 @@
 
 namespace avs::testing {
 
-// A two-axis positioner (azimuth, elevation) with skewed, non-intersecting axes (α = 88°, an
-// axis offset of 6 mm), a tool arm of 180 mm on the elevation link, and a static camera on the
-// base looking at the tool from 1.2 m (the arrangement's sensor, for mixed captures).
+// datasets/positioner-poses/head.yaml: a two-axis positioner (azimuth, elevation) with skewed,
+// non-intersecting axes (α = 88°, an axis offset of 6 mm), a tool arm of 180 mm on the elevation
+// link, and a static camera on the base 1.2 m ahead (unused by the pose tests).
 Head TwoAxisPositioner();
 
 struct PoseSimulationOptions {

@@ -15,9 +15,14 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <fstream>
 
 #include "calib/pose_cost.h"
 #include "calib/pose_measurements.h"
+#include "model/io/atomic_file.h"
+#include "model/io/head_file.h"
+#include "model/io/parse_number.h"
+#include "model/io/yaml_node.h"
 #include "model/units.h"
 #include "pose_simulation.h"
 
@@ -41,19 +46,19 @@ struct Solved {
   double final_cost = 0;
 };
 
-Solved SolvePoses(const Head& head, const testing::PoseSimulation& sim, const testing::PoseSimulationOptions& o) {
-  const PoseStartPoses start = StartPoses(head, sim.set);
+Solved SolvePoses(const Head& head, const PoseMeasurementSet& set, double encoder_sigma) {
+  const PoseStartPoses start = StartPoses(head, set);
   std::vector<double> x(20, 0.0);
-  std::vector<std::vector<double>> dq(sim.set.num_measurements(), std::vector<double>(2, 0.0));
+  std::vector<std::vector<double>> dq(set.num_measurements(), std::vector<double>(2, 0.0));
   ceres::Problem problem;
   std::vector<double*> globals = {x.data(), x.data() + 4, x.data() + 8, x.data() + 14};
-  for (int i = 0; i < sim.set.num_measurements(); ++i) {
-    const PoseResidualData d = PoseResidualFor(head, sim.set, start, i);
+  for (int i = 0; i < set.num_measurements(); ++i) {
+    const PoseResidualData d = PoseResidualFor(head, set, start, i);
     EXPECT_EQ(PoseCostLinks(head, d.device_link, d.tool_link), (std::vector<int>{0, 1}));
     problem.AddResidualBlock(MakePoseCost(JacobianKind::kAnalytic, d).release(), nullptr,
                              {globals[0], globals[1], globals[2], globals[3], dq[i].data()});
     problem.AddResidualBlock(new ceres::AutoDiffCostFunction<JointPrior, 2, 2>(
-                                 new JointPrior{{o.encoder_noise_angle, o.encoder_noise_angle}}),
+                                 new JointPrior{{encoder_sigma, encoder_sigma}}),
                              nullptr, dq[i].data());
   }
   ceres::Solver::Options so;
@@ -100,14 +105,23 @@ Solved SolvePoses(const Head& head, const testing::PoseSimulation& sim, const te
   return out;
 }
 
-TEST(PoseSolve, EyeToHandPositionerWithTrackerRecoversTheEstimableErrors) {
-  const Head head = testing::TwoAxisPositioner();
+Eigen::Isometry3d Tracker() {
   Eigen::Isometry3d tracker = Eigen::Isometry3d::Identity();  // 2.5 m ahead, looking back at the tool
   tracker.linear() = Eigen::AngleAxisd(kPi / 2, Eigen::Vector3d::UnitY()).toRotationMatrix() *
                      Eigen::AngleAxisd(kPi / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   tracker.translation() = Eigen::Vector3d(2500, 200, 400);
+  return tracker;
+}
+
+Eigen::Isometry3d NominalTool() {
   Eigen::Isometry3d tool = Eigen::Isometry3d::Identity();
   tool.translation() = Eigen::Vector3d(20, 30, 60);
+  return tool;
+}
+
+TEST(PoseSolve, EyeToHandPositionerWithTrackerRecoversTheEstimableErrors) {
+  const Head head = testing::TwoAxisPositioner();
+  const Eigen::Isometry3d tracker = Tracker(), tool = NominalTool();
   const int az = head.FindLink("az"), el = head.FindLink("el");
   const int dr_az = 4 * az + kR, dalpha_az = 4 * az + kAlpha;
   double sum_sq = 0;
@@ -116,7 +130,7 @@ TEST(PoseSolve, EyeToHandPositionerWithTrackerRecoversTheEstimableErrors) {
     testing::PoseSimulationOptions o;
     o.seed = seed;
     const testing::PoseSimulation sim = testing::SimulatePoses(head, el, tracker, tool, o);
-    const Solved r = SolvePoses(head, sim, o);
+    const Solved r = SolvePoses(head, sim.set, o.encoder_noise_angle);
     // Whitened cost ~ half the redundancy: 6·30 + 2·30 rows, 20 + 60 unknowns, 6 of them null.
     const double redundancy = 6 * 30 + 2 * 30 - (80 - r.null_space.cols());
     EXPECT_NEAR(2 * r.final_cost / redundancy, 1.0, 0.35) << "seed " << seed;
@@ -154,6 +168,39 @@ TEST(PoseSolve, EyeToHandPositionerWithTrackerRecoversTheEstimableErrors) {
   const double rms = std::sqrt(sum_sq / count);
   std::printf("normalised-error RMS of the estimable link errors over 6 seeds: %.2f\n", rms);
   EXPECT_LT(rms, 1.6);
+}
+
+// The shipped example (datasets/positioner-poses): its poses identify dr[az] and dα[az] within 3σ
+// of the truth the simulation recorded beside them.
+TEST(PoseSolve, ShippedPositionerExample) {
+  const io::HeadFile head = io::LoadHeadFile("datasets/positioner-poses/head.yaml");
+  const PoseMeasurementSet set = LoadPoseMeasurements("datasets/positioner-poses/poses.yaml", head.head);
+  EXPECT_EQ(set.head_path, "datasets/positioner-poses/head.yaml");
+  const io::YamlNode truth = io::YamlNode::LoadFile("datasets/positioner-poses/truth.yaml");
+  const Solved r = SolvePoses(head.head, set, truth["encoder_sigma"].Double());
+  for (const char* label : {"dr[az]", "dalpha[az]"}) {
+    int i = 0;
+    while (head.head.ErrorLabel(i) != label) ++i;
+    const double t = truth["link_errors"][label].Double();
+    EXPECT_LT(std::abs(r.x[i] - t), 3 * r.sigma[i]) << label << ": " << r.x[i] << " vs " << t << " σ " << r.sigma[i];
+    std::printf("%s: %.5f (truth %.5f, σ %.5f)\n", label, r.x[i], t, r.sigma[i]);
+  }
+}
+
+// Writes datasets/positioner-poses/{poses,truth}.yaml (run with --gtest_also_run_disabled_tests
+// from the source root); the tests above read them.
+TEST(PoseSolve, DISABLED_WriteShippedExample) {
+  const Head head = testing::TwoAxisPositioner();
+  testing::PoseSimulationOptions o;
+  o.seed = 2026;
+  const testing::PoseSimulation sim = testing::SimulatePoses(head, head.FindLink("el"), Tracker(), NominalTool(), o);
+  io::WriteFileAtomically("datasets/positioner-poses/poses.yaml", FormatPoseMeasurements(sim.set, head, "head.yaml"));
+  std::ostringstream t;
+  t << "# Ground truth of the simulation that wrote poses.yaml (tests/calib/pose_solve_test.cc), mm and rad.\n"
+    << "encoder_sigma: " << io::ExactNumber(o.encoder_noise_angle) << "\nlink_errors:\n";
+  for (int k = 0; k < head.num_errors(); ++k)
+    t << "  " << io::YamlQuote(head.ErrorLabel(k)) << ": " << io::ExactNumber(sim.link_errors[k]) << "\n";
+  io::WriteFileAtomically("datasets/positioner-poses/truth.yaml", t.str());
 }
 
 }  // namespace
