@@ -39,7 +39,9 @@ void BM_JacobianEvaluation(benchmark::State& state) {
   const Eigen::Isometry3d t0 = StartTargetPose(data);
   std::vector<std::unique_ptr<ceres::CostFunction>> costs;
   for (const CornerObservation& o : data.observations) {
-    CornerResidualData d{&head, o.camera, data.frame_joints[o.frame], t0 * o.target_point, o.pixel};
+    CornerResidualData d;  // a static target: its start pose folded into the point
+    d.head = &head, d.camera = o.camera, d.joints = data.frame_joints[o.frame];
+    d.start_base_point = t0 * o.target_point, d.pixel = o.pixel;
     costs.push_back(MakeCornerCost(kind, d));
   }
   std::vector<double> links(4 * head.num_links(), 0.0), mount(6, 0.0), target(6, 0.0), dq(head.num_joints(), 0.0);
