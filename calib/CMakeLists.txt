@@ -14,6 +14,7 @@ add_library(avs_calib
   folds.cc
   identifiability.cc
   identify.cc
+  identify_layout.cc
   identify_cost.cc
   identify_input.cc
   plausibility.cc

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <stdexcept>
 #include <filesystem>
+#include <set>
 #include <fstream>
 #include <sstream>
 
@@ -65,6 +66,28 @@ std::unique_ptr<IdentificationInput> ObservationsFromDetections(const calib::Dat
       for (const calib::TagDetection& tag : img.tags)
         for (int k = 0; k < 4; ++k) add(tag.target, tag.tag_id, k, tag.corners[k]);
       for (const calib::PointDetection& p : img.points) add(p.target, p.id, 0, p.pixel);
+    }
+  }
+  // The targets the observations index (CornerObservation::target is the dataset's target
+  // order). A head that declares its targets (targets on a link, moving ones) must declare one per
+  // dataset target; otherwise every dataset target is a static board with its own pose block
+  // (one target keeps the labels "target.tx" of the arrangement before issue 13).
+  const int nt = static_cast<int>(ds.targets.size());
+  if (!head.targets().empty()) {
+    if (static_cast<int>(head.targets().size()) != nt)
+      throw io::InputError(ds.manifest_path, 1, nt > 1 ? "targets" : "target",
+                           "the dataset shows " + std::to_string(nt) + " target(s), the head file " + ds.head.path +
+                               " declares " + std::to_string(head.targets().size()) +
+                               " (its targets: list is in the dataset's target order)");
+  } else if (nt > 1) {
+    std::set<std::string> names;
+    for (int t = 0; t < nt; ++t) {
+      TargetMount m;
+      m.placement = TargetPlacement::kStatic;
+      m.name = std::filesystem::path(ds.targets[t].path).stem().string();
+      if (m.name.empty() || !names.insert(m.name).second) m.name = "target" + std::to_string(t);
+      names.insert(m.name);
+      d.targets.push_back(m);
     }
   }
   in->detection = det.summary;

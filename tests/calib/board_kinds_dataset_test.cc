@@ -4,8 +4,10 @@
 // quick suite stays quick; the shipped ChArUco example runs too.
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <fstream>
 #include <map>
+#include <sstream>
 #include <tuple>
 
 #include "calib/detection.h"
@@ -168,6 +170,77 @@ TEST(BoardKindsDataset, SeveralTargetsEachObservationNamesItsBoardAndTruthRecord
   EXPECT_LE(m.unmatched, 2) << m.first_unmatched;
   EXPECT_LT(m.worst, 0.8);
   std::printf("[ detect   ] apriltag + charuco: %d + %d observations, RMS %.3f px\n", per_target[0], per_target[1], m.rms);
+
+}
+
+// Two boards identified together (issue 13): each gets its own static pose block, named by its
+// file, and where one stands relative to the other agrees with the simulation's truth within
+// its own uncertainty (the relative pose does not depend on the gauge, in which the pan link's
+// dθ, dd trade with every static target's rz, tz).
+TEST(BoardKindsDataset, SeveralTargetsAreIdentifiedEachWithItsOwnPose) {
+  const std::string dir = testing_support::MakeTempDir("board-kinds-several-id");
+  std::ofstream(dir + "/charuco.yaml")
+      << "kind: charuco\nrows: 5\ncols: 7\nunits: {length: mm}\nsquare_size: 45\nmarker_size: 34\ndictionary: DICT_4X4_50\n";
+  const std::string more =
+      "more_targets:\n  - target: charuco.yaml\n    base_from_target: {rotation: {matrix: [[0, 0, 1], [-1, 0, 0], [0, -1, 0]]}, "
+      "translation: [900, -200, 60]}\n";
+  const std::string config =
+      WriteConfig(dir, "family: tag36h11\nrows: 2\ncols: 3\nunits: {length: mm}\ntag_size: 60\nspacing: 20\n", 220, 140, 16, 4,
+                  more);
+  const auto in = SimulateAndDetect(config, dir + "/ds");
+  const Dataset d = LoadDataset(dir + "/ds");
+  ASSERT_EQ(d.targets.size(), 2u);
+  ASSERT_EQ(in->data.Targets().size(), 2u);
+  EXPECT_EQ(in->data.Targets()[1].name, std::filesystem::path(d.targets[1].path).stem().string());
+  const IdentificationResult r = IdentifyHead(in->data, IdentifyOptions{});
+  ASSERT_TRUE(r.converged) << r.message;
+  ASSERT_EQ(r.target_poses.size(), 2u);
+  const Eigen::Isometry3d rel = r.target_poses[0].inverse() * r.target_poses[1];
+  const Eigen::Isometry3d rel_true = d.truth->base_from_targets[0].inverse() * d.truth->base_from_targets[1];
+  // Rotation error of the relative pose, in the base frame: to first order ω_b − ω_a of the two
+  // left-multiplied target corrections, whose covariance is gauge-free.
+  const Eigen::AngleAxisd err((r.target_poses[1] * rel_true.inverse() * r.target_poses[0].inverse()).linear());
+  const int a = r.layout.TargetOffset(0) + 3, b = r.layout.TargetOffset(1) + 3;
+  const Eigen::Matrix3d c = r.covariance.block<3, 3>(a, a) + r.covariance.block<3, 3>(b, b) -
+                            r.covariance.block<3, 3>(a, b) - r.covariance.block<3, 3>(b, a);
+  const double sigma = std::sqrt(c.trace());
+  EXPECT_LT(err.angle(), 3 * sigma) << "relative rotation off by " << err.angle() << " rad, sigma " << sigma;
+  const double dt = (rel.translation() - rel_true.translation()).norm();
+  std::printf("[ identify ] two boards: relative rotation off by %.4f deg (rms sigma %.4f deg), translation by %.3f mm\n",
+              err.angle() * 180 / M_PI, sigma * 180 / M_PI, dt);
+  const TruthComparison t = CompareWithTruth(r, in->truth->link_errors);
+  for (const auto& l : t.lines) EXPECT_LE(std::abs(l.z), 3.0) << in->head_file.head.ErrorLabel(l.index);
+}
+
+// A head that declares its targets must declare one per dataset target.
+TEST(BoardKindsDataset, HeadTargetsMustMatchTheDatasetsTargets) {
+  const std::string dir = testing_support::MakeTempDir("board-kinds-head-targets");
+  std::ofstream(dir + "/charuco.yaml")
+      << "kind: charuco\nrows: 4\ncols: 5\nunits: {length: mm}\nsquare_size: 40\nmarker_size: 30\ndictionary: DICT_4X4_50\n";
+  const std::string more =
+      "more_targets:\n  - target: charuco.yaml\n    base_from_target: {rotation: {matrix: [[0, 0, 1], [-1, 0, 0], [0, -1, 0]]}, "
+      "translation: [950, -120, 80]}\n";
+  const std::string config =
+      WriteConfig(dir, "family: tag36h11\nrows: 2\ncols: 3\nunits: {length: mm}\ntag_size: 60\nspacing: 20\n", 220, 140, 3, 4,
+                  more);
+  Simulate(LoadSimulationConfig(config), 11, dir + "/ds", 0);
+  // The dataset's head, declaring one static target only.
+  std::string head;
+  {
+    std::ifstream f(dir + "/ds/head.yaml");
+    std::stringstream b;
+    b << f.rdbuf();
+    head = b.str();
+  }
+  ASSERT_EQ(head.find("targets:"), std::string::npos);
+  std::ofstream(dir + "/ds/head.yaml") << head << "targets:\n  - {name: board, link: base}\n";
+  try {
+    LoadCaptureForIdentification(dir + "/ds", DetectOptions{});
+    ADD_FAILURE() << "a head declaring 1 target was accepted for a dataset showing 2";
+  } catch (const io::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("the dataset shows 2 target(s)"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("declares 1"), std::string::npos) << e.what();
+  }
 }
 
 TEST(BoardKindsDataset, SimulationRefusesTargetsADetectorCouldConfuse) {

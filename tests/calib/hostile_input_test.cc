@@ -1,5 +1,7 @@
 // Issue 16: observation files that are impossible are refused at load with file, line and field.
 #include <gtest/gtest.h>
+
+#include <algorithm>
 #include <unistd.h>
 
 #include <filesystem>
@@ -120,6 +122,11 @@ TEST(HostileDetections, TwoEntriesForOneImageAreAnErrorNamingBothLines) {
   std::string text = ReadText(std::string(AVS_SOURCE_DIR) + "/tests/fuzz/seeds/detections.yaml");
   const size_t at = text.find("images/f000-right.png");
   ASSERT_NE(at, std::string::npos);
+  // The lines of the two entries, counted in the seed itself (its layout is the cache format's).
+  const size_t first = text.find("images/f000-left.png");
+  ASSERT_NE(first, std::string::npos);
+  const auto line_of = [&](size_t pos) { return 1 + std::count(text.begin(), text.begin() + pos, '\n'); };
+  const std::string want = "two entries, at lines " + std::to_string(line_of(first)) + " and " + std::to_string(line_of(at));
   text.replace(at, 21, "images/f000-left.png");
   const std::string path = "/tmp/avs-detections-dup-" + std::to_string(::getpid()) + ".yaml";
   { std::ofstream(path) << text; }
@@ -127,7 +134,7 @@ TEST(HostileDetections, TwoEntriesForOneImageAreAnErrorNamingBothLines) {
     calib::LoadDetections(path, d);
     FAIL() << "accepted a cache with two entries for one image";
   } catch (const io::InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("two entries, at lines 11 and 22"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(want), std::string::npos) << e.what();
   }
   std::filesystem::remove(path);
 }
