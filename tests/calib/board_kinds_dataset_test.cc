@@ -142,17 +142,24 @@ TEST(BoardKindsDataset, CharucoSimulateDetectIdentifyOnTriclops) {
   ExpectIdentifiedWithin3Sigma(*in, "charuco");
 }
 
-TEST(BoardKindsDataset, SeveralTargetsEachObservationNamesItsBoardAndTruthRecordsEachPose) {
-  const std::string dir = testing_support::MakeTempDir("board-kinds-several");
-  std::ofstream(dir + "/charuco.yaml")
-      << "kind: charuco\nrows: 4\ncols: 5\nunits: {length: mm}\nsquare_size: 40\nmarker_size: 30\ndictionary: DICT_4X4_50\n";
-  // The ChArUco board 250 mm behind the AprilTag board and beside it (further from the head).
+// A small AprilTag board (2 x 3 tags) as in WriteConfig, and a ChArUco board `charuco_text`
+// beside it at `translation` (mm, base frame, facing the head): the several-targets cases.
+std::string WriteTwoBoardConfig(const std::string& dir, const std::string& charuco_text, const std::string& translation,
+                                int frames) {
+  std::ofstream(dir + "/charuco.yaml") << charuco_text;
   const std::string more =
       "more_targets:\n  - target: charuco.yaml\n    base_from_target: {rotation: {matrix: [[0, 0, 1], [-1, 0, 0], [0, -1, 0]]}, "
-      "translation: [950, -120, 80]}\n";
-  const std::string config =
-      WriteConfig(dir, "family: tag36h11\nrows: 2\ncols: 3\nunits: {length: mm}\ntag_size: 60\nspacing: 20\n", 220, 140, 6, 4,
-                  more);
+      "translation: [" + translation + "]}\n";
+  return WriteConfig(dir, "family: tag36h11\nrows: 2\ncols: 3\nunits: {length: mm}\ntag_size: 60\nspacing: 20\n", 220, 140,
+                     frames, 4, more);
+}
+const char* kSmallCharuco =
+    "kind: charuco\nrows: 4\ncols: 5\nunits: {length: mm}\nsquare_size: 40\nmarker_size: 30\ndictionary: DICT_4X4_50\n";
+
+TEST(BoardKindsDataset, SeveralTargetsEachObservationNamesItsBoardAndTruthRecordsEachPose) {
+  const std::string dir = testing_support::MakeTempDir("board-kinds-several");
+  // The ChArUco board 250 mm behind the AprilTag board and beside it (further from the head).
+  const std::string config = WriteTwoBoardConfig(dir, kSmallCharuco, "950, -120, 80", 6);
   const auto in = SimulateAndDetect(config, dir + "/ds");
   const Dataset d = LoadDataset(dir + "/ds");
   ASSERT_EQ(d.targets.size(), 2u);
@@ -179,14 +186,9 @@ TEST(BoardKindsDataset, SeveralTargetsEachObservationNamesItsBoardAndTruthRecord
 // dθ, dd trade with every static target's rz, tz).
 TEST(BoardKindsDataset, SeveralTargetsAreIdentifiedEachWithItsOwnPose) {
   const std::string dir = testing_support::MakeTempDir("board-kinds-several-id");
-  std::ofstream(dir + "/charuco.yaml")
-      << "kind: charuco\nrows: 5\ncols: 7\nunits: {length: mm}\nsquare_size: 45\nmarker_size: 34\ndictionary: DICT_4X4_50\n";
-  const std::string more =
-      "more_targets:\n  - target: charuco.yaml\n    base_from_target: {rotation: {matrix: [[0, 0, 1], [-1, 0, 0], [0, -1, 0]]}, "
-      "translation: [900, -200, 60]}\n";
-  const std::string config =
-      WriteConfig(dir, "family: tag36h11\nrows: 2\ncols: 3\nunits: {length: mm}\ntag_size: 60\nspacing: 20\n", 220, 140, 16, 4,
-                  more);
+  const std::string config = WriteTwoBoardConfig(
+      dir, "kind: charuco\nrows: 5\ncols: 7\nunits: {length: mm}\nsquare_size: 45\nmarker_size: 34\ndictionary: DICT_4X4_50\n",
+      "900, -200, 60", 16);
   const auto in = SimulateAndDetect(config, dir + "/ds");
   const Dataset d = LoadDataset(dir + "/ds");
   ASSERT_EQ(d.targets.size(), 2u);
@@ -215,14 +217,7 @@ TEST(BoardKindsDataset, SeveralTargetsAreIdentifiedEachWithItsOwnPose) {
 // A head that declares its targets must declare one per dataset target.
 TEST(BoardKindsDataset, HeadTargetsMustMatchTheDatasetsTargets) {
   const std::string dir = testing_support::MakeTempDir("board-kinds-head-targets");
-  std::ofstream(dir + "/charuco.yaml")
-      << "kind: charuco\nrows: 4\ncols: 5\nunits: {length: mm}\nsquare_size: 40\nmarker_size: 30\ndictionary: DICT_4X4_50\n";
-  const std::string more =
-      "more_targets:\n  - target: charuco.yaml\n    base_from_target: {rotation: {matrix: [[0, 0, 1], [-1, 0, 0], [0, -1, 0]]}, "
-      "translation: [950, -120, 80]}\n";
-  const std::string config =
-      WriteConfig(dir, "family: tag36h11\nrows: 2\ncols: 3\nunits: {length: mm}\ntag_size: 60\nspacing: 20\n", 220, 140, 3, 4,
-                  more);
+  const std::string config = WriteTwoBoardConfig(dir, kSmallCharuco, "950, -120, 80", 3);
   Simulate(LoadSimulationConfig(config), 11, dir + "/ds", 0);
   // The dataset's head, declaring one static target only.
   std::string head;

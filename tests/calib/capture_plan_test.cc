@@ -63,6 +63,27 @@ std::vector<Case> Heads() {
   return out;
 }
 
+// The planner's prediction for every frame of `info` (identify given the joint σ), against
+// identify's own σ: both agree on what is measured, and each σ within `rel`. Returns it.
+calib::CapturePrediction ExpectIdentifysSigma(const calib::CandidateInformation& info, const Head& head,
+                                              const IdentificationResult& r, double rel) {
+  std::vector<int> all(info.size());
+  for (int f = 0; f < info.size(); ++f) all[f] = f;
+  calib::PlanOptions po;
+  po.joint_noise_given = true;
+  calib::CapturePrediction p = calib::PredictCapture(info, all, head, nullptr, po);
+  int measured = 0;
+  for (int i = 0; i < head.num_errors(); ++i) {
+    SCOPED_TRACE(head.ErrorLabel(i));
+    EXPECT_EQ(p.errors[i].measured, r.measured[i]);
+    if (!p.errors[i].measured || !r.measured[i]) continue;
+    ++measured;
+    EXPECT_NEAR(p.errors[i].sigma / r.sigma[i], 1.0, rel);
+  }
+  EXPECT_GT(measured, 0);
+  return p;
+}
+
 // Step 1 of issue 14: the predicted σ of every measured error is identify's reported σ on a
 // simulated capture of the same frames (the planner linearised at the truth, with identify's
 // estimated pixel σ and the encoder σ it was given), and both agree on what is measured.
@@ -87,22 +108,9 @@ TEST(CapturePlan, PredictedSigmaIsIdentifysSigma) {
     const calib::CandidateInformation info =
         calib::InformationOfCapture(s.data, s.base_from_target, TruthPoint(head, s), noise, false);
     ASSERT_EQ(info.size(), s.data.num_frames());
-    std::vector<int> all(info.size());
-    for (int f = 0; f < info.size(); ++f) all[f] = f;
-    calib::PlanOptions po;
-    po.joint_noise_given = true;
-    const calib::CapturePrediction p = calib::PredictCapture(info, all, head, nullptr, po);
-    int measured = 0;
-    for (int i = 0; i < head.num_errors(); ++i) {
-      SCOPED_TRACE(head.ErrorLabel(i));
-      EXPECT_EQ(p.errors[i].measured, r.measured[i]);
-      if (!p.errors[i].measured || !r.measured[i]) continue;
-      ++measured;
-      // Linearised at the truth vs at identify's estimate, and the few corners its robust loss
-      // drops: a fraction of a percent apart.
-      EXPECT_NEAR(p.errors[i].sigma / r.sigma[i], 1.0, 0.02);
-    }
-    EXPECT_GT(measured, 0);
+    // Linearised at the truth vs at identify's estimate, and the few corners its robust loss
+    // drops: a fraction of a percent apart.
+    const calib::CapturePrediction p = ExpectIdentifysSigma(info, head, r, 0.02);
     ASSERT_EQ(p.combinations.size(), r.combinations.size());
     for (size_t k = 0; k < p.combinations.size(); ++k)
       EXPECT_NEAR(p.combinations[k].sigma / r.combinations[k].sigma, 1.0, 0.02);
@@ -133,24 +141,15 @@ TEST(CapturePlan, PredictedSigmaIsIdentifysSigmaWithIntrinsics) {
   // weak (σ ≈ 0.6 mm against 0.3 mm errors), and the truth is a noticeably different point.
   const calib::CandidateInformation info =
       calib::InformationOfCapture(s.data, r.start_base_from_target, r.estimate, noise, true);
-  std::vector<int> all(info.size());
-  for (int f = 0; f < info.size(); ++f) all[f] = f;
-  calib::PlanOptions po;
-  po.joint_noise_given = true;
-  const calib::CapturePrediction p = calib::PredictCapture(info, all, head, nullptr, po);
-  int measured = 0;
-  for (int i = 0; i < head.num_errors(); ++i) {
-    SCOPED_TRACE(head.ErrorLabel(i));
-    EXPECT_EQ(p.errors[i].measured, r.measured[i]);
-    if (!p.errors[i].measured || !r.measured[i]) continue;
-    ++measured;
-    EXPECT_NEAR(p.errors[i].sigma / r.sigma[i], 1.0, 0.01);
-  }
-  EXPECT_GT(measured, 0);
+  const calib::CapturePrediction p = ExpectIdentifysSigma(info, head, r, 0.01);
   // Estimating the intrinsics costs precision: at the same point, no link error is better
   // determined than with the intrinsics held (the intrinsics come last in the layout).
   const calib::CandidateInformation held = calib::InformationOfCapture(
       s.data, r.start_base_from_target, r.estimate.head(IdentifyLayout(head, false).size()), noise, false);
+  std::vector<int> all(held.size());
+  for (int f = 0; f < held.size(); ++f) all[f] = f;
+  calib::PlanOptions po;
+  po.joint_noise_given = true;
   const calib::CapturePrediction ph = calib::PredictCapture(held, all, head, nullptr, po);
   for (int i = 0; i < head.num_errors(); ++i)
     if (p.errors[i].measured) {
