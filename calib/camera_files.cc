@@ -64,7 +64,7 @@ void Validate(const CameraIntrinsics& k, const std::function<void(const std::str
 
 // ---- OpenCV FileStorage (YAML or XML) ----
 
-std::vector<CameraFileEntry> LoadOpenCv(const std::string& path) {
+std::vector<CameraFileEntry> LoadOpenCvUnguarded(const std::string& path) {
   cv::FileStorage fs;
   try {
     fs.open(path, cv::FileStorage::READ);
@@ -93,7 +93,8 @@ std::vector<CameraFileEntry> LoadOpenCv(const std::string& path) {
   if (dm.empty()) fail_at("distortion_coefficients")("missing: expected the distortion coefficients k1 k2 p1 p2 k3");
   // OpenCV allocates rows x cols before it reads a matrix: `cols: 1000000000` in a 1 KB file asked
   // for 85 GB (found by tests/fuzz/fuzz_camera_file). A camera file's matrices are small.
-  for (const auto& [m, name] : {std::pair{km, kname}, std::pair{dm, dname}}) {
+  for (const auto& [m, name] : {std::pair{km, kname}, std::pair{dm, dname}, std::pair{fs["R"], std::string("R")},
+                                std::pair{fs["T"], std::string("T")}}) {
     if (!m.isMap()) continue;  // a plain list: its size is its length
     const cv::FileNode rows = m["rows"], cols = m["cols"];
     if (!rows.isInt() || !cols.isInt() || static_cast<int>(rows) < 1 || static_cast<int>(cols) < 1 ||
@@ -118,8 +119,12 @@ std::vector<CameraFileEntry> LoadOpenCv(const std::string& path) {
   e.name = fs["camera_name"].empty() ? std::string() : fs["camera_name"].string();
   if (!fs["R"].empty() || !fs["T"].empty()) {
     cv::Mat r, t;
-    fs["R"] >> r;
-    fs["T"] >> t;
+    try {  // a matrix whose data disagrees with its rows x cols (found by fuzz_camera_file)
+      fs["R"] >> r;
+      fs["T"] >> t;
+    } catch (const cv::Exception&) {
+      fail_at("R")("expected opencv-matrices R (3×3) and T (3-vector) whose data match their rows and cols");
+    }
     if (r.rows != 3 || r.cols != 3) fail_at("R")("expected a 3×3 rotation (this camera from the previous one)");
     if (t.total() != 3) fail_at("T")("expected a 3-vector, mm (this camera from the previous one)");
     r.convertTo(r, CV_64F);
@@ -132,6 +137,18 @@ std::vector<CameraFileEntry> LoadOpenCv(const std::string& path) {
     e.this_from_previous = x;
   }
   return {e};
+}
+
+// FileStorage asserts (throws cv::Exception) on structures it does not expect, anywhere a node is
+// read (fuzz_camera_file: a scalar where a map was expected, matrix data of the wrong length):
+// every such case is a bad file, reported in avs's words with the file named.
+std::vector<CameraFileEntry> LoadOpenCv(const std::string& path) {
+  try {
+    return LoadOpenCvUnguarded(path);
+  } catch (const cv::Exception&) {
+    throw io::InputError(path, 0, "", "not an OpenCV camera file avs can read: expected camera_matrix and "
+                                      "distortion_coefficients opencv-matrices (and optionally R, T, image_width, image_height)");
+  }
 }
 
 std::string FormatOpenCv(const CameraFileEntry& e, bool xml) {

@@ -469,7 +469,16 @@ void CheckSameHead(const Head& expected, const io::HeadFile& hf, const std::stri
 }  // namespace
 
 ImportedHead ImportUrdf(const std::string& path, const ImportOptions& options) {
-  return Import(LoadRobot(path), options);
+  ImportedHead imported = Import(LoadRobot(path), options);
+  // The head must load as a head file, under the same validation as every head (physical limits
+  // of lengths, angles and joint ranges: docs/limits.md). fuzz_urdf found joint origins 1.3 km
+  // away and joint limits of 1e6 rad imported into heads avs then refused.
+  try {
+    io::ParseHeadFile(io::YamlNode::LoadString(FormatImportedHead(imported, path, options), path + " (imported)"));
+  } catch (const io::InputError& e) {
+    throw io::InputError(path, 0, "", std::string("the imported head is not a valid head: ") + e.what());
+  }
+  return imported;
 }
 
 std::string FormatImportedHead(const ImportedHead& imported, const std::string& urdf_path, const ImportOptions& o) {

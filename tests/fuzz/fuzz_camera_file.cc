@@ -22,6 +22,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   fuzz::Load([&] {
     const std::vector<calib::CameraFileEntry> cams = calib::LoadCameraFile(path);
     if (cams.size() != 1) return;  // a Kalibr chain: its writer refuses k3 != 0, tested in camera_files_test
+    // An OpenCV file may leave the image size out; ROS camera_info requires one (fuzz finding).
+    if (cams[0].intrinsics.width == 0 || cams[0].intrinsics.height == 0) return;
     const std::string text = calib::FormatCameraFile(calib::CameraFileFormat::kRosCameraInfo, cams);
     const std::string again = fuzz::WriteWorkFile("written.yaml", reinterpret_cast<const uint8_t*>(text.data()), text.size());
     std::vector<calib::CameraFileEntry> back;
