@@ -63,6 +63,18 @@ std::vector<Case> Heads() {
   return out;
 }
 
+// The capture both sigma tests identify: 20 random frames of `head` with 0.3° / 0.3 mm link
+// errors; `io` gets the encoder σ the capture was made with.
+testing::RandomCapture TwentyFrameCapture(const Head& head, IdentifyOptions* io) {
+  std::mt19937_64 rng(3);
+  const Eigen::VectorXd errors = testing::RandomErrors(head, &rng, DegToRad(0.3), 0.3);
+  testing::RandomCaptureOptions o;
+  o.frames = 20;
+  o.seed = 5;
+  io->joint_noise = testing::EncoderSigma(head, o);
+  return testing::MakeRandomCapture(head, errors, o);
+}
+
 // The planner's prediction for every frame of `info` (identify given the joint σ), against
 // identify's own σ: both agree on what is measured, and each σ within `rel`. Returns it.
 calib::CapturePrediction ExpectIdentifysSigma(const calib::CandidateInformation& info, const Head& head,
@@ -91,14 +103,8 @@ TEST(CapturePlan, PredictedSigmaIsIdentifysSigma) {
   for (const Case& hc : Heads()) {
     SCOPED_TRACE(hc.name);
     const Head& head = hc.head;
-    std::mt19937_64 rng(3);
-    const Eigen::VectorXd errors = testing::RandomErrors(head, &rng, DegToRad(0.3), 0.3);
-    testing::RandomCaptureOptions o;
-    o.frames = 20;
-    o.seed = 5;
-    const testing::RandomCapture s = testing::MakeRandomCapture(head, errors, o);
     IdentifyOptions io;
-    io.joint_noise = testing::EncoderSigma(head, o);
+    const testing::RandomCapture s = TwentyFrameCapture(head, &io);
     const IdentificationResult r = IdentifyHead(s.data, io);
     ASSERT_TRUE(r.converged) << r.message;
 
@@ -123,14 +129,8 @@ TEST(CapturePlan, PredictedSigmaIsIdentifysSigma) {
 // are identify's, and both agree on what is measured.
 TEST(CapturePlan, PredictedSigmaIsIdentifysSigmaWithIntrinsics) {
   const Head& head = Triclops();
-  std::mt19937_64 rng(3);
-  const Eigen::VectorXd errors = testing::RandomErrors(head, &rng, DegToRad(0.3), 0.3);
-  testing::RandomCaptureOptions o;
-  o.frames = 20;
-  o.seed = 5;
-  const testing::RandomCapture s = testing::MakeRandomCapture(head, errors, o);
   IdentifyOptions io;
-  io.joint_noise = testing::EncoderSigma(head, o);
+  const testing::RandomCapture s = TwentyFrameCapture(head, &io);
   io.estimate_intrinsics = true;
   const IdentificationResult r = IdentifyHead(s.data, io);
   ASSERT_TRUE(r.converged) << r.message;
