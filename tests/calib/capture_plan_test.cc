@@ -124,37 +124,40 @@ TEST(CapturePlan, PredictedSigmaIsIdentifysSigma) {
   }
 }
 
-// The same with the intrinsics estimated too (`avs plan-capture --estimate_intrinsics`, as
+// The same with the intrinsics estimated too, on the same three heads (`avs plan-capture --estimate_intrinsics`, as
 // `avs identify --estimate_intrinsics` will solve): σ of the link errors and of every intrinsic
 // are identify's, and both agree on what is measured.
 TEST(CapturePlan, PredictedSigmaIsIdentifysSigmaWithIntrinsics) {
-  const Head& head = Triclops();
-  IdentifyOptions io;
-  const testing::RandomCapture s = TwentyFrameCapture(head, &io);
-  io.estimate_intrinsics = true;
-  const IdentificationResult r = IdentifyHead(s.data, io);
-  ASSERT_TRUE(r.converged) << r.message;
-  calib::PlanNoise noise;
-  noise.pixel_sigma = r.noise.pixel_sigma;
-  noise.joint_sigma = io.joint_noise;
-  // Linearised at identify's solution: with the intrinsics free and 20 frames the lengths are
-  // weak (σ ≈ 0.6 mm against 0.3 mm errors), and the truth is a noticeably different point.
-  const calib::CandidateInformation info =
-      calib::InformationOfCapture(s.data, r.start_base_from_target, r.estimate, noise, true);
-  const calib::CapturePrediction p = ExpectIdentifysSigma(info, head, r, 0.01);
-  // Estimating the intrinsics costs precision: at the same point, no link error is better
-  // determined than with the intrinsics held (the intrinsics come last in the layout).
-  const calib::CandidateInformation held = calib::InformationOfCapture(
-      s.data, r.start_base_from_target, r.estimate.head(IdentifyLayout(head, false).size()), noise, false);
-  std::vector<int> all(held.size());
-  for (int f = 0; f < held.size(); ++f) all[f] = f;
-  calib::PlanOptions po;
-  po.joint_noise_given = true;
-  const calib::CapturePrediction ph = calib::PredictCapture(held, all, head, nullptr, po);
-  for (int i = 0; i < head.num_errors(); ++i)
-    if (p.errors[i].measured) {
-      EXPECT_GE(p.errors[i].sigma, ph.errors[i].sigma * (1 - 1e-9)) << head.ErrorLabel(i);
-    }
+  for (const Case& hc : Heads()) {
+    SCOPED_TRACE(hc.name);
+    const Head& head = hc.head;
+    IdentifyOptions io;
+    const testing::RandomCapture s = TwentyFrameCapture(head, &io);
+    io.estimate_intrinsics = true;
+    const IdentificationResult r = IdentifyHead(s.data, io);
+    ASSERT_TRUE(r.converged) << r.message;
+    calib::PlanNoise noise;
+    noise.pixel_sigma = r.noise.pixel_sigma;
+    noise.joint_sigma = io.joint_noise;
+    // Linearised at identify's solution: with the intrinsics free and 20 frames the lengths are
+    // weak (σ ≈ 0.6 mm against 0.3 mm errors), and the truth is a noticeably different point.
+    const calib::CandidateInformation info =
+        calib::InformationOfCapture(s.data, r.start_base_from_target, r.estimate, noise, true);
+    const calib::CapturePrediction p = ExpectIdentifysSigma(info, head, r, 0.01);
+    // Estimating the intrinsics costs precision: at the same point, no link error is better
+    // determined than with the intrinsics held (the intrinsics come last in the layout).
+    const calib::CandidateInformation held = calib::InformationOfCapture(
+        s.data, r.start_base_from_target, r.estimate.head(IdentifyLayout(head, false).size()), noise, false);
+    std::vector<int> all(held.size());
+    for (int f = 0; f < held.size(); ++f) all[f] = f;
+    calib::PlanOptions po;
+    po.joint_noise_given = true;
+    const calib::CapturePrediction ph = calib::PredictCapture(held, all, head, nullptr, po);
+    for (int i = 0; i < head.num_errors(); ++i)
+      if (p.errors[i].measured) {
+        EXPECT_GE(p.errors[i].sigma, ph.errors[i].sigma * (1 - 1e-9)) << head.ErrorLabel(i);
+      }
+  }
 }
 
 // The unmeasured errors of TRICLOPS are the last links against their mounts: the planner says
