@@ -206,26 +206,22 @@ Dataset LoadDataset(const std::string& path) {
       for (const auto& [cname, list] : gf[i]["corners"].Map()) {
         const int c = head.FindCamera(cname);
         if (c < 0) list.Fail("frame '" + id + "': unknown camera '" + cname + "'");
-        for (const io::YamlNode& e : list.Sequence()) {
-          std::vector<io::YamlNode> v = e.Sequence();
+        const bool several = d.targets.size() > 1;
+        list.ForEachNumberRow(several ? 5 : 4, several ? "[target, id, corner, u, v]" : "[tag_id, corner, u, v]",
+                              [&](const io::NumberRow& row) {
           TrueCorner tc;
-          if (d.targets.size() > 1) {  // [target, id, corner, u, v]
-            if (v.size() != 5) e.Fail("frame '" + id + "': expected [target, id, corner, u, v]");
-            tc.target = v[0].Int(0, static_cast<long>(d.targets.size()) - 1);
-            v.erase(v.begin());
-          } else if (v.size() != 4) {
-            e.Fail("frame '" + id + "': expected [tag_id, corner, u, v]");
-          }
+          const int k = several ? 1 : 0;
+          if (several) tc.target = row.Int(0, 0, static_cast<long>(d.targets.size()) - 1);
           const Target& target = d.targets[tc.target];
-          tc.tag_id = static_cast<int>(v[0].Int());
-          tc.corner = static_cast<int>(v[1].Int());
+          tc.tag_id = row.Int(k, -2147483648L, 2147483647L);
+          tc.corner = row.Int(k + 1, -2147483648L, 2147483647L);
           if (!target.HasFeature(tc.tag_id))
-            v[0].Fail("frame '" + id + "': feature " + std::to_string(tc.tag_id) + " is not on " + target.path);
+            row.Fail("frame '" + id + "': feature " + std::to_string(tc.tag_id) + " is not on " + target.path);
           if (tc.corner < 0 || tc.corner >= target.corners_per_feature())
-            v[1].Fail("frame '" + id + "': corner must be 0 to " + std::to_string(target.corners_per_feature() - 1));
-          tc.pixel = Eigen::Vector2d(v[2].Scaled(1, io::kMaxPixels, "px"), v[3].Scaled(1, io::kMaxPixels, "px"));
+            row.Fail("frame '" + id + "': corner must be 0 to " + std::to_string(target.corners_per_feature() - 1));
+          tc.pixel = Eigen::Vector2d(row.Scaled(k + 2, 1, io::kMaxPixels, "px"), row.Scaled(k + 3, 1, io::kMaxPixels, "px"));
           per_cam[c].push_back(tc);
-        }
+        });
       }
       t.corners.push_back(std::move(per_cam));
     }
@@ -328,14 +324,13 @@ std::string FormatManifest(const Dataset& d, const std::string& head_path, const
       s << "    - id: " << io::YamlQuote(d.frames[i].id) << "\n      true_joints: ";
       WriteJoints(s, head, t.true_joints[i]);
       const bool several = d.targets.size() > 1;
-      s << (several ? "\n      corners:   # [target, id, corner, u, v]\n" : "\n      corners:   # [tag_id, corner, u, v]\n");
+      // A block of rows per camera (io::YamlNode::ForEachNumberRow): 5x faster to load than lists.
+      s << (several ? "\n      corners:   # rows: target id corner u v\n" : "\n      corners:   # rows: tag_id corner u v\n");
       for (int c = 0; c < head.num_cameras(); ++c) {
-        s << "        " << io::YamlQuote(head.cameras()[c].name) << ":";
-        if (t.corners[i][c].empty()) s << " []";
-        s << "\n";
+        s << "        " << io::YamlQuote(head.cameras()[c].name) << ":" << (t.corners[i][c].empty() ? " []\n" : " |\n");
         for (const TrueCorner& tc : t.corners[i][c])
-          s << "          - [" << (several ? std::to_string(tc.target) + ", " : "") << tc.tag_id << ", " << tc.corner << ", " << ExactNumber(tc.pixel.x()) << ", "
-            << ExactNumber(tc.pixel.y()) << "]\n";
+          s << "          " << (several ? std::to_string(tc.target) + " " : "") << tc.tag_id << " " << tc.corner << " "
+            << ExactNumber(tc.pixel.x()) << " " << ExactNumber(tc.pixel.y()) << "\n";
       }
     }
   }

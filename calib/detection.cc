@@ -233,22 +233,21 @@ std::map<std::string, CachedImage> ParseCache(const io::YamlNode& root, std::vec
     const auto parsed = std::from_chars(hb, h.data() + h.size(), c.fnv1a, 16);
     if (parsed.ec != std::errc() || parsed.ptr != h.data() + h.size() || hb == h.data() + h.size())
       im["fnv1a"].Fail("expected a hexadecimal hash");
-    for (const io::YamlNode& t : im["tags"].Sequence()) {
-      const std::vector<io::YamlNode> v = t.Sequence();
-      if (v.size() != 12) t.Fail("expected [target, id, hamming, decision_margin, x0, y0, x1, y1, x2, y2, x3, y3]");
+    im["tags"].ForEachNumberRow(12, "[target, id, hamming, decision_margin, x0, y0, x1, y1, x2, y2, x3, y3]",
+                                [&](const io::NumberRow& row) {
       TagDetection d;
-      d.target = v[0].Int(0, nt - 1);
-      d.tag_id = v[1].Int(0, 2147483647);
-      d.hamming = v[2].Int(0, 3);
-      d.decision_margin = v[3].Double();
-      for (int k = 0; k < 4; ++k) d.corners[k] = Eigen::Vector2d(pixel(v[4 + 2 * k]), pixel(v[5 + 2 * k]));
+      d.target = row.Int(0, 0, nt - 1);
+      d.tag_id = row.Int(1, 0, 2147483647);
+      d.hamming = row.Int(2, 0, 3);
+      d.decision_margin = row.Double(3);
+      for (int k = 0; k < 4; ++k)
+        d.corners[k] = Eigen::Vector2d(row.Scaled(4 + 2 * k, 1, io::kMaxPixels, "px"), row.Scaled(5 + 2 * k, 1, io::kMaxPixels, "px"));
       c.tags.push_back(d);
-    }
-    for (const io::YamlNode& t : im["points"].Sequence()) {
-      const std::vector<io::YamlNode> v = t.Sequence();
-      if (v.size() != 4) t.Fail("expected [target, id, x, y]");
-      c.points.push_back({v[0].Int(0, nt - 1), v[1].Int(0, 2147483647), Eigen::Vector2d(pixel(v[2]), pixel(v[3]))});
-    }
+    });
+    im["points"].ForEachNumberRow(4, "[target, id, x, y]", [&](const io::NumberRow& row) {
+      c.points.push_back({row.Int(0, 0, nt - 1), row.Int(1, 0, 2147483647),
+                          Eigen::Vector2d(row.Scaled(2, 1, io::kMaxPixels, "px"), row.Scaled(3, 1, io::kMaxPixels, "px"))});
+    });
     for (const io::YamlNode& t : im["dropped"].Sequence()) {
       const std::vector<io::YamlNode> v = t.Sequence();
       if (v.size() != 2) t.Fail("expected [id, reason]");
@@ -275,8 +274,8 @@ std::string FormatCache(const Dataset& d, const DatasetDetections& r) {
   s << "# Detections of " << fs::path(d.manifest_path).filename().string() << ", written by `avs detect`.\n"
     << "# Reused for images whose bytes (size, FNV-1a hash) and decoded size are unchanged, for the same\n"
     << "# targets (every parameter, in the manifest's order) and detector settings.\n"
-    << "# tags: [target, id, hamming, decision_margin, x0, y0, x1, y1, x2, y2, x3, y3]; corners in px, in\n"
-    << "# the corner order of calib/target.h TagCorners. points (chessboard, ChArUco): [target, id, x, y].\n"
+    << "# tags, one row each: target id hamming decision_margin x0 y0 x1 y1 x2 y2 x3 y3; corners in px, in\n"
+    << "# the corner order of calib/target.h TagCorners. points (chessboard, ChArUco), rows: target id x y.\n"
     << "# missed: [target, reason] for a chessboard not found. target: index into the manifest's targets.\n"
     << "format: " << kDetectionsFormat << "\n"
     << "pixel_convention: opencv (pixel centres at integer coordinates; libapriltag's corners minus 0.5)\n"
@@ -293,15 +292,15 @@ std::string FormatCache(const Dataset& d, const DatasetDetections& r) {
         << "    size: " << im.size << "\n"
         << "    image_size: [" << im.width << ", " << im.height << "]\n"
         << "    fnv1a: \"" << Hex(im.fnv1a) << "\"\n"
-        << "    tags:" << (im.tags.empty() ? " []" : "") << "\n";
+        << "    tags:" << (im.tags.empty() ? " []" : " |") << "\n";
       for (const TagDetection& t : im.tags) {
-        s << "      - [" << t.target << ", " << t.tag_id << ", " << t.hamming << ", " << ExactNumber(t.decision_margin);
-        for (const auto& c : t.corners) s << ", " << ExactNumber(c.x()) << ", " << ExactNumber(c.y());
-        s << "]\n";
+        s << "      " << t.target << " " << t.tag_id << " " << t.hamming << " " << ExactNumber(t.decision_margin);
+        for (const auto& c : t.corners) s << " " << ExactNumber(c.x()) << " " << ExactNumber(c.y());
+        s << "\n";
       }
-      s << "    points:" << (im.points.empty() ? " []" : "") << "\n";
+      s << "    points:" << (im.points.empty() ? " []" : " |") << "\n";
       for (const PointDetection& p : im.points)
-        s << "      - [" << p.target << ", " << p.id << ", " << ExactNumber(p.pixel.x()) << ", " << ExactNumber(p.pixel.y()) << "]\n";
+        s << "      " << p.target << " " << p.id << " " << ExactNumber(p.pixel.x()) << " " << ExactNumber(p.pixel.y()) << "\n";
       s << "    dropped:" << (im.dropped.empty() ? " []" : "") << "\n";
       for (const DroppedTag& t : im.dropped) s << "      - [" << t.tag_id << ", " << io::YamlQuote(t.reason) << "]\n";
       s << "    missed:" << (im.missed.empty() ? " []" : "") << "\n";

@@ -22,7 +22,7 @@ inline constexpr const char* kDetectionsName = "detections.yaml";
 // a cache is never reused for a manifest or target it was not computed from.
 // -3: several targets of every kind: keyed on each target's kind and all its parameters (and the
 // OpenCV detectors' flags); tags carry their target index; point features and boards not found.
-inline constexpr const char* kDetectionsFormat = "avs-detections-3";
+inline constexpr const char* kDetectionsFormat = "avs-detections-4";
 
 struct TagDetection {
   int target = 0;                          // index into Dataset::targets

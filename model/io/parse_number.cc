@@ -9,7 +9,7 @@ namespace avs::io {
 namespace {
 
 // The text without one leading '+', when a digit or '.' follows it (from_chars takes no '+').
-std::string_view WithoutPlus(const std::string& text) {
+std::string_view WithoutPlus(std::string_view text) {
   std::string_view s(text);
   if (s.size() > 1 && s[0] == '+' && s[1] != '-' && s[1] != '+') s.remove_prefix(1);
   return s;
@@ -22,7 +22,7 @@ bool SetWhy(std::string* why, const char* message) {
 
 }  // namespace
 
-std::optional<double> ParseDouble(const std::string& text, std::string* why) {
+std::optional<double> ParseDouble(std::string_view text, std::string* why) {
   const std::string_view s = WithoutPlus(text);
   if (s.empty()) return SetWhy(why, "expected a number"), std::nullopt;
   // Only digits, signs, '.', 'e'/'E': this refuses "inf", "nan", "0x1p3" and whitespace before
@@ -38,7 +38,7 @@ std::optional<double> ParseDouble(const std::string& text, std::string* why) {
   return v;
 }
 
-std::optional<long long> ParseInteger(const std::string& text, std::string* why) {
+std::optional<long long> ParseInteger(std::string_view text, std::string* why) {
   const std::string_view s = WithoutPlus(text);
   if (s.empty()) return SetWhy(why, "expected an integer"), std::nullopt;
   long long v = 0;

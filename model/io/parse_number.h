@@ -8,11 +8,12 @@
 // beyond the range of a double ("1e400") or that underflow to zero from a non-zero text ("1e-400").
 #include <optional>
 #include <string>
+#include <string_view>
 
 namespace avs::io {
-std::optional<double> ParseDouble(const std::string& text, std::string* why = nullptr);
+std::optional<double> ParseDouble(std::string_view text, std::string* why = nullptr);
 // A decimal integer ("-12", "+7"); "1e3", "12.0", " 1" and anything beyond 64 bits are refused.
-std::optional<long long> ParseInteger(const std::string& text, std::string* why = nullptr);
+std::optional<long long> ParseInteger(std::string_view text, std::string* why = nullptr);
 
 // The shortest text that reads back (ParseDouble, strtod, YAML, JSON) as exactly v. Non-finite
 // values, which no avs file may hold, are written as .nan / .inf / -.inf (YAML's spelling) so

@@ -280,20 +280,59 @@ std::string YamlNode::String() const {
   return node_->scalar;
 }
 
+namespace {
+
+// The checks of a number given as text, shared by YamlNode and NumberRow (one set of rules and
+// messages); `fail` throws with the message.
+template <typename Fail>
+double CheckedDouble(std::string_view text, const Fail& fail) {
+  std::string why;
+  const auto v = ParseDouble(text, &why);
+  if (!v) fail(why + ", got '" + Excerpt(std::string(text)) + "'");
+  return *v;
+}
+
+template <typename Fail>
+long long CheckedLong(std::string_view text, const Fail& fail) {
+  std::string why;
+  const auto v = ParseInteger(text, &why);
+  if (!v) fail(why + ", got '" + Excerpt(std::string(text)) + "'");
+  return *v;
+}
+
+template <typename Fail>
+int CheckedInt(std::string_view text, long lo, long hi, const Fail& fail) {
+  const long long v = CheckedLong(text, fail);
+  if (v < lo || v > hi)
+    fail("expected an integer from " + std::to_string(lo) + " to " + std::to_string(hi) + ", got " +
+         Excerpt(std::string(text)));
+  return static_cast<int>(v);
+}
+
+template <typename Fail>
+double CheckedScaled(std::string_view text, double scale, double max_abs, const char* unit, Sign sign,
+                     const Fail& fail) {
+  const double raw = CheckedDouble(text, fail);
+  const std::string shown = Excerpt(std::string(text));
+  if (sign == Sign::kPositive && !(raw > 0)) fail("must be greater than zero, got " + shown);
+  if (sign == Sign::kNonNegative && raw < 0) fail("must not be negative, got " + shown);
+  const double v = raw * scale;
+  if (!std::isfinite(v) || std::abs(v) > max_abs)
+    fail("out of range: " + shown + " is beyond the limit of " + Num(max_abs) + " " + unit + " (docs/limits.md)");
+  if (sign == Sign::kPositive && !(v > 0)) fail("too small: " + shown + " is zero once converted to " + unit);
+  return v;
+}
+
+}  // namespace
+
 double YamlNode::Double() const {
   if (!IsScalar()) Fail("expected a number, got " + Describe());
-  std::string why;
-  const auto v = ParseDouble(node_->scalar, &why);
-  if (!v) Fail(why + ", got '" + Excerpt(node_->scalar) + "'");
-  return *v;
+  return CheckedDouble(node_->scalar, [this](const std::string& m) { Fail(m); });
 }
 
 long long YamlNode::Long() const {
   if (!IsScalar()) Fail("expected an integer, got " + Describe());
-  std::string why;
-  const auto v = ParseInteger(node_->scalar, &why);
-  if (!v) Fail(why + ", got '" + Excerpt(node_->scalar) + "'");
-  return *v;
+  return CheckedLong(node_->scalar, [this](const std::string& m) { Fail(m); });
 }
 
 long YamlNode::Int() const {
@@ -304,11 +343,8 @@ long YamlNode::Int() const {
 }
 
 int YamlNode::Int(long lo, long hi) const {
-  const long long v = Long();
-  if (v < lo || v > hi)
-    Fail("expected an integer from " + std::to_string(lo) + " to " + std::to_string(hi) + ", got " +
-         Excerpt(node_->scalar));
-  return static_cast<int>(v);
+  if (!IsScalar()) Fail("expected an integer, got " + Describe());
+  return CheckedInt(node_->scalar, lo, hi, [this](const std::string& m) { Fail(m); });
 }
 
 bool YamlNode::Bool() const {
@@ -338,17 +374,70 @@ double YamlNode::InRange(double lo, double hi) const {
 }
 
 double YamlNode::Scaled(double scale, double max_abs, const char* unit, Sign sign) const {
-  const double raw = Double();
-  if (sign == Sign::kPositive && !(raw > 0)) Fail("must be greater than zero, got " + Excerpt(node_->scalar));
-  if (sign == Sign::kNonNegative && raw < 0) Fail("must not be negative, got " + Excerpt(node_->scalar));
-  const double v = raw * scale;
-  if (!std::isfinite(v) || std::abs(v) > max_abs)
-    Fail("out of range: " + Excerpt(node_->scalar) + " is beyond the limit of " + Num(max_abs) + " " + unit +
-         " (docs/limits.md)");
-  if (sign == Sign::kPositive && !(v > 0))
-    Fail("too small: " + Excerpt(node_->scalar) + " is zero once converted to " + unit);
-  return v;
+  if (!IsScalar()) Fail("expected a number, got " + Describe());
+  return CheckedScaled(node_->scalar, scale, max_abs, unit, sign, [this](const std::string& m) { Fail(m); });
 }
+
+void YamlNode::ForEachNumberRow(int columns, const char* layout, const std::function<void(const NumberRow&)>& fn) const {
+  NumberRow row;
+  row.file_ = &tree_->file;
+  const auto check = [&](size_t index) {
+    row.path_ = path_ + "[" + std::to_string(index) + "]";
+    if (row.size() != columns)
+      row.Fail("expected " + std::to_string(columns) + " numbers " + layout + ", got " + std::to_string(row.size()));
+    fn(row);
+  };
+  if (IsSequence()) {  // [[a, b, ...], ...]
+    for (size_t i = 0; i < node_->children.size(); ++i) {
+      const Node& e = node_->children[i];
+      row.line_ = e.line;
+      row.cells_.clear();
+      if (e.kind != Node::Kind::kSequence)
+        YamlNode(tree_, &e, path_ + "[" + std::to_string(i) + "]", line()).Fail(std::string("expected ") + layout);
+      for (const Node& c : e.children) {
+        if (c.kind != Node::Kind::kScalar)
+          YamlNode(tree_, &c, path_ + "[" + std::to_string(i) + "]", e.line).Fail("expected a number, got a list or a map");
+        row.cells_.push_back(c.scalar);
+      }
+      check(i);
+    }
+    return;
+  }
+  if (!IsScalar()) Fail(std::string("expected a table ") + layout + " (a block of rows, or a list of lists), got " + Describe());
+  // A literal block starts on the line after its indicator ('|'), which is the node's line.
+  const std::string_view text(node_->scalar);
+  size_t index = 0, pos = 0;
+  for (int line = node_->line + 1; pos < text.size(); ++line) {
+    const size_t eol = std::min(text.find('\n', pos), text.size());
+    const std::string_view l = text.substr(pos, eol - pos);
+    pos = eol + 1;
+    row.line_ = line;
+    row.cells_.clear();
+    for (size_t i = 0; i < l.size();) {
+      while (i < l.size() && (l[i] == ' ' || l[i] == '\t')) ++i;
+      const size_t start = i;
+      while (i < l.size() && l[i] != ' ' && l[i] != '\t') ++i;
+      if (i > start) row.cells_.push_back(l.substr(start, i - start));
+    }
+    if (!row.cells_.empty()) check(index++);
+  }
+}
+
+double NumberRow::Double(int column) const {
+  return CheckedDouble(cells_.at(column), [&](const std::string& m) { Fail("column " + std::to_string(column + 1) + ": " + m); });
+}
+
+int NumberRow::Int(int column, long lo, long hi) const {
+  return CheckedInt(cells_.at(column), lo, hi,
+                    [&](const std::string& m) { Fail("column " + std::to_string(column + 1) + ": " + m); });
+}
+
+double NumberRow::Scaled(int column, double scale, double max_abs, const char* unit, Sign sign) const {
+  return CheckedScaled(cells_.at(column), scale, max_abs, unit, sign,
+                       [&](const std::string& m) { Fail("column " + std::to_string(column + 1) + ": " + m); });
+}
+
+void NumberRow::Fail(const std::string& message) const { throw InputError(*file_, line_, path_, message); }
 
 double YamlNode::Length(const FileUnits& u, Sign sign) const {
   return Scaled(u.length.millimetres, kMaxLengthMm, "mm", sign);

@@ -10,10 +10,12 @@
 // number is parsed strictly (model/io/parse_number.h), an integer is range-checked in the type
 // it is stored in, and a quantity is converted to mm or rad once, refused when the conversion
 // overflows or leaves the physical limits below (docs/limits.md).
+#include <functional>
 #include <initializer_list>
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -41,6 +43,8 @@ namespace detail {
 struct Tree;
 struct Node;
 }  // namespace detail
+
+class NumberRow;
 
 class YamlNode {
  public:
@@ -97,6 +101,19 @@ class YamlNode {
 
   [[noreturn]] void Fail(const std::string& message) const;
 
+  // A table of numbers (NumberRow below): a literal block scalar with one row per line, the
+  // numbers separated by blanks,
+  //     corners: |
+  //       0 0 108.10890898366827 77.20203873463558
+  //       0 1 146.71214494203755 73.4992085703584
+  // or, the same table, a list of lists (`[[0, 0, 108.1, 77.2], ...]`; `[]` is an empty table).
+  // The block is the form avs writes for long machine-written tables (ground-truth corners,
+  // detection caches): yaml-cpp builds a node for every number of a list but scans a block as
+  // one scalar, 5x faster (docs/performance.md, identification). Blank lines are skipped; a row
+  // with other than `columns` numbers is refused, its message naming `layout` (e.g. "[tag_id,
+  // corner, u, v]"). fn is called once per row, in file order; each row knows its file line.
+  void ForEachNumberRow(int columns, const char* layout, const std::function<void(const NumberRow&)>& fn) const;
+
  private:
   YamlNode(std::shared_ptr<const detail::Tree> tree, const detail::Node* node, std::string path, int line_hint)
       : tree_(std::move(tree)), node_(node), path_(std::move(path)), line_hint_(line_hint) {}
@@ -108,6 +125,27 @@ class YamlNode {
   const detail::Node* node_ = nullptr;  // null: an absent node
   std::string path_;
   int line_hint_ = 0;
+};
+
+// One row of a YamlNode::ForEachNumberRow table: its numbers as text, checked and parsed when
+// asked for, with the same rules and messages as YamlNode's (file, line, field).
+class NumberRow {
+ public:
+  int line() const { return line_; }
+  int size() const { return static_cast<int>(cells_.size()); }
+  double Double(int column) const;
+  // An integer in [lo, hi].
+  int Int(int column, long lo, long hi) const;
+  // As YamlNode::Scaled.
+  double Scaled(int column, double scale, double max_abs, const char* unit, Sign sign = Sign::kAny) const;
+  [[noreturn]] void Fail(const std::string& message) const;
+
+ private:
+  friend class YamlNode;
+  const std::string* file_ = nullptr;
+  std::string path_;
+  int line_ = 0;
+  std::vector<std::string_view> cells_;
 };
 
 // A short, printable excerpt of text from a file, for messages: at most `max_chars` characters,

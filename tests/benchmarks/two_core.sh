@@ -44,7 +44,7 @@ bm() {  # name program filter
   l0="$(load)"
   "$bench/$prog" --benchmark_filter="$filter" --benchmark_repetitions="$reps" \
     --benchmark_report_aggregates_only=true --benchmark_format=json >"$tmp/$prog.json" 2>/dev/null
-  python3 - "$tmp/$prog.json" "$name" "$l0" "$(load)" <<'EOF'
+  /usr/bin/python3 - "$tmp/$prog.json" "$name" "$l0" "$(load)" <<'EOF'
 import json, sys
 runs = json.load(open(sys.argv[1]))["benchmarks"]
 med, single = {}, {}
@@ -75,7 +75,7 @@ echo '```'
 args=(--avs "$avs" --runs "${RUNS:-7}" --worst)
 [ -x "$bench/kdl_sweep" ] && args+=(--kdl "$bench/kdl_sweep")
 [ -n "$base" ] && args+=(--base "$base")
-python3 tests/benchmarks/time_design.py "${args[@]}"
+/usr/bin/python3 tests/benchmarks/time_design.py "${args[@]}"
 echo '```'
 echo
 
