@@ -1,5 +1,7 @@
 #include "model/head.h"
 
+#include <cmath>
+
 #include <algorithm>
 
 namespace avs {
@@ -21,6 +23,8 @@ Head::Head(std::string name, std::vector<Joint> joints, std::vector<Link> links,
       throw HeadError("link '" + l.name + "': parent must be an earlier link or the base");
     if (l.joint < -1 || l.joint >= num_joints())
       throw HeadError("link '" + l.name + "': joint index out of range");
+    alpha_cos_sin_.push_back({std::cos(l.nominal.alpha), std::sin(l.nominal.alpha)});
+    theta_cos_sin_.push_back({std::cos(l.nominal.theta), std::sin(l.nominal.theta)});
   }
   if (cameras_.empty()) throw HeadError("head '" + name_ + "' has no camera");
   for (const Camera& c : cameras_) {

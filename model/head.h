@@ -11,6 +11,7 @@
 // file order of the joints (rad for revolute, mm for prismatic joints).
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <array>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -114,6 +115,13 @@ class Head {
   Head WithErrors(const Eigen::VectorXd& errors,
                   const std::vector<Eigen::Isometry3d>& link_from_camera = {}) const;
 
+  // cos and sin of link i's nominal α and θ offset, computed once (issue 15: sin/cos were 17 % of
+  // the design sweep, and α never changes with the joints, nor θ on a fixed link). Forward
+  // kinematics uses them wherever its angle is bit for bit the nominal one, so every result is
+  // unchanged.
+  const std::array<double, 2>& NominalAlphaCosSin(int link) const { return alpha_cos_sin_[link]; }
+  const std::array<double, 2>& NominalThetaCosSin(int link) const { return theta_cos_sin_[link]; }
+
  private:
   std::string name_;
   std::vector<Joint> joints_;
@@ -121,6 +129,7 @@ class Head {
   std::vector<Camera> cameras_;
   std::vector<TargetMount> targets_;
   std::vector<std::vector<int>> chains_;
+  std::vector<std::array<double, 2>> alpha_cos_sin_, theta_cos_sin_;  // per link
 };
 
 }  // namespace avs

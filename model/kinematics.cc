@@ -1,14 +1,39 @@
 #include "model/kinematics.h"
 
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+
 namespace avs {
+
+namespace {
+// Bit for bit the same double (so -0.0 differs from 0.0: their sines do).
+bool SameBits(double a, double b) {
+  std::uint64_t x, y;
+  std::memcpy(&x, &a, sizeof x);
+  std::memcpy(&y, &b, sizeof y);
+  return x == y;
+}
+}  // namespace
 
 void ForwardKinematics(const Head& head, const Eigen::VectorXd& q, const Eigen::VectorXd* errors,
                        KinematicsData* data) {
   for (int i = 0; i < head.num_links(); ++i) {
     const DhParameters p = head.LinkParameters(i, q, errors);
-    const int parent = head.links()[i].parent;
-    const double ct = std::cos(p.theta), st = std::sin(p.theta);
-    const double ca = std::cos(p.alpha), sa = std::sin(p.alpha);
+    const Link& link = head.links()[i];
+    const int parent = link.parent;
+    // The nominal angles' cosines are the head's (computed once); any other angle its own.
+    double ct, st, ca, sa;
+    if (link.joint < 0 && SameBits(p.theta, link.nominal.theta)) {
+      ct = head.NominalThetaCosSin(i)[0], st = head.NominalThetaCosSin(i)[1];
+    } else {
+      ct = std::cos(p.theta), st = std::sin(p.theta);
+    }
+    if (SameBits(p.alpha, link.nominal.alpha)) {
+      ca = head.NominalAlphaCosSin(i)[0], sa = head.NominalAlphaCosSin(i)[1];
+    } else {
+      ca = std::cos(p.alpha), sa = std::sin(p.alpha);
+    }
     Eigen::Isometry3d a;  // eq. 1, with the cosines kept for the Jacobian
     a.matrix() = DhMatrixFromCosSin(ct, st, p.d, p.r, ca, sa);
     SetLinkFrame(data, i, p, ca, sa, parent < 0 ? a : data->base_from_link[parent] * a);

@@ -159,3 +159,39 @@ TEST(Kinematics, SharedLinkAppearsInEveryCameraJacobian) {
 
 }  // namespace
 }  // namespace avs
+
+namespace avs {
+namespace {
+
+// The cosines ForwardKinematics takes from the head (nominal α, θ of fixed links; issue 15) give
+// bit for bit the frames of composing eq. 1 from each link's own parameters, with no errors,
+// with errors that leave some angles nominal, and with errors everywhere.
+TEST(Kinematics, CachedNominalCosinesGiveTheSameFramesBitForBit) {
+  std::mt19937_64 rng(1515);
+  for (int trial = 0; trial < 30; ++trial) {
+    // Random trees, and the families with a fixed offset link and a fixed bar.
+    const Head head = trial % 3 == 0   ? RandomHead(&rng)
+                      : trial % 3 == 1 ? testing::RandomCameraHead(testing::HeadFamily::kSkewVergence, &rng)
+                                       : testing::RandomCameraHead(testing::HeadFamily::kParallelRig, &rng);
+    const Eigen::VectorXd q = testing::RandomJoints(head, &rng);
+    Eigen::VectorXd some = testing::RandomErrors(head, &rng, 0.01, 0.1);
+    for (int l = 0; l < head.num_links(); l += 2) some[4 * l + kAlpha] = 0, some[4 * l + kTheta] = 0;
+    const Eigen::VectorXd all = testing::RandomErrors(head, &rng, 0.01, 0.1);
+    const std::vector<const Eigen::VectorXd*> cases = {nullptr, &some, &all};
+    for (const Eigen::VectorXd* e : cases) {
+      KinematicsData data(head);
+      ForwardKinematics(head, q, e, &data);
+      std::vector<Eigen::Matrix4d> frames(head.num_links());
+      for (int i = 0; i < head.num_links(); ++i) {
+        const Eigen::Matrix4d a = DhTransform(head.LinkParameters(i, q, e)).matrix();
+        const int parent = head.links()[i].parent;
+        frames[i] = parent < 0 ? a : Eigen::Matrix4d((Eigen::Isometry3d(frames[parent]) * Eigen::Isometry3d(a)).matrix());
+        for (int r = 0; r < 4; ++r)
+          for (int c = 0; c < 4; ++c) ASSERT_EQ(data.base_from_link[i](r, c), frames[i](r, c)) << "trial " << trial;
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace avs
