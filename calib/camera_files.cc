@@ -1,5 +1,6 @@
 #include "calib/camera_files.h"
 
+#include <algorithm>
 #include <fstream>
 #include <functional>
 #include <opencv2/core.hpp>
@@ -10,6 +11,7 @@
 #include "calib/lens.h"
 #include "model/io/head_file.h"
 #include "model/io/input_error.h"
+#include "model/io/input_file.h"
 #include "model/io/parse_number.h"
 #include "model/io/yaml_node.h"
 
@@ -29,9 +31,9 @@ std::string FileStart(const std::string& path) {
   return s;
 }
 
-bool IsOpenCv(const std::string& head) {
-  return head.rfind("%YAML:1.0", 0) == 0 || head.rfind("%YAML 1.0", 0) == 0 || head.rfind("<?xml", 0) == 0 ||
-         head.find("<opencv_storage>") != std::string::npos;
+bool IsOpenCvYaml(const std::string& head) { return head.rfind("%YAML:1.0", 0) == 0 || head.rfind("%YAML 1.0", 0) == 0; }
+bool IsOpenCvXml(const std::string& head) {
+  return head.rfind("<?xml", 0) == 0 || head.find("<opencv_storage>") != std::string::npos;
 }
 
 // The distortion vector of any of these files as avs's 5 (k1 k2 p1 p2 k3). 4 and 5 are the
@@ -64,91 +66,174 @@ void Validate(const CameraIntrinsics& k, const std::function<void(const std::str
 
 // ---- OpenCV FileStorage (YAML or XML) ----
 
-std::vector<CameraFileEntry> LoadOpenCvUnguarded(const std::string& path) {
-  cv::FileStorage fs;
-  try {
-    fs.open(path, cv::FileStorage::READ);
-  } catch (const cv::Exception& e) {
-    throw io::InputError(path, 0, "", std::string("not a file OpenCV's FileStorage can read: ") + e.what());
-  }
-  if (!fs.isOpened()) throw io::InputError(path, 0, "", "not a file OpenCV's FileStorage can read");
+// What an OpenCV camera file holds, read from either syntax; FromOpenCv gives it its meaning (one
+// place for both). A matrix is rows, cols and its data in row order.
+struct CvMatrix {
+  int rows = 0, cols = 0;
+  std::vector<double> data;
+};
+struct OpenCvFields {
+  std::optional<std::string> distortion_model, camera_name;
+  std::string k_name = "camera_matrix", d_name = "distortion_coefficients";  // or cameraMatrix, distCoeffs
+  std::optional<CvMatrix> k, d, r, t;
+  std::optional<int> width, height;
+};
+
+// A camera file's matrices are small: OpenCV allocates rows x cols before it reads a matrix, and
+// `cols: 1000000000` in a 1 KB file asked it for 85 GB (found by tests/fuzz/fuzz_camera_file).
+constexpr long kMaxMatrixElements = 16;
+
+// `fail(field, what)` throws the InputError (with the field's line where the syntax has lines).
+using FieldFail = std::function<void(const std::string& field, const std::string& what)>;
+
+std::vector<CameraFileEntry> FromOpenCv(const std::string& path, const OpenCvFields& f, const FieldFail& fail) {
   auto fail_at = [&](const std::string& field) {
-    return [&path, field](const std::string& what) { throw io::InputError(path, 0, field, what); };
-  };
-  auto node = [&](std::initializer_list<const char*> names) -> std::pair<cv::FileNode, std::string> {
-    for (const char* n : names)
-      if (!fs[n].empty()) return {fs[n], n};
-    return {cv::FileNode(), *names.begin()};
+    return [&, field](const std::string& what) {
+      fail(field, what);
+      throw io::InputError(path, 0, field, what);  // fail always throws; this only keeps the contract local
+    };
   };
   CameraFileEntry e;
-  if (!fs["distortion_model"].empty()) {
-    const std::string model = fs["distortion_model"].string();
-    if (model != "plumb_bob" && model != "radtan")
-      fail_at("distortion_model")("distortion model '" + model +
-                                  "' is not supported: avs's model is plumb_bob (pinhole, k1 k2 p1 p2 k3)");
-  }
-  const auto [km, kname] = node({"camera_matrix", "cameraMatrix"});
-  if (km.empty()) fail_at("camera_matrix")("missing: expected a 3×3 opencv-matrix camera_matrix");
-  const auto [dm, dname] = node({"distortion_coefficients", "distCoeffs"});
-  if (dm.empty()) fail_at("distortion_coefficients")("missing: expected the distortion coefficients k1 k2 p1 p2 k3");
-  // OpenCV allocates rows x cols before it reads a matrix: `cols: 1000000000` in a 1 KB file asked
-  // for 85 GB (found by tests/fuzz/fuzz_camera_file). A camera file's matrices are small.
-  for (const auto& [m, name] : {std::pair{km, kname}, std::pair{dm, dname}, std::pair{fs["R"], std::string("R")},
-                                std::pair{fs["T"], std::string("T")}}) {
-    if (!m.isMap()) continue;  // a plain list: its size is its length
-    const cv::FileNode rows = m["rows"], cols = m["cols"];
-    if (!rows.isInt() || !cols.isInt() || static_cast<int>(rows) < 1 || static_cast<int>(cols) < 1 ||
-        static_cast<long long>(static_cast<int>(rows)) * static_cast<int>(cols) > 16)
-      fail_at(name)("expected an opencv-matrix of at most 16 elements (rows and cols from 1)");
-  }
-  cv::Mat k, d;
-  try {
-    km >> k;
-    dm >> d;
-  } catch (const cv::Exception& ex) {
-    fail_at(kname)(std::string("expected an opencv-matrix: ") + ex.what());
-  }
-  if (k.rows != 3 || k.cols != 3) fail_at(kname)("expected a 3×3 matrix");
-  k.convertTo(k, CV_64F);
-  d.convertTo(d, CV_64F);
-  SetCameraMatrix(k.ptr<double>(), &e.intrinsics, fail_at(kname));
-  SetDistortion(std::vector<double>(d.begin<double>(), d.end<double>()), &e.intrinsics, fail_at(dname));
-  if (!fs["image_width"].empty()) e.intrinsics.width = static_cast<int>(fs["image_width"]);
-  if (!fs["image_height"].empty()) e.intrinsics.height = static_cast<int>(fs["image_height"]);
-  Validate(e.intrinsics, fail_at("camera_matrix"));
-  e.name = fs["camera_name"].empty() ? std::string() : fs["camera_name"].string();
-  if (!fs["R"].empty() || !fs["T"].empty()) {
-    cv::Mat r, t;
-    try {  // a matrix whose data disagrees with its rows x cols (found by fuzz_camera_file)
-      fs["R"] >> r;
-      fs["T"] >> t;
-    } catch (const cv::Exception&) {
-      fail_at("R")("expected opencv-matrices R (3×3) and T (3-vector) whose data match their rows and cols");
-    }
-    if (r.rows != 3 || r.cols != 3) fail_at("R")("expected a 3×3 rotation (this camera from the previous one)");
-    if (t.total() != 3) fail_at("T")("expected a 3-vector, mm (this camera from the previous one)");
-    r.convertTo(r, CV_64F);
-    t.convertTo(t, CV_64F);
+  if (f.distortion_model && *f.distortion_model != "plumb_bob" && *f.distortion_model != "radtan")
+    fail_at("distortion_model")("distortion model '" + io::Excerpt(*f.distortion_model) +
+                                "' is not supported: avs's model is plumb_bob (pinhole, k1 k2 p1 p2 k3)");
+  if (!f.k) fail_at("camera_matrix")("missing: expected a 3×3 opencv-matrix camera_matrix");
+  if (!f.d) fail_at("distortion_coefficients")("missing: expected the distortion coefficients k1 k2 p1 p2 k3");
+  if (f.k->rows != 3 || f.k->cols != 3) fail_at(f.k_name)("expected a 3×3 matrix");
+  SetCameraMatrix(f.k->data.data(), &e.intrinsics, fail_at(f.k_name));
+  SetDistortion(f.d->data, &e.intrinsics, fail_at(f.d_name));
+  if (f.width) e.intrinsics.width = *f.width;
+  if (f.height) e.intrinsics.height = *f.height;
+  Validate(e.intrinsics, fail_at(f.k_name));
+  e.name = f.camera_name.value_or("");
+  if (f.r || f.t) {
+    if (!f.r || f.r->rows != 3 || f.r->cols != 3) fail_at("R")("expected a 3×3 rotation (this camera from the previous one)");
+    if (!f.t || f.t->data.size() != 3) fail_at("T")("expected a 3-vector, mm (this camera from the previous one)");
     Eigen::Isometry3d x = Eigen::Isometry3d::Identity();
     for (int i = 0; i < 3; ++i) {
-      for (int j = 0; j < 3; ++j) x.linear()(i, j) = r.at<double>(i, j);
-      x.translation()[i] = t.at<double>(i);
+      for (int j = 0; j < 3; ++j) x.linear()(i, j) = f.r->data[3 * i + j];
+      x.translation()[i] = f.t->data[i];
     }
     e.this_from_previous = x;
   }
   return {e};
 }
 
-// FileStorage asserts (throws cv::Exception) on structures it does not expect, anywhere a node is
-// read (fuzz_camera_file: a scalar where a map was expected, matrix data of the wrong length):
-// every such case is a bad file, reported in avs's words with the file named.
-std::vector<CameraFileEntry> LoadOpenCv(const std::string& path) {
+// A matrix as ROS camera_info writes it ({rows, cols, data}) or as OpenCV's YAML does
+// (`!!opencv-matrix` {rows, cols, dt, data}; dt d or f, the only element types of a calibration),
+// at most kMaxMatrixElements, data of exactly rows × cols numbers.
+CvMatrix ReadMatrix(const io::YamlNode& n, bool opencv) {
+  if (opencv) {
+    n.CheckKeys({"rows", "cols", "dt", "data"});
+    const std::string dt = n["dt"].String();
+    if (dt != "d" && dt != "f") n["dt"].Fail("expected dt: d (double) or f (float), got '" + io::Excerpt(dt) + "'");
+  } else {
+    n.CheckKeys({"rows", "cols", "data"});
+  }
+  const long rows = n["rows"].Int(), cols = n["cols"].Int();
+  if (rows < 1 || cols < 1 || rows * cols > kMaxMatrixElements)
+    n.Fail("expected a matrix of at most " + std::to_string(kMaxMatrixElements) + " elements (rows and cols from 1)");
+  CvMatrix m;
+  m.rows = static_cast<int>(rows), m.cols = static_cast<int>(cols);
+  for (const io::YamlNode& v : n["data"].Sequence()) m.data.push_back(v.Double());
+  if (static_cast<long>(m.data.size()) != rows * cols)
+    n["data"].Fail("expected rows × cols = " + std::to_string(rows * cols) + " numbers, got " + std::to_string(m.data.size()));
+  return m;
+}
+
+// OpenCV's YAML is read by avs's own YAML reader (model/io/yaml_node.h: duplicate keys, UTF-8,
+// strict numbers, file:line:field errors), never by cv::FileStorage: OpenCV 4.6's YAML parser
+// crashes (SEGV inside cv::FileStorage::open) on some malformed files (tests/fuzz/fuzz_camera_file,
+// the seeds under tests/fuzz/seeds/camera_files/crash-*). Its header `%YAML:1.0` is OpenCV's own
+// spelling, not a YAML directive: the first line is blanked (line numbers stay). Keys avs does not
+// read are left alone, since calibration programs write many (per-view errors, board sizes, ...).
+std::vector<CameraFileEntry> LoadOpenCvYaml(const std::string& path) {
+  std::string text = io::ReadInputFile(path);
+  text.erase(0, std::min(text.find('\n'), text.size()));
+  const io::YamlNode root = io::YamlNode::LoadString(text, path);
+  if (!root.IsMap())
+    root.Fail("expected an OpenCV FileStorage map (camera_matrix, distortion_coefficients, ...) after %YAML:1.0");
+  OpenCvFields f;
+  if (auto m = root.Optional("distortion_model")) f.distortion_model = m->String();
+  if (auto m = root.Optional("camera_name")) f.camera_name = m->String();
+  auto matrix = [&](std::initializer_list<const char*> names, std::string* found) -> std::optional<CvMatrix> {
+    for (const char* n : names)
+      if (root.Has(n)) {
+        if (found) *found = n;
+        return ReadMatrix(root[n], true);
+      }
+    return std::nullopt;
+  };
+  f.k = matrix({"camera_matrix", "cameraMatrix"}, &f.k_name);
+  f.d = matrix({"distortion_coefficients", "distCoeffs"}, &f.d_name);
+  f.r = matrix({"R"}, nullptr);
+  f.t = matrix({"T"}, nullptr);
+  if (auto w = root.Optional("image_width")) f.width = w->Int(1, 100000);
+  if (auto h = root.Optional("image_height")) f.height = h->Int(1, 100000);
+  return FromOpenCv(path, f, [&](const std::string& field, const std::string& what) {
+    if (root.Has(field)) root[field].Fail(what);
+    throw io::InputError(path, root.line(), field, what);
+  });
+}
+
+// OpenCV's XML, through cv::FileStorage. It asserts (throws cv::Exception) on structures it does
+// not expect, anywhere a node is read (fuzz_camera_file: a scalar where a map was expected,
+// matrix data of the wrong length): every such case is a bad file, reported in avs's words.
+std::vector<CameraFileEntry> LoadOpenCvXml(const std::string& path) {
+  io::CheckRegularFile(path);
+  OpenCvFields f;
   try {
-    return LoadOpenCvUnguarded(path);
+    cv::FileStorage fs;
+    try {
+      fs.open(path, cv::FileStorage::READ);
+    } catch (const cv::Exception&) {
+      throw io::InputError(path, 0, "", "not a file OpenCV's FileStorage can read (malformed XML)");
+    }
+    if (!fs.isOpened()) throw io::InputError(path, 0, "", "not a file OpenCV's FileStorage can read");
+    auto matrix = [&](std::initializer_list<const char*> names, std::string* found) -> std::optional<CvMatrix> {
+      for (const char* name : names) {
+        const cv::FileNode n = fs[name];
+        if (n.empty()) continue;
+        if (found) *found = name;
+        const cv::FileNode rows = n["rows"], cols = n["cols"];
+        if (!n.isMap() || !rows.isInt() || !cols.isInt() || static_cast<int>(rows) < 1 || static_cast<int>(cols) < 1 ||
+            static_cast<long>(static_cast<int>(rows)) * static_cast<int>(cols) > kMaxMatrixElements)
+          throw io::InputError(path, 0, name, "expected an opencv-matrix of at most " + std::to_string(kMaxMatrixElements) +
+                                                  " elements (rows and cols from 1)");
+        cv::Mat m;
+        try {  // data whose length disagrees with rows x cols (found by fuzz_camera_file)
+          n >> m;
+        } catch (const cv::Exception&) {
+          throw io::InputError(path, 0, name, "expected an opencv-matrix whose data match its rows and cols");
+        }
+        m.convertTo(m, CV_64F);
+        CvMatrix out;
+        out.rows = m.rows, out.cols = m.cols;
+        out.data.assign(m.begin<double>(), m.end<double>());
+        return out;
+      }
+      return std::nullopt;
+    };
+    if (!fs["distortion_model"].empty()) f.distortion_model = fs["distortion_model"].string();
+    if (!fs["camera_name"].empty()) f.camera_name = fs["camera_name"].string();
+    f.k = matrix({"camera_matrix", "cameraMatrix"}, &f.k_name);
+    f.d = matrix({"distortion_coefficients", "distCoeffs"}, &f.d_name);
+    f.r = matrix({"R"}, nullptr);
+    f.t = matrix({"T"}, nullptr);
+    for (auto [key, out] : {std::pair{"image_width", &f.width}, std::pair{"image_height", &f.height}}) {
+      const cv::FileNode n = fs[key];
+      if (n.empty()) continue;
+      if (!n.isInt() || static_cast<int>(n) < 1 || static_cast<int>(n) > 100000)
+        throw io::InputError(path, 0, key, "expected an integer from 1 to 100000 (px)");
+      *out = static_cast<int>(n);
+    }
   } catch (const cv::Exception&) {
     throw io::InputError(path, 0, "", "not an OpenCV camera file avs can read: expected camera_matrix and "
                                       "distortion_coefficients opencv-matrices (and optionally R, T, image_width, image_height)");
   }
+  return FromOpenCv(path, f, [&](const std::string& field, const std::string& what) {
+    throw io::InputError(path, 0, field, what);
+  });
 }
 
 std::string FormatOpenCv(const CameraFileEntry& e, bool xml) {
@@ -175,13 +260,9 @@ std::string FormatOpenCv(const CameraFileEntry& e, bool xml) {
 // ---- ROS camera_info (camera_calibration_parsers) ----
 
 std::vector<double> Matrix(const io::YamlNode& n, int rows, int cols) {
-  n.CheckKeys({"rows", "cols", "data"});
-  if (n["rows"].Int() != rows || n["cols"].Int() != cols)
-    n.Fail("expected rows: " + std::to_string(rows) + ", cols: " + std::to_string(cols));
-  std::vector<double> out;
-  for (const io::YamlNode& v : n["data"].Sequence()) out.push_back(v.Double());
-  if (static_cast<int>(out.size()) != rows * cols) n["data"].Fail("expected " + std::to_string(rows * cols) + " numbers");
-  return out;
+  const CvMatrix m = ReadMatrix(n, false);
+  if (m.rows != rows || m.cols != cols) n.Fail("expected rows: " + std::to_string(rows) + ", cols: " + std::to_string(cols));
+  return m.data;
 }
 
 std::vector<CameraFileEntry> LoadRos(const io::YamlNode& root) {
@@ -195,11 +276,7 @@ std::vector<CameraFileEntry> LoadRos(const io::YamlNode& root) {
   const io::YamlNode km = root["camera_matrix"];
   SetCameraMatrix(Matrix(km, 3, 3).data(), &e.intrinsics, [&](const std::string& w) { km.Fail(w); });
   const io::YamlNode dm = root["distortion_coefficients"];
-  dm.CheckKeys({"rows", "cols", "data"});
-  std::vector<double> d;
-  for (const io::YamlNode& v : dm["data"].Sequence()) d.push_back(v.Double());
-  if (static_cast<size_t>(dm["rows"].Int() * dm["cols"].Int()) != d.size()) dm.Fail("rows × cols is not the length of data");
-  SetDistortion(d, &e.intrinsics, [&](const std::string& w) { dm["data"].Fail(w); });
+  SetDistortion(ReadMatrix(dm, false).data, &e.intrinsics, [&](const std::string& w) { dm["data"].Fail(w); });
   e.intrinsics.width = root["image_width"].Int(1, 100000);
   e.intrinsics.height = root["image_height"].Int(1, 100000);
   Validate(e.intrinsics, [&](const std::string& w) { km.Fail(w); });
@@ -339,7 +416,9 @@ const char* CameraFileFormatName(CameraFileFormat f) {
 }
 
 std::vector<CameraFileEntry> LoadCameraFile(const std::string& path) {
-  if (IsOpenCv(FileStart(path))) return LoadOpenCv(path);
+  const std::string start = FileStart(path);
+  if (IsOpenCvYaml(start)) return LoadOpenCvYaml(path);
+  if (IsOpenCvXml(start)) return LoadOpenCvXml(path);
   const io::YamlNode root = io::YamlNode::LoadFile(path);
   if (!root.IsMap())
     root.Fail("not a camera file avs reads: expected OpenCV FileStorage (%YAML:1.0 or XML), ROS camera_info or a Kalibr camchain");

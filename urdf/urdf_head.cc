@@ -76,6 +76,56 @@ urdf::ModelInterfaceSharedPtr ParseWithUrdfdom(const std::string& text, const st
   return model;
 }
 
+// urdfdom (ModelInterface::initTree, called by urdf::parseURDF) links every joint's child link
+// into its parent's Link::child_links, a shared_ptr. A joint graph with a cycle (a joint whose
+// parent is its own child, or a -> b -> a) makes a shared_ptr cycle nothing frees: parseURDF
+// leaks it when initRoot then finds no root link and it drops the model, and a model it accepts
+// with a cycle beside the tree leaks when released (fuzz_urdf: ~900 MB in 20 s). So the joints
+// must form a tree (a link is the child of at most one joint, no cycle) before urdfdom sees them;
+// the URDF specification requires one anyway. Read from TinyXML's tree, as urdfdom reads it (the
+// <joint> elements of <robot>, their <parent link> and <child link>); a joint without them is
+// left for urdfdom to refuse.
+void CheckJointTree(const TiXmlElement* robot, const std::string& path) {
+  struct Edge {
+    std::string parent, joint;
+    int line;
+  };
+  std::map<std::string, Edge> parent_of;  // child link -> its joint
+  for (const TiXmlElement* e = robot->FirstChildElement("joint"); e; e = e->NextSiblingElement("joint")) {
+    const TiXmlElement* p = e->FirstChildElement("parent");
+    const TiXmlElement* c = e->FirstChildElement("child");
+    const char* parent = p ? p->Attribute("link") : nullptr;
+    const char* child = c ? c->Attribute("link") : nullptr;
+    if (!parent || !child) continue;
+    const char* name = e->Attribute("name");
+    const std::string field = "joint '" + std::string(name ? name : "") + "'";
+    if (std::string(parent) == child)
+      throw io::InputError(path, e->Row(), field,
+                           "its parent and child are the same link '" + io::Excerpt(child) +
+                               "': expected the joints to form a tree");
+    const auto [it, fresh] = parent_of.emplace(child, Edge{parent, name ? name : "", e->Row()});
+    if (!fresh)
+      throw io::InputError(path, e->Row(), field,
+                           "link '" + io::Excerpt(child) + "' is already the child of joint '" + io::Excerpt(it->second.joint) +
+                               "' (line " + std::to_string(it->second.line) +
+                               "): expected the joints to form a tree, each link the child of at most one joint");
+  }
+  // Each link has at most one parent now: a walk up from any link either ends at a root or
+  // comes back within parent_of.size() steps.
+  for (const auto& [start, edge] : parent_of) {
+    std::string at = edge.parent;
+    for (size_t steps = 0; steps <= parent_of.size(); ++steps) {
+      if (at == start)
+        throw io::InputError(path, edge.line, "joint '" + io::Excerpt(edge.joint) + "'",
+                             "the joints form a cycle through link '" + io::Excerpt(start) +
+                                 "': expected a tree (one root link, each link below it once)");
+      const auto up = parent_of.find(at);
+      if (up == parent_of.end()) break;
+      at = up->second.parent;
+    }
+  }
+}
+
 Robot LoadRobot(const std::string& path) {
   Robot r;
   r.path = path;
@@ -94,6 +144,7 @@ Robot LoadRobot(const std::string& path) {
       if (const char* n = e->Attribute("name")) r.joint_line[n] = e->Row();
     for (const TiXmlElement* e = robot->FirstChildElement("link"); e; e = e->NextSiblingElement("link"))
       if (const char* n = e->Attribute("name")) r.link_line[n] = e->Row();
+    CheckJointTree(robot, path);
   }
   r.model = ParseWithUrdfdom(r.text, path);
   return r;

@@ -266,5 +266,47 @@ TEST(HostileCameraFile, HugeOpenCvMatrixIsRefusedBeforeAllocating) {
   std::filesystem::remove(path);
 }
 
+// OpenCV's YAML camera files are read by avs's own YAML reader, not cv::FileStorage, whose
+// parser (OpenCV 4.6) crashed on malformed files (tests/fuzz/fuzz_camera_file). So the rules of
+// every other file hold for them, with file, line and field: duplicate keys, UTF-8, strict
+// numbers, matrix sizes. `from` -> `to` in the shipped sample.
+void ExpectOpenCvYamlError(const std::string& from, const std::string& to, int line, const std::string& field,
+                           const std::string& what) {
+  std::ifstream in(std::string(AVS_SOURCE_DIR) + "/tests/fuzz/seeds/camera_files/opencv.yaml");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::string text = ss.str();
+  const size_t at = text.find(from);
+  ASSERT_NE(at, std::string::npos) << from;
+  text.replace(at, from.size(), to);
+  const std::string path = "/tmp/avs-camera-" + std::to_string(::getpid()) + ".yaml";
+  { std::ofstream(path) << text; }
+  try {
+    calib::LoadCameraFile(path);
+    ADD_FAILURE() << "accepted " << to;
+  } catch (const io::InputError& e) {
+    EXPECT_EQ(e.file(), path) << e.what();
+    if (line >= 0) EXPECT_EQ(e.line(), line) << e.what();
+    EXPECT_EQ(e.field(), field) << e.what();
+    EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+  }
+  std::filesystem::remove(path);
+}
+
+TEST(HostileCameraFile, OpenCvYamlFollowsTheRulesOfEveryFile) {
+  ExpectOpenCvYamlError("image_height: 480\n", "image_height: 480\nimage_width: 320\n", 5, "image_width",
+                        "duplicate key (first given at line 3");
+  ExpectOpenCvYamlError("image_width: 640", "image_width: 6.4e2", 3, "image_width", "integer");
+  ExpectOpenCvYamlError("image_width: 640", "image_width: 4294967936", 3, "image_width", "");
+  ExpectOpenCvYamlError("image_width: 640", "camera_name: l\xff\nimage_width: 640", 3, "camera_name", "not valid UTF-8");
+  ExpectOpenCvYamlError("0., 3.2140000000000001e+02", "0., 0x1p8", 9, "camera_matrix.data[2]", "");
+  ExpectOpenCvYamlError("0., 3.2140000000000001e+02", "0., 1e400", 9, "camera_matrix.data[2]", "");
+  ExpectOpenCvYamlError("   dt: d\n   data: [ 9.05", "   dt: u\n   data: [ 9.05", 8, "camera_matrix.dt", "expected dt: d");
+  ExpectOpenCvYamlError("0., 0., 1. ]", "0., 0. ]", 9, "camera_matrix.data", "expected rows × cols = 9 numbers, got 8");
+  ExpectOpenCvYamlError("   rows: 3\n   cols: 3\n", "   rows: 3\n   cols: 3\n   step: 1\n", 8, "camera_matrix.step", "unknown field");
+  ExpectOpenCvYamlError("9.0520000000000005e+02, 0., 3.2", "9.0520000000000005e+02, 0.5, 3.2", 5, "camera_matrix", "skew");
+  ExpectOpenCvYamlError("distortion_coefficients:", "distortion_coefficientz:", -1, "distortion_coefficients", "missing");
+}
+
 }  // namespace
 }  // namespace avs

@@ -380,6 +380,25 @@ TEST(UrdfImportErrors, NotAUrdf) {
   ExpectImportError(c, "robot", "not a URDF urdfdom can read");
 }
 
+// urdfdom links a link to its children with shared_ptrs: joints that are not a tree made a
+// shared_ptr cycle it never frees (tests/fuzz/fuzz_urdf ran its leak check off and grew by ~900 MB
+// in 20 s). They are refused before urdfdom sees them, naming the joint and its line.
+TEST(UrdfImportErrors, JointsThatAreNotATree) {
+  Case self = PanTilt();  // a joint whose parent is its own child
+  self.joints.push_back(J("loop", "fixed", "tilt_link", "tilt_link", k0, k0, kZ));
+  ExpectImportError(self, "joint 'loop'", "its parent and child are the same link 'tilt_link'", 32);
+  Case two = PanTilt();  // a cycle beside the tree: urdfdom accepted it, and its links leaked when freed
+  two.joints.push_back(J("a_to_b", "fixed", "island_a", "island_b", k0, k0, kZ));
+  two.joints.push_back(J("b_to_a", "fixed", "island_b", "island_a", k0, k0, kZ));
+  ExpectImportError(two, "joint 'b_to_a'", "the joints form a cycle through link 'island_a'");
+  Case whole = PanTilt();  // the base below its own child: no root link at all
+  whole.joints.push_back(J("back", "fixed", "pan_link", "base_link", k0, k0, kZ));
+  ExpectImportError(whole, "joint 'back'", "the joints form a cycle through link 'base_link'");
+  Case twice = PanTilt();  // a link with two parent joints
+  twice.joints.push_back(J("again", "fixed", "base_link", "tilt_link", k0, k0, kZ));
+  ExpectImportError(twice, "joint 'again'", "link 'tilt_link' is already the child of joint 'tilt' (line 15)");
+}
+
 
 // A joint name that is not UTF-8 was imported and written into a head file avs then refused
 // (tests/fuzz/fuzz_urdf): the URDF is refused at load, naming the line.
