@@ -83,7 +83,8 @@ int Run() {
   outputs.Check(FLAGS_json);
   outputs.Check(FLAGS_csv);
 
-  CheckBudget(EstimateSweep(domain, selected.size() + (hf.as_built ? 1 : 0), options.monte_carlo.samples, "the study"),
+  CheckBudget(EstimateSweep(domain, selected.size() + (hf.as_built ? 1 : 0), options.monte_carlo.samples, "the study",
+                            !FLAGS_csv.empty()),
               FLAGS_allow_large);  // model/budget.h: before anything is built
   const size_t n_eval = domain.NumConfigurations() * domain.NumPoints();
   std::cout << "avs design: " << hf.head.name() << ", " << selected.size() << " plan(s), "

@@ -1,13 +1,19 @@
 // Issue 16 regression tests through the `avs` binary: bounded work, strict flags, inputs that are
 // not regular files, foreign files not echoed, degenerate heads, nothing left behind on failure.
 #include <gtest/gtest.h>
+#include <fcntl.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
 
 #include "cli.h"
+#include "model/budget.h"
+#include "model/io/head_file.h"
+#include "model/io/plan_file.h"
 
 namespace avs::testing {
 namespace {
@@ -117,11 +123,15 @@ TEST(HostileInput, SimulationOfHugeImagesIsRefusedAndWritesNothing) {
     std::filesystem::copy(std::string("datasets/") + d, dir + "/" + d, std::filesystem::copy_options::recursive);
   std::filesystem::create_directories(dir + "/sim");
   std::string sim = ReadFile("datasets/triclops-sim/simulation.yaml");
-  for (size_t at; (at = sim.find("image_size: [640, 480]")) != std::string::npos;)
-    sim.replace(at, 22, "image_size: [20000, 20000]");
-  { std::ofstream(dir + "/sim/simulation.yaml") << sim; }
-  ExpectRefused("simulate --sim_config " + dir + "/sim/simulation.yaml --out " + dir + "/out --progress never", "limits are");
-  EXPECT_FALSE(std::filesystem::exists(dir + "/out"));
+  // 20000² and the largest size a file may give, 100000² (10^10 px an image).
+  for (const char* size : {"[20000, 20000]", "[100000, 100000]"}) {
+    std::string big = sim;
+    for (size_t at; (at = big.find("image_size: [640, 480]")) != std::string::npos;)
+      big.replace(at, 22, std::string("image_size: ") + size);
+    { std::ofstream(dir + "/sim/simulation.yaml") << big; }
+    ExpectRefused("simulate --sim_config " + dir + "/sim/simulation.yaml --out " + dir + "/out --progress never", "limits are");
+    EXPECT_FALSE(std::filesystem::exists(dir + "/out"));
+  }
 }
 
 TEST(HostileInput, TargetFirstIdNearIntMax) {
@@ -202,6 +212,148 @@ TEST(HostileInput, HeadStudyWithTinyStepOrCoefficient) {
                              "--progress never --mc_samples 0 --steps tilt=8,vergence=8");
   EXPECT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("lowest paper max error"), std::string::npos) << r.output;
+}
+
+// The issue's examples of work too large for the machine, each refused before any work with the
+// estimate and the limit (model/budget.h), under the CLI tests' 8 GiB address-space limit: a
+// regression would exhaust it and fail, not succeed slowly.
+std::string HeadWithStudy(const std::string& dir, const std::string& name, const std::string& points,
+                          const std::string& axes) {
+  std::string head = ReadFile("datasets/heads/triclops.yaml");
+  const std::string from = "  image_points: [[-0.2, 0.2]]\n";
+  EXPECT_NE(head.find(from), std::string::npos);
+  head.replace(head.find(from), from.size(), points);
+  if (!axes.empty()) {
+    const size_t a = head.find("  axes:\n"), f = head.find("  fixed:");
+    EXPECT_TRUE(a != std::string::npos && f != std::string::npos);
+    head.replace(a, head.find('\n', f) + 1 - a, axes);  // the axes and the fixed joints
+  }
+  const std::string path = dir + "/" + name;
+  std::ofstream(path) << head;
+  return path;
+}
+
+TEST(HostileInput, IssueExamplesOfHugeWorkAreRefusedWithTheEstimate) {
+  const std::string dir = TempDir("hugework");
+  const std::string plans = " --plans datasets/plans/triclops-table1.yaml --progress never";
+  // A 1000 x 1000 image-point grid (10^6 points) at the shipped 0.5 deg steps.
+  const std::string grid = HeadWithStudy(dir, "grid.yaml", "  image_grid: {u: [-0.2, 0.2, 1000], v: [-0.2, 0.2, 1000]}\n", "");
+  ExpectRefused("design --head " + grid + plans, "1e+06 study point(s)");
+  ExpectRefused("design --head " + grid + plans, "--allow_large");
+  // A 10^9-point study: 1000 x 1000 image points at 1000 configurations.
+  const std::string billion = HeadWithStudy(
+      dir, "billion.yaml", "  image_grid: {u: [-0.2, 0.2, 1000], v: [-0.2, 0.2, 1000]}\n",
+      "  axes:\n    - {name: vergence, joints: {verge_left: -1, verge_right: 1}, min: -44, max: 44, step: 0.0881}\n"
+      "  fixed: {pan: 0, tilt: 0}\n");
+  ExpectRefused("design --head " + billion + plans, "limits are");
+  const CliResult r = RunAvs("design --head " + billion + plans);
+  EXPECT_NE(r.output.find("1000 configurations x 1e+06 study point(s)"), std::string::npos) << r.output;
+  // optimize's curve of 1000 points: 1000 re-optimisations of the grid.
+  ExpectRefused("optimize --head datasets/heads/triclops.yaml --plans datasets/plans/triclops-optimize.yaml "
+                "--requirement 6.5% --progress never --curve_points 1000",
+                "limits are");
+}
+
+// `d: 1e307 in` is 2.5e308 mm, infinite once converted: refused at load through the CLI, naming
+// the file, the line and the field (it used to be accepted and print inf).
+TEST(HostileInput, LengthThatOverflowsOnUnitConversion) {
+  const std::string dir = TempDir("inches");
+  std::string head = ReadFile("datasets/heads/triclops.yaml");
+  const std::string from = "joint: tilt,        theta: 0, d: -5.5,";
+  ASSERT_NE(head.find(from), std::string::npos);
+  head.replace(head.find(from), from.size(), "joint: tilt,        theta: 0, d: 1e307,");
+  { std::ofstream(dir + "/head.yaml") << head; }
+  for (const std::string& args : {std::string("kinematics --head ") + dir + "/head.yaml",
+                                  "design --head " + dir + "/head.yaml --plans datasets/plans/triclops-table1.yaml --progress never"}) {
+    const CliResult r = RunAvs(args);
+    EXPECT_EQ(r.status, 2) << r.output;
+    EXPECT_NE(r.output.find(dir + "/head.yaml:34: links[1].d: out of range"), std::string::npos) << r.output;
+    EXPECT_EQ(r.output.find("inf"), std::string::npos) << r.output;
+  }
+}
+
+// Peak resident memory of one `avs` run (its own, from wait4), in bytes; output discarded.
+double PeakRssBytes(const std::vector<std::string>& args) {
+  std::vector<char*> argv{const_cast<char*>(AVS_BINARY)};
+  for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    const int null = ::open("/dev/null", O_WRONLY);
+    ::dup2(null, 1), ::dup2(null, 2);
+    ::execv(AVS_BINARY, argv.data());
+    ::_exit(127);
+  }
+  int status = 0;
+  struct rusage ru {};
+  EXPECT_EQ(::wait4(pid, &status, 0, &ru), pid);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << args[0];
+  return double(ru.ru_maxrss) * 1024.0;  // Linux: kB
+}
+
+// model/budget.cc's memory estimate against what avs design really holds: the growth of its peak
+// RSS between two grid sizes (the fixed start-up memory cancels) must be the growth of the
+// estimate within a factor of 1.3, with and without Monte Carlo and --csv. The estimate assumed
+// 300 bytes per record before the records became columnar: 6-8 times too much without --csv.
+TEST(HostileInput, MemoryEstimateOfDesignMatchesItsPeakRss) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "ASan's shadow and quarantine are not avs's memory";
+#else
+  const io::HeadFile hf = io::LoadHeadFile("datasets/heads/triclops.yaml");
+  ASSERT_TRUE(hf.study);
+  const size_t plans = io::LoadPlanFile("datasets/plans/triclops-table1.yaml", hf.head).plans.size();
+  const std::string dir = TempDir("budgetrss");
+  for (const int mc : {0, 20}) {
+    for (const bool csv : {false, true}) {
+      const double coarse = 1, fine = csv ? 0.5 : 0.25;  // deg; --csv is slow to format
+      double estimate[2], rss[2];
+      for (int i = 0; i < 2; ++i) {
+        const double step = i ? fine : coarse;
+        SweepDomain d = *hf.study;
+        for (SweepAxis& a : d.axes) a.step = step * hf.units.angle.radians;
+        estimate[i] = EstimateSweep(d, plans, mc, "the study", csv).memory_bytes;
+        std::vector<std::string> args{"design", "--head", "datasets/heads/triclops.yaml", "--plans",
+                                      "datasets/plans/triclops-table1.yaml", "--progress", "never",
+                                      "--mc_samples", std::to_string(mc), "--steps",
+                                      "tilt=" + std::to_string(step) + ",vergence=" + std::to_string(step)};
+        if (csv) args.insert(args.end(), {"--csv", dir + "/design.csv"});
+        rss[i] = PeakRssBytes(args);
+      }
+      const double ratio = (estimate[1] - estimate[0]) / (rss[1] - rss[0]);
+      EXPECT_GT(ratio, 1 / 1.3) << "mc " << mc << " csv " << csv << ": estimated " << estimate[1] - estimate[0]
+                                << " B, measured " << rss[1] - rss[0] << " B";
+      EXPECT_LT(ratio, 1.3) << "mc " << mc << " csv " << csv << ": estimated " << estimate[1] - estimate[0]
+                            << " B, measured " << rss[1] - rss[0] << " B";
+    }
+  }
+#endif
+}
+
+// OpenCV's own text never reaches the user. A manifest naming a malformed OpenCV XML camera file
+// printed FileStorage's exception ("OpenCV(4.6.0) .../persistence.cpp:...: error: (-212:Parsing
+// error) ..."); a YAML one that made OpenCV's parser abort the process (an empty key inside a
+// matrix, tests/fuzz/seeds/camera_files/opencv-crash-*) is read by avs's reader. Both are one
+// error naming the camera file.
+TEST(HostileInput, OpenCvTextNeverReachesTheUser) {
+  const std::string dir = TempDir("cvtext");
+  for (const char* f : {"head.yaml", "target.yaml"})
+    std::filesystem::copy_file(std::string("datasets/triclops-sim/") + f, dir + "/" + f);
+  std::string manifest = ReadFile("datasets/triclops-sim/manifest.yaml");
+  const size_t at = manifest.find("intrinsics: {fx: 905.2");
+  ASSERT_NE(at, std::string::npos);
+  manifest.replace(at, manifest.find('}', at) + 1 - at, "intrinsics: {file: left.camera}");
+  { std::ofstream(dir + "/manifest.yaml") << manifest; }
+  const std::string xml = "<?xml version=\"1.0\"?>\n<opencv_storage>\n<camera_matrix type_id=\"opencv-matrix\"><rows>3</rows>\n";
+  const std::string yaml = ReadFile("tests/fuzz/seeds/camera_files/opencv-crash-empty-key-in-matrix.yaml");
+  ASSERT_FALSE(yaml.empty());
+  for (const std::string& text : {xml, yaml}) {
+    { std::ofstream(dir + "/left.camera") << text; }
+    const CliResult r = RunAvs("detect --dataset " + dir + " --progress never");
+    EXPECT_EQ(r.status, 2) << r.output;
+    EXPECT_NE(r.output.find(dir + "/left.camera:"), std::string::npos) << r.output;
+    for (const char* raw : {"OpenCV(", "error: (-", "Assertion failed", "terminate called", "persistence"})
+      EXPECT_EQ(r.output.find(raw), std::string::npos) << raw << "\n" << r.output;
+  }
 }
 
 }  // namespace

@@ -308,5 +308,26 @@ TEST(HostileCameraFile, OpenCvYamlFollowsTheRulesOfEveryFile) {
   ExpectOpenCvYamlError("distortion_coefficients:", "distortion_coefficientz:", -1, "distortion_coefficients", "missing");
 }
 
+// Files that made OpenCV 4.6's FileStorage YAML parser abort the process (std::length_error
+// thrown through its own error handling, std::terminate: a key left empty inside a matrix; found
+// by fuzzing FileStorage directly on the seeds). avs reads OpenCV YAML with its own reader, so
+// each is one InputError naming the file and its line.
+TEST(HostileCameraFile, YamlThatCrashedOpenCvIsAnInputError) {
+  int seen = 0;
+  for (const auto& f : std::filesystem::directory_iterator(std::string(AVS_SOURCE_DIR) + "/tests/fuzz/seeds/camera_files")) {
+    if (f.path().filename().string().rfind("opencv-crash-", 0) != 0) continue;
+    ++seen;
+    try {
+      calib::LoadCameraFile(f.path().string());
+      ADD_FAILURE() << "accepted " << f.path();
+    } catch (const io::InputError& e) {
+      EXPECT_EQ(e.file(), f.path().string()) << e.what();
+      EXPECT_GT(e.line(), 0) << e.what();
+      EXPECT_EQ(std::string(e.what()).find("OpenCV("), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_GE(seen, 2);
+}
+
 }  // namespace
 }  // namespace avs

@@ -1,0 +1,8 @@
+%YAML:1.0
+---
+image_width: 640
+image_height: 480
+camera_matrix: !!opencv-matrix
+   rows: 3
+   : [ -1.6e-0OOOOOOOOOOOOOOOOOOOOOOOOOOOOOOOOOOOOOOOOOOOOOOOOOOOOOOOOOOOOOOOO1, 9.000000000000000п ры2, 5.9999999999999995e-04,
+       -4.0000000000000002e-04, 0. ]
