@@ -80,8 +80,9 @@ urdf::ModelInterfaceSharedPtr ParseWithUrdfdom(const std::string& text, const st
 // into its parent's Link::child_links, a shared_ptr. A joint graph with a cycle (a joint whose
 // parent is its own child, or a -> b -> a) makes a shared_ptr cycle nothing frees: parseURDF
 // leaks it when initRoot then finds no root link and it drops the model, and a model it accepts
-// with a cycle beside the tree leaks when released (fuzz_urdf: ~900 MB in 20 s). So the joints
-// must form a tree (a link is the child of at most one joint, no cycle) before urdfdom sees them;
+// with a cycle beside the tree leaks when released (~1 KB an input), and Chain's walk from a
+// camera frame on such a cycle up to the base never ended, its path text growing without bound
+// (fuzz_urdf: ~900 MB in 20 s). So the joints must form a tree (a link is the child of at most one joint, no cycle) before urdfdom sees them;
 // the URDF specification requires one anyway. Read from TinyXML's tree, as urdfdom reads it (the
 // <joint> elements of <robot>, their <parent link> and <child link>); a joint without them is
 // left for urdfdom to refuse.

@@ -381,8 +381,10 @@ TEST(UrdfImportErrors, NotAUrdf) {
 }
 
 // urdfdom links a link to its children with shared_ptrs: joints that are not a tree made a
-// shared_ptr cycle it never frees (tests/fuzz/fuzz_urdf ran its leak check off and grew by ~900 MB
-// in 20 s). They are refused before urdfdom sees them, naming the joint and its line.
+// shared_ptr cycle it never frees (about 1 KB per input; tests/fuzz/fuzz_urdf ran with its leak
+// check off), and a camera frame on a cycle beside the tree made the walk from the camera to the
+// base endless, its path text growing without bound (the ~900 MB in 20 s). They are refused
+// before urdfdom sees them, naming the joint and its line.
 TEST(UrdfImportErrors, JointsThatAreNotATree) {
   Case self = PanTilt();  // a joint whose parent is its own child
   self.joints.push_back(J("loop", "fixed", "tilt_link", "tilt_link", k0, k0, kZ));
@@ -390,6 +392,8 @@ TEST(UrdfImportErrors, JointsThatAreNotATree) {
   Case two = PanTilt();  // a cycle beside the tree: urdfdom accepted it, and its links leaked when freed
   two.joints.push_back(J("a_to_b", "fixed", "island_a", "island_b", k0, k0, kZ));
   two.joints.push_back(J("b_to_a", "fixed", "island_b", "island_a", k0, k0, kZ));
+  ExpectImportError(two, "joint 'b_to_a'", "the joints form a cycle through link 'island_a'");
+  two.frames = {"left_camera_optical_frame", "island_a"};  // a camera in the cycle: the walk to the base never ended
   ExpectImportError(two, "joint 'b_to_a'", "the joints form a cycle through link 'island_a'");
   Case whole = PanTilt();  // the base below its own child: no root link at all
   whole.joints.push_back(J("back", "fixed", "pan_link", "base_link", k0, k0, kZ));
