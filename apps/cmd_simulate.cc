@@ -32,7 +32,8 @@ int RunSimulate() {
     for (const auto& c : f) corners += c.size();
   std::cout << "avs simulate: " << d.frames.size() << " frames x " << d.model().num_cameras() << " cameras written to "
             << FLAGS_out << " (" << r.candidates_accepted << " of " << r.candidates_tried
-            << " joint configurations saw the target; " << corners << " true corners in view; seed " << FLAGS_seed
+            << " candidates (joint configurations" << (config.moving ? " and moving-target poses" : "")
+            << ") saw the target; " << corners << " true corners in view; seed " << FLAGS_seed
             << ")\n";
   return kExitOk;
 }

@@ -34,6 +34,19 @@ void AddTargetAndIntrinsics(const IdentificationResult& r, io::AsBuiltBlock* b) 
     }
     b->target = t;
   }
+  // Every target with a pose of its own (static or carried; a moving one has one per frame).
+  b->targets.clear();
+  for (size_t t = 0; t < r.targets.size() && t < layout.target_block.size(); ++t) {
+    if (layout.target_block[t] < 0) continue;
+    io::AsBuiltTargetPose p;
+    p.name = r.targets[t].name;
+    p.link = r.targets[t].placement == TargetPlacement::kOnLink ? r.targets[t].link : -1;
+    p.pose = r.target_poses[t];
+    for (int i = 0; i < 6; ++i) p.sigma[i] = SigmaOf(r, layout.TargetOffset(static_cast<int>(t)) + i);
+    b->targets.push_back(p);
+  }
+  // One static board is what `target` records (as in files written before the targets list).
+  if (b->targets.size() == 1 && b->targets[0].link < 0 && b->target) b->targets.clear();
   b->intrinsics.clear();
   for (size_t c = 0; c < r.intrinsics.size(); ++c) {
     io::AsBuiltIntrinsics k = FromCameraIntrinsics(r.intrinsics[c], layout.intrinsics);

@@ -1,5 +1,5 @@
 #pragma once
-// The parts of an as-built file that are not link errors: the identified target pose and the
+// The parts of an as-built file that are not link errors: the identified target poses and the
 // intrinsics, with σ (model/io/head_file.h AsBuiltTarget, AsBuiltIntrinsics), and the rule by
 // which a command picks the intrinsics of an as-built head (docs/validation.md).
 //
@@ -12,7 +12,8 @@
 
 namespace avs {
 
-// Fills block->target and block->intrinsics from an identification (σ NaN where undetermined;
+// Fills block->target (the first target when static), block->targets (every static or carried
+// target) and block->intrinsics from an identification (σ NaN where undetermined;
 // intrinsics `estimated` only with IdentifyOptions::estimate_intrinsics).
 void AddTargetAndIntrinsics(const IdentificationResult& result, io::AsBuiltBlock* block);
 

@@ -8,6 +8,7 @@
 
 #include "calib/camera_files.h"
 #include "calib/lens.h"
+#include "model/kinematics.h"
 #include "model/io/yaml_node.h"
 
 namespace avs::calib {
@@ -73,20 +74,99 @@ void LoadManifestTargets(const io::YamlNode& root, const Rel& rel, Dataset* d) {
   }
 }
 
-// ground_truth.base_from_target (one target) or base_from_targets (one pose per target).
+// ground_truth.base_from_target (one target) or base_from_targets (one pose per target) when
+// every target is static; otherwise ground_truth.targets, one entry per target in order, naming
+// it as the head file does and holding what its placement leaves unknown (docs/dataset-format.md).
 void ReadTargetPoses(const io::YamlNode& gt, const io::FileUnits& units, const Dataset& d, GroundTruth* t) {
-  if (d.targets.size() == 1) {
-    t->base_from_targets = {io::ReadPose(gt["base_from_target"], units)};
+  const int nt = static_cast<int>(d.targets.size());
+  if (!d.model().targets().empty() && static_cast<int>(d.model().targets().size()) != nt)
+    gt.Fail("the dataset shows " + std::to_string(nt) + " target(s), its head file declares " +
+            std::to_string(d.model().targets().size()) + " (its targets: list is in the dataset's target order)");
+  const std::vector<TargetMount> placements = DatasetTargetPlacements(d.model(), nt);
+  t->base_from_targets.assign(nt, Eigen::Isometry3d::Identity());
+  t->link_from_targets.assign(nt, Eigen::Isometry3d::Identity());
+  bool all_static = true;
+  for (const TargetMount& m : placements) all_static = all_static && m.placement == TargetPlacement::kStatic;
+  if (all_static) {
+    if (gt.Has("targets")) gt["targets"].Fail("every target is static (the head file places none on a link or moving): give base_from_target(s)");
+    if (nt == 1) {
+      t->base_from_targets = {io::ReadPose(gt["base_from_target"], units)};
+      return;
+    }
+    const io::YamlNode list = gt["base_from_targets"];
+    const std::vector<io::YamlNode> poses = list.Sequence();
+    if (static_cast<int>(poses.size()) != nt)
+      list.Fail("expected one pose per target (" + std::to_string(nt) + "), got " + std::to_string(poses.size()));
+    for (int i = 0; i < nt; ++i) t->base_from_targets[i] = io::ReadPose(poses[i], units);
     return;
   }
-  const io::YamlNode list = gt["base_from_targets"];
-  const std::vector<io::YamlNode> poses = list.Sequence();
-  if (poses.size() != d.targets.size())
-    list.Fail("expected one pose per target (" + std::to_string(d.targets.size()) + "), got " + std::to_string(poses.size()));
-  for (const io::YamlNode& p : poses) t->base_from_targets.push_back(io::ReadPose(p, units));
+  for (const char* key : {"base_from_target", "base_from_targets"})
+    if (gt.Has(key))
+      gt[key].Fail("the head file places targets on links or moves them: give ground_truth.targets (one entry per target)");
+  const io::YamlNode list = gt["targets"];
+  const std::vector<io::YamlNode> entries = list.Sequence();
+  if (static_cast<int>(entries.size()) != nt)
+    list.Fail("expected one entry per target (" + std::to_string(nt) + "), got " + std::to_string(entries.size()));
+  for (int i = 0; i < nt; ++i) {
+    const io::YamlNode& e = entries[i];
+    const TargetMount& m = placements[i];
+    e.CheckKeys({"name", "base_from_target", "link_from_target", "moving"});
+    const std::string name = e["name"].String();
+    if (name != m.name) e["name"].Fail("expected target '" + m.name + "' here (the head file's targets: order), got '" + name + "'");
+    switch (m.placement) {
+      case TargetPlacement::kStatic: t->base_from_targets[i] = io::ReadPose(e["base_from_target"], units); break;
+      case TargetPlacement::kOnLink: t->link_from_targets[i] = io::ReadPose(e["link_from_target"], units); break;
+      case TargetPlacement::kFree:
+        if (!e["moving"].Bool()) e["moving"].Fail("target '" + name + "' is moved by hand in the head file: expected moving: true");
+        break;
+    }
+  }
+}
+
+// ground_truth.frames[i].moving_targets: {name: base_from_target} of every moving target.
+std::map<int, Eigen::Isometry3d> ReadMovingPoses(const io::YamlNode& frame, const io::FileUnits& units, const Dataset& d,
+                                                 const std::string& id) {
+  const std::vector<TargetMount> placements = DatasetTargetPlacements(d.model(), static_cast<int>(d.targets.size()));
+  std::map<int, Eigen::Isometry3d> out;
+  bool any = false;
+  for (const TargetMount& m : placements) any = any || m.placement == TargetPlacement::kFree;
+  if (!any) {
+    if (frame.Has("moving_targets")) frame["moving_targets"].Fail("frame '" + id + "': no target is moved by hand");
+    return out;
+  }
+  const io::YamlNode mt = frame["moving_targets"];
+  for (const auto& [name, pose] : mt.Map()) {
+    int t = -1;
+    for (size_t i = 0; i < placements.size(); ++i)
+      if (placements[i].name == name && placements[i].placement == TargetPlacement::kFree) t = static_cast<int>(i);
+    if (t < 0) pose.Fail("frame '" + id + "': '" + name + "' is not a target moved by hand (link: moving) of the head file");
+    out[t] = io::ReadPose(pose, units);
+  }
+  for (size_t i = 0; i < placements.size(); ++i)
+    if (placements[i].placement == TargetPlacement::kFree && !out.count(static_cast<int>(i)))
+      mt.Fail("frame '" + id + "': the pose of moving target '" + placements[i].name + "' is missing");
+  return out;
 }
 
 }  // namespace
+
+std::vector<TargetMount> DatasetTargetPlacements(const Head& head, int num_targets) {
+  if (!head.targets().empty()) return head.targets();
+  return std::vector<TargetMount>(std::max(num_targets, 0));
+}
+
+Eigen::Isometry3d TrueBaseFromTarget(const Dataset& d, int frame, int target) {
+  const GroundTruth& t = *d.truth;
+  const TargetMount m = DatasetTargetPlacements(d.model(), static_cast<int>(d.targets.size()))[target];
+  switch (m.placement) {
+    case TargetPlacement::kStatic: return t.base_from_targets[target];
+    case TargetPlacement::kFree: return t.moving_poses[frame].at(target);
+    case TargetPlacement::kOnLink: break;
+  }
+  KinematicsData kin(d.model());
+  ForwardKinematics(d.model(), t.true_joints[frame], &t.link_errors, &kin);
+  return kin.base_from_link[m.link] * t.link_from_targets[target];
+}
 
 Dataset LoadDataset(const std::string& path) {
   std::string manifest = path;
@@ -165,7 +245,7 @@ Dataset LoadDataset(const std::string& path) {
   if (d.frames.empty()) frames.Fail("a dataset needs at least one frame");
 
   if (auto gt = root.Optional("ground_truth")) {
-    gt->CheckKeys({"link_errors", "mounts", "base_from_target", "base_from_targets", "pixel_noise_sigma",
+    gt->CheckKeys({"link_errors", "mounts", "base_from_target", "base_from_targets", "targets", "pixel_noise_sigma",
                    "encoder_noise_sigma", "frames"});
     GroundTruth t;
     t.link_errors = Eigen::VectorXd::Zero(head.num_errors());
@@ -198,10 +278,11 @@ Dataset LoadDataset(const std::string& path) {
     if (gf.size() != d.frames.size())
       gframes.Fail("expected one entry per frame (" + std::to_string(d.frames.size()) + "), got " + std::to_string(gf.size()));
     for (size_t i = 0; i < gf.size(); ++i) {
-      gf[i].CheckKeys({"id", "true_joints", "corners"});
+      gf[i].CheckKeys({"id", "true_joints", "moving_targets", "corners"});
       const std::string id = gf[i]["id"].String();
       if (id != d.frames[i].id) gf[i]["id"].Fail("expected frame '" + d.frames[i].id + "' here, got '" + id + "'");
       t.true_joints.push_back(ReadJoints(gf[i]["true_joints"], head, units, id));
+      t.moving_poses.push_back(ReadMovingPoses(gf[i], units, d, id));
       std::vector<std::vector<TrueCorner>> per_cam(nc);
       for (const auto& [cname, list] : gf[i]["corners"].Map()) {
         const int c = head.FindCamera(cname);
@@ -297,7 +378,7 @@ std::string FormatManifest(const Dataset& d, const std::string& head_path, const
   }
   if (d.truth) {
     const GroundTruth& t = *d.truth;
-    s << "ground_truth:\n  link_errors:\n";
+    s << "ground_truth:\n  link_errors:" << (head.num_links() == 0 ? " {}   # a head without links\n" : "\n");
     for (int l = 0; l < head.num_links(); ++l) {
       s << "    " << io::YamlQuote(head.links()[l].name) << ": {";
       for (int p = 0; p < 4; ++p) {
@@ -311,14 +392,34 @@ std::string FormatManifest(const Dataset& d, const std::string& head_path, const
       s << "    " << io::YamlQuote(head.cameras()[c].name) << ":\n";
       WritePose(s, "      ", t.link_from_camera[c]);
     }
-    if (t.base_from_targets.size() == 1) {
+    const std::vector<TargetMount> placements = DatasetTargetPlacements(head, static_cast<int>(d.targets.size()));
+    bool all_static = true;
+    for (const TargetMount& m : placements) all_static = all_static && m.placement == TargetPlacement::kStatic;
+    if (all_static && t.base_from_targets.size() == 1) {
       s << "  base_from_target:\n";
       WritePose(s, "    ", t.base_from_targets[0]);
-    } else {
+    } else if (all_static) {
       s << "  base_from_targets:   # per target, in the order of targets\n";
       for (const Eigen::Isometry3d& pose : t.base_from_targets) {
         s << "    -\n";
         WritePose(s, "      ", pose);
+      }
+    } else {
+      s << "  targets:   # per target, in the order of targets, placed as the head file's targets: list\n";
+      for (size_t i = 0; i < placements.size(); ++i) {
+        const TargetMount& m = placements[i];
+        s << "    - name: " << io::YamlQuote(m.name) << "\n";
+        switch (m.placement) {
+          case TargetPlacement::kStatic:
+            s << "      base_from_target:\n";
+            WritePose(s, "        ", t.base_from_targets[i]);
+            break;
+          case TargetPlacement::kOnLink:
+            s << "      link_from_target:   # the true mount on link '" << head.links()[m.link].name << "'\n";
+            WritePose(s, "        ", t.link_from_targets[i]);
+            break;
+          case TargetPlacement::kFree: s << "      moving: true   # its pose per frame: frames[i].moving_targets\n"; break;
+        }
       }
     }
     s << "  pixel_noise_sigma: " << ExactNumber(t.pixel_noise_sigma) << "   # grey levels\n"
@@ -327,8 +428,16 @@ std::string FormatManifest(const Dataset& d, const std::string& head_path, const
     for (size_t i = 0; i < d.frames.size(); ++i) {
       s << "    - id: " << io::YamlQuote(d.frames[i].id) << "\n      true_joints: ";
       WriteJoints(s, head, t.true_joints[i]);
+      s << "\n";
+      if (i < t.moving_poses.size() && !t.moving_poses[i].empty()) {
+        s << "      moving_targets:   # base_from_target of each target moved by hand\n";
+        for (const auto& [target, pose] : t.moving_poses[i]) {
+          s << "        " << io::YamlQuote(placements[target].name) << ":\n";
+          WritePose(s, "          ", pose);
+        }
+      }
       const bool several = d.targets.size() > 1;
-      s << (several ? "\n      corners:   # [target, id, corner, u, v]\n" : "\n      corners:   # [tag_id, corner, u, v]\n");
+      s << (several ? "      corners:   # [target, id, corner, u, v]\n" : "      corners:   # [tag_id, corner, u, v]\n");
       for (int c = 0; c < head.num_cameras(); ++c) {
         s << "        " << io::YamlQuote(head.cameras()[c].name) << ":";
         if (t.corners[i][c].empty()) s << " []";

@@ -4,6 +4,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <array>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -34,8 +35,18 @@ struct TrueCorner {
 
 struct GroundTruth {
   Eigen::VectorXd link_errors;                    // as-built link errors (model/head.h order)
-  std::vector<Eigen::Isometry3d> link_from_camera;  // as-built mount of every head camera
-  std::vector<Eigen::Isometry3d> base_from_targets;  // per target (Dataset::targets order)
+  // As-built mount of every head camera: link_from_camera; for a camera on the base (static),
+  // base_from_camera.
+  std::vector<Eigen::Isometry3d> link_from_camera;
+  // Per target (Dataset::targets order), by the placement the dataset's head file gives it (its
+  // targets: list; without one every target is static, model/head.h TargetMount):
+  //   static       base_from_targets[t] is its pose;
+  //   on a link    link_from_targets[t] is its true mount (the target frame in the link frame);
+  //   moving       moving_poses[frame] holds its base_from_target in every frame.
+  // The entries a placement does not use are the identity.
+  std::vector<Eigen::Isometry3d> base_from_targets;
+  std::vector<Eigen::Isometry3d> link_from_targets;
+  std::vector<std::map<int, Eigen::Isometry3d>> moving_poses;  // per frame: target index → base_from_target
   std::vector<Eigen::VectorXd> true_joints;       // per frame: joints before encoder noise
   double pixel_noise_sigma = 0;                   // grey levels (of 255), σ of the sensor noise
   double encoder_noise_sigma = 0;                 // rad, σ of the joint readings' noise
@@ -43,6 +54,10 @@ struct GroundTruth {
   // 0 <= v <= h-1) and in front of the camera.
   std::vector<std::vector<std::vector<TrueCorner>>> corners;
 };
+
+// The target placements a dataset's head gives its targets (the head file's targets: list, else
+// every target static): the one rule LoadDataset, FormatManifest and avs simulate share.
+std::vector<TargetMount> DatasetTargetPlacements(const Head& head, int num_targets);
 
 struct Dataset {
   explicit Dataset(io::HeadFile head_file) : head(std::move(head_file)) {}
@@ -61,6 +76,11 @@ struct Dataset {
   const Head& model() const { return head.head; }
   std::string ImagePath(int frame, int camera) const;  // dir + "/" + images[camera]
 };
+
+// The true base_from_target of target t in frame f (static: its pose; on a link: through the true
+// joints and link errors, model/kinematics.h; moving: that frame's pose). What the true corners of
+// the ground truth are projections of (docs/dataset-format.md).
+Eigen::Isometry3d TrueBaseFromTarget(const Dataset& d, int frame, int target);
 
 // path: a dataset folder (holding manifest.yaml) or a manifest file. Throws io::InputError
 // (file, line, field; the frame id where a frame is at fault) for every mistake in the manifest

@@ -38,6 +38,10 @@ enum RandomStream : uint64_t {
   kStreamJitter = 5,
   kStreamNoise = 6,
   kStreamLighting = 7,
+  // calib/simulate.cc: the as-built mount offset of a target on a link, and the pose candidates
+  // of a target moved by hand.
+  kStreamTargetMounts = 101,
+  kStreamMovingTargets = 102,
 };
 
 struct RenderKey {

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 
 
@@ -23,6 +24,17 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// What a non-static target's pose is in a simulation, for the message refusing a base_from_target.
+std::string PlacementNote(const Head& head, size_t index) {
+  if (index >= head.targets().size()) return "target " + std::to_string(index + 1);
+  const TargetMount& m = head.targets()[index];
+  const std::string name = "target '" + m.name + "' (head file targets[" + std::to_string(index) + "])";
+  if (m.placement == TargetPlacement::kOnLink)
+    return name + " is carried by link '" + head.links()[m.link].name +
+           "': its pose is the head's mount, offset by as_built.target_mount_rotation / target_mount_translation";
+  return name + " is moved by hand: its pose is drawn per frame (moving_target)";
+}
+
 // more_targets: [{target: file, base_from_target: pose}, ...]; targets a detector could confuse
 // are refused here as LoadDataset would refuse the dataset.
 template <typename Existing>
@@ -36,7 +48,14 @@ void LoadMoreTargets(const io::YamlNode& root, const io::FileUnits& units, const
     SimulationConfig::MoreTarget m;
     m.path = existing(n["target"]);
     m.target = LoadTargetFile(m.path);
-    m.base_from_target = io::ReadPose(n["base_from_target"], units);
+    const size_t index = c->more_targets.size() + 1;  // in the dataset's target order
+    const auto& declared = c->head->head.targets();
+    const bool is_static = declared.empty() || (index < declared.size() && declared[index].placement == TargetPlacement::kStatic);
+    if (is_static) {
+      m.base_from_target = io::ReadPose(n["base_from_target"], units);
+    } else if (n.Has("base_from_target")) {
+      n["base_from_target"].Fail(PlacementNote(c->head->head, index) + ": remove its base_from_target");
+    }
     for (const Target* t : all) {
       const std::string why = TargetConflict(*t, m.target);
       if (!why.empty()) n["target"].Fail(why);
@@ -51,7 +70,7 @@ void LoadMoreTargets(const io::YamlNode& root, const io::FileUnits& units, const
 SimulationConfig LoadSimulationConfig(const std::string& path) {
   const io::YamlNode root = io::YamlNode::LoadFile(path);
   root.CheckKeys({"description", "units", "head", "target", "as_built", "base_from_target", "cameras", "frames",
-                  "joints", "selection", "encoder_noise_sigma", "render", "image", "more_targets"});
+                  "joints", "selection", "encoder_noise_sigma", "render", "image", "more_targets", "moving_target"});
   SimulationConfig c;
   c.path = path;
   const fs::path dir = fs::path(path).parent_path();
@@ -77,11 +96,20 @@ SimulationConfig LoadSimulationConfig(const std::string& path) {
                "and mounts are the simulation's truth; remove this as_built block, or name the nominal head file");
     c.link_errors = c.head->as_built->link_errors;
     c.mounts = c.head->as_built->mounts;
+  } else if (head.num_links() == 0 && !root.Has("as_built")) {
+    c.link_errors = Eigen::VectorXd(0);  // a camera or a rig: no links, no link errors; nominal mounts
   } else {
     const io::YamlNode ab = root["as_built"];
-    ab.CheckKeys({"plan_file", "plan", "head_file", "mount_rotation", "mount_translation"});
-    if (ab.Has("plan_file") == ab.Has("head_file"))
-      ab.Fail("give exactly one of plan_file (errors drawn within a plan's tolerances) or head_file (an as_built block)");
+    ab.CheckKeys({"plan_file", "plan", "head_file", "mount_rotation", "mount_translation", "target_mount_rotation",
+                  "target_mount_translation"});
+    if (ab.Has("plan_file") && ab.Has("head_file"))
+      ab.Fail("give one of plan_file (errors drawn within a plan's tolerances) or head_file (an as_built block), not both");
+    if (!ab.Has("plan_file") && !ab.Has("head_file")) {
+      if (head.num_links() > 0)
+        ab.Fail("give one of plan_file (errors drawn within a plan's tolerances) or head_file (an as_built block)");
+      c.link_errors = Eigen::VectorXd(0);  // a head without links has no link errors
+      if (ab.Has("plan")) ab["plan"].Fail("'plan' goes with plan_file");
+    }
     if (auto pf = ab.Optional("plan_file")) {
       c.plan_path = existing(*pf);
       const io::PlanFile plans = io::LoadPlanFile(c.plan_path, head);
@@ -89,7 +117,7 @@ SimulationConfig LoadSimulationConfig(const std::string& path) {
       const TolerancePlan* plan = plans.Find(c.plan_name);
       if (!plan) ab["plan"].Fail("no plan '" + c.plan_name + "' in " + c.plan_path);
       c.tolerances = plan->ToleranceVector(head);
-    } else {
+    } else if (ab.Has("head_file")) {
       const io::YamlNode hf = ab["head_file"];
       const io::HeadFile as_built = io::LoadHeadFile(existing(hf));
       if (!as_built.as_built) hf.Fail("the head file has no as_built block");
@@ -101,9 +129,56 @@ SimulationConfig LoadSimulationConfig(const std::string& path) {
     }
     if (auto m = ab.Optional("mount_rotation")) c.mount_rotation = m->Tolerance(units, true);
     if (auto m = ab.Optional("mount_translation")) c.mount_translation = m->Tolerance(units, false);
+    if (auto m = ab.Optional("target_mount_rotation")) c.target_mount_rotation = m->Tolerance(units, true);
+    if (auto m = ab.Optional("target_mount_translation")) c.target_mount_translation = m->Tolerance(units, false);
   }
-  c.base_from_target = io::ReadPose(root["base_from_target"], units);
   LoadMoreTargets(root, units, existing, &c);
+  // Where each target hangs: the head file's targets: list (one per dataset target), else static.
+  const size_t num_targets = 1 + c.more_targets.size();
+  if (!head.targets().empty() && head.targets().size() != num_targets)
+    root[root.Has("more_targets") ? "more_targets" : "target"].Fail(
+        "the head file " + c.head_path + " declares " + std::to_string(head.targets().size()) +
+        " target(s) (its targets: list, in this file's order: target, then more_targets), this file " +
+        std::to_string(num_targets));
+  c.placements = head.targets().empty() ? std::vector<TargetMount>(num_targets) : head.targets();
+  bool any_moving = false, any_on_link = false;
+  for (const TargetMount& m : c.placements) {
+    any_moving = any_moving || m.placement == TargetPlacement::kFree;
+    any_on_link = any_on_link || m.placement == TargetPlacement::kOnLink;
+  }
+  if (c.placements[0].placement == TargetPlacement::kStatic)
+    c.base_from_target = io::ReadPose(root["base_from_target"], units);
+  else if (root.Has("base_from_target"))
+    root["base_from_target"].Fail(PlacementNote(head, 0) + ": remove base_from_target");
+  if (!any_on_link)
+    for (const char* key : {"target_mount_rotation", "target_mount_translation"})
+      if (auto ab = root.Optional("as_built"); ab && ab->Has(key)) (*ab)[key].Fail("no target of the head file is carried by a link");
+  if (any_moving) {
+    const io::YamlNode mt = root["moving_target"];
+    mt.CheckKeys({"camera", "distance", "max_tilt", "max_roll", "centre_within"});
+    SimulationConfig::MovingPoses mp;
+    if (auto cn = mt.Optional("camera")) {
+      mp.camera = head.FindCamera(cn->String());
+      if (mp.camera < 0) cn->Fail("unknown camera '" + cn->String() + "'");
+    }
+    const std::vector<io::YamlNode> dist = mt["distance"].Sequence();
+    if (dist.size() != 2) mt["distance"].Fail("expected [nearest, farthest] (length unit): the board centre's depth");
+    mp.near_mm = dist[0].Quantity(units, false, io::Sign::kPositive);
+    mp.far_mm = dist[1].Quantity(units, false, io::Sign::kPositive);
+    if (!(mp.far_mm >= mp.near_mm)) dist[1].Fail("farthest must be at least nearest");
+    if (auto v = mt.Optional("max_tilt")) {
+      mp.max_tilt = v->Angle(units, io::Sign::kNonNegative);
+      if (mp.max_tilt >= kPi / 2) v->Fail("less than 90 deg");
+    }
+    if (auto v = mt.Optional("max_roll")) {
+      mp.max_roll = v->Angle(units, io::Sign::kNonNegative);
+      if (mp.max_roll > kPi) v->Fail("at most 180 deg");
+    }
+    if (auto v = mt.Optional("centre_within")) mp.centre_within = v->InRange(0, 1);
+    c.moving = mp;
+  } else if (root.Has("moving_target")) {
+    root["moving_target"].Fail("no target of the head file is moved by hand (link: moving)");
+  }
 
   c.cameras.assign(head.num_cameras(), CameraIntrinsics{});
   std::vector<bool> seen(head.num_cameras(), false);
@@ -125,6 +200,7 @@ SimulationConfig LoadSimulationConfig(const std::string& path) {
   c.frames = root["frames"].Int(1, 10000);
   // Explicit joint positions (a plan of `avs plan-capture`): rendered as given, in order.
   if (auto js = root.Optional("joints")) {
+    if (c.moving) js->Fail("a target moved by hand is drawn per frame candidate and selected; remove joints");
     if (root.Has("selection")) root["selection"].Fail("'selection' chooses drawn joint positions; remove it when 'joints' are given");
     const std::vector<io::YamlNode> rows = js->Sequence();
     if (static_cast<int>(rows.size()) != c.frames)
@@ -161,6 +237,9 @@ SimulationConfig LoadSimulationConfig(const std::string& path) {
     }
   }
   if (c.min_tags > c.target.num_tags()) c.min_tags = c.target.num_tags();
+  if (head.num_joints() == 0 && !c.moving)
+    root["head"].Fail("the head has no joints and no target is moved by hand: every frame would be the same view "
+                      "(declare the target with link: moving in the head file's targets: list)");
   if (auto e = root.Optional("encoder_noise_sigma")) c.encoder_noise_sigma = e->Tolerance(units, true);
   if (auto r = root.Optional("render")) {
     r->CheckKeys({"supersample", "blur_sigma_px", "noise_sigma", "lighting", "black", "white", "background"});
@@ -245,12 +324,43 @@ SimulatedTargets AllTargets(const SimulationConfig& c) {
   return s;
 }
 
-// Every target's pose in a camera whose pose makes camera_from_first of the first target: the
-// first exactly that (so a one-target simulation computes what it always did).
-std::vector<Eigen::Isometry3d> CameraFromTargets(const SimulatedTargets& s, const Eigen::Isometry3d& camera_from_first) {
-  std::vector<Eigen::Isometry3d> out = {camera_from_first};
-  for (size_t i = 1; i < s.poses.size(); ++i) out.push_back(camera_from_first * s.poses[0].inverse() * s.poses[i]);
-  return out;
+// A uniform offset D: rotations about z, y, x of up to `rotation` rad and a translation of up to
+// `translation` mm per axis, drawn from stream `stream`, item `index` (a camera's or a target's).
+Eigen::Isometry3d DrawOffset(uint64_t seed, uint64_t stream, uint64_t index, double rotation, double translation) {
+  double u[6];
+  for (int i = 0; i < 6; ++i) u[i] = 2 * CounterUniform(seed, {stream, index, static_cast<uint64_t>(i)}) - 1;
+  Eigen::Isometry3d offset = Eigen::Isometry3d::Identity();
+  offset.linear() = (Eigen::AngleAxisd(rotation * u[2], Eigen::Vector3d::UnitZ()) *
+                     Eigen::AngleAxisd(rotation * u[1], Eigen::Vector3d::UnitY()) *
+                     Eigen::AngleAxisd(rotation * u[0], Eigen::Vector3d::UnitX()))
+                        .toRotationMatrix();
+  offset.translation() = translation * Eigen::Vector3d(u[3], u[4], u[5]);
+  return offset;
+}
+
+// The centre of a target's feature points (target frame, mm): what a moving pose places.
+Eigen::Vector3d TargetCentre(const Target& t) {
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  int n = 0;
+  for (int id : t.FeatureIds())
+    for (int j = 0; j < t.corners_per_feature(); ++j) sum += *FeaturePoint(t, id, j), ++n;
+  return n ? Eigen::Vector3d(sum / n) : Eigen::Vector3d::Zero();
+}
+
+// The camera_from_target of a moving target from six uniform draws u in [0, 1) (the
+// SimulationConfig::MovingPoses distribution).
+Eigen::Isometry3d MovingPose(const SimulationConfig::MovingPoses& m, const CameraIntrinsics& k, const Eigen::Vector3d& centre,
+                             const double u[6]) {
+  const double px = k.width * (0.5 + m.centre_within * (u[0] - 0.5)), py = k.height * (0.5 + m.centre_within * (u[1] - 0.5));
+  const double depth = m.near_mm + (m.far_mm - m.near_mm) * u[2];
+  const Eigen::Vector3d at = depth * Eigen::Vector3d((px - k.cx) / k.fx, (py - k.cy) / k.fy, 1);
+  const double phi = 2 * kPi * u[3];
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.linear() = (Eigen::AngleAxisd(m.max_tilt * u[4], Eigen::Vector3d(std::cos(phi), std::sin(phi), 0)) *
+                   Eigen::AngleAxisd(m.max_roll * (2 * u[5] - 1), Eigen::Vector3d::UnitZ()))
+                      .toRotationMatrix();
+  pose.translation() = at - pose.linear() * centre;
+  return pose;
 }
 
 // Every feature corner of every target whose true pixel lies inside the image and in front of
@@ -323,29 +433,30 @@ SimulationResult Simulate(const SimulationConfig& c, uint64_t seed, const std::s
       errors[k] = c.tolerances[k] * (2 * CounterUniform(seed, {kStreamLinkErrors, static_cast<uint64_t>(k)}) - 1);
   }
   std::vector<Eigen::Isometry3d> mounts(nc);
-  for (int cam = 0; cam < nc; ++cam) {
-    if (!c.mounts.empty()) {
-      mounts[cam] = c.mounts[cam];
-      continue;
-    }
-    double u[6];
-    for (int i = 0; i < 6; ++i)
-      u[i] = 2 * CounterUniform(seed, {kStreamMounts, static_cast<uint64_t>(cam), static_cast<uint64_t>(i)}) - 1;
-    Eigen::Isometry3d offset = Eigen::Isometry3d::Identity();
-    offset.linear() = (Eigen::AngleAxisd(c.mount_rotation * u[2], Eigen::Vector3d::UnitZ()) *
-                       Eigen::AngleAxisd(c.mount_rotation * u[1], Eigen::Vector3d::UnitY()) *
-                       Eigen::AngleAxisd(c.mount_rotation * u[0], Eigen::Vector3d::UnitX()))
-                          .toRotationMatrix();
-    offset.translation() = c.mount_translation * Eigen::Vector3d(u[3], u[4], u[5]);
-    mounts[cam] = head.cameras()[cam].link_from_camera * offset;
+  for (int cam = 0; cam < nc; ++cam)
+    mounts[cam] = !c.mounts.empty() ? c.mounts[cam]
+                                    : head.cameras()[cam].link_from_camera *
+                                          DrawOffset(seed, kStreamMounts, cam, c.mount_rotation, c.mount_translation);
+  // Targets: a static one's pose, a carried one's true mount (nominal, offset), a moving one's
+  // feature centre (placed per candidate).
+  const int nt = static_cast<int>(targets.targets.size());
+  std::vector<Eigen::Isometry3d> link_from_targets(nt, Eigen::Isometry3d::Identity());
+  std::vector<Eigen::Vector3d> centres(nt, Eigen::Vector3d::Zero());
+  std::vector<int> moving;  // targets moved by hand
+  for (int t = 0; t < nt; ++t) {
+    const TargetMount& m = c.placements[t];
+    if (m.placement == TargetPlacement::kOnLink)
+      link_from_targets[t] = m.link_from_target * DrawOffset(seed, kStreamTargetMounts, t, c.target_mount_rotation,
+                                                             c.target_mount_translation);
+    if (m.placement == TargetPlacement::kFree) moving.push_back(t), centres[t] = TargetCentre(targets.targets[t]);
   }
-  const auto camera_from_target = [&](const KinematicsData& data, int cam) {
-    const Eigen::Isometry3d base_from_camera = BaseFromLink(data, head.cameras()[cam].link) * mounts[cam];
-    return base_from_camera.inverse() * c.base_from_target;
+  const auto base_from_camera = [&](const KinematicsData& data, int cam) {
+    return BaseFromLink(data, head.cameras()[cam].link) * mounts[cam];
   };
 
-  // Candidate configurations, uniformly over the joint ranges; each scored by the tags both
-  // cameras see. Written by index, so the thread count changes nothing.
+  // Candidates: joint configurations uniform over the joint ranges and, per moving target, six
+  // uniform draws of its pose. Each scored by the tags of `target` every camera sees; written by
+  // index, so the thread count changes nothing.
   const auto candidate = [&](int i) {
     Eigen::VectorXd q(nj);
     for (int j = 0; j < nj; ++j) {
@@ -355,15 +466,39 @@ SimulationResult Simulate(const SimulationConfig& c, uint64_t seed, const std::s
     }
     return q;
   };
+  const auto moving_draws = [&](int i, int t, double u[6]) {
+    for (int k = 0; k < 6; ++k)
+      u[k] = CounterUniform(seed, {kStreamMovingTargets, static_cast<uint64_t>(i), static_cast<uint64_t>(t), static_cast<uint64_t>(k)});
+  };
+  // Every target's base_from_target in candidate i (joints q, kinematics in data).
+  const auto base_from_targets = [&](const KinematicsData& data, int i) {
+    std::vector<Eigen::Isometry3d> out(nt);
+    for (int t = 0; t < nt; ++t) {
+      const TargetMount& m = c.placements[t];
+      switch (m.placement) {
+        case TargetPlacement::kStatic: out[t] = targets.poses[t]; break;
+        case TargetPlacement::kOnLink: out[t] = data.base_from_link[m.link] * link_from_targets[t]; break;
+        case TargetPlacement::kFree: {
+          double u[6];
+          moving_draws(i, t, u);
+          out[t] = base_from_camera(data, c.moving->camera) *
+                   MovingPose(*c.moving, c.cameras[c.moving->camera], centres[t], u);
+          break;
+        }
+      }
+    }
+    return out;
+  };
   const int num_candidates = c.joints.empty() ? c.candidates : 0;
   std::vector<int> score(num_candidates, 0);
   ParallelFor(num_candidates, threads, 1000, [&](size_t begin, size_t end, int) {
     KinematicsData data(head);
     for (size_t i = begin; i < end; ++i) {
       ForwardKinematics(head, candidate(static_cast<int>(i)), &errors, &data);
+      const Eigen::Isometry3d base_from_first = base_from_targets(data, static_cast<int>(i))[0];
       int worst = c.target.num_tags();
       for (int cam = 0; cam < nc; ++cam)
-        worst = std::min(worst, CountGoodTags(c, c.cameras[cam], camera_from_target(data, cam)));
+        worst = std::min(worst, CountGoodTags(c, c.cameras[cam], base_from_camera(data, cam).inverse() * base_from_first));
       score[i] = worst;
     }
   });
@@ -372,17 +507,28 @@ SimulationResult Simulate(const SimulationConfig& c, uint64_t seed, const std::s
     if (score[i] >= c.min_tags) accepted.push_back(i);
   if (c.joints.empty() && static_cast<int>(accepted.size()) < c.frames) {
     throw std::runtime_error("only " + std::to_string(accepted.size()) + " of " + std::to_string(c.candidates) +
-                             " joint configurations let every camera see " + std::to_string(c.min_tags) +
-                             " tags; " + std::to_string(c.frames) +
+                             (moving.empty() ? " joint configurations" : " candidates (joints and moving-target poses)") +
+                             " let every camera see " + std::to_string(c.min_tags) + " tags; " + std::to_string(c.frames) +
                              " are needed (move the target, lower selection.min_tags, or raise selection.candidates)");
   }
-  // Farthest-point sampling in joint space scaled by each joint's range: the first pick is the
-  // candidate that sees the most, then each pick is the candidate farthest from all picked, so
-  // the extremes the target allows come first and the rest fill in between.
+  // Farthest-point sampling in joint space scaled by each joint's range, and in the moving
+  // targets' draws (each in [0, 1)): the first pick is the candidate that sees the most, then
+  // each pick is the candidate farthest from all picked, so the extremes the target allows come
+  // first and the rest fill in between.
+  const int dims = nj + 6 * static_cast<int>(moving.size());
   std::vector<Eigen::VectorXd> qa;
   Eigen::VectorXd scale(nj);
   for (int j = 0; j < nj; ++j) scale[j] = 1.0 / std::max(1e-12, head.joints()[j].upper - head.joints()[j].lower);
-  for (int i : accepted) qa.push_back(candidate(i).cwiseProduct(scale));
+  for (int i : accepted) {
+    Eigen::VectorXd v(dims);
+    v.head(nj) = candidate(i).cwiseProduct(scale);
+    for (size_t m = 0; m < moving.size(); ++m) {
+      double u[6];
+      moving_draws(i, moving[m], u);
+      for (int k = 0; k < 6; ++k) v[nj + 6 * static_cast<int>(m) + k] = u[k];
+    }
+    qa.push_back(v);
+  }
   std::vector<int> picked;
   int first = 0;
   for (size_t a = 0; a < accepted.size(); ++a)
@@ -412,10 +558,14 @@ SimulationResult Simulate(const SimulationConfig& c, uint64_t seed, const std::s
   GroundTruth t;
   t.link_errors = errors;
   t.link_from_camera = mounts;
-  t.base_from_targets = targets.poses;
+  t.base_from_targets.assign(nt, Eigen::Isometry3d::Identity());
+  for (int i = 0; i < nt; ++i)
+    if (c.placements[i].placement == TargetPlacement::kStatic) t.base_from_targets[i] = targets.poses[i];
+  t.link_from_targets = link_from_targets;
   t.pixel_noise_sigma = c.render.noise_sigma;
   t.encoder_noise_sigma = c.encoder_noise_sigma;
-  std::vector<std::vector<Eigen::Isometry3d>> poses(c.frames, std::vector<Eigen::Isometry3d>(nc));
+  // poses[f][cam][target]: camera_from_target of every target in every view.
+  std::vector<std::vector<std::vector<Eigen::Isometry3d>>> poses(c.frames, std::vector<std::vector<Eigen::Isometry3d>>(nc));
   KinematicsData data(head);
   const std::string ext = c.image_format == "png" ? ".png" : ".jpg";
   for (int f = 0; f < c.frames; ++f) {
@@ -423,17 +573,23 @@ SimulationResult Simulate(const SimulationConfig& c, uint64_t seed, const std::s
     char id[32];
     std::snprintf(id, sizeof id, "f%03d", f);
     fr.id = id;
-    const Eigen::VectorXd q = c.joints.empty() ? candidate(accepted[picked[f]]) : c.joints[f];
+    const int cand = c.joints.empty() ? accepted[picked[f]] : -1;
+    const Eigen::VectorXd q = c.joints.empty() ? candidate(cand) : c.joints[f];
     fr.joints = q;
     for (int j = 0; j < nj; ++j)
       if (head.joints()[j].type == JointType::kRevolute)
         fr.joints[j] += c.encoder_noise_sigma * CounterGaussian(seed, {kStreamEncoder, static_cast<uint64_t>(f), static_cast<uint64_t>(j)});
     ForwardKinematics(head, q, &errors, &data);
+    const std::vector<Eigen::Isometry3d> base_from_target = base_from_targets(data, cand);
+    std::map<int, Eigen::Isometry3d> moved;
+    for (int m : moving) moved[m] = base_from_target[m];
+    t.moving_poses.push_back(moved);
     std::vector<std::vector<TrueCorner>> corners(nc);
     for (int cam = 0; cam < nc; ++cam) {
       fr.images.push_back("images/" + fr.id + "-" + head.cameras()[cam].name + ext);
-      poses[f][cam] = camera_from_target(data, cam);
-      corners[cam] = TrueCorners(targets, c.cameras[cam], CameraFromTargets(targets, poses[f][cam]));
+      const Eigen::Isometry3d camera_from_base = base_from_camera(data, cam).inverse();
+      for (int i = 0; i < nt; ++i) poses[f][cam].push_back(camera_from_base * base_from_target[i]);
+      corners[cam] = TrueCorners(targets, c.cameras[cam], poses[f][cam]);
     }
     t.true_joints.push_back(q);
     t.corners.push_back(std::move(corners));
@@ -452,7 +608,7 @@ SimulationResult Simulate(const SimulationConfig& c, uint64_t seed, const std::s
       [&](size_t begin, size_t end, int) {
         for (size_t i = begin; i < end; ++i) {
           const int f = static_cast<int>(i / nc), cam = static_cast<int>(i % nc);
-          const cv::Mat img = RenderView(boards, c.cameras[cam], CameraFromTargets(targets, poses[f][cam]), c.render,
+          const cv::Mat img = RenderView(boards, c.cameras[cam], poses[f][cam], c.render,
                                          RenderKey{seed, static_cast<uint64_t>(f), static_cast<uint64_t>(cam)});
           encoded[i] = c.image_format == "png" ? EncodePng(img, 6) : EncodeJpeg(img, c.jpeg_quality);
         }

@@ -50,7 +50,28 @@ struct SimulationConfig {
   std::vector<Eigen::Isometry3d> mounts;  // explicit as-built mounts (empty: nominal + drawn offsets)
   double mount_rotation = 0;           // rad: half-width of the uniform mount rotation offset per axis
   double mount_translation = 0;        // mm: half-width of the uniform mount offset per axis
-  Eigen::Isometry3d base_from_target = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d base_from_target = Eigen::Isometry3d::Identity();  // a static `target`
+  // Where each dataset target hangs ([target, more_targets...] order): the head file's targets:
+  // list (model/head.h TargetMount), else every target static. A static target's pose is
+  // base_from_target (more_targets: its own); a target on a link gets the head's nominal mount
+  // offset by up to target_mount_rotation / target_mount_translation per axis (uniform, drawn per
+  // seed: as_built.target_mount_*); a target moved by hand a new pose per frame (moving_target).
+  std::vector<TargetMount> placements;
+  double target_mount_rotation = 0;     // rad
+  double target_mount_translation = 0;  // mm
+  // The poses a target moved by hand is drawn from (`moving_target:`), per frame candidate: its
+  // centre on the ray through a pixel uniform within the central `centre_within` fraction of
+  // camera `camera`'s image (width and height), at a depth uniform in [near_mm, far_mm] along
+  // that camera's optical axis, facing the camera and then tilted by an angle uniform in
+  // [0, max_tilt] about a uniformly drawn axis in the board plane and turned by a uniform
+  // [-max_roll, max_roll] about its normal. The VisibilityRule then keeps the poses in view.
+  struct MovingPoses {
+    int camera = 0;
+    double near_mm = 300, far_mm = 800;
+    double max_tilt = 0.6, max_roll = 0.3;  // rad
+    double centre_within = 0.5;
+  };
+  std::optional<MovingPoses> moving;
   std::vector<CameraIntrinsics> cameras;  // per head camera
   int frames = 45;
   // Explicit joint positions, one per frame (rad, mm; `joints:` in the file, in its units): when
@@ -62,8 +83,8 @@ struct SimulationConfig {
   double max_tilt = 1.047;             // rad: largest angle between a counted tag's normal and its line of sight
   double encoder_noise_sigma = 0;      // rad (revolute) — prismatic joints: mm
   RenderOptions render;
-  // Further targets, each fixed in the base frame (`more_targets:` in the file, a list of
-  // {target: file, base_from_target: pose}); the dataset's targets are [target, more_targets...].
+  // Further targets (`more_targets:` in the file, a list of {target: file, base_from_target:
+  // pose}, the pose for a static one only); the dataset's targets are [target, more_targets...].
   // They are rendered and get true corners; frames are selected on `target` alone.
   struct MoreTarget {
     std::string path;
@@ -87,6 +108,16 @@ struct SimulationResult {
   std::vector<std::string> written;  // files written
 };
 
+// Every arrangement a head file can declare (docs/arrangements.md): cameras on links or on the base,
+// targets static, carried by a link or moved by hand, a head with no joints (a camera or a rig:
+// its target must move). Candidates are joint configurations uniform over the joint ranges and,
+// for each target moved by hand, a pose drawn as MovingPoses says; a candidate is kept when every
+// camera sees min_tags of `target` by the VisibilityRule; the kept ones are thinned to `frames` by
+// farthest-point sampling over the joints (scaled by their ranges) and the moving poses' draws.
+// The ground truth (calib/dataset.h GroundTruth) holds every unknown: link errors, camera mounts
+// (a static camera's pose), static targets' poses, targets' mounts on links, and the pose of
+// every moving target in every frame.
+//
 // Simulates and writes the dataset into out_dir (created if needed): manifest.yaml, copies of
 // the head and target files (head.yaml, target.yaml, and target-2.yaml ... for more_targets,
 // byte for byte, so the folder is self-contained), images/<frame>-<camera>.png. Throws io::IoError when it cannot write, and

@@ -60,6 +60,7 @@ if(AVS_BUILD_APPS)
       calib/apriltag_photos_test.cc
       calib/arrangement_calibrate_test.cc
       calib/arrangement_cost_test.cc
+      calib/arrangement_datasets_test.cc
       calib/arrangement_placement_test.cc
       calib/arrangement_test.cc
       calib/board_paper_test.cc

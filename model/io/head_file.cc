@@ -93,18 +93,44 @@ struct RawLink {
 
 // as_built.target: {pose: {rotation, translation}, sigma: {tx, ty, tz, rx, ry, rz}} in the file's
 // units; a σ key left out is a parameter the data could not determine.
+// sigma: {tx, ty, tz, rx, ry, rz} of a pose correction in the file's units; a key left out: NaN.
+Eigen::Matrix<double, 6, 1> ReadPoseSigma(const std::optional<YamlNode>& s, const FileUnits& units) {
+  Eigen::Matrix<double, 6, 1> sigma = Eigen::Matrix<double, 6, 1>::Constant(std::nan(""));
+  if (!s) return sigma;
+  static const char* kKeys[6] = {"tx", "ty", "tz", "rx", "ry", "rz"};
+  s->CheckKeys({kKeys[0], kKeys[1], kKeys[2], kKeys[3], kKeys[4], kKeys[5]});
+  for (int i = 0; i < 6; ++i)
+    if (auto v = s->Optional(kKeys[i])) sigma[i] = v->NonNegative() * (i < 3 ? units.length.millimetres : units.angle.radians);
+  return sigma;
+}
+
 AsBuiltTarget ReadAsBuiltTarget(const YamlNode& n, const FileUnits& units) {
   n.CheckKeys({"pose", "sigma"});
   AsBuiltTarget t;
   t.base_from_target = ReadPose(n["pose"], units);
-  if (auto s = n.Optional("sigma")) {
-    static const char* kKeys[6] = {"tx", "ty", "tz", "rx", "ry", "rz"};
-    s->CheckKeys({kKeys[0], kKeys[1], kKeys[2], kKeys[3], kKeys[4], kKeys[5]});
-    for (int i = 0; i < 6; ++i)
-      if (auto v = s->Optional(kKeys[i]))
-        t.sigma[i] = v->NonNegative() * (i < 3 ? units.length.millimetres : units.angle.radians);
-  }
+  t.sigma = ReadPoseSigma(n.Optional("sigma"), units);
   return t;
+}
+
+// as_built.targets: [{name, link: base | a link, pose, sigma}, ...] (AsBuiltTargetPose).
+std::vector<AsBuiltTargetPose> ReadAsBuiltTargets(const YamlNode& n, const FileUnits& units, const Head& head) {
+  std::vector<AsBuiltTargetPose> out;
+  std::set<std::string> names;
+  for (const YamlNode& e : n.Sequence()) {
+    e.CheckKeys({"name", "link", "pose", "sigma"});
+    AsBuiltTargetPose t;
+    t.name = e["name"].String();
+    if (!names.insert(t.name).second) e["name"].Fail("target '" + t.name + "' given twice");
+    const std::string link = e["link"].String();
+    if (link != "base") {
+      t.link = head.FindLink(link);
+      if (t.link < 0) e["link"].Fail("unknown link '" + link + "' (a link of this head, or 'base' for a static target)");
+    }
+    t.pose = ReadPose(e["pose"], units);
+    t.sigma = ReadPoseSigma(e.Optional("sigma"), units);
+    out.push_back(t);
+  }
+  return out;
 }
 
 // as_built.intrinsics: per camera {estimated, width, height, fx: {value, sigma}, ...}; pixels and
@@ -480,7 +506,7 @@ HeadFile ParseHeadFile(const YamlNode& root) {
   if (auto study = root.Optional("study")) out.study = ReadStudy(*study, out.head, units);
   if (auto ab = root.Optional("as_built")) {
     AsBuiltBlock b;
-    ab->CheckKeys({"source", "link_errors", "mounts", "covariance", "target", "intrinsics", "combinations",
+    ab->CheckKeys({"source", "link_errors", "mounts", "covariance", "target", "targets", "intrinsics", "combinations",
                    "estimable_covariance", "noise"});
     const Head& head = out.head;
     b.link_errors = Eigen::VectorXd::Zero(head.num_errors());
@@ -512,6 +538,7 @@ HeadFile ParseHeadFile(const YamlNode& root) {
       }
     }
     if (auto t = ab->Optional("target")) b.target = ReadAsBuiltTarget(*t, units);
+    if (auto t = ab->Optional("targets")) b.targets = ReadAsBuiltTargets(*t, units, head);
     if (auto in = ab->Optional("intrinsics")) b.intrinsics = ReadAsBuiltIntrinsics(*in, head);
     if (auto cov = ab->Optional("covariance")) {
       // Rows in internal units (rad, mm): the link errors (model/head.h order), optionally followed

@@ -21,6 +21,18 @@ struct AsBuiltTarget {
   Eigen::Matrix<double, 6, 1> sigma = Eigen::Matrix<double, 6, 1>::Constant(std::nan(""));
 };
 
+// The identified pose of every target with a pose of its own in the identification
+// (calib/identify.h; a target moved by hand has one per frame and is not recorded): a static
+// target's base_from_target, σ of its correction D(δ) left-multiplied (base frame), or a carried
+// target's link_from_target, σ of D(δ) right-multiplied (target frame). δ = (tx, ty, tz mm;
+// rx, ry, rz rad); NaN where the data could not determine one.
+struct AsBuiltTargetPose {
+  std::string name;
+  int link = -1;  // -1: static (pose = base_from_target); else the carrying link (pose = link_from_target)
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  Eigen::Matrix<double, 6, 1> sigma = Eigen::Matrix<double, 6, 1>::Constant(std::nan(""));
+};
+
 // One camera's intrinsics as an identification used them. Plain arrays: model/io does not know
 // calib's CameraIntrinsics; the order is its ToArray order, OpenCV's
 // [fx, fy, cx, cy, k1, k2, p1, p2, k3] (px, px, px, px, unitless...).
@@ -58,7 +70,10 @@ struct AsBuiltBlock {
   bool noise_trusted = true;          // false: the σ cannot be trusted, `avs check` gives no PASS/FAIL
   std::string noise;                  // where the σ come from (one line)
   std::vector<Eigen::Isometry3d> mounts;  // identified link_from_camera per camera (empty: nominal)
-  std::optional<AsBuiltTarget> target;    // the identified target pose (absent in older files)
+  std::optional<AsBuiltTarget> target;    // the first target's pose when it is static (absent in older files)
+  // Every static or carried target (as_built.targets; empty in older files, and where one static
+  // board is all there is: `target` holds it then, calib/as_built_io.h).
+  std::vector<AsBuiltTargetPose> targets;
   std::vector<AsBuiltIntrinsics> intrinsics;  // per head camera (empty: not recorded)
   std::string source;                 // what produced it (dataset, date)
 };

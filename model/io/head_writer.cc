@@ -23,6 +23,20 @@ void WritePose(std::ostringstream& s, const char* indent, const Eigen::Isometry3
   s << "]}\n" << indent << "translation: [" << Num(t.x()) << ", " << Num(t.y()) << ", " << Num(t.z()) << "]\n";
 }
 
+// sigma of a pose correction as ReadPoseSigma reads it: {tx: ..., rz: ...}, NaN keys left out.
+void WritePoseSigma(std::ostringstream& s, const Eigen::Matrix<double, 6, 1>& sigma, const FileUnits& units) {
+  static const char* kKeys[6] = {"tx", "ty", "tz", "rx", "ry", "rz"};
+  s << "{";
+  bool first = true;
+  for (int i = 0; i < 6; ++i) {
+    if (!std::isfinite(sigma[i])) continue;
+    const double scale = i < 3 ? units.length.millimetres : units.angle.radians;
+    s << (first ? "" : ", ") << kKeys[i] << ": " << Num(sigma[i] / scale);
+    first = false;
+  }
+  s << "}\n";
+}
+
 }  // namespace
 
 std::string FormatAsBuiltBlock(const Head& head, const FileUnits& units, const AsBuiltBlock& b) {
@@ -59,16 +73,21 @@ std::string FormatAsBuiltBlock(const Head& head, const FileUnits& units, const A
       << units.angle.name << " (a key left out: not determined)\n";
     s << "  target:\n    pose:\n";
     WritePose(s, "      ", b.target->base_from_target, units);
-    s << "    sigma: {";
-    static const char* kKeys[6] = {"tx", "ty", "tz", "rx", "ry", "rz"};
-    bool first = true;
-    for (int i = 0; i < 6; ++i) {
-      if (!std::isfinite(b.target->sigma[i])) continue;
-      const double scale = i < 3 ? units.length.millimetres : units.angle.radians;
-      s << (first ? "" : ", ") << kKeys[i] << ": " << Num(b.target->sigma[i] / scale);
-      first = false;
+    s << "    sigma: ";
+    WritePoseSigma(s, b.target->sigma, units);
+  }
+  if (!b.targets.empty()) {
+    s << "  # Every target's pose as identified: link base, base_from_target (sigma of its correction\n"
+         "  # left-multiplied, base frame); a link, link_from_target (right-multiplied, target frame);\n"
+         "  # tx, ty, tz in " << units.length.name << ", rx, ry, rz in " << units.angle.name << " (a key left out: not determined)\n";
+    s << "  targets:\n";
+    for (const AsBuiltTargetPose& t : b.targets) {
+      s << "    - name: " << YamlQuote(t.name) << "\n      link: " << YamlQuote(t.link < 0 ? "base" : head.links()[t.link].name)
+        << "\n      pose:\n";
+      WritePose(s, "        ", t.pose, units);
+      s << "      sigma: ";
+      WritePoseSigma(s, t.sigma, units);
     }
-    s << "}\n";
   }
   if (!b.intrinsics.empty()) {
     if (static_cast<int>(b.intrinsics.size()) != head.num_cameras())

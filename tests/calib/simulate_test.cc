@@ -10,7 +10,10 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include <opencv2/calib3d.hpp>
+
 #include "calib/simulate.h"
+#include "model/kinematics.h"
 #include "model/io/input_error.h"
 #include "sim_fixture.h"
 
@@ -101,6 +104,167 @@ TEST(SimulateSlow, ShippedDatasetRegenerates) {
     if (rel == "detections.yaml" || rel == "README.md" || rel == "simulation.yaml" || rel == ".gitignore") continue;
     EXPECT_TRUE(fs::exists(fs::path(dir) / rel)) << rel;
   }
+  fs::remove_all(dir);
+}
+
+// The shipped datasets of the other arrangements regenerate from their documented commands:
+//   avs simulate --sim_config=datasets/<name>/simulation.yaml --seed=1 --out=<dir>
+// as datasets/triclops-sim does above (manifest and file copies byte for byte, images pixel for
+// pixel within one grey level). ~20 s: slow.
+TEST(SimulateSlow, ArrangementDatasetsRegenerate) {
+  for (const char* name : {"camera-sim", "stereo-rig-sim", "eye-to-hand-sim"}) {
+    const std::string src = std::string(AVS_SOURCE_DIR) + "/datasets/" + name;
+    const std::string dir = MakeTempDir("avs_sim_arr");
+    const std::string cmd = std::string(AVS_BINARY) + " simulate --sim_config=" + src +
+                            "/simulation.yaml --seed=1 --threads=2 --progress=never --out=" + dir + " > /dev/null";
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    ExpectSameFiles(dir, src, {}, /*max_pixel_diff=*/1);
+    for (const auto& e : fs::recursive_directory_iterator(src)) {
+      if (!e.is_regular_file()) continue;
+      const std::string rel = fs::relative(e.path(), src).string();
+      if (rel == "detections.yaml" || rel == "README.md" || rel == "simulation.yaml" || rel == ".gitignore") continue;
+      EXPECT_TRUE(fs::exists(fs::path(dir) / rel)) << name << ": " << rel;
+    }
+    fs::remove_all(dir);
+  }
+}
+
+// The simulation file of a shipped dataset, its relative paths made absolute (so that a variant
+// written elsewhere reads the same head, target and plan files).
+std::string ShippedConfigText(const std::string& name) {
+  std::ifstream in(std::string(AVS_SOURCE_DIR) + "/datasets/" + name + "/simulation.yaml");
+  std::stringstream s;
+  s << in.rdbuf();
+  std::string text = s.str();
+  const std::string base = std::string(AVS_SOURCE_DIR) + "/datasets/" + name + "/";
+  for (const char* key : {"head: ", "target: ", "  plan_file: "}) {
+    const size_t at = text.find("\n" + std::string(key));
+    if (at == std::string::npos) continue;
+    text.insert(at + 1 + std::string(key).size(), base);
+  }
+  return text;
+}
+
+// A small simulation of one of the shipped arrangement configs (fewer frames, a smaller
+// render), written and read back.
+Dataset SimulateSmall(const std::string& name, const std::string& dir, int frames) {
+  std::string text = ShippedConfigText(name);
+  const auto replace = [&](const std::string& key, const std::string& line) {
+    const size_t at = text.find("\n" + key);
+    EXPECT_NE(at, std::string::npos) << key;
+    text.replace(at + 1, text.find('\n', at + 1) - at - 1, line);
+  };
+  replace("frames:", "frames: " + std::to_string(frames));
+  replace("render:", "render: {supersample: 1, noise_sigma: 0.3}");
+  std::ofstream(dir + "/sim.yaml") << text;
+  const SimulationConfig c = LoadSimulationConfig(dir + "/sim.yaml");
+  Simulate(c, 3, dir + "/out", 2);
+  return LoadDataset(dir + "/out");
+}
+
+// Every true corner of a written dataset is the OpenCV projection of its feature point through
+// the ground truth's poses (TrueBaseFromTarget: static, carried through the true kinematics, or
+// the frame's moving pose) and the true camera pose; the kept frames show the target by the
+// VisibilityRule in every camera.
+void ExpectTruthConsistent(const Dataset& d, int min_tags) {
+  const Head& h = d.model();
+  ASSERT_TRUE(d.truth);
+  KinematicsData kin(h);
+  int checked = 0;
+  for (size_t f = 0; f < d.frames.size(); ++f) {
+    ForwardKinematics(h, d.truth->true_joints[f], &d.truth->link_errors, &kin);
+    for (int c = 0; c < h.num_cameras(); ++c) {
+      const Eigen::Isometry3d base_from_camera = BaseFromLink(kin, h.cameras()[c].link) * d.truth->link_from_camera[c];
+      const CameraIntrinsics& k = *d.intrinsics[c];
+      const Eigen::Isometry3d camera_from_target =
+          base_from_camera.inverse() * TrueBaseFromTarget(d, static_cast<int>(f), 0);
+      EXPECT_GE(static_cast<int>(VisibleTags(d.targets[0], k, camera_from_target, VisibilityRule{15, 70 * kPi / 180}).size()),
+                min_tags)
+          << "frame " << f << " camera " << c;
+      const cv::Matx33d kk(k.fx, 0, k.cx, 0, k.fy, k.cy, 0, 0, 1);
+      const std::vector<double> dist = {k.k1, k.k2, k.p1, k.p2, k.k3};
+      const Eigen::Matrix3d& rm = camera_from_target.linear();
+      const cv::Matx33d r(rm(0, 0), rm(0, 1), rm(0, 2), rm(1, 0), rm(1, 1), rm(1, 2), rm(2, 0), rm(2, 1), rm(2, 2));
+      cv::Vec3d rvec;
+      cv::Rodrigues(r, rvec);
+      const Eigen::Vector3d tt = camera_from_target.translation();
+      const cv::Vec3d tvec(tt.x(), tt.y(), tt.z());
+      for (const TrueCorner& tc : d.truth->corners[f][c]) {
+        const Eigen::Vector3d p = *FeaturePoint(d.targets[tc.target], tc.tag_id, tc.corner);
+        std::vector<cv::Point3d> obj = {{p.x(), p.y(), p.z()}};
+        std::vector<cv::Point2d> img;
+        cv::projectPoints(obj, rvec, tvec, kk, dist, img);
+        EXPECT_NEAR(img[0].x, tc.pixel.x(), 1e-9);
+        EXPECT_NEAR(img[0].y, tc.pixel.y(), 1e-9);
+        ++checked;
+      }
+    }
+  }
+  EXPECT_GT(checked, 50);
+}
+
+TEST(SimulateArrangements, MovingBoardBeforeAStaticCameraHasItsPosesInTheTruth) {
+  const std::string dir = MakeTempDir("avs_sim_moving");
+  const Dataset d = SimulateSmall("camera-sim", dir, 4);
+  EXPECT_EQ(d.model().num_joints(), 0);
+  ASSERT_EQ(d.truth->moving_poses.size(), 4u);
+  for (const auto& m : d.truth->moving_poses) EXPECT_EQ(m.count(0), 1u);
+  // Each frame its own pose.
+  EXPECT_GT((d.truth->moving_poses[0].at(0).translation() - d.truth->moving_poses[1].at(0).translation()).norm(), 1);
+  ExpectTruthConsistent(d, 54);
+  fs::remove_all(dir);
+}
+
+TEST(SimulateArrangements, StereoRigBothCamerasSeeTheWholeBoard) {
+  const std::string dir = MakeTempDir("avs_sim_rig");
+  const Dataset d = SimulateSmall("stereo-rig-sim", dir, 3);
+  // The as-built rig: mounts offset from the head file's (up to 1 deg, 3 mm per axis).
+  const Eigen::Isometry3d off = d.model().cameras()[1].link_from_camera.inverse() * d.truth->link_from_camera[1];
+  EXPECT_GT(off.translation().norm(), 0.01);
+  EXPECT_LT(off.translation().norm(), 3 * std::sqrt(3.0) + 1e-9);
+  ExpectTruthConsistent(d, 54);
+  fs::remove_all(dir);
+}
+
+TEST(SimulateArrangements, BoardCarriedByAPositionerHasItsTrueMountInTheTruth) {
+  const std::string dir = MakeTempDir("avs_sim_e2h");
+  const Dataset d = SimulateSmall("eye-to-hand-sim", dir, 4);
+  const TargetMount& m = d.model().targets()[0];
+  ASSERT_EQ(m.placement, TargetPlacement::kOnLink);
+  const Eigen::Isometry3d off = m.link_from_target.inverse() * d.truth->link_from_targets[0];
+  EXPECT_GT(off.translation().norm(), 0.01);
+  EXPECT_LT(off.translation().norm(), 2 * std::sqrt(3.0) + 1e-9);
+  EXPECT_LT(Eigen::AngleAxisd(off.linear()).angle(), 1.8 * kPi / 180);
+  EXPECT_TRUE(d.truth->moving_poses[0].empty());
+  ExpectTruthConsistent(d, 54);
+  fs::remove_all(dir);
+}
+
+TEST(SimulateArrangements, ConfigMistakesOfTheArrangementsNameTheField) {
+  const std::string dir = MakeTempDir("avs_sim_arr_bad");
+  const auto expect = [&](const std::string& name, const std::string& from, const std::string& to, const std::string& field,
+                          const std::string& what) {
+    std::string t = ShippedConfigText(name);
+    const size_t at = t.find(from);
+    ASSERT_NE(at, std::string::npos) << from;
+    t.replace(at, from.size(), to);
+    const std::string path = dir + "/bad.yaml";
+    std::ofstream(path) << t;
+    try {
+      LoadSimulationConfig(path);
+      ADD_FAILURE() << "no error for " << to;
+    } catch (const io::InputError& e) {
+      EXPECT_EQ(e.field(), field) << e.what();
+      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("bad.yaml:"), std::string::npos) << e.what();
+    }
+  };
+  expect("eye-to-hand-sim", "cameras:", "base_from_target: {rotation: {rpy: [0, 0, 0]}, translation: [0, 0, 0]}\ncameras:",
+         "base_from_target", "carried by link 'tilt'");
+  expect("camera-sim", "distance: [380, 650]", "distance: [650, 380]", "moving_target.distance[1]", "at least nearest");
+  expect("camera-sim", "camera: cam,", "camera: left,", "moving_target.camera", "unknown camera 'left'");
+  expect("eye-to-hand-sim", "frames: 20", "frames: 20\nmoving_target: {distance: [1, 2]}", "moving_target", "no target of the head file is moved by hand");
+  expect("stereo-rig-sim", "frames: 15", "frames: 1\njoints: [[]]", "joints", "remove joints");
   fs::remove_all(dir);
 }
 

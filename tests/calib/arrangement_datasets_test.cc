@@ -1,0 +1,260 @@
+// The shipped datasets of the issue-13 arrangements (datasets/camera-sim, stereo-rig-sim,
+// eye-to-hand-sim) run through `avs calibrate` / `avs identify` as a user runs them: every
+// quantity the run reports as measured lies within 3σ of the dataset's ground truth, read from
+// its manifest (LoadDataset), never from the code under test. And the as-built file records
+// every target's identified pose, read back by the head-file loader and `avs check`.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "calib/dataset.h"
+#include "calib/lens.h"
+#include "model/io/head_file.h"
+#include "model/io/head_writer.h"
+#include "model/io/input_error.h"
+#include "model/io/yaml_node.h"
+#include "model/units.h"
+#include "temp_dir.h"
+
+namespace avs::calib {
+namespace {
+namespace fs = std::filesystem;
+
+// A copy of a shipped dataset in a fresh folder (avs detect writes its cache beside the images).
+std::string CopyShipped(const std::string& name) {
+  const std::string dir = avs::testing::UniqueTempDir(name);
+  fs::copy(std::string(AVS_SOURCE_DIR) + "/datasets/" + name, dir, fs::copy_options::recursive);
+  fs::remove(dir + "/detections.yaml");
+  return dir;
+}
+
+std::string RunAvs(const std::string& args, const std::string& log) {
+  const std::string cmd = std::string(AVS_BINARY) + " " + args + " > " + log + " 2>&1";
+  const int rc = std::system(cmd.c_str());
+  std::ifstream in(log);
+  std::stringstream s;
+  s << in.rdbuf();
+  EXPECT_EQ(rc, 0) << cmd << "\n" << s.str();
+  return s.str();
+}
+
+nlohmann::json ReadJson(const std::string& path) {
+  std::ifstream in(path);
+  return nlohmann::json::parse(in);
+}
+
+// δ = (t; ω) with D(δ) = [R(ω) | t] = pose (calib/identify_cost.h PoseFromBlock's inverse).
+Eigen::Matrix<double, 6, 1> BlockOf(const Eigen::Isometry3d& pose) {
+  const Eigen::AngleAxisd aa(pose.linear());
+  Eigen::Matrix<double, 6, 1> d;
+  d.head<3>() = pose.translation();
+  d.tail<3>() = aa.angle() * aa.axis();
+  return d;
+}
+
+// Every measured parameter of a report with a true value in `truth` (label → internal units):
+// |value − truth| < 3σ. Returns how many were compared; fills the normalised errors.
+int ExpectWithin3Sigma(const nlohmann::json& report, const std::map<std::string, double>& truth, std::vector<double>* z) {
+  int n = 0;
+  for (const auto& p : report["parameters"]) {
+    if (!p["measured"].get<bool>()) continue;
+    const std::string name = p["name"];
+    const auto it = truth.find(name);
+    if (it == truth.end()) continue;
+    const double v = p["value"], s = p["sigma"];
+    const double e = (v - it->second) / s;
+    z->push_back(e);
+    EXPECT_LT(std::abs(e), 3) << name << ": " << v << " truth " << it->second << " sigma " << s;
+    ++n;
+  }
+  for (const auto& c : report["combinations"]) {
+    double t = 0;
+    bool known = true;
+    for (const auto& term : c["terms"]) {
+      const auto it = truth.find(term["parameter"].get<std::string>());
+      if (it == truth.end()) known = false;
+      else t += term["coefficient"].get<double>() * it->second;
+    }
+    if (!known) continue;
+    const double e = (c["value"].get<double>() - t) / c["sigma"].get<double>();
+    z->push_back(e);
+    EXPECT_LT(std::abs(e), 3) << c["description"] << ": truth " << t;
+    ++n;
+  }
+  return n;
+}
+
+void AddIntrinsics(const Dataset& d, std::map<std::string, double>* truth) {
+  for (int c = 0; c < d.model().num_cameras(); ++c) {
+    const auto k = d.intrinsics[c]->ToArray();  // the intrinsics the images were rendered with
+    for (int i = 0; i < kIntrinsicsSize; ++i)
+      (*truth)["intrinsics[" + d.model().cameras()[c].name + "]." + IntrinsicsParameterName(i)] = k[i];
+  }
+}
+
+void Summarise(const std::string& name, const std::vector<double>& z) {
+  double sq = 0;
+  for (double e : z) sq += e * e;
+  std::printf("%s: %zu measured values against the ground truth, normalised-error RMS %.2f\n", name.c_str(), z.size(),
+              z.empty() ? 0.0 : std::sqrt(sq / z.size()));
+}
+
+// One camera, a chessboard moved by hand: every intrinsic within 3σ of the rendered ones.
+TEST(ShippedArrangements, CameraSimCalibrateWithin3SigmaOfTheTruth) {
+  const std::string dir = CopyShipped("camera-sim");
+  const Dataset d = LoadDataset(dir);
+  ASSERT_TRUE(d.truth);
+  ASSERT_EQ(d.truth->moving_poses.size(), d.frames.size());
+  RunAvs("calibrate --dataset=" + dir + " --out=" + dir + "/cal.yaml --json=" + dir + "/cal.json --progress=never", dir + "/log.txt");
+  const nlohmann::json r = ReadJson(dir + "/cal.json");
+  ASSERT_TRUE(r["converged"].get<bool>());
+  std::map<std::string, double> truth;
+  AddIntrinsics(d, &truth);
+  std::vector<double> z;
+  EXPECT_EQ(ExpectWithin3Sigma(r, truth, &z), 9);
+  Summarise("camera-sim", z);
+  fs::remove_all(dir);
+}
+
+// Two cameras on the base: intrinsics of both and right_from_left within 3σ.
+TEST(ShippedArrangements, StereoRigSimCalibrateWithin3SigmaOfTheTruth) {
+  const std::string dir = CopyShipped("stereo-rig-sim");
+  const Dataset d = LoadDataset(dir);
+  ASSERT_TRUE(d.truth);
+  RunAvs("calibrate --dataset=" + dir + " --out=" + dir + "/cal.yaml --json=" + dir + "/cal.json --progress=never", dir + "/log.txt");
+  const nlohmann::json r = ReadJson(dir + "/cal.json");
+  ASSERT_TRUE(r["converged"].get<bool>());
+  std::map<std::string, double> truth;
+  AddIntrinsics(d, &truth);
+  // The left camera is held at its nominal pose (the reference); the right mount's correction
+  // is then D = N_r⁻¹ · N_l · (T_l⁻¹ · T_r), T the true poses of the ground truth.
+  const Head& h = d.model();
+  const Eigen::Isometry3d rel = d.truth->link_from_camera[0].inverse() * d.truth->link_from_camera[1];
+  const Eigen::Matrix<double, 6, 1> m =
+      BlockOf(h.cameras()[1].link_from_camera.inverse() * h.cameras()[0].link_from_camera * rel);
+  static const char* kAxes[6] = {"tx", "ty", "tz", "rx", "ry", "rz"};
+  for (int i = 0; i < 6; ++i) truth[std::string("mount[right].") + kAxes[i]] = m[i];
+  std::vector<double> z;
+  EXPECT_EQ(ExpectWithin3Sigma(r, truth, &z), 24);
+  Summarise("stereo-rig-sim", z);
+  fs::remove_all(dir);
+}
+
+// A positioner carrying the board before a static camera: every estimable link error (single or
+// combination) within 3σ; the report names what the static camera's pose absorbs; the as-built
+// file records the board's identified mount on 'tilt' and reads back (loader, avs check).
+TEST(ShippedArrangements, EyeToHandSimIdentifyWithin3SigmaAndTheCameraPoseAbsorbsThePan) {
+  const std::string dir = CopyShipped("eye-to-hand-sim");
+  const Dataset d = LoadDataset(dir);
+  ASSERT_TRUE(d.truth);
+  const Head& h = d.model();
+  RunAvs("identify --dataset=" + dir + " --out=" + dir + "/as-built.yaml --json=" + dir + "/id.json --progress=never", dir + "/log.txt");
+  const nlohmann::json r = ReadJson(dir + "/id.json");
+  ASSERT_TRUE(r["converged"].get<bool>());
+  std::map<std::string, double> truth;
+  for (int k = 0; k < h.num_errors(); ++k) truth[h.ErrorLabel(k)] = d.truth->link_errors[k];
+  // The static camera's pose: its correction of the nominal mount (the start), right-multiplied.
+  const Eigen::Matrix<double, 6, 1> m = BlockOf(h.cameras()[0].link_from_camera.inverse() * d.truth->link_from_camera[0]);
+  static const char* kAxes[6] = {"tx", "ty", "tz", "rx", "ry", "rz"};
+  for (int i = 0; i < 6; ++i) truth[std::string("mount[cam].") + kAxes[i]] = m[i];
+  std::vector<double> z;
+  EXPECT_GE(ExpectWithin3Sigma(r, truth, &z), 2);
+  Summarise("eye-to-hand-sim", z);
+  bool camera = false;
+  for (const auto& a : r["absorbed"]) {
+    const std::string s = a;
+    if (s.find("static camera 'cam'") != std::string::npos && s.find("dtheta[pan]") != std::string::npos &&
+        s.find("dd[pan]") != std::string::npos)
+      camera = true;
+  }
+  EXPECT_TRUE(camera) << r["absorbed"].dump();
+
+  // The as-built file: the board's mount on 'tilt' as identified, with the σ the report gives.
+  const io::HeadFile ab = io::LoadHeadFile(dir + "/as-built.yaml");
+  ASSERT_TRUE(ab.as_built);
+  ASSERT_EQ(ab.as_built->targets.size(), 1u);
+  const io::AsBuiltTargetPose& t = ab.as_built->targets[0];
+  EXPECT_EQ(t.name, "board");
+  EXPECT_EQ(t.link, h.FindLink("tilt"));
+  // Near the true mount (the mount absorbs the tilt link's errors: within a few mm and 1 deg).
+  const Eigen::Isometry3d err = t.pose.inverse() * d.truth->link_from_targets[0];
+  EXPECT_LT(err.translation().norm(), 5);
+  EXPECT_LT(Eigen::AngleAxisd(err.linear()).angle(), DegToRad(1));
+  for (const auto& p : r["parameters"]) {
+    const std::string name = p["name"];
+    if (name.rfind("target[board].", 0) != 0) continue;
+    static const std::map<std::string, int> kIndex = {{"tx", 0}, {"ty", 1}, {"tz", 2}, {"rx", 3}, {"ry", 4}, {"rz", 5}};
+    const int i = kIndex.at(name.substr(name.size() - 2));
+    if (p["measured"].get<bool>()) EXPECT_NEAR(t.sigma[i], p["sigma"].get<double>(), 1e-9 * p["sigma"].get<double>()) << name;
+    else EXPECT_TRUE(std::isnan(t.sigma[i])) << name;
+  }
+  // avs check reads the file (the targets block included) and judges it against the plan.
+  const std::string out = RunAvs("check --as_built=" + dir + "/as-built.yaml --plans=" + std::string(AVS_SOURCE_DIR) +
+                                  "/datasets/plans/eye-to-hand-positioner.yaml --plan=build",
+                              dir + "/check.txt");
+  EXPECT_NE(out.find("against plan 'build'"), std::string::npos) << out;
+  fs::remove_all(dir);
+}
+
+// The as_built targets block round-trips through the writer and the loader, in the file's units
+// (inches and degrees: one conversion each way), σ left out where not determined.
+TEST(ShippedArrangements, AsBuiltTargetsRoundTrip) {
+  const std::string path = std::string(AVS_SOURCE_DIR) + "/datasets/heads/eye-to-hand-positioner.yaml";
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  std::string inches = text.str();
+  const std::string from = "units: {length: mm, angle: deg}";
+  inches.replace(inches.find(from), from.size(), "units: {length: in, angle: deg}");
+  const io::HeadFile hf = io::ParseHeadFile(io::YamlNode::LoadString(inches, "inches.yaml"));
+  io::AsBuiltBlock b;
+  b.link_errors = Eigen::VectorXd::Zero(hf.head.num_errors());
+  b.link_error_sigma = Eigen::VectorXd::Constant(hf.head.num_errors(), std::nan(""));
+  b.determined.assign(hf.head.num_errors(), false);
+  b.weak.assign(hf.head.num_errors(), "");
+  io::AsBuiltTargetPose carried, wall;
+  carried.name = "board";
+  carried.link = hf.head.FindLink("tilt");
+  carried.pose.linear() = Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  carried.pose.translation() = Eigen::Vector3d(107.25, 87.5, -123.125);
+  carried.sigma << 0.01, 0.02, std::nan(""), 1e-4, 2e-4, 3e-4;
+  wall.name = "wall";
+  wall.pose.translation() = Eigen::Vector3d(2000, -10, 5);
+  b.targets = {carried, wall};
+  const std::string written = io::FormatAsBuiltHeadFile(inches, hf.head, hf.units, b);
+  const io::HeadFile back = io::ParseHeadFile(io::YamlNode::LoadString(written, "written.yaml"));
+  ASSERT_TRUE(back.as_built);
+  ASSERT_EQ(back.as_built->targets.size(), 2u);
+  for (size_t i = 0; i < 2; ++i) {
+    const io::AsBuiltTargetPose& r = back.as_built->targets[i];
+    EXPECT_EQ(r.name, b.targets[i].name);
+    EXPECT_EQ(r.link, b.targets[i].link);
+    EXPECT_LT((r.pose.matrix() - b.targets[i].pose.matrix()).norm(), 1e-9);
+    for (int k = 0; k < 6; ++k) {
+      if (std::isnan(b.targets[i].sigma[k])) EXPECT_TRUE(std::isnan(r.sigma[k])) << i << " " << k;
+      else EXPECT_NEAR(r.sigma[k], b.targets[i].sigma[k], 1e-12 * b.targets[i].sigma[k]) << i << " " << k;
+    }
+  }
+  // A target on a link that does not exist: the line and the field.
+  std::string bad = written;
+  const std::string link = "link: \"tilt\"";
+  ASSERT_NE(bad.find(link), std::string::npos) << written;
+  bad.replace(bad.find(link), link.size(), "link: \"roll\"");
+  try {
+    io::ParseHeadFile(io::YamlNode::LoadString(bad, "bad.yaml"));
+    FAIL() << "no error for an unknown link";
+  } catch (const io::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("unknown link 'roll'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("bad.yaml:"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace avs::calib
