@@ -7,6 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -99,6 +100,12 @@ void AddIntrinsics(const Dataset& d, std::map<std::string, double>* truth) {
   }
 }
 
+constexpr const char* kAxes[6] = {"tx", "ty", "tz", "rx", "ry", "rz"};  // a pose block's labels
+
+void AddPoseBlock(const std::string& block, const Eigen::Matrix<double, 6, 1>& d, std::map<std::string, double>* truth) {
+  for (int i = 0; i < 6; ++i) (*truth)[block + "." + kAxes[i]] = d[i];
+}
+
 void Summarise(const std::string& name, const std::vector<double>& z) {
   double sq = 0;
   for (double e : z) sq += e * e;
@@ -106,31 +113,40 @@ void Summarise(const std::string& name, const std::vector<double>& z) {
               z.empty() ? 0.0 : std::sqrt(sq / z.size()));
 }
 
+// `avs calibrate` (or identify) on a copy of datasets/<name>: the copy's folder, its dataset (the
+// truth) and the JSON report.
+struct ShippedRun {
+  std::string dir;
+  Dataset dataset;
+  nlohmann::json report;
+};
+ShippedRun RunShipped(const std::string& name, const std::string& command, const std::string& out) {
+  const std::string dir = CopyShipped(name);
+  ShippedRun run{dir, LoadDataset(dir), {}};
+  EXPECT_TRUE(run.dataset.truth);
+  RunAvs(command + " --dataset=" + dir + " --out=" + dir + "/" + out + " --json=" + dir + "/report.json --progress=never",
+         dir + "/log.txt");
+  run.report = ReadJson(dir + "/report.json");
+  EXPECT_TRUE(run.report["converged"].get<bool>());
+  return run;
+}
+
 // One camera, a chessboard moved by hand: every intrinsic within 3σ of the rendered ones.
 TEST(ShippedArrangements, CameraSimCalibrateWithin3SigmaOfTheTruth) {
-  const std::string dir = CopyShipped("camera-sim");
-  const Dataset d = LoadDataset(dir);
-  ASSERT_TRUE(d.truth);
-  ASSERT_EQ(d.truth->moving_poses.size(), d.frames.size());
-  RunAvs("calibrate --dataset=" + dir + " --out=" + dir + "/cal.yaml --json=" + dir + "/cal.json --progress=never", dir + "/log.txt");
-  const nlohmann::json r = ReadJson(dir + "/cal.json");
-  ASSERT_TRUE(r["converged"].get<bool>());
+  const ShippedRun run = RunShipped("camera-sim", "calibrate", "cal.yaml");
+  ASSERT_EQ(run.dataset.truth->moving_poses.size(), run.dataset.frames.size());
   std::map<std::string, double> truth;
-  AddIntrinsics(d, &truth);
+  AddIntrinsics(run.dataset, &truth);
   std::vector<double> z;
-  EXPECT_EQ(ExpectWithin3Sigma(r, truth, &z), 9);
+  EXPECT_EQ(ExpectWithin3Sigma(run.report, truth, &z), 9);
   Summarise("camera-sim", z);
-  fs::remove_all(dir);
+  fs::remove_all(run.dir);
 }
 
 // Two cameras on the base: intrinsics of both and right_from_left within 3σ.
 TEST(ShippedArrangements, StereoRigSimCalibrateWithin3SigmaOfTheTruth) {
-  const std::string dir = CopyShipped("stereo-rig-sim");
-  const Dataset d = LoadDataset(dir);
-  ASSERT_TRUE(d.truth);
-  RunAvs("calibrate --dataset=" + dir + " --out=" + dir + "/cal.yaml --json=" + dir + "/cal.json --progress=never", dir + "/log.txt");
-  const nlohmann::json r = ReadJson(dir + "/cal.json");
-  ASSERT_TRUE(r["converged"].get<bool>());
+  const ShippedRun run = RunShipped("stereo-rig-sim", "calibrate", "cal.yaml");
+  const Dataset& d = run.dataset;
   std::map<std::string, double> truth;
   AddIntrinsics(d, &truth);
   // The left camera is held at its nominal pose (the reference); the right mount's correction
@@ -139,31 +155,27 @@ TEST(ShippedArrangements, StereoRigSimCalibrateWithin3SigmaOfTheTruth) {
   const Eigen::Isometry3d rel = d.truth->link_from_camera[0].inverse() * d.truth->link_from_camera[1];
   const Eigen::Matrix<double, 6, 1> m =
       BlockOf(h.cameras()[1].link_from_camera.inverse() * h.cameras()[0].link_from_camera * rel);
-  static const char* kAxes[6] = {"tx", "ty", "tz", "rx", "ry", "rz"};
-  for (int i = 0; i < 6; ++i) truth[std::string("mount[right].") + kAxes[i]] = m[i];
+  AddPoseBlock("mount[right]", m, &truth);
   std::vector<double> z;
-  EXPECT_EQ(ExpectWithin3Sigma(r, truth, &z), 24);
+  EXPECT_EQ(ExpectWithin3Sigma(run.report, truth, &z), 24);
   Summarise("stereo-rig-sim", z);
-  fs::remove_all(dir);
+  fs::remove_all(run.dir);
 }
 
 // A positioner carrying the board before a static camera: every estimable link error (single or
 // combination) within 3σ; the report names what the static camera's pose absorbs; the as-built
 // file records the board's identified mount on 'tilt' and reads back (loader, avs check).
 TEST(ShippedArrangements, EyeToHandSimIdentifyWithin3SigmaAndTheCameraPoseAbsorbsThePan) {
-  const std::string dir = CopyShipped("eye-to-hand-sim");
-  const Dataset d = LoadDataset(dir);
-  ASSERT_TRUE(d.truth);
+  const ShippedRun run = RunShipped("eye-to-hand-sim", "identify", "as-built.yaml");
+  const std::string& dir = run.dir;
+  const Dataset& d = run.dataset;
+  const nlohmann::json& r = run.report;
   const Head& h = d.model();
-  RunAvs("identify --dataset=" + dir + " --out=" + dir + "/as-built.yaml --json=" + dir + "/id.json --progress=never", dir + "/log.txt");
-  const nlohmann::json r = ReadJson(dir + "/id.json");
-  ASSERT_TRUE(r["converged"].get<bool>());
   std::map<std::string, double> truth;
   for (int k = 0; k < h.num_errors(); ++k) truth[h.ErrorLabel(k)] = d.truth->link_errors[k];
   // The static camera's pose: its correction of the nominal mount (the start), right-multiplied.
   const Eigen::Matrix<double, 6, 1> m = BlockOf(h.cameras()[0].link_from_camera.inverse() * d.truth->link_from_camera[0]);
-  static const char* kAxes[6] = {"tx", "ty", "tz", "rx", "ry", "rz"};
-  for (int i = 0; i < 6; ++i) truth[std::string("mount[cam].") + kAxes[i]] = m[i];
+  AddPoseBlock("mount[cam]", m, &truth);
   std::vector<double> z;
   EXPECT_GE(ExpectWithin3Sigma(r, truth, &z), 2);
   Summarise("eye-to-hand-sim", z);
@@ -190,8 +202,8 @@ TEST(ShippedArrangements, EyeToHandSimIdentifyWithin3SigmaAndTheCameraPoseAbsorb
   for (const auto& p : r["parameters"]) {
     const std::string name = p["name"];
     if (name.rfind("target[board].", 0) != 0) continue;
-    static const std::map<std::string, int> kIndex = {{"tx", 0}, {"ty", 1}, {"tz", 2}, {"rx", 3}, {"ry", 4}, {"rz", 5}};
-    const int i = kIndex.at(name.substr(name.size() - 2));
+    const int i = static_cast<int>(std::find(kAxes, kAxes + 6, name.substr(name.size() - 2)) - kAxes);
+    ASSERT_LT(i, 6) << name;
     if (p["measured"].get<bool>()) EXPECT_NEAR(t.sigma[i], p["sigma"].get<double>(), 1e-9 * p["sigma"].get<double>()) << name;
     else EXPECT_TRUE(std::isnan(t.sigma[i])) << name;
   }

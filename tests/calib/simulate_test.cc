@@ -90,43 +90,29 @@ TEST(Simulate, SameBytesOnEveryRunAndThreadCount) {
 // images pixel for pixel (within one grey level, for another machine's libm rounding a sample
 // the other way; not their PNG bytes, which depend on the encoder). detections.yaml (a cache),
 // README.md, .gitignore and simulation.yaml are not written by simulate. ~15 s: slow.
-TEST(SimulateSlow, ShippedDatasetRegenerates) {
-  const std::string src = std::string(AVS_SOURCE_DIR) + "/datasets/triclops-sim";
+// datasets/<name> regenerated into a temporary folder by its documented command: every shipped
+// file comes back (ExpectSameFiles), and nothing shipped is missing from the regenerated set.
+void ExpectShippedDatasetRegenerates(const std::string& name) {
+  const std::string src = std::string(AVS_SOURCE_DIR) + "/datasets/" + name;
   const std::string dir = MakeTempDir("avs_sim_shipped");
   const std::string cmd = std::string(AVS_BINARY) + " simulate --sim_config=" + src +
                           "/simulation.yaml --seed=1 --threads=2 --progress=never --out=" + dir + " > /dev/null";
   ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
   ExpectSameFiles(dir, src, {}, /*max_pixel_diff=*/1);
-  // And nothing shipped is missing from the regenerated set.
   for (const auto& e : fs::recursive_directory_iterator(src)) {
     if (!e.is_regular_file()) continue;
     const std::string rel = fs::relative(e.path(), src).string();
     if (rel == "detections.yaml" || rel == "README.md" || rel == "simulation.yaml" || rel == ".gitignore") continue;
-    EXPECT_TRUE(fs::exists(fs::path(dir) / rel)) << rel;
+    EXPECT_TRUE(fs::exists(fs::path(dir) / rel)) << name << ": " << rel;
   }
   fs::remove_all(dir);
 }
 
-// The shipped datasets of the other arrangements regenerate from their documented commands:
-//   avs simulate --sim_config=datasets/<name>/simulation.yaml --seed=1 --out=<dir>
-// as datasets/triclops-sim does above (manifest and file copies byte for byte, images pixel for
-// pixel within one grey level). ~20 s: slow.
+TEST(SimulateSlow, ShippedDatasetRegenerates) { ExpectShippedDatasetRegenerates("triclops-sim"); }
+
+// The shipped datasets of the other arrangements, likewise (docs/capture.md). ~20 s: slow.
 TEST(SimulateSlow, ArrangementDatasetsRegenerate) {
-  for (const char* name : {"camera-sim", "stereo-rig-sim", "eye-to-hand-sim"}) {
-    const std::string src = std::string(AVS_SOURCE_DIR) + "/datasets/" + name;
-    const std::string dir = MakeTempDir("avs_sim_arr");
-    const std::string cmd = std::string(AVS_BINARY) + " simulate --sim_config=" + src +
-                            "/simulation.yaml --seed=1 --threads=2 --progress=never --out=" + dir + " > /dev/null";
-    ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
-    ExpectSameFiles(dir, src, {}, /*max_pixel_diff=*/1);
-    for (const auto& e : fs::recursive_directory_iterator(src)) {
-      if (!e.is_regular_file()) continue;
-      const std::string rel = fs::relative(e.path(), src).string();
-      if (rel == "detections.yaml" || rel == "README.md" || rel == "simulation.yaml" || rel == ".gitignore") continue;
-      EXPECT_TRUE(fs::exists(fs::path(dir) / rel)) << name << ": " << rel;
-    }
-    fs::remove_all(dir);
-  }
+  for (const char* name : {"camera-sim", "stereo-rig-sim", "eye-to-hand-sim"}) ExpectShippedDatasetRegenerates(name);
 }
 
 // The simulation file of a shipped dataset, its relative paths made absolute (so that a variant
@@ -237,6 +223,33 @@ TEST(SimulateArrangements, BoardCarriedByAPositionerHasItsTrueMountInTheTruth) {
   EXPECT_LT(Eigen::AngleAxisd(off.linear()).angle(), 1.8 * kPi / 180);
   EXPECT_TRUE(d.truth->moving_poses[0].empty());
   ExpectTruthConsistent(d, 54);
+  fs::remove_all(dir);
+}
+
+// Cameras on a chain (TRICLOPS) and a board moved by hand (eye-in-hand with a hand-held board):
+// each frame's pose drawn in the left camera's view at that frame's joints.
+TEST(SimulateArrangements, MovingBoardBeforeCamerasOnAChain) {
+  const std::string dir = MakeTempDir("avs_sim_chain_moving");
+  {
+    std::ifstream in(std::string(AVS_SOURCE_DIR) + "/datasets/heads/triclops.yaml");
+    std::stringstream s;
+    s << in.rdbuf();
+    std::ofstream(dir + "/head.yaml") << s.str() << "\ntargets:\n  - {name: hand, link: moving}\n";
+  }
+  std::ifstream in(WriteSmallConfig(dir));
+  std::stringstream s;
+  s << in.rdbuf();
+  std::string text = s.str();
+  text.replace(text.find("head: "), text.find('\n', text.find("head: ")) - text.find("head: "), "head: head.yaml");
+  const size_t pose = text.find("base_from_target: ");
+  text.replace(pose, text.find('\n', pose) - pose, "moving_target: {camera: left, distance: [500, 800], centre_within: 0.3}");
+  std::ofstream(dir + "/moving.yaml") << text;
+  const SimulationConfig c = LoadSimulationConfig(dir + "/moving.yaml");
+  Simulate(c, 5, dir + "/out", 2);
+  const Dataset d = LoadDataset(dir + "/out");
+  ASSERT_EQ(d.truth->moving_poses.size(), 4u);
+  EXPECT_GT(d.model().num_joints(), 0);
+  ExpectTruthConsistent(d, 5);
   fs::remove_all(dir);
 }
 

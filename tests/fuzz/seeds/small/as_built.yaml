@@ -63,3 +63,16 @@ as_built:
     left:
       rotation: {rpy: [0.1, 90, -90]}
       translation: [0.01, 0, 0]
+  targets:
+    - name: "board"
+      link: "2L"
+      pose:
+        rotation: {rpy: [0, 90, 0]}
+        translation: [5, 0, 0.5]
+      sigma: {tx: 0.01, rz: 0.001}
+    - name: "wall"
+      link: "base"
+      pose:
+        rotation: {matrix: [[0, 0, 1], [-1, 0, 0], [0, -1, 0]]}
+        translation: [40, 0, 2]
+      sigma: {}
