@@ -215,6 +215,41 @@ TEST(ShippedArrangements, EyeToHandSimIdentifyWithin3SigmaAndTheCameraPoseAbsorb
   fs::remove_all(dir);
 }
 
+// The ground truth of the new arrangements: a mistake names the manifest's line and field.
+TEST(ShippedArrangements, GroundTruthMistakesNameTheField) {
+  const auto expect = [](const std::string& name, const std::string& from, const std::string& to, const std::string& field,
+                         const std::string& what) {
+    const std::string dir = avs::testing::UniqueTempDir("gt-bad");
+    for (const char* f : {"manifest.yaml", "head.yaml", "target.yaml"})
+      fs::copy(std::string(AVS_SOURCE_DIR) + "/datasets/" + name + "/" + f, dir + "/" + f);
+    std::ifstream in(dir + "/manifest.yaml");
+    std::stringstream s;
+    s << in.rdbuf();
+    std::string text = s.str();
+    const size_t at = text.find(from);
+    ASSERT_NE(at, std::string::npos) << from;
+    text.replace(at, from.size(), to);
+    std::ofstream(dir + "/manifest.yaml") << text;
+    try {
+      LoadDataset(dir);
+      ADD_FAILURE() << "no error for " << to;
+    } catch (const io::InputError& e) {
+      EXPECT_EQ(e.field(), field) << e.what();
+      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("manifest.yaml:"), std::string::npos) << e.what();
+    }
+    fs::remove_all(dir);
+  };
+  expect("eye-to-hand-sim", "    - name: \"board\"\n      link_from_target:", "    - name: \"plate\"\n      link_from_target:",
+         "ground_truth.targets[0].name", "expected target 'board'");
+  expect("eye-to-hand-sim", "      link_from_target:", "      base_from_target:", "ground_truth.targets[0].link_from_target",
+         "");
+  expect("camera-sim", "      moving_targets:", "      moving_targetz:", "ground_truth.frames[0].moving_targetz",
+         "unknown field");
+  expect("camera-sim", "  targets:   #", "  base_from_target: {rotation: {rpy: [0, 0, 0]}, translation: [0, 0, 0]}\n  targets:   #",
+         "ground_truth.base_from_target", "give ground_truth.targets");
+}
+
 // The as_built targets block round-trips through the writer and the loader, in the file's units
 // (inches and degrees: one conversion each way), σ left out where not determined.
 TEST(ShippedArrangements, AsBuiltTargetsRoundTrip) {
