@@ -26,6 +26,7 @@ add_library(avs_calib
   pose_cost.cc
   pose_measurements.cc
   render.cc
+  tag_corners.cc
   simulate.cc
   target.cc
 )

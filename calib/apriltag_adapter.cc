@@ -1,6 +1,7 @@
 #include "calib/apriltag_adapter.h"
 
 #include "calib/image_io.h"
+#include "calib/tag_corners.h"
 
 #include <apriltag/apriltag.h>
 #include <apriltag/common/image_u8.h>
@@ -173,6 +174,7 @@ struct AprilTagDetector::Impl {
   }
   std::shared_ptr<SharedFamily> family;
   apriltag_detector_t* detector = nullptr;
+  bool refine_corners = false;
 };
 
 AprilTagDetector::AprilTagDetector(const std::string& family, const AprilTagSettings& s)
@@ -190,6 +192,7 @@ AprilTagDetector::AprilTagDetector(const std::string& family, const AprilTagSett
   impl_->detector->refine_edges = s.refine_edges;
   impl_->detector->decode_sharpening = s.decode_sharpening;
   impl_->detector->nthreads = 1;  // avs parallelises over images
+  impl_->refine_corners = s.refine_corners;
 }
 
 AprilTagDetector::~AprilTagDetector() = default;
@@ -209,6 +212,7 @@ std::vector<RawTagDetection> AprilTagDetector::Detect(const cv::Mat& gray) const
     r.decision_margin = d->decision_margin;
     // THE pixel-convention conversion of avs: libapriltag's centres are at +0.5.
     for (int k = 0; k < 4; ++k) r.corners[k] = Eigen::Vector2d(d->p[k][0] - 0.5, d->p[k][1] - 0.5);
+    if (impl_->refine_corners) RefineTagCorners(gray, impl_->family->family.get()->width_at_border, &r.corners);
     out.push_back(r);
   }
   apriltag_detections_destroy(detections);

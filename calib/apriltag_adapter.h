@@ -52,14 +52,19 @@ struct AprilTagSettings {
   bool refine_edges = true;
   double decode_sharpening = 0.25;
   int max_hamming = 2;  // bits corrected (apriltag_detector_add_family_bits)
+  // avs's own step after libapriltag (calib/tag_corners.h): each tag's corners from quadratic
+  // fits of its edges, unbiased through lens distortion. Off here (libapriltag's corners, as
+  // upstream reports them); `avs detect` turns it on (calib/detection.h DetectOptions).
+  bool refine_corners = false;
   bool operator==(const AprilTagSettings& o) const {
     return quad_decimate == o.quad_decimate && quad_sigma == o.quad_sigma &&
            refine_edges == o.refine_edges && decode_sharpening == o.decode_sharpening &&
-           max_hamming == o.max_hamming;
+           max_hamming == o.max_hamming && refine_corners == o.refine_corners;
   }
 };
 
-// One detection straight from libapriltag, corners already in OpenCV's pixel convention.
+// One detection from libapriltag, corners already in OpenCV's pixel convention (and refined when
+// AprilTagSettings::refine_corners; a tag whose edges cannot be measured keeps libapriltag's).
 struct RawTagDetection {
   int tag_id = -1;
   std::array<Eigen::Vector2d, 4> corners;  // px, OpenCV convention, libapriltag's order

@@ -169,7 +169,8 @@ std::string Hex(uint64_t v) {
 std::string SettingsText(const AprilTagSettings& s) {
   return "{quad_decimate: " + ExactNumber(s.quad_decimate) + ", quad_sigma: " + ExactNumber(s.quad_sigma) +
          ", refine_edges: " + (s.refine_edges ? "true" : "false") + ", decode_sharpening: " + ExactNumber(s.decode_sharpening) +
-         ", max_hamming: " + std::to_string(s.max_hamming) + "}";
+         ", max_hamming: " + std::to_string(s.max_hamming) + ", refine_corners: " + (s.refine_corners ? "true" : "false") +
+         "}";
 }
 
 // What a detection depends on besides the image bytes and the detector settings: each target's
@@ -210,12 +211,13 @@ std::map<std::string, CachedImage> ParseCache(const io::YamlNode& root, std::vec
   for (const io::YamlNode& t : root["targets"].Sequence()) target_keys->push_back(t.String());
   const int nt = static_cast<int>(target_keys->size());
   const io::YamlNode s = root["settings"];
-  s.CheckKeys({"quad_decimate", "quad_sigma", "refine_edges", "decode_sharpening", "max_hamming"});
+  s.CheckKeys({"quad_decimate", "quad_sigma", "refine_edges", "decode_sharpening", "max_hamming", "refine_corners"});
   settings->quad_decimate = s["quad_decimate"].Double();
   settings->quad_sigma = s["quad_sigma"].Double();
   settings->refine_edges = s["refine_edges"].Bool();
   settings->decode_sharpening = s["decode_sharpening"].Double();
   settings->max_hamming = s["max_hamming"].Int(0, 3);
+  settings->refine_corners = s.Has("refine_corners") && s["refine_corners"].Bool();  // absent: made before it existed
   const auto pixel = [](const io::YamlNode& n) { return n.Scaled(1, io::kMaxPixels, "px"); };
   std::map<std::string, CachedImage> out;
   std::map<std::string, int> line_of;  // path -> line of its entry

@@ -22,6 +22,8 @@ inline constexpr const char* kDetectionsName = "detections.yaml";
 // a cache is never reused for a manifest or target it was not computed from.
 // -3: several targets of every kind: keyed on each target's kind and all its parameters (and the
 // OpenCV detectors' flags); tags carry their target index; point features and boards not found.
+// settings.refine_corners (calib/tag_corners.h) was added within -3: a cache without it was
+// made without refinement and is read as such (refine_corners: false).
 inline constexpr const char* kDetectionsFormat = "avs-detections-3";
 
 struct TagDetection {
@@ -87,10 +89,12 @@ struct DatasetDetections {
 
 struct DetectOptions {
   // avs's defaults: libapriltag's, except quad_decimate 1 (at 2, tags about 20 px across are
-  // missed; see tests/calib/render_test.cc).
+  // missed; see tests/calib/render_test.cc) and corners refined (libapriltag's straight edge fits
+  // are biased through a distorted lens: docs/arrangements.md, "avs calibrate").
   AprilTagSettings detector = [] {
     AprilTagSettings s;
     s.quad_decimate = 1.0;
+    s.refine_corners = true;
     return s;
   }();
   int threads = 0;          // 0: all cores; results do not depend on it
