@@ -10,6 +10,7 @@
 #include <memory>
 #include <opencv2/calib3d.hpp>
 #include <sstream>
+#include <tuple>
 
 #include "calib/plausibility.h"
 #include "model/kinematics.h"
@@ -545,7 +546,7 @@ namespace {
 // (columns of reference parameters left at 0). False when it cannot be evaluated.
 bool AddTermRows(const IdentifyProblem& p, const std::vector<BlockRef>& refs, int rows, double sigma,
                  const std::function<bool(double const* const*, double*, double**)>& evaluate, double* x, double* local,
-                 int local_size, Eigen::MatrixXd* mtx, int row, double* square) {
+                 int local_size, Eigen::MatrixXd* mtx, int row, double* square, Eigen::VectorXd* residual = nullptr) {
   const int nb = static_cast<int>(refs.size());
   std::vector<std::vector<double>> jac(nb);
   std::vector<double*> jp(nb, nullptr);
@@ -556,6 +557,7 @@ bool AddTermRows(const IdentifyProblem& p, const std::vector<BlockRef>& refs, in
   Eigen::VectorXd res(rows);
   if (!evaluate(cb.data(), res.data(), jp.data())) return false;
   *square += res.squaredNorm();
+  if (residual) *residual = res;
   std::vector<bool> is_reference(p.layout.size(), false);
   for (int i : p.reference) is_reference[i] = true;
   for (int rr = 0; rr < rows; ++rr)
@@ -649,6 +651,68 @@ WhitenedInformation ComputeWhitenedInformation(const IdentifyProblem& p, const E
   info.rows = info.pixel_rows + info.extra_rows + nq * info.joint_rows_per_joint;
   info.r_factor = acc.Finish();
   return info;
+}
+
+Eigen::MatrixXd ClusterRobustCovariance(const IdentifyProblem& p, const Eigen::VectorXd& x0,
+                                        const std::vector<Eigen::VectorXd>& dq0, double pixel_sigma,
+                                        const Eigen::VectorXd& joint_sigma, const std::vector<bool>* include,
+                                        const Eigen::MatrixXd& covariance) {
+  const int n = p.layout.size(), nq = p.data->head->num_joints();
+  Eigen::VectorXd x = x0;
+  std::vector<Eigen::VectorXd> dq = dq0;
+  const std::vector<std::vector<int>> by_frame = CornersByFrame(p, include);
+  const std::vector<bool> in_problem = FramesInProblem(p, by_frame);
+  Eigen::MatrixXd meat = Eigen::MatrixXd::Zero(n, n);
+  int clusters = 0;
+  for (int f = 0; f < p.data->num_frames(); ++f) {
+    if (!in_problem[f]) continue;
+    const int nl = p.LocalSize(f);
+    // X = R_ll⁻¹·R_lg: a cluster's profiled Jacobian is J_g − J_l·X (the frame's local
+    // parameters re-fitted to what the cluster moves).
+    const Eigen::MatrixXd xf = ComputeFrameInformation(p, f, by_frame[f], x, dq[f], pixel_sigma, joint_sigma).x;
+    std::map<std::tuple<int, int, int>, Eigen::VectorXd> score;  // (camera, target, feature) -> s_c
+    const auto add = [&](const Eigen::MatrixXd& rows, const Eigen::VectorXd& r, Eigen::VectorXd* s) {
+      const Eigen::MatrixXd j = rows.rightCols(n) - rows.leftCols(nl) * xf;
+      if (s->size() == 0) *s = Eigen::VectorXd::Zero(n);
+      *s += j.transpose() * r;
+    };
+    for (int i : by_frame[f]) {
+      const CornerResidualData& cd = p.corners[i];
+      auto evaluate = [&cd](double const* const* params, double* res, double** jac) {
+        return EvaluateCornerAnalytic(cd, params, res, jac);
+      };
+      Eigen::MatrixXd rows = Eigen::MatrixXd::Zero(2, nl + n);
+      Eigen::VectorXd r;
+      double square = 0;
+      if (!AddTermRows(p, CornerBlockRefs(p, i), 2, pixel_sigma, evaluate, x.data(), dq[f].data(), nl, &rows, 0, &square, &r))
+        throw IdentifyError("observation " + std::to_string(i) + " (frame " + p.data->FrameName(f) +
+                            "): the corner is behind the camera");
+      const CornerObservation& o = p.data->observations[i];
+      add(rows, r / pixel_sigma, &score[{o.camera, o.target, o.tag_id}]);
+    }
+    std::vector<Eigen::VectorXd> own;  // clusters of their own: each extra term, the frame's joint priors
+    for (const IdentifyProblem::ResidualTerm& t : p.extra_terms) {
+      if (t.frame != f) continue;
+      Eigen::MatrixXd rows = Eigen::MatrixXd::Zero(t.rows, nl + n);
+      Eigen::VectorXd r;
+      double square = 0;
+      if (!AddTermRows(p, t.blocks, t.rows, 1.0, t.evaluate, x.data(), dq[f].data(), nl, &rows, 0, &square, &r))
+        throw IdentifyError(t.name + " (frame " + p.data->FrameName(f) + "): cannot be evaluated");
+      own.emplace_back();
+      add(rows, r, &own.back());
+    }
+    if (nq > 0) {
+      Eigen::MatrixXd rows = Eigen::MatrixXd::Zero(nq, nl + n);
+      Eigen::VectorXd r(nq);
+      for (int j = 0; j < nq; ++j) rows(j, j) = 1.0 / joint_sigma[j], r[j] = dq[f][j] / joint_sigma[j];
+      own.emplace_back();
+      add(rows, r, &own.back());
+    }
+    for (const auto& [key, s] : score) meat += s * s.transpose(), ++clusters;
+    for (const Eigen::VectorXd& s : own) meat += s * s.transpose(), ++clusters;
+  }
+  if (clusters < 2) throw IdentifyError("a cluster-robust covariance needs at least 2 clusters");
+  return covariance * (static_cast<double>(clusters) / (clusters - 1) * meat) * covariance;
 }
 
 double UpdateNoise(const WhitenedInformation& info, const Estimability& est, const IdentifyOptions& options,
@@ -1023,11 +1087,13 @@ IdentificationResult IdentifyFromProblem(const IdentifyProblem& p, const Identif
     res.after = AnalyseIdentifiability(info.r_factor, prefer, options.rank_tolerance, 1.0, info.rows);
     res.estimability = est;
     res.covariance = est.covariance;
+    if (options.cluster_robust_covariance)
+      res.covariance = ClusterRobustCovariance(p, x, dq, noise.pixel_sigma, noise.joint_sigma, &inlier, est.covariance);
     std::vector<int> unmeasured_links;
     for (int i = 0; i < n; ++i) {
       double sigma = 0;
       res.measured[i] = est.IsEstimable(Eigen::VectorXd::Unit(n, i), &sigma);
-      if (res.measured[i]) res.sigma[i] = sigma;
+      if (res.measured[i]) res.sigma[i] = options.cluster_robust_covariance ? std::sqrt(res.covariance(i, i)) : sigma;
       else if (layout.IsLinkError(i)) unmeasured_links.push_back(i);
     }
     res.combinations = EstimableCombinations(est, unmeasured_links, x);
@@ -1045,6 +1111,8 @@ IdentificationResult IdentifyFromProblem(const IdentifyProblem& p, const Identif
     res.analysis_seconds += Seconds(t0);
     res.covariance_method = "errors in variables: per-frame joint-reading offsets with a prior, corners whitened by "
                             "the pixel sigma; (J'WJ)+ with the offsets eliminated";
+    if (options.cluster_robust_covariance)
+      res.covariance_method += "; cluster-robust (sandwich) by tag: corners of one tag in one image may be correlated";
     if (!noise.trusted) res.warnings.push_back("the noise model cannot be trusted: " + noise.note + "no PASS/FAIL");
   } else if (!res.summary.usable) {
     res.warnings.push_back("the solve produced no usable solution: no covariance");

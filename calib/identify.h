@@ -92,6 +92,10 @@ struct IdentifyOptions {
   double rank_tolerance = 1e-8;       // relative singular value of the column-scaled information
   // A variance component estimated from less redundancy than this is not trusted: no verdicts.
   double min_redundancy = 8;
+  // Covariance: false, the model's (corner errors independent, (JᵀWJ)⁺); true, cluster-robust
+  // by feature (ClusterRobustCovariance below: the corners of one tag in one image may be
+  // correlated, as libapriltag's edge fits make them).
+  bool cluster_robust_covariance = false;
   int max_iterations = 100;
   int num_threads = 1;
   bool compute_covariance = true;
@@ -355,6 +359,17 @@ CornerResiduals EvaluateCorners(const IdentifyProblem& p, const Eigen::VectorXd&
 // "the pose of static camera 'cam' (mount[cam]) absorbs dd[pan], dtheta[pan]".
 std::vector<std::string> DescribeAbsorption(const Head& head, const std::vector<TargetMount>& targets,
                                             const IdentifyLayout& layout, const IdentifiabilityAnalysis& analysis);
+
+// Cluster-robust ("sandwich") covariance of the global parameters: Σ·M·Σ, Σ = `covariance` (the
+// model's, the pseudo-inverse of the whitened information at x, dq) and M = G/(G−1)·Σ_c s_c·s_cᵀ
+// over G clusters, s_c = J̃_cᵀ·r_c the whitened score of cluster c with the frame's local
+// parameters profiled out (J̃_c = J_g − J_l·R_ll⁻¹R_lg). A cluster is the corners of one feature
+// (tag) in one image; each extra term and each frame's joint priors are clusters of their own.
+// It needs no pixel σ and stays honest when errors are correlated within a cluster (not between).
+Eigen::MatrixXd ClusterRobustCovariance(const IdentifyProblem& p, const Eigen::VectorXd& x,
+                                        const std::vector<Eigen::VectorXd>& dq, double pixel_sigma,
+                                        const Eigen::VectorXd& joint_sigma, const std::vector<bool>* include,
+                                        const Eigen::MatrixXd& covariance);
 
 // Variance-component estimation: updates the σ not given in `options` from `info` (computed with
 // `noise`'s current σ); returns the largest relative change of a σ.
