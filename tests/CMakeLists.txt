@@ -69,6 +69,7 @@ if(AVS_BUILD_APPS)
       calib/camera_files_test.cc
       calib/capture_plan_test.cc
       calib/capture_plan_statistics_test.cc
+      calib/calibrate_render_test.cc
       calib/camera_model_test.cc
       calib/dataset_import_test.cc
       calib/dataset_test.cc

@@ -1,0 +1,407 @@
+// Camera calibration (`avs calibrate`, the zero-joint case of the identification) on RENDERED
+// images with known intrinsics (issue 13): a board moved by hand before one static camera,
+// rendered by calib/render.h, detected by avs's detectors, identified. The target: over 20 seeds
+// every intrinsic within 3σ of the truth and the normalised errors (x̂ − x_true)/σ with an RMS
+// of 0.8-1.25, i.e. σ that cover what rendered-and-detected corners really carry. Met by the
+// chessboard; not yet by the AprilTag board (its test is disabled, see docs/arrangements.md).
+//
+// The diagnosis test measures what those corners carry against the true projections (bias by
+// image radius and within the tag, correlation of the corners of one tag); docs/arrangements.md
+// quotes it. Reproduce: build/tests/calib_tests --gtest_filter='CalibrateRender*' --gtest_also_run_disabled_tests
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <random>
+
+#include "calib/apriltag_adapter.h"
+#include "calib/identify.h"
+#include "calib/opencv_board_detect.h"
+#include "calib/render.h"
+#include "calib/tag_corners.h"
+#include "calib/target.h"
+#include "model/units.h"
+
+namespace avs::calib {
+namespace {
+
+// A small camera with a strong barrel lens (corners at the image edge move by ~25 px).
+CameraIntrinsics TrueLens(bool distortion = true) {
+  CameraIntrinsics k;
+  k.width = 480, k.height = 360;
+  k.fx = 430, k.fy = 432.5, k.cx = 241.3, k.cy = 178.6;
+  if (distortion) k.k1 = -0.22, k.k2 = 0.07, k.p1 = 0.0008, k.p2 = -0.0005, k.k3 = -0.01;
+  return k;
+}
+
+Target AprilBoard() {
+  Target t;
+  t.rows = 5, t.cols = 7, t.tag_size_mm = 36, t.spacing_mm = 9;
+  return t;
+}
+
+Target Chessboard() {
+  Target t;
+  t.kind = TargetKind::kChessboard;
+  t.rows = 7, t.cols = 10, t.square_mm = 24;
+  return t;
+}
+
+// One detected corner and the true projection of the point it shows.
+struct Corner {
+  int frame = 0, feature = 0, corner = 0;
+  Eigen::Vector3d point;
+  Eigen::Vector2d detected, truth;
+};
+
+struct RenderedCapture {
+  std::vector<Eigen::Isometry3d> poses;  // camera_from_target per view
+  std::vector<Corner> corners;
+};
+
+bool Inside(const CameraIntrinsics& k, const Eigen::Vector2d& p, double margin) {
+  return p.x() >= margin && p.y() >= margin && p.x() <= k.width - 1 - margin && p.y() <= k.height - 1 - margin;
+}
+
+// `views` random hand-held poses (290-400 mm away, tilted up to 40°), each rendered and detected.
+// A view is kept when its detector finds the board (chessboard) or at least 12 tags.
+RenderedCapture RenderCapture(const Target& t, const CameraIntrinsics& k, int views, uint64_t seed, bool refine,
+                              double noise = 0.3) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-1, 1);
+  const BoardTexture board(t);
+  RenderOptions o;  // the renderer's defaults: 4x4 supersampling, blur 0.7 px, lighting 0.25
+  o.noise_sigma = noise;
+  std::unique_ptr<AprilTagDetector> det;
+  if (t.is_apriltag()) {
+    AprilTagSettings s;
+    s.quad_decimate = 1;  // avs detect's setting (calib/detection.h)
+    det = std::make_unique<AprilTagDetector>(t.family, s);
+  }
+  RenderedCapture cap;
+  const Eigen::Vector3d centre(t.width_mm() / 2, t.height_mm() / 2, 0);
+  for (int attempt = 0; static_cast<int>(cap.poses.size()) < views && attempt < 40 * views; ++attempt) {
+    const double z = 345 + 55 * u(rng);
+    const Eigen::Matrix3d r = (Eigen::AngleAxisd(DegToRad(40) * u(rng), Eigen::Vector3d::UnitX()) *
+                               Eigen::AngleAxisd(DegToRad(40) * u(rng), Eigen::Vector3d::UnitY()) *
+                               Eigen::AngleAxisd(DegToRad(25) * u(rng), Eigen::Vector3d::UnitZ()))
+                                  .toRotationMatrix();
+    Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+    pose.linear() = r;
+    pose.translation() = Eigen::Vector3d(0.22 * z * u(rng), 0.15 * z * u(rng), z) - r * centre;
+    const int frame = static_cast<int>(cap.poses.size());
+    // The features whose every corner projects inside the image (3 px margin).
+    std::map<int, std::vector<Eigen::Vector2d>> truth;
+    for (int id : t.FeatureIds()) {
+      std::vector<Eigen::Vector2d> px;
+      bool in = true;
+      for (int c = 0; c < t.corners_per_feature(); ++c) {
+        const Eigen::Vector3d p = pose * *FeaturePoint(t, id, c);
+        px.push_back(Project(k, p));
+        in = in && p.z() > 0 && Inside(k, px.back(), 3);
+      }
+      if (in) truth[id] = px;
+    }
+    if (!t.is_apriltag() && static_cast<int>(truth.size()) != t.num_features()) continue;
+    if (t.is_apriltag() && truth.size() < 12) continue;
+    const cv::Mat img = RenderView(board, k, pose, o, RenderKey{seed, static_cast<uint64_t>(frame), 0});
+    std::vector<Corner> found;
+    if (t.is_apriltag()) {
+      std::map<int, int> count;
+      const std::vector<RawTagDetection> raw = det->Detect(img);
+      for (const RawTagDetection& d : raw) ++count[d.tag_id];
+      for (RawTagDetection d : raw) {
+        const auto it = truth.find(d.tag_id);
+        if (it == truth.end() || count[d.tag_id] > 1) continue;
+        if (refine) RefineTagCorners(img, FindTagFamily(t.family)->width_at_border, &d.corners);
+        for (int c = 0; c < 4; ++c)
+          found.push_back({frame, d.tag_id, c, *FeaturePoint(t, d.tag_id, c), d.corners[c], it->second[c]});
+      }
+      if (found.size() < 48) continue;
+    } else {
+      std::vector<PointFeature> pts;
+      std::string why;
+      if (!DetectChessboard(t, img, &pts, &why)) continue;
+      for (const PointFeature& p : pts) found.push_back({frame, p.id, 0, *FeaturePoint(t, p.id), p.pixel, truth[p.id][0]});
+    }
+    cap.poses.push_back(pose);
+    cap.corners.insert(cap.corners.end(), found.begin(), found.end());
+  }
+  return cap;
+}
+
+// The detected corners as the identification's data: one static camera, the board moved by hand.
+struct Calibration {
+  Head head{"camera", {}, {}, {Camera{"cam", -1, Eigen::Isometry3d::Identity(), 4}}};
+  CaptureData data;
+};
+
+std::unique_ptr<Calibration> CalibrationData(const RenderedCapture& cap, const CameraIntrinsics& start) {
+  auto c = std::make_unique<Calibration>();
+  TargetMount board;
+  board.name = "board";
+  board.placement = TargetPlacement::kFree;
+  c->data.head = &c->head;
+  c->data.targets = {board};
+  c->data.intrinsics = {start};
+  c->data.frame_joints.assign(cap.poses.size(), Eigen::VectorXd(0));
+  for (const Corner& k : cap.corners) {
+    CornerObservation o;
+    o.frame = k.frame, o.camera = 0, o.target = 0, o.tag_id = k.feature, o.corner = k.corner;
+    o.target_point = k.point, o.pixel = k.detected;
+    c->data.observations.push_back(o);
+  }
+  return c;
+}
+
+CameraIntrinsics StartLens(const CameraIntrinsics& t) {
+  CameraIntrinsics k = t;
+  k.fx *= 1.03, k.fy *= 1.03, k.cx += 6, k.cy -= 5, k.k1 = k.k2 = k.p1 = k.p2 = k.k3 = 0;
+  return k;
+}
+
+// (x̂ − x_true)/σ of the nine intrinsics, identified from `cap`.
+std::array<double, kIntrinsicsSize> NormalisedErrors(const RenderedCapture& cap, const CameraIntrinsics& truth,
+                                                    bool cluster, double* pixel_sigma) {
+  auto c = CalibrationData(cap, StartLens(truth));
+  IdentifyOptions o;  // avs calibrate's defaults (Huber loss at 1 px)
+  o.estimate_intrinsics = true;
+  o.cluster_robust_covariance = cluster;
+  const IdentificationResult r = IdentifyHead(c->data, o);
+  EXPECT_TRUE(r.converged) << r.message;
+  const auto t = truth.ToArray();
+  std::array<double, kIntrinsicsSize> z{};
+  for (int i = 0; i < kIntrinsicsSize; ++i) {
+    const int p = r.layout.IntrinsicsOffset(0) + i;
+    EXPECT_TRUE(r.measured[p]) << r.layout.labels[p];
+    z[i] = (r.estimate[p] - t[i]) / r.sigma[p];
+  }
+  *pixel_sigma = r.noise.pixel_sigma;
+  return z;
+}
+
+const char* const kNames[kIntrinsicsSize] = {"fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3"};
+
+// Over `seeds` captures: per intrinsic the RMS and largest |normalised error|; prints them.
+struct Coverage {
+  std::array<double, kIntrinsicsSize> rms{}, worst{};
+  double rms_all = 0, worst_all = 0, pixel_sigma = 0;
+  void Add(const std::array<double, kIntrinsicsSize>& z) {
+    for (int i = 0; i < kIntrinsicsSize; ++i) rms[i] += z[i] * z[i], worst[i] = std::max(worst[i], std::abs(z[i]));
+  }
+  void Finish(int seeds) {
+    double all = 0;
+    for (int i = 0; i < kIntrinsicsSize; ++i) {
+      all += rms[i];
+      rms[i] = std::sqrt(rms[i] / seeds);
+      worst_all = std::max(worst_all, worst[i]);
+    }
+    rms_all = std::sqrt(all / (seeds * kIntrinsicsSize));
+  }
+  void Print(const char* what, const char* sigma) const {
+    std::printf("[ coverage ] %s, %s sigma: normalised-error RMS %.2f (largest %.2f);", what, sigma, rms_all, worst_all);
+    for (int i = 0; i < kIntrinsicsSize; ++i) std::printf(" %s %.2f/%.2f", kNames[i], rms[i], worst[i]);
+    std::printf("\n");
+  }
+};
+// Over `seeds` captures: the normalised errors with the model's σ and with cluster-robust σ.
+std::pair<Coverage, Coverage> Cover(const Target& t, const CameraIntrinsics& truth, int seeds, int views, bool refine,
+                                    const char* what, double noise = 0.3) {
+  Coverage model, cluster;
+  double ps = 0;
+  for (int s = 0; s < seeds; ++s) {
+    const RenderedCapture cap = RenderCapture(t, truth, views, 1000 + s, refine, noise);
+    model.Add(NormalisedErrors(cap, truth, false, &ps));
+    model.pixel_sigma += ps / seeds;
+    cluster.Add(NormalisedErrors(cap, truth, true, &ps));
+  }
+  model.Finish(seeds), cluster.Finish(seeds);
+  std::printf("[ coverage ] %s, %d seeds x %d views, pixel sigma %.4f px\n", what, seeds, views, model.pixel_sigma);
+  model.Print(what, "model");
+  cluster.Print(what, "cluster-robust");
+  return {model, cluster};
+}
+
+// What the detected corners carry against the true projections: mean and RMS, the radial
+// component by image radius, the component towards the tag centre by tag size, and the
+// correlation of the errors of one tag's corners (adjacent, diagonal) and of neighbouring tags.
+void Diagnose(const Target& t, const CameraIntrinsics& k, int seeds, int views, bool refine, const char* what) {
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  double sq = 0;
+  int n = 0;
+  const int nbins = 5;
+  const double rmax = std::hypot(k.width / 2.0, k.height / 2.0);
+  std::vector<double> radial(nbins, 0), radial_sq(nbins, 0);
+  std::vector<int> radial_n(nbins, 0);
+  std::map<int, std::pair<double, int>> inward;  // tag size bin (10 px) -> sum, count
+  double adj = 0, diag = 0, neigh = 0, var = 0;
+  int nadj = 0, ndiag = 0, nneigh = 0;
+  for (int s = 0; s < seeds; ++s) {
+    const RenderedCapture cap = RenderCapture(t, k, views, 1000 + s, refine);
+    std::map<std::pair<int, int>, std::array<Eigen::Vector2d, 4>> err, where;  // (frame, tag)
+    for (const Corner& c : cap.corners) {
+      const Eigen::Vector2d e = c.detected - c.truth;
+      mean += e, sq += e.squaredNorm(), ++n;
+      const Eigen::Vector2d d = c.truth - Eigen::Vector2d(k.cx, k.cy);
+      const int b = std::min(nbins - 1, static_cast<int>(nbins * d.norm() / rmax));
+      radial[b] += e.dot(d.normalized()), radial_sq[b] += e.squaredNorm(), ++radial_n[b];
+      err[{c.frame, c.feature}][c.corner] = e;
+      where[{c.frame, c.feature}][c.corner] = c.truth;
+    }
+    if (!t.is_apriltag()) continue;
+    for (const auto& [key, e] : err) {
+      const auto& w = where[key];
+      const Eigen::Vector2d centre = (w[0] + w[1] + w[2] + w[3]) / 4;
+      const double size = ((w[0] - w[1]).norm() + (w[1] - w[2]).norm() + (w[2] - w[3]).norm() + (w[3] - w[0]).norm()) / 4;
+      for (int c = 0; c < 4; ++c) {
+        auto& in = inward[static_cast<int>(size / 10)];
+        in.first += e[c].dot((centre - w[c]).normalized()), ++in.second;
+        var += e[c].squaredNorm();
+        adj += e[c].dot(e[(c + 1) % 4]), ++nadj;
+        if (c < 2) diag += e[c].dot(e[c + 2]), ++ndiag;
+      }
+      // The tag to the right on the board (same row), same corner.
+      const auto right = err.find({key.first, key.second + 1});
+      if (right != err.end() && (key.second - t.first_id) % t.cols != t.cols - 1)
+        for (int c = 0; c < 4; ++c) neigh += e[c].dot(right->second[c]), ++nneigh;
+    }
+  }
+  mean /= n;
+  std::printf("[ diagnosis ] %s, %d seeds x %d views, %d corners: mean detected - true (%+.4f, %+.4f) px, RMS %.4f px\n",
+              what, seeds, views, n, mean.x(), mean.y(), std::sqrt(sq / n));
+  for (int b = 0; b < nbins; ++b)
+    if (radial_n[b])
+      std::printf("  radius %3.0f-%3.0f px: %5d corners, mean radial error %+.4f px, RMS %.4f px\n", b * rmax / nbins,
+                  (b + 1) * rmax / nbins, radial_n[b], radial[b] / radial_n[b], std::sqrt(radial_sq[b] / radial_n[b]));
+  if (!t.is_apriltag()) return;
+  for (const auto& [bin, sc] : inward)
+    std::printf("  tags %3d-%3d px: %5d corners, mean shift towards the tag centre %+.4f px\n", 10 * bin, 10 * bin + 10,
+                sc.second, sc.first / sc.second);
+  const double v = var / nadj;
+  std::printf("  correlation of corner errors (e_i . e_j / E|e|^2): adjacent corners of a tag %+.2f, diagonal %+.2f, "
+              "same corner of neighbouring tags %+.2f\n",
+              adj / nadj / v, diag / ndiag / v, neigh / nneigh / v);
+}
+
+// The refinement on its own: a tag of about 150 px near the image corner, through the barrel
+// lens, where libapriltag's straight edges miss the curved ones by tenths of a px.
+TEST(CalibrateRender, RefinedCornersFollowCurvedEdges) {
+  Target t;
+  t.rows = t.cols = 1, t.tag_size_mm = 100, t.spacing_mm = 25;
+  const BoardTexture board(t);
+  AprilTagSettings raw_settings, refined_settings;
+  raw_settings.quad_decimate = refined_settings.quad_decimate = 1;
+  refined_settings.refine_corners = true;
+  const AprilTagDetector raw(t.family, raw_settings), refined(t.family, refined_settings);
+  for (bool distortion : {false, true}) {
+    const CameraIntrinsics k = TrueLens(distortion);
+    double worst_raw = 0, worst_refined = 0;
+    for (int view = 0; view < 4; ++view) {
+      Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+      pose.linear() = Eigen::AngleAxisd(0.3 + 0.4 * view, Eigen::Vector3d::UnitZ()).toRotationMatrix() *
+                      Eigen::AngleAxisd(0.35, Eigen::Vector3d::UnitY()).toRotationMatrix();
+      const Eigen::Vector3d at((view % 2 ? 1 : -1) * 65.0, (view / 2 ? 1 : -1) * 40.0, 310);
+      pose.translation() = at - pose.linear() * Eigen::Vector3d(50, 50, 0);
+      const cv::Mat img = RenderView(board, k, pose, RenderOptions{}, RenderKey{7, static_cast<uint64_t>(view), 0});
+      const std::vector<RawTagDetection> a = raw.Detect(img), b = refined.Detect(img);
+      ASSERT_EQ(a.size(), 1u);
+      ASSERT_EQ(b.size(), 1u);
+      for (int c = 0; c < 4; ++c) {
+        const Eigen::Vector2d truth = Project(k, pose * *FeaturePoint(t, 0, c));
+        worst_raw = std::max(worst_raw, (a[0].corners[c] - truth).norm());
+        worst_refined = std::max(worst_refined, (b[0].corners[c] - truth).norm());
+      }
+    }
+    std::printf("%s: largest corner error libapriltag %.3f px, refined %.3f px\n", distortion ? "barrel lens" : "pinhole",
+                worst_raw, worst_refined);
+    EXPECT_LT(worst_refined, 0.05);
+    if (distortion) {
+      EXPECT_GT(worst_raw, 0.2);  // what the refinement is for
+    }
+  }
+}
+
+// ClusterRobustCovariance on corners with known noise (the true projections of a rendered
+// capture plus Gaussian noise, 20 noise seeds): with independent noise it agrees with the model's
+// σ; with a shift common to the four corners of each tag (correlation 0.86) the model's σ are
+// too small (they assume independent corners) and the sandwich's cover the truth.
+TEST(CalibrateRender, ClusterRobustSigmaCoverWithinTagCorrelation) {
+  const CameraIntrinsics k = TrueLens(true);
+  const RenderedCapture cap = RenderCapture(AprilBoard(), k, 8, 77, true);
+  const auto t = k.ToArray();
+  for (bool common : {false, true}) {
+    double lo = 1e9, hi = 0, sum_model = 0, sum_cluster = 0, worst = 0;
+    const int seeds = 20;
+    for (int seed = 0; seed < seeds; ++seed) {
+      std::mt19937_64 rng(5 + seed);
+      std::normal_distribution<double> n(0, 1);
+      RenderedCapture noisy = cap;
+      std::map<std::pair<int, int>, Eigen::Vector2d> shift;
+      for (Corner& c : noisy.corners) {
+        auto it = shift.find({c.frame, c.feature});
+        if (it == shift.end()) it = shift.emplace(std::make_pair(c.frame, c.feature), Eigen::Vector2d(n(rng), n(rng))).first;
+        const Eigen::Vector2d e(n(rng), n(rng));
+        c.detected = c.truth + (common ? Eigen::Vector2d(0.05 * it->second + 0.02 * e) : Eigen::Vector2d(0.05 * e));
+      }
+      auto data = CalibrationData(noisy, StartLens(k));
+      IdentifyOptions o;
+      o.estimate_intrinsics = true;
+      o.loss = LossKind::kNone;
+      const IdentificationResult model = IdentifyHead(data->data, o);
+      o.cluster_robust_covariance = true;
+      const IdentificationResult cluster = IdentifyHead(data->data, o);
+      ASSERT_TRUE(model.converged && cluster.converged);
+      for (int i = 0; i < kIntrinsicsSize; ++i) {
+        const int p = model.layout.IntrinsicsOffset(0) + i;
+        EXPECT_NEAR(model.estimate[p], cluster.estimate[p], 1e-6 * model.sigma[p]);  // the covariance only
+        const double ratio = cluster.sigma[p] / model.sigma[p];
+        lo = std::min(lo, ratio), hi = std::max(hi, ratio);
+        const double zm = (model.estimate[p] - t[i]) / model.sigma[p], zc = (cluster.estimate[p] - t[i]) / cluster.sigma[p];
+        sum_model += zm * zm, sum_cluster += zc * zc, worst = std::max(worst, std::abs(zc));
+      }
+      if (!common) break;  // independent noise: the ratio of one capture says it
+    }
+    const double rms_model = std::sqrt(sum_model / (kIntrinsicsSize * (common ? seeds : 1)));
+    const double rms_cluster = std::sqrt(sum_cluster / (kIntrinsicsSize * (common ? seeds : 1)));
+    std::printf("%s: cluster-robust / model sigma %.2f-%.2f; normalised-error RMS model %.2f, cluster-robust %.2f "
+                "(largest %.2f)\n",
+                common ? "shift common to each tag" : "independent noise", lo, hi, rms_model, rms_cluster, worst);
+    if (common) {
+      EXPECT_GT(rms_model, 1.15);  // the model's σ do not cover
+      EXPECT_GT(rms_cluster, 0.75);
+      EXPECT_LT(rms_cluster, 1.3);
+      EXPECT_LT(worst, 3.5);
+    } else {
+      EXPECT_GT(lo, 0.8);
+      EXPECT_LT(hi, 1.25);
+    }
+  }
+}
+
+TEST(CalibrateRenderSlow, Diagnosis) {
+  Diagnose(AprilBoard(), TrueLens(true), 4, 16, false, "AprilTag 5x7, barrel lens, libapriltag");
+  Diagnose(AprilBoard(), TrueLens(true), 4, 16, true, "AprilTag 5x7, barrel lens, refined");
+}
+
+// NOT YET MET (docs/arrangements.md, "avs calibrate"): with refined corners the radial bias is
+// gone and the cluster-robust σ model the within-tag correlation, but fx and fy still miss:
+// normalised-error RMS 1.48 (fx 1.96, fy 2.02, largest 5.3) over 20 seeds. Disabled until the
+// remaining cause is found; run it with --gtest_also_run_disabled_tests.
+TEST(CalibrateRenderSlow, DISABLED_AprilTagCoverage) {
+  Cover(AprilBoard(), TrueLens(true), 20, 16, false, "AprilTag 5x7, barrel lens, libapriltag");
+  const Coverage c = Cover(AprilBoard(), TrueLens(true), 20, 16, true, "AprilTag 5x7, barrel lens, refined").second;
+  EXPECT_LE(c.worst_all, 3.0);
+  EXPECT_GE(c.rms_all, 0.8);
+  EXPECT_LE(c.rms_all, 1.25);
+}
+
+TEST(CalibrateRenderSlow, ChessboardCoverage) {
+  const Coverage c = Cover(Chessboard(), TrueLens(true), 20, 16, false, "chessboard 7x10, barrel lens").first;
+  EXPECT_LE(c.worst_all, 3.0);
+  EXPECT_GE(c.rms_all, 0.8);
+  EXPECT_LE(c.rms_all, 1.25);
+}
+
+}  // namespace
+}  // namespace avs::calib
