@@ -226,7 +226,8 @@ std::pair<Coverage, Coverage> Cover(const Target& t, const CameraIntrinsics& tru
 // What the detected corners carry against the true projections: mean and RMS, the radial
 // component by image radius, the component towards the tag centre by tag size, and the
 // correlation of the errors of one tag's corners (adjacent, diagonal) and of neighbouring tags.
-void Diagnose(const Target& t, const CameraIntrinsics& k, int seeds, int views, bool refine, const char* what) {
+// Returns the largest |mean radial error| over the radius bins of 100 corners or more.
+double Diagnose(const Target& t, const CameraIntrinsics& k, int seeds, int views, bool refine, const char* what) {
   Eigen::Vector2d mean = Eigen::Vector2d::Zero();
   double sq = 0;
   int n = 0;
@@ -270,11 +271,14 @@ void Diagnose(const Target& t, const CameraIntrinsics& k, int seeds, int views, 
   mean /= n;
   std::printf("[ diagnosis ] %s, %d seeds x %d views, %d corners: mean detected - true (%+.4f, %+.4f) px, RMS %.4f px\n",
               what, seeds, views, n, mean.x(), mean.y(), std::sqrt(sq / n));
+  double worst_radial = 0;
+  for (int b = 0; b < nbins; ++b)
+    if (radial_n[b] >= 100) worst_radial = std::max(worst_radial, std::abs(radial[b] / radial_n[b]));
   for (int b = 0; b < nbins; ++b)
     if (radial_n[b])
       std::printf("  radius %3.0f-%3.0f px: %5d corners, mean radial error %+.4f px, RMS %.4f px\n", b * rmax / nbins,
                   (b + 1) * rmax / nbins, radial_n[b], radial[b] / radial_n[b], std::sqrt(radial_sq[b] / radial_n[b]));
-  if (!t.is_apriltag()) return;
+  if (!t.is_apriltag()) return worst_radial;
   for (const auto& [bin, sc] : inward)
     std::printf("  tags %3d-%3d px: %5d corners, mean shift towards the tag centre %+.4f px\n", 10 * bin, 10 * bin + 10,
                 sc.second, sc.first / sc.second);
@@ -282,6 +286,7 @@ void Diagnose(const Target& t, const CameraIntrinsics& k, int seeds, int views, 
   std::printf("  correlation of corner errors (e_i . e_j / E|e|^2): adjacent corners of a tag %+.2f, diagonal %+.2f, "
               "same corner of neighbouring tags %+.2f\n",
               adj / nadj / v, diag / ndiag / v, neigh / nneigh / v);
+  return worst_radial;
 }
 
 // The refinement on its own: a tag of about 150 px near the image corner, through the barrel
@@ -380,8 +385,10 @@ TEST(CalibrateRender, ClusterRobustSigmaCoverWithinTagCorrelation) {
 }
 
 TEST(CalibrateRenderSlow, Diagnosis) {
-  Diagnose(AprilBoard(), TrueLens(true), 4, 16, false, "AprilTag 5x7, barrel lens, libapriltag");
-  Diagnose(AprilBoard(), TrueLens(true), 4, 16, true, "AprilTag 5x7, barrel lens, refined");
+  // libapriltag's corners drift outwards with the radius (measured: up to +0.08 px in the bins
+  // of 100+ corners); refined corners must not (measured: below 0.002 px).
+  EXPECT_GT(Diagnose(AprilBoard(), TrueLens(true), 4, 16, false, "AprilTag 5x7, barrel lens, libapriltag"), 0.05);
+  EXPECT_LT(Diagnose(AprilBoard(), TrueLens(true), 4, 16, true, "AprilTag 5x7, barrel lens, refined"), 0.01);
 }
 
 // NOT YET MET (docs/arrangements.md, "avs calibrate"): with refined corners the radial bias is
