@@ -3,7 +3,7 @@ format: avs-detections-4
 pixel_convention: opencv (pixel centres at integer coordinates; libapriltag's corners minus 0.5)
 targets:
   - "apriltag rows=6 cols=8 family=tag36h11 tag_size_mm=40 spacing_mm=12 first_id=0"
-settings: {quad_decimate: 1, quad_sigma: 0, refine_edges: true, decode_sharpening: 0.25, max_hamming: 2}
+settings: {quad_decimate: 1, quad_sigma: 0, refine_edges: true, decode_sharpening: 0.25, max_hamming: 2, refine_corners: true}
 images:
   - path: "images/f000-left.png"
     frame: "f000"
