@@ -3,6 +3,7 @@
 #include <cmath>
 #include <ctime>
 #include <optional>
+#include <set>
 #include <sstream>
 #include <thread>
 #include <fstream>
@@ -22,6 +23,9 @@
 #include "calib/identify_input.h"
 #include "calib/folds.h"
 #include "calib/overlay.h"
+#include "calib/pose_measurements.h"
+#include "model/io/head_file.h"
+#include "model/io/input_file.h"
 #include "calib/identify_report.h"
 #include "model/io/atomic_file.h"
 #include "model/io/head_writer.h"
@@ -43,6 +47,8 @@ DEFINE_double(assumed_pixel_noise, 0.3, "px per axis: for the pre-solve identifi
 DEFINE_string(joint_noise, "", "sigma of the joint readings: one value for every joint or per joint 'pan=0.01,tilt=0.02' "
                                "(deg for revolute, mm for prismatic joints); empty: estimated from the data");
 DEFINE_int32(max_iterations, 100, "Ceres iterations");
+DEFINE_string(poses, "", "pose measurements (docs/pose-measurements.md): observations of the same identification, "
+                         "beside --dataset's corners, or alone (the head from --head or the pose file's head:)");
 DEFINE_int32(folds, 0, "if >= 2: k-fold repeatability, the spread of every measured parameter over K fits "
                        "(each on K-1 folds of the frames) against its sigma (calib/folds.h, docs/validation.md)");
 
@@ -76,8 +82,15 @@ void WriteAsBuiltHead(const IdentificationResult& r, const IdentificationInput& 
   std::time_t now = std::time(nullptr);
   char date[32];
   std::strftime(date, sizeof date, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
-  io::AsBuiltBlock block = MakeAsBuiltBlock(r, "avs " + command + " --dataset " + FLAGS_dataset + " (" + date + ")");
+  std::string args;
+  if (!FLAGS_dataset.empty()) args += " --dataset " + FLAGS_dataset;
+  if (!FLAGS_poses.empty()) args += " --poses " + FLAGS_poses;
+  io::AsBuiltBlock block = MakeAsBuiltBlock(r, "avs " + command + args + " (" + date + ")");
   AddTargetAndIntrinsics(r, &block);  // target pose and intrinsics with σ (calib/as_built_io.h)
+  if (r.num_corners == 0) {  // pose measurements only: no target was seen, no intrinsics were used
+    block.target.reset();
+    block.intrinsics.clear();
+  }
   outputs->Stage(FLAGS_out, io::FormatAsBuiltHeadFile(input.head_text, input.head_file.head, input.head_file.units, block));
   outputs->Commit();
   std::cout << "wrote " << FLAGS_out << (FLAGS_json.empty() ? "" : " and " + FLAGS_json) << "\n";
@@ -85,11 +98,42 @@ void WriteAsBuiltHead(const IdentificationResult& r, const IdentificationInput& 
 
 namespace {
 
+// Pose measurements alone: the head from --head, else the pose file's `head:`; no corners, the
+// frames are the measurements' (AddPoseFrames); the cameras' intrinsics are not used.
+std::unique_ptr<IdentificationInput> LoadPoseOnlyInput() {
+  const std::string head_path = FLAGS_head.empty() ? PoseFileHeadPath(FLAGS_poses) : FLAGS_head;
+  if (head_path.empty())
+    throw std::runtime_error("--poses without --dataset: give the head with --head, or name it in " + FLAGS_poses +
+                             " (head: head.yaml)");
+  auto in = std::make_unique<IdentificationInput>(
+      IdentificationInput{io::LoadHeadFile(head_path), io::ReadInputFile(head_path), {}, {}, std::nullopt, std::nullopt});
+  in->inputs.push_back(head_path);
+  in->data.head = &in->head_file.head;
+  in->data.intrinsics.assign(in->head_file.head.num_cameras(), CameraIntrinsics{});
+  return in;
+}
+
 int RunIdentify() {
-  if (FLAGS_dataset.empty()) throw std::runtime_error("--dataset is required");
+  if (FLAGS_dataset.empty() && FLAGS_poses.empty())
+    throw std::runtime_error("--dataset (a capture) or --poses (pose measurements) is required");
+  if (!FLAGS_dataset.empty() && !FLAGS_head.empty())
+    throw std::runtime_error("--head: the head is the dataset's with --dataset (--head is for --poses alone)");
   if (FLAGS_out.empty()) throw std::runtime_error("--out (the as-built head file to write) is required");
-  const auto input = LoadDatasetCapture();
+  if (!FLAGS_poses.empty() && FLAGS_folds != 0)
+    throw std::runtime_error("--folds: the k-fold repeatability takes corners only, not --poses");
+  const auto input = FLAGS_dataset.empty() ? LoadPoseOnlyInput() : LoadDatasetCapture();
   const Head& head = input->head_file.head;
+  std::optional<PoseMeasurementSet> poses;
+  if (!FLAGS_poses.empty()) {
+    poses = LoadPoseMeasurements(FLAGS_poses, head);
+    input->inputs.insert(input->inputs.end(), poses->inputs.begin(), poses->inputs.end());
+    const std::vector<int> frames = AddPoseFrames(*poses, &input->data);
+    const int images = input->data.num_frames() - static_cast<int>(std::set<int>(frames.begin(), frames.end()).size());
+    std::cout << "pose measurements: " << poses->num_measurements() << " from " << FLAGS_poses << " ("
+              << input->data.num_frames() << " frames: " << images << " with images only)\n";
+  }
+  if (!FLAGS_overlay.empty() && input->data.observations.empty())
+    throw std::runtime_error("--overlay: the capture has no corners (pose measurements only)");
   IdentifyOptions opt = IdentifyOptionsFromFlags(head);
   ReportContext ctx;
   ctx.head = &head;
@@ -115,7 +159,8 @@ int RunIdentify() {
   outputs.Check(FLAGS_out);
   outputs.Check(FLAGS_json);
   if (FLAGS_folds != 0) FoldFrames(input->data.num_frames(), FLAGS_folds);  // a bad K fails before the solve
-  const IdentificationResult r = IdentifyHead(input->data, opt);
+  const IdentificationResult r = poses ? IdentifyFromProblem(BuildIdentifyProblem(input->data, opt, *poses), opt)
+                                       : IdentifyHead(input->data, opt);
   std::cout << FormatIdentificationReport(r, input->data, ctx);
   std::cout << "covariance: " << r.covariance_method << "\n";
   if (plan) {
@@ -124,9 +169,12 @@ int RunIdentify() {
   }
   if (input->truth) std::cout << FormatTruthComparison(r, input->data, *input->truth, ctx);
   // Per-corner residuals at the solution and where corners were seen (calib/overlay.h).
-  const std::vector<calib::CornerResidual> corner_residuals = calib::IdentifiedCornerResiduals(input->data, opt, r);
-  const std::vector<calib::CoverageMap> coverage = calib::CornerCoverage(input->data);
-  std::cout << "\n" << calib::FormatCoverage(head, coverage);
+  const bool corners = !input->data.observations.empty();
+  const std::vector<calib::CornerResidual> corner_residuals =
+      corners ? calib::IdentifiedCornerResiduals(input->data, opt, r) : std::vector<calib::CornerResidual>{};
+  const std::vector<calib::CoverageMap> coverage =
+      corners ? calib::CornerCoverage(input->data) : std::vector<calib::CoverageMap>{};
+  if (corners) std::cout << "\n" << calib::FormatCoverage(head, coverage);
   if (!FLAGS_overlay.empty()) {
     if (!(FLAGS_overlay_scale > 0)) throw std::runtime_error("--overlay_scale must be > 0");
     const calib::Dataset dataset = calib::LoadDataset(FLAGS_dataset);
@@ -189,7 +237,7 @@ int RunIdentify() {
 AVS_COMMAND("identify", "identify the as-built head (link errors, mounts, target) from a capture dataset",
             "avs identify --dataset=datasets/triclops-sim --plans=datasets/plans/triclops-table1.yaml "
             "--plan=1 --out=triclops-as-built.yaml --json=identify.json",
-            {"dataset", "out", "json", "plans", "plan", "threads", "progress", "overlay", "overlay_scale", "estimate_intrinsics", "loss", "loss_scale", "jacobian",
+            {"dataset", "poses", "head", "out", "json", "plans", "plan", "threads", "progress", "overlay", "overlay_scale", "estimate_intrinsics", "loss", "loss_scale", "jacobian",
              "gauge", "assumed_pixel_noise", "joint_noise", "confidence", "max_iterations", "folds"},
             RunIdentify);
 

@@ -25,7 +25,7 @@ std::string WeakDirectionNote(const IdentificationResult& r, int i) {
     if (std::abs(shown) >= 0.05) parts.emplace_back(k, shown);
   }
   std::sort(parts.begin(), parts.end(), [](auto& a, auto& b) { return std::abs(a.second) > std::abs(b.second); });
-  bool mount = false, target = false, link = false, intr = false;
+  bool mount = false, target = false, link = false, intr = false, pose = false;
   std::ostringstream s;
   s << "trades with ";
   if (parts.empty()) s << "nothing the cameras see (no observation changes)";
@@ -41,6 +41,8 @@ std::string WeakDirectionNote(const IdentificationResult& r, int i) {
       case IdentifyLayout::Kind::kMount: mount = true; break;
       case IdentifyLayout::Kind::kTarget: target = true; break;
       case IdentifyLayout::Kind::kIntrinsics: intr = true; break;
+      case IdentifyLayout::Kind::kDevice:
+      case IdentifyLayout::Kind::kTool: pose = true; break;
     }
   }
   std::vector<std::string> close;
@@ -48,6 +50,7 @@ std::string WeakDirectionNote(const IdentificationResult& r, int i) {
   if (target) close.push_back("another target placement (or a measured target pose)");
   if (link) close.push_back("frames that move the joints over a wider range or another target placement");
   if (intr) close.push_back("calibrated intrinsics");
+  if (pose) close.push_back("a calibrated device or tool pose (known: true in the pose file)");
   if (close.empty()) close.push_back("more frames");
   s << ": ";
   for (size_t k = 0; k < close.size(); ++k) s << (k ? ", or " : "") << close[k];

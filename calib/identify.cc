@@ -286,6 +286,8 @@ SolverSummary Solve(const IdentifyProblem& p, const IdentifyOptions& options, co
   for (int c = 0; c < head.num_cameras(); ++c) problem.AddParameterBlock(x.data() + layout.MountOffset(c), 6);
   for (size_t t = 0; t < layout.target_block.size(); ++t)
     if (layout.target_block[t] >= 0) problem.AddParameterBlock(x.data() + layout.TargetOffset(static_cast<int>(t)), 6);
+  for (size_t k = 0; k < layout.pose_blocks.size(); ++k)
+    problem.AddParameterBlock(x.data() + layout.PoseBlockOffset(static_cast<int>(k)), 6);
   std::vector<double*> intr(head.num_cameras());
   std::map<const double*, double*> constant_copy;
   for (int c = 0; c < head.num_cameras(); ++c) {
@@ -340,6 +342,8 @@ SolverSummary Solve(const IdentifyProblem& p, const IdentifyOptions& options, co
   for (size_t t = 0; t < layout.target_block.size(); ++t)
     if (layout.target_block[t] >= 0) ordering->AddElementToGroup(x.data() + layout.TargetOffset(static_cast<int>(t)), 1);
   for (int c = 0; c < head.num_cameras(); ++c) ordering->AddElementToGroup(intr[c], 1);
+  for (size_t k = 0; k < layout.pose_blocks.size(); ++k)
+    ordering->AddElementToGroup(x.data() + layout.PoseBlockOffset(static_cast<int>(k)), 1);
   // The gauge: one parameter per null direction held at its current value; the reference too.
   std::map<double*, std::vector<int>> held;
   std::map<double*, int> size_of;
@@ -398,42 +402,224 @@ Eigen::VectorXd GaugeBound(const IdentifyLayout& layout) {
       case IdentifyLayout::Kind::kMount: b[i] = k < 3 ? 20 : DegToRad(10); break;
       case IdentifyLayout::Kind::kTarget: b[i] = k < 3 ? 200 : DegToRad(20); break;
       case IdentifyLayout::Kind::kIntrinsics: b[i] = k < 4 ? 100 : 1; break;
+      case IdentifyLayout::Kind::kDevice: b[i] = k < 3 ? 200 : DegToRad(20); break;
+      case IdentifyLayout::Kind::kTool: b[i] = k < 3 ? 20 : DegToRad(10); break;
     }
   }
   return b;
 }
 
-IdentifyProblem BuildIdentifyProblem(const CaptureData& data, const IdentifyOptions& options) {
+namespace {
+
+// The frame of a pose measurement: the data's frame with its id. Throws IdentifyError where none
+// is, or where the frame's readings differ from the measurement's.
+int PoseFrame(const CaptureData& data, const std::map<std::string, int>& by_id, const PoseMeasurement& m) {
+  const Head& head = *data.head;
+  const std::string where = m.file + ":" + std::to_string(m.line) + ": pose measurement '" + m.id + "'";
+  auto it = by_id.find(m.id);
+  if (it == by_id.end())
+    throw IdentifyError(where + ": the capture has no frame with this id (AddPoseFrames appends the pose-only frames)");
+  const Eigen::VectorXd& q = data.frame_joints[it->second];
+  if (q.size() != m.joints.size())
+    throw IdentifyError(where + ": " + std::to_string(m.joints.size()) + " joint readings, the frame has " +
+                        std::to_string(q.size()));
+  for (int j = 0; j < q.size(); ++j) {
+    if (std::abs(q[j] - m.joints[j]) <= kPoseFrameJointTolerance) continue;
+    const bool rev = head.joints()[j].type == JointType::kRevolute;
+    char buf[200];
+    std::snprintf(buf, sizeof buf, ": joint '%s' reads %.6f %s here and %.6f %s in the capture's frame of the same id",
+                  head.joints()[j].name.c_str(), rev ? RadToDeg(m.joints[j]) : m.joints[j], rev ? "deg" : "mm",
+                  rev ? RadToDeg(q[j]) : q[j], rev ? "deg" : "mm");
+    throw IdentifyError(where + buf + " (a frame's pose and its images share one joint reading; a different reading is "
+                                      "another frame and needs another id)");
+  }
+  return it->second;
+}
+
+std::map<std::string, int> FramesById(const CaptureData& data) {
+  std::map<std::string, int> by_id;
+  for (int f = 0; f < data.num_frames(); ++f) by_id.emplace(data.FrameName(f), f);
+  return by_id;
+}
+
+IdentifyProblem BuildProblem(const CaptureData& data, const IdentifyOptions& options, const PoseMeasurementSet* poses) {
   std::string why;
   if (!options.IsValid(&why)) throw IdentifyError("identify options: " + why);
   CheckData(data, options);
   const Head& head = *data.head;
   const std::vector<TargetMount> targets = data.Targets();
   std::vector<std::string> warnings;
-  const int n = IdentifyLayout(head, targets, options.estimate_intrinsics).size();
   const int m = static_cast<int>(data.observations.size());
-  // Coverage: every camera must see a target somewhere; report views with no tag.
+  // Frames with a pose measurement, and the unknowns the pose blocks add.
+  std::vector<bool> posed(data.num_frames(), false);
+  int pose_rows = 0, pose_unknowns = 0;
+  if (poses) {
+    const std::map<std::string, int> by_id = FramesById(data);
+    for (const PoseMeasurement& pm : poses->measurements) posed[PoseFrame(data, by_id, pm)] = true;
+    pose_rows = kPoseResiduals * poses->num_measurements();
+    for (const std::vector<PoseFrameMount>* v : {&poses->devices, &poses->tools})
+      for (const PoseFrameMount& d : *v) pose_unknowns += d.known ? 0 : 6;
+    if (poses->num_measurements() == 0) throw IdentifyError(poses->path + ": no pose measurements");
+  }
+  const bool pose_only = poses && m == 0;
+  if (pose_only && options.estimate_intrinsics)
+    throw IdentifyError("intrinsics cannot be estimated from pose measurements alone (the capture has no corners)");
+  // Unknowns: without corners only the link errors and the pose blocks (the rest is held).
+  const int n = (pose_only ? head.num_errors() : IdentifyLayout(head, targets, options.estimate_intrinsics).size()) +
+                pose_unknowns;
+  // Coverage: every camera must see a target somewhere; report views with no tag (not in
+  // frames that have a pose measurement and no corner: those were taken for the poses).
   std::vector<std::vector<int>> per_view(data.num_frames(), std::vector<int>(head.num_cameras(), 0));
-  for (const CornerObservation& o : data.observations) ++per_view[o.frame][o.camera];
+  std::vector<int> per_frame(data.num_frames(), 0);
+  for (const CornerObservation& o : data.observations) ++per_view[o.frame][o.camera], ++per_frame[o.frame];
   std::vector<int> per_camera(head.num_cameras(), 0);
   for (int f = 0; f < data.num_frames(); ++f)
     for (int c = 0; c < head.num_cameras(); ++c) {
       per_camera[c] += per_view[f][c];
-      if (per_view[f][c] == 0)
+      if (per_view[f][c] == 0 && !(posed[f] && per_frame[f] == 0))
         warnings.push_back("frame " + data.FrameName(f) + ": camera '" + head.cameras()[c].name + "' sees no tag");
     }
-  for (int c = 0; c < head.num_cameras(); ++c)
-    if (per_camera[c] == 0)
-      throw IdentifyError("camera '" + head.cameras()[c].name + "' sees no tag in any frame: mount[" +
-                          head.cameras()[c].name + "] cannot be determined");
-  if (2 * m < n)
-    throw IdentifyError(std::to_string(m) + " corners (" + std::to_string(2 * m) + " residuals) cannot determine " +
-                        std::to_string(n) + " unknowns; add frames");
-  // Start: nominal head, nominal mounts, the targets from solvePnP.
-  IdentifyProblem p = BuildIdentifyProblemAt(data, options, StartTargetPoses(data, targets));
+  if (!pose_only)
+    for (int c = 0; c < head.num_cameras(); ++c)
+      if (per_camera[c] == 0)
+        throw IdentifyError("camera '" + head.cameras()[c].name + "' sees no tag in any frame: mount[" +
+                            head.cameras()[c].name + "] cannot be determined");
+  if (2 * m + pose_rows < n)
+    throw IdentifyError(std::to_string(m) + " corners" +
+                        (poses ? " and " + std::to_string(pose_rows / kPoseResiduals) + " pose measurements" : "") +
+                        " (" + std::to_string(2 * m + pose_rows) + " residuals) cannot determine " + std::to_string(n) +
+                        " unknowns; add frames");
+  // Start: nominal head, nominal mounts, the targets from solvePnP (nothing to start from, and
+  // nothing that needs a start, without corners).
+  TargetStarts starts;
+  if (pose_only) {
+    starts.pose.assign(targets.size(), Eigen::Isometry3d::Identity());
+    starts.free.resize(targets.size());
+  } else {
+    starts = StartTargetPoses(data, targets);
+  }
+  IdentifyProblem p = BuildIdentifyProblemAt(data, options, starts);
+  if (pose_only) {
+    // The cameras and targets are not observed: held, their columns out of the information.
+    p.reference.clear();
+    for (int k = p.layout.MountOffset(0); k < p.layout.IntrinsicsOffset(0); ++k) p.reference.push_back(k);
+    if (!p.reference.empty())
+      p.reference_note = "pose measurements only (no corners): the camera mounts and target poses take no part and are "
+                         "held at their nominal values (not identified)";
+  }
+  if (poses) AddPoseMeasurements(*poses, &p);
   warnings.insert(warnings.end(), p.skipped.begin(), p.skipped.end());
   p.warnings = std::move(warnings);
   return p;
+}
+
+}  // namespace
+
+IdentifyProblem BuildIdentifyProblem(const CaptureData& data, const IdentifyOptions& options) {
+  return BuildProblem(data, options, nullptr);
+}
+
+IdentifyProblem BuildIdentifyProblem(const CaptureData& data, const IdentifyOptions& options,
+                                     const PoseMeasurementSet& poses) {
+  return BuildProblem(data, options, &poses);
+}
+
+std::vector<int> AddPoseFrames(const PoseMeasurementSet& poses, CaptureData* data) {
+  if (!data->head) throw IdentifyError("no head given");
+  for (int f = static_cast<int>(data->frame_ids.size()); f < data->num_frames(); ++f)
+    data->frame_ids.push_back(data->FrameName(f));
+  std::map<std::string, int> by_id = FramesById(*data);
+  std::vector<int> frame;
+  for (const PoseMeasurement& m : poses.measurements) {
+    if (!by_id.count(m.id)) {
+      by_id[m.id] = data->num_frames();
+      data->frame_joints.push_back(m.joints);
+      data->frame_ids.push_back(m.id);
+    }
+    frame.push_back(PoseFrame(*data, by_id, m));
+  }
+  return frame;
+}
+
+void AddPoseMeasurements(const PoseMeasurementSet& set, IdentifyProblem* p) {
+  const CaptureData& data = *p->data;
+  const Head& head = *data.head;
+  IdentifyProblem::PoseObservations& po = p->poses;
+  if (!po.residuals.empty()) throw IdentifyError(set.path + ": the problem has pose measurements already");
+  const std::map<std::string, int> by_id = FramesById(data);
+  std::vector<int> frames;
+  for (const PoseMeasurement& m : set.measurements) frames.push_back(PoseFrame(data, by_id, m));
+  po.devices = set.devices;
+  po.tools = set.tools;
+  po.start = StartPoses(head, set);
+  for (const PoseFrameMount& d : set.devices)
+    po.device_block.push_back(d.known ? -1 : p->layout.AddPoseBlock(IdentifyLayout::Kind::kDevice, d.name, d.link));
+  for (const PoseFrameMount& t : set.tools)
+    po.tool_block.push_back(t.known ? -1 : p->layout.AddPoseBlock(IdentifyLayout::Kind::kTool, t.name, t.link));
+  const int old = static_cast<int>(p->start.size());
+  p->start.conservativeResize(p->layout.size());
+  p->start.tail(p->layout.size() - old).setZero();
+  const int nq = head.num_joints();
+  for (int i = 0; i < set.num_measurements(); ++i) {
+    const PoseMeasurement& m = set.measurements[i];
+    const PoseResidualData d = PoseResidualFor(head, set, po.start, i);
+    IdentifyProblem::ResidualTerm t;
+    t.frame = frames[i];
+    t.rows = kPoseResiduals;
+    t.name = m.file + ":" + std::to_string(m.line) + ": pose measurement '" + m.id + "'";
+    const std::vector<int> links = PoseCostLinks(head, d.device_link, d.tool_link);
+    for (int l : links) t.blocks.push_back({BlockRef::Where::kGlobal, p->layout.LinkOffset(l), 4, nullptr});
+    const int device = po.device_block[m.device], tool = po.tool_block[m.tool];
+    if (device >= 0) t.blocks.push_back({BlockRef::Where::kGlobal, device, 6, nullptr});
+    if (tool >= 0) t.blocks.push_back({BlockRef::Where::kGlobal, tool, 6, nullptr});
+    t.blocks.push_back({BlockRef::Where::kLocal, 0, nq, nullptr});
+    // A known device or tool has no block: its correction is held at 0 inside the term.
+    const int nl = static_cast<int>(links.size());
+    const bool has_device = device >= 0, has_tool = tool >= 0;
+    t.evaluate = [d, nl, has_device, has_tool](double const* const* params, double* r, double** jac) {
+      static const double kZero[6] = {0, 0, 0, 0, 0, 0};
+      std::vector<const double*> full;
+      std::vector<double*> fj;
+      int k = 0;
+      auto take = [&](bool present) {
+        full.push_back(present ? params[k] : kZero);
+        fj.push_back(present && jac ? jac[k] : nullptr);
+        k += present;
+      };
+      for (int l = 0; l < nl; ++l) take(true);
+      take(has_device);
+      take(has_tool);
+      take(true);
+      EvaluatePoseAnalytic(d, full.data(), r, jac ? fj.data() : nullptr);
+      for (int row = 0; row < kPoseResiduals; ++row)
+        if (!std::isfinite(r[row])) return false;
+      return true;
+    };
+    po.term.push_back(static_cast<int>(p->extra_terms.size()));
+    p->extra_terms.push_back(std::move(t));
+    po.residuals.push_back(d);
+    po.device.push_back(m.device);
+    po.frame.push_back(frames[i]);
+  }
+}
+
+std::vector<Vector6d> EvaluatePoses(const IdentifyProblem& p, const Eigen::VectorXd& x0,
+                                    const std::vector<Eigen::VectorXd>& dq0) {
+  Eigen::VectorXd x = x0;
+  std::vector<Eigen::VectorXd> dq = dq0;
+  const IdentifyProblem::PoseObservations& po = p.poses;
+  std::vector<Vector6d> out;
+  for (size_t i = 0; i < po.residuals.size(); ++i) {
+    const IdentifyProblem::ResidualTerm& t = p.extra_terms[po.term[i]];
+    const std::vector<double*> blocks = Pointers(t.blocks, x.data(), dq[t.frame].data());
+    std::vector<const double*> cb(blocks.begin(), blocks.end());
+    Vector6d r;
+    if (!t.evaluate(cb.data(), r.data(), nullptr)) r.setConstant(NAN);
+    r.head<3>() *= po.residuals[i].sigma_position;
+    r.tail<3>() *= po.residuals[i].sigma_angle;
+    out.push_back(r);
+  }
+  return out;
 }
 
 IdentifyProblem BuildIdentifyProblemAt(const CaptureData& data, const IdentifyOptions& options,
@@ -676,7 +862,9 @@ double UpdateNoise(const WhitenedInformation& info, const Estimability& est, con
   double change = 0;
   noise->trusted = true;
   std::ostringstream note;
-  if (!(noise->pixel_redundancy >= options.min_redundancy)) {
+  if (info.pixel_rows == 0) {
+    noise->pixel_redundancy = 0;  // no corners (pose measurements only): no pixel σ to estimate
+  } else if (!(noise->pixel_redundancy >= options.min_redundancy)) {
     noise->trusted = false;
     note << "the corners have a redundancy of " << noise->pixel_redundancy << ": the pixel sigma cannot be estimated; ";
   } else {
@@ -856,6 +1044,15 @@ std::string BlockDescription(const Head& head, const std::vector<TargetMount>& t
                  : "the pose of static target '" + t.name + "' (" + block + ")";
     }
     case IdentifyLayout::Kind::kIntrinsics: return "the intrinsics (" + layout.labels[layout.BlockStart(i)] + "...)";
+    case IdentifyLayout::Kind::kDevice:
+    case IdentifyLayout::Kind::kTool: {
+      const IdentifyLayout::PoseBlock& b = layout.pose_blocks[layout.PoseBlockOf(i)];
+      const bool device = b.kind == IdentifyLayout::Kind::kDevice;
+      const std::string label = (device ? "device[" : "tool[") + b.name + "]";
+      const std::string what = device ? "device '" : "tool '";
+      return b.link < 0 ? "the pose of " + what + b.name + "' in the base frame (" + label + ")"
+                        : "the mount of " + what + b.name + "' on link '" + head.links()[b.link].name + "' (" + label + ")";
+    }
     case IdentifyLayout::Kind::kLinkError: break;
   }
   return layout.labels[i];
@@ -940,24 +1137,33 @@ IdentificationResult IdentifyFromProblem(const IdentifyProblem& p, const Identif
   // Identifiability at the start, from the model and the views alone (pixels do not enter): which
   // parameters the fix gauge holds, and whether anything but link errors is undetermined.
   auto t0 = std::chrono::steady_clock::now();
+  std::vector<std::string> cannot;
   {
     const WhitenedInformation info = ComputeWhitenedInformation(p, x, dq, noise.pixel_sigma, noise.joint_sigma, nullptr);
     res.before = AnalyseIdentifiability(info.r_factor, prefer, options.rank_tolerance, 1.0, info.rows);
-  }
-  std::vector<std::string> cannot;
-  // A null direction is a failure of the data only when no link error takes part in it (e.g. the
-  // mounts trading with the target): one with a link error is that error absorbed by a pose (a
-  // static camera's pose takes the first link's dθ; its column may be smaller than the pose's,
-  // so the pose's parameter is the one held), reported as such. The reference is no failure.
-  for (const NullDirection& d : res.before.null_directions) {
-    bool link = false;
-    for (const auto& [i, c] : d.components) link |= layout.IsLinkError(i);
-    if (!link && std::find(p.reference.begin(), p.reference.end(), d.resolved_by) == p.reference.end())
-      cannot.push_back(d.Describe(layout.labels));
+    // A null direction is a failure of the data only when it remains with every link error held
+    // (e.g. the mounts trading with the target): one that needs a link error is that error
+    // absorbed by a pose (a static camera's pose takes the first link's dθ), reported as such.
+    // Judged on the information of the other parameters alone, not on the components a null
+    // direction lists: a link error's share of it may be small in column-scaled units (a
+    // tracker 2.5 m away turns the tool by the same angle as dθ with a 10x larger column)
+    // and still be what makes it null. The reference is no failure.
+    std::vector<int> others;
+    std::vector<std::string> labels;
+    for (int i = 0; i < n; ++i)
+      if (!layout.IsLinkError(i) && std::find(p.reference.begin(), p.reference.end(), i) == p.reference.end())
+        others.push_back(i), labels.push_back(layout.labels[i]);
+    Eigen::MatrixXd sub(info.r_factor.rows(), others.size());
+    for (size_t k = 0; k < others.size(); ++k) sub.col(k) = info.r_factor.col(others[k]);
+    const IdentifiabilityAnalysis held = AnalyseIdentifiability(sub, std::vector<bool>(others.size(), false),
+                                                                options.rank_tolerance, 1.0, info.rows);
+    for (const NullDirection& d : held.null_directions) cannot.push_back(d.Describe(labels));
   }
   if (!cannot.empty()) {
     std::ostringstream s;
-    s << "the data (" << data.num_frames() << " frames, " << res.num_corners << " corners) cannot determine ";
+    s << "the data (" << data.num_frames() << " frames, " << res.num_corners << " corners";
+    if (!p.poses.residuals.empty()) s << ", " << p.poses.residuals.size() << " pose measurements";
+    s << ") cannot determine ";
     for (size_t i = 0; i < cannot.size(); ++i) s << (i ? "; " : "") << cannot[i];
     s << " — add frames that move the joints and show the target to every camera";
     throw IdentifyError(s.str());
@@ -965,6 +1171,7 @@ IdentificationResult IdentifyFromProblem(const IdentifyProblem& p, const Identif
   res.analysis_seconds += Seconds(t0);
 
   const CornerResiduals before = EvaluateCorners(p, x, dq);
+  const std::vector<Vector6d> poses_before = EvaluatePoses(p, x, dq);
   // Solve, re-estimate the variance components, re-solve while they move by more than 2 %.
   const int max_solves = options.joint_noise.size() ? 3 : 8;
   std::vector<bool> inlier;
@@ -1088,6 +1295,34 @@ IdentificationResult IdentifyFromProblem(const IdentifyProblem& p, const Identif
     }
   }
   if (p.targets[0].placement == TargetPlacement::kStatic) res.base_from_target = res.target_poses[0];
+  // Pose measurements: the identified device and tool poses, and each device's error RMS.
+  const IdentifyProblem::PoseObservations& po = p.poses;
+  res.num_poses = static_cast<int>(po.residuals.size());
+  auto identified = [&](const Eigen::Isometry3d& start, int block, bool left) {
+    if (block < 0) return start;
+    const Eigen::Isometry3d d = PoseFromBlock(presented.data() + block);
+    return left ? d * start : start * d;
+  };
+  for (size_t k = 0; k < po.devices.size(); ++k)
+    res.parent_from_device.push_back(identified(po.start.parent_from_device[k], po.device_block[k], po.devices[k].link < 0));
+  for (size_t k = 0; k < po.tools.size(); ++k)
+    res.parent_from_tool.push_back(identified(po.start.parent_from_tool[k], po.tool_block[k], po.tools[k].link < 0));
+  if (res.num_poses > 0) {
+    const std::vector<Vector6d> poses_after = EvaluatePoses(p, x, dq);  // the solution itself (any gauge)
+    res.pose_rms.resize(po.devices.size());
+    for (size_t k = 0; k < po.devices.size(); ++k) res.pose_rms[k].device = po.devices[k].name;
+    for (int i = 0; i < res.num_poses; ++i) {
+      PoseRms& r = res.pose_rms[po.device[i]];
+      ++r.measurements;
+      r.position_before += poses_before[i].head<3>().squaredNorm(), r.angle_before += poses_before[i].tail<3>().squaredNorm();
+      r.position_after += poses_after[i].head<3>().squaredNorm(), r.angle_after += poses_after[i].tail<3>().squaredNorm();
+    }
+    for (PoseRms& r : res.pose_rms) {
+      const double d = 3.0 * std::max(1, r.measurements);
+      r.position_before = std::sqrt(r.position_before / d), r.position_after = std::sqrt(r.position_after / d);
+      r.angle_before = std::sqrt(r.angle_before / d), r.angle_after = std::sqrt(r.angle_after / d);
+    }
+  }
   res.absorbed = DescribeAbsorption(head, p.targets, layout, res.before);
   for (int c = 0; c < head.num_cameras(); ++c)
     res.intrinsics.push_back(layout.intrinsics ? CameraIntrinsics::FromArray(presented.data() + layout.IntrinsicsOffset(c),
@@ -1097,8 +1332,12 @@ IdentificationResult IdentifyFromProblem(const IdentifyProblem& p, const Identif
     res.warnings.push_back(std::move(w));  // lengths 1000x off (issue 16; calib/plausibility.h)
   std::ostringstream msg;
   msg << (res.converged ? "converged" : "did not converge") << " after " << res.summary.iterations << " iterations in "
-      << res.summary.solves << " re-weighted solve(s) (" << res.summary.termination << "); reprojection RMS "
-      << res.rms_before << " -> " << res.rms_after << " px";
+      << res.summary.solves << " re-weighted solve(s) (" << res.summary.termination << ")";
+  if (res.num_corners > 0) msg << "; reprojection RMS " << res.rms_before << " -> " << res.rms_after << " px";
+  for (const PoseRms& r : res.pose_rms)
+    if (r.measurements > 0)
+      msg << "; pose RMS of '" << r.device << "' " << r.position_before << " -> " << r.position_after << " mm, "
+          << RadToDeg(r.angle_before) << " -> " << RadToDeg(r.angle_after) << " deg";
   res.message = msg.str();
   return res;
 }

@@ -16,6 +16,11 @@
 //                                                           "target.tx" ... (one default target)
 //                                                           "target[far].tx" ... (named targets)
 //   intrinsics   9 per camera, only with estimate_intrinsics "intrinsics[left].fx" ... (px, -)
+//   pose blocks  6 per device and per tool of pose measurements (AddPoseMeasurements) that is not
+//                `known`, devices first (the file's order), then tools: (t; ω) right-multiplied to
+//                the start pose in the frame itself on a link, left-multiplied in the base frame on
+//                the base (a tracker in the world; calib/pose_measurements.h PoseResidualFor)
+//                                                           "device[tracker].tx", "tool[nest].rz" (mm, rad)
 //   per frame    the frame's local parameters are solved for too but eliminated per frame and not
 //                part of the vector: its joint-reading offsets δq_f (num_joints, errors in
 //                variables, below), then a 6-block per free target seen in the frame (its pose,
@@ -63,6 +68,7 @@
 #include "calib/identifiability.h"
 #include "calib/identify_cost.h"
 #include "calib/observation.h"
+#include "calib/pose_measurements.h"
 
 namespace avs {
 
@@ -107,11 +113,18 @@ class IdentifyError : public std::runtime_error {
 
 // Where each quantity lives in a parameter vector, and its label.
 struct IdentifyLayout {
-  enum class Kind { kLinkError, kMount, kTarget, kIntrinsics };
+  enum class Kind { kLinkError, kMount, kTarget, kIntrinsics, kDevice, kTool };
   int num_links = 0, num_cameras = 0;
   int num_target_blocks = 0;       // targets with a global block (static or on a link)
   std::vector<int> target_block;   // per target: index of its global block, -1 for a free target
   bool intrinsics = false;
+  // The blocks of pose measurements' devices and tools (after everything else), in block order.
+  struct PoseBlock {
+    Kind kind = Kind::kDevice;  // kDevice or kTool
+    std::string name;           // the device's or tool's name in the pose file
+    int link = -1;              // the link it hangs from, -1: the base
+  };
+  std::vector<PoseBlock> pose_blocks;
   std::vector<std::string> labels;
 
   IdentifyLayout() = default;
@@ -127,6 +140,10 @@ struct IdentifyLayout {
   int IntrinsicsOffset(int camera) const {
     return 4 * num_links + 6 * (num_cameras + num_target_blocks) + kIntrinsicsSize * camera;
   }
+  // Offset of pose block k (pose_blocks order).
+  int PoseBlockOffset(int k) const { return IntrinsicsOffset(intrinsics ? num_cameras : 0) + 6 * k; }
+  // Appends a device or tool block ("device[name].tx" ...); returns its offset.
+  int AddPoseBlock(Kind kind, const std::string& name, int link);
   bool IsLinkError(int i) const { return i < 4 * num_links; }
   Kind KindOf(int i) const;
   // The block parameter i is in: its first index and size (4, 6 or 9).
@@ -134,6 +151,16 @@ struct IdentifyLayout {
   int BlockSize(int i) const;
   // The target whose global block holds parameter i (KindOf(i) == kTarget).
   int TargetOf(int i) const;
+  // The pose block holding parameter i (KindOf(i) is kDevice or kTool), pose_blocks index.
+  int PoseBlockOf(int i) const { return (i - PoseBlockOffset(0)) / 6; }
+};
+
+// Pose measurements' errors of one device (t_E, Log R_E of calib/pose_cost.h): RMS per axis.
+struct PoseRms {
+  std::string device;
+  int measurements = 0;
+  double position_before = 0, position_after = 0;  // mm per axis: sqrt(Σ|t_E|² / (3·measurements))
+  double angle_before = 0, angle_after = 0;        // rad per axis: sqrt(Σ|Log R_E|² / (3·measurements))
 };
 
 struct ReprojectionRms {
@@ -231,6 +258,11 @@ struct IdentificationResult {
   double rms_before = 0, rms_after = 0;    // px per axis, every corner
   std::vector<ReprojectionRms> rms_per_camera, rms_per_frame;
   std::vector<ObservationFlag> down_weighted;  // |r| > loss_scale at the solution (or no residual)
+  // Pose measurements (AddPoseMeasurements): per device, the RMS of the measurements' errors
+  // before and after; per device and tool, its identified pose in its parent frame.
+  std::vector<PoseRms> pose_rms;
+  int num_poses = 0;
+  std::vector<Eigen::Isometry3d> parent_from_device, parent_from_tool;  // PoseObservations order
   std::vector<std::string> warnings;           // e.g. frames where a camera sees no tag
   SolverSummary summary;
   // Seconds spent, for the benchmark: the Ceres solves, and the estimability + covariance work.
@@ -299,12 +331,49 @@ struct IdentifyProblem {
   };
   std::vector<ResidualTerm> extra_terms;
 
+  // Pose measurements added by AddPoseMeasurements (empty without).
+  struct PoseObservations {
+    std::vector<PoseFrameMount> devices, tools;  // the set's
+    PoseStartPoses start;                        // start poses (given, else from the measurements)
+    std::vector<int> device_block, tool_block;   // per device / tool: offset in x, -1 when known
+    std::vector<PoseResidualData> residuals;     // per measurement (around the start poses)
+    std::vector<int> device, frame, term;        // per measurement: device, frame, extra_terms index
+  } poses;
+
   int LocalSize(int frame) const;
   // Offset of a free target's pose in frame f's local vector; -1 when it has none there.
   int LocalTargetOffset(int frame, int target) const;
   std::vector<Eigen::VectorXd> ZeroLocal() const;    // per frame, LocalSize zeros
 };
 IdentifyProblem BuildIdentifyProblem(const CaptureData& data, const IdentifyOptions& options);
+
+// Pose measurements (issue 13, docs/pose-measurements.md) as observations of the same problem.
+//
+// Frames. A pose measurement is taken at a frame of the capture: the one whose id
+// (CaptureData::frame_ids, "#i" where absent) equals the measurement's id, whose joint readings
+// must then equal the measurement's (within kPoseFrameJointTolerance: the same encoder reading,
+// written twice); a measurement whose id names no frame is a frame of its own, appended
+// (joint readings, no images). A frame's corners and its pose measurement then share the frame's
+// joint offsets δq_f, as they share the true joints. AddPoseFrames does the matching and the
+// appending (before BuildIdentifyProblem: the problem refers to the data's frames); it returns
+// per measurement its frame. Throws IdentifyError naming the file, line and joint that disagree.
+inline constexpr double kPoseFrameJointTolerance = 1e-6;  // rad (revolute) or mm (prismatic)
+std::vector<int> AddPoseFrames(const PoseMeasurementSet& poses, CaptureData* data);
+// The problem of the corners of `data` plus `poses` (AddPoseFrames must have run on data). With
+// no corners at all (pose measurements only) the cameras and targets take no part: their blocks
+// are held at their nominal / identity start (IdentifyProblem::reference, said so in
+// reference_note), the pixel σ is not estimated, and intrinsics cannot be estimated (refused).
+IdentifyProblem BuildIdentifyProblem(const CaptureData& data, const IdentifyOptions& options,
+                                     const PoseMeasurementSet& poses);
+// Adds the devices' and tools' blocks (IdentifyLayout pose blocks, start 0: the start poses of
+// StartPoses) and one 6-row ResidualTerm per measurement (calib/pose_cost.h, whitened by its σ),
+// on the frame with the measurement's id, to a built problem. A `known` device or tool has no
+// block: the residual holds it at its pose. Throws IdentifyError for a measurement whose frame is
+// not in p->data (run AddPoseFrames first) or whose readings differ from the frame's.
+void AddPoseMeasurements(const PoseMeasurementSet& poses, IdentifyProblem* p);
+// Per measurement, its error (t_E mm; Log R_E rad) at x and the frames' local vectors dq.
+std::vector<Vector6d> EvaluatePoses(const IdentifyProblem& p, const Eigen::VectorXd& x,
+                                    const std::vector<Eigen::VectorXd>& dq);
 // Steps 2.. on a built problem: what IdentifyHead does after BuildIdentifyProblem. A caller that
 // adds residuals (IdentifyProblem::extra_terms, e.g. pose measurements) builds, adds, then calls this.
 IdentificationResult IdentifyFromProblem(const IdentifyProblem& problem, const IdentifyOptions& options);
@@ -340,7 +409,8 @@ FrameInformation ComputeFrameInformation(const IdentifyProblem& p, int frame, co
                                          const Eigen::VectorXd& joint_sigma);
 
 // The physical range b of every parameter (Estimability::gauge_bound): 5° and 10 mm for link
-// errors, 10° and 20 mm for mounts, 20° and 200 mm for the target, 100 px / 1 for intrinsics.
+// errors, 10° and 20 mm for mounts and tools, 20° and 200 mm for the target and devices, 100 px / 1
+// for intrinsics.
 Eigen::VectorXd GaugeBound(const IdentifyLayout& layout);
 
 // Residuals of every corner at x and the frames' local vectors dq (px; ok[i] false where the
@@ -353,6 +423,7 @@ CornerResiduals EvaluateCorners(const IdentifyProblem& p, const Eigen::VectorXd&
 
 // One line per pose that takes up null directions of link errors (IdentificationResult::absorbed):
 // "the pose of static camera 'cam' (mount[cam]) absorbs dd[pan], dtheta[pan]".
+// Pose blocks: "the pose of device 'tracker' (device[tracker])", "the mount of tool 'nest' on link 'el' (tool[nest])".
 std::vector<std::string> DescribeAbsorption(const Head& head, const std::vector<TargetMount>& targets,
                                             const IdentifyLayout& layout, const IdentifiabilityAnalysis& analysis);
 

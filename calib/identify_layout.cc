@@ -33,18 +33,29 @@ IdentifyLayout::IdentifyLayout(const Head& head, const std::vector<TargetMount>&
   }
 }
 
+int IdentifyLayout::AddPoseBlock(Kind kind, const std::string& name, int link) {
+  const int offset = PoseBlockOffset(static_cast<int>(pose_blocks.size()));
+  pose_blocks.push_back({kind, name, link});
+  static const char* kPose[6] = {"tx", "ty", "tz", "rx", "ry", "rz"};
+  for (const char* p : kPose) labels.push_back((kind == Kind::kDevice ? "device[" : "tool[") + name + "]." + p);
+  return offset;
+}
+
 IdentifyLayout::Kind IdentifyLayout::KindOf(int i) const {
   if (i < 4 * num_links) return Kind::kLinkError;
   if (i < MountOffset(0) + 6 * num_cameras) return Kind::kMount;
   if (i < IntrinsicsOffset(0)) return Kind::kTarget;
-  return Kind::kIntrinsics;
+  if (i < PoseBlockOffset(0)) return Kind::kIntrinsics;
+  return pose_blocks[PoseBlockOf(i)].kind;
 }
 
 int IdentifyLayout::BlockSize(int i) const {
   switch (KindOf(i)) {
     case Kind::kLinkError: return 4;
     case Kind::kMount:
-    case Kind::kTarget: return 6;
+    case Kind::kTarget:
+    case Kind::kDevice:
+    case Kind::kTool: return 6;
     case Kind::kIntrinsics: return kIntrinsicsSize;
   }
   return 0;
@@ -59,6 +70,8 @@ int IdentifyLayout::BlockStart(int i) const {
       return base + 6 * ((i - base) / 6);
     }
     case Kind::kIntrinsics: return IntrinsicsOffset((i - IntrinsicsOffset(0)) / kIntrinsicsSize);
+    case Kind::kDevice:
+    case Kind::kTool: return PoseBlockOffset(PoseBlockOf(i));
   }
   return 0;
 }

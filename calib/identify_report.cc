@@ -66,6 +66,7 @@ std::string FormatIdentificationReport(const IdentificationResult& r, const Capt
   std::snprintf(buf, sizeof buf, "%d frames, %d corners; cost per corner %.4g -> %.4g\n", data.num_frames(),
                 r.num_corners, r.cost_before, r.cost_after);
   s << buf;
+  if (r.num_poses > 0) s << r.num_poses << " pose measurements (given sigma)\n";
   s << "noise (errors in variables): pixel sigma " << r.noise.pixel_sigma << " px per axis (estimated, redundancy "
     << r.noise.pixel_redundancy << ")";
   for (int j = 0; j < r.noise.joint_sigma.size(); ++j) {
@@ -128,7 +129,9 @@ std::string FormatIdentificationReport(const IdentificationResult& r, const Capt
     std::snprintf(buf, sizeof buf, "  %-60s = %12.6f %-2s sigma %.6f %s\n", d.c_str(), v, unit.c_str(), sg, unit.c_str());
     s << buf;
   }
-  s << "  (mount and target rows are corrections to the nominal mount and to the solvePnP start pose)\n";
+  s << "  (mount and target rows are corrections to the nominal mount and to the solvePnP start pose";
+  if (!r.layout.pose_blocks.empty()) s << "; device and tool rows to their start poses (docs/pose-measurements.md)";
+  s << ")\n";
   s << "\nreprojection RMS (px per axis), before -> after:\n";
   std::snprintf(buf, sizeof buf, "  all corners   %9.4f -> %.4f\n", r.rms_before, r.rms_after);
   s << buf;
@@ -139,6 +142,15 @@ std::string FormatIdentificationReport(const IdentificationResult& r, const Capt
   for (const ReprojectionRms& f : r.rms_per_frame) {
     std::snprintf(buf, sizeof buf, "  frame %-9s %9.4f -> %.4f  (%d corners)\n", f.name.c_str(), f.before, f.after, f.corners);
     s << buf;
+  }
+  if (!r.pose_rms.empty()) {
+    s << "\npose measurements, RMS per axis of the error in the measured tool frame, before -> after:\n";
+    for (const PoseRms& p : r.pose_rms) {
+      std::snprintf(buf, sizeof buf, "  device %-8s %9.4f -> %.4f mm  %9.5f -> %.5f deg  (%d measurements)\n",
+                    p.device.c_str(), p.position_before, p.position_after, RadToDeg(p.angle_before),
+                    RadToDeg(p.angle_after), p.measurements);
+      s << buf;
+    }
   }
   std::snprintf(buf, sizeof buf, "\ndown-weighted by the robust loss (|r| above its scale): %zu of %d corners (%.1f %%; a "
                 "warning above %.0f %%)\n", r.down_weighted.size(), r.num_corners,
@@ -164,6 +176,14 @@ std::string FormatIdentificationJson(const IdentificationResult& r, const Captur
   j["residual_sigma_px"] = Num(r.residual_sigma);
   j["rms_before_px"] = Num(r.rms_before);
   j["rms_after_px"] = Num(r.rms_after);
+  if (r.num_poses > 0) {
+    nlohmann::json pr = nlohmann::json::array();
+    for (const PoseRms& p : r.pose_rms)
+      pr.push_back({{"device", p.device}, {"measurements", p.measurements}, {"position_rms_before_mm", Num(p.position_before)},
+                    {"position_rms_after_mm", Num(p.position_after)}, {"angle_rms_before_rad", Num(p.angle_before)},
+                    {"angle_rms_after_rad", Num(p.angle_after)}});
+    j["pose_measurements"] = {{"count", r.num_poses}, {"per_device", pr}};
+  }
   j["gauge_resolution"] = r.gauge_resolution;
   j["covariance_method"] = r.covariance_method;
   nlohmann::json noise = {{"pixel_sigma_px", Num(r.noise.pixel_sigma)}, {"pixel_redundancy", Num(r.noise.pixel_redundancy)},

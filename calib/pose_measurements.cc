@@ -535,7 +535,10 @@ PoseResidualData PoseResidualFor(const Head& head, const PoseMeasurementSet& set
   d.head = &head;
   d.device_link = set.devices[m.device].link;
   d.parent_from_device = start.parent_from_device[m.device];
-  d.device_correction = PoseCorrection::kRight;
+  // A device standing in the world is corrected in the base frame (like identify's static target:
+  // a rotation about the first joint's axis is then one coefficient of the block, as dθ of the first
+  // link is); a device on a link in its own frame, like a camera mount.
+  d.device_correction = d.device_link < 0 ? PoseCorrection::kLeft : PoseCorrection::kRight;
   d.tool_link = set.tools[m.tool].link;
   d.parent_from_tool = start.parent_from_tool[m.tool];
   // A tool on the base is corrected in the base frame, like identify's static target.

@@ -100,10 +100,10 @@ struct PoseStartPoses {
 };
 PoseStartPoses StartPoses(const Head& head, const PoseMeasurementSet& set);
 
-// The residual data of measurement i around the given start poses (calib/pose_cost.h). The device
-// block is right-multiplied (in the device frame, like a camera mount, static or not); the tool
-// block too when the tool is on a link (like a target on a link), left-multiplied in the base
-// frame when the tool is on the base (like identify's static target).
+// The residual data of measurement i around the given start poses (calib/pose_cost.h). A block of
+// a device or tool on the base is left-multiplied, in the base frame (like identify's static
+// target: a tracker standing in the world); on a link it is right-multiplied, in its own frame
+// (like a camera mount or a target on a link).
 PoseResidualData PoseResidualFor(const Head& head, const PoseMeasurementSet& set, const PoseStartPoses& start,
                                  int i);
 

@@ -14,8 +14,11 @@
 #include <cstdio>
 #include <random>
 
+#include "calib/identify.h"
 #include "model/kinematics.h"
 #include "model/units.h"
+#include "pose_simulation.h"
+#include "random_capture.h"
 #include "random_head.h"
 
 namespace avs {
@@ -380,6 +383,111 @@ TEST(PoseCost, RefusesInconsistentData) {
   refused([](PoseResidualData* d) { d->device_link = -2; });
   refused([](PoseResidualData* d) { d->joints = Eigen::VectorXd::Zero(1); });
   EXPECT_THROW(MakePoseCost(JacobianKind::kAutodiff, c.data), std::invalid_argument);
+}
+
+// The pose terms as observations of the identification (AddPoseMeasurements): the whitened
+// Jacobian of every pose term over the whole parameter vector x and the frame's local vector
+// (scattered from the term's blocks, as the per-frame elimination does) against central
+// differences of the test's exact model: ForwardKinematics with x's link errors at reading + δq,
+// base_from_device = D(device block) · start (left-multiplied, base frame), base_from_tool =
+// base_from_link · start · D(tool block), the residual in the measured tool frame. On a random
+// head with a prismatic slide and skewed axes, mixed with its corners, at a point away from zero;
+// with the tracker estimated, then known (no block: its columns must not exist).
+TEST(PoseCost, PoseTermsOfTheIdentifyProblemMatchFiniteDifferencesOfTheExactModel) {
+  for (bool known : {false, true}) {
+    SCOPED_TRACE(known ? "known tracker" : "estimated tracker");
+    std::mt19937_64 rng(4242);
+    const Head head = testing::RandomCameraHead(testing::HeadFamily::kSlide, &rng, 1000);
+    testing::RandomCaptureOptions co;
+    co.frames = 8;
+    const testing::RandomCapture cap = testing::MakeRandomCapture(head, testing::RandomErrors(head, &rng, 0.002, 0.3), co);
+    CaptureData data = cap.data;
+    std::vector<std::string> ids;
+    for (int f = 0; f < data.num_frames(); ++f) ids.push_back(data.FrameName(f));
+    const int tool_link = head.cameras()[1].link;
+    Eigen::Isometry3d tracker = RandomPose(&rng, 100, 0.3);
+    tracker.translation() += Eigen::Vector3d(2500, 0, 0);
+    const Eigen::Isometry3d tool = RandomPose(&rng, 60, 1.0);
+    testing::PoseSimulationOptions po;
+    PoseMeasurementSet set = testing::MeasurePoses(head, cap.link_errors, ids, cap.true_joints, data.frame_joints, tool_link,
+                                                   tracker, tool * RandomPose(&rng, 1, 0.01), tool, po, &rng);
+    if (known) set.devices[0].parent_from_frame = tracker, set.devices[0].known = true;
+    AddPoseFrames(set, &data);
+    ASSERT_EQ(data.num_frames(), cap.data.num_frames());  // every measurement on a frame with images
+    const IdentifyProblem p = BuildIdentifyProblem(data, IdentifyOptions{}, set);
+    ASSERT_EQ(p.extra_terms.size(), set.measurements.size());
+    ASSERT_EQ(p.layout.pose_blocks.size(), known ? 1u : 2u);
+    const int device_block = known ? -1 : p.layout.PoseBlockOffset(0);
+    const int tool_block = p.layout.PoseBlockOffset(known ? 0 : 1);
+    EXPECT_EQ(p.layout.labels[tool_block + 3], "tool[nest].rx");
+    const int n = p.layout.size(), nq = head.num_joints(), ne = head.num_errors();
+    // A point away from zero: link errors, poses and joint offsets of realistic size.
+    Eigen::VectorXd x = p.start;
+    x.head(ne) = testing::RandomErrors(head, &rng, 0.003, 0.5);
+    for (int b : {device_block, tool_block})
+      if (b >= 0)
+        for (int k = 0; k < 6; ++k) x[b + k] = U(&rng, k < 3 ? 5.0 : 0.02);
+    for (int i = 0; i < set.num_measurements(); ++i) {
+      const IdentifyProblem::ResidualTerm& t = p.extra_terms[i];
+      const int f = t.frame, nl = p.LocalSize(f);
+      Eigen::VectorXd local = Eigen::VectorXd::Zero(nl);
+      for (int j = 0; j < nq; ++j) local[j] = head.joints()[j].type == JointType::kRevolute ? U(&rng, 0.005) : U(&rng, 0.2);
+      const PoseResidualData& d = p.poses.residuals[i];
+      const auto model = [&](const Eigen::VectorXd& xv, const Eigen::VectorXd& lv) {
+        KinematicsData kin(head);
+        const Eigen::VectorXd errors = xv.head(ne);
+        ForwardKinematics(head, d.joints + lv.head(nq), &errors, &kin);
+        auto block = [&](int b) {
+          std::vector<double> v(6, 0.0);
+          if (b >= 0)
+            for (int k = 0; k < 6; ++k) v[k] = xv[b + k];
+          return v;
+        };
+        const Eigen::Isometry3d base_from_device = D(block(device_block)) * p.poses.start.parent_from_device[0];
+        const Eigen::Isometry3d base_from_tool =
+            kin.base_from_link[tool_link] * p.poses.start.parent_from_tool[0] * D(block(tool_block));
+        const Eigen::Isometry3d tp = base_from_device.inverse() * base_from_tool, tm = d.device_from_tool;
+        Vector6d r;
+        r.head<3>() = tm.linear().transpose() * (tp.translation() - tm.translation()) / d.sigma_position;
+        r.tail<3>() = Log(tm.linear().transpose() * tp.linear()) / d.sigma_angle;
+        return r;
+      };
+      // The code's Jacobian, scattered into [x | local].
+      std::vector<const double*> ptr;
+      std::vector<std::vector<double>> jac(t.blocks.size());
+      std::vector<double*> jp;
+      for (size_t b = 0; b < t.blocks.size(); ++b) {
+        const BlockRef& r = t.blocks[b];
+        ASSERT_NE(r.where, BlockRef::Where::kConstant);
+        ptr.push_back(r.where == BlockRef::Where::kGlobal ? x.data() + r.offset : local.data() + r.offset);
+        jac[b].resize(6 * r.size);
+        jp.push_back(jac[b].data());
+      }
+      Vector6d res;
+      ASSERT_TRUE(t.evaluate(ptr.data(), res.data(), jp.data()));
+      EXPECT_LT((res - model(x, local)).norm(), 1e-9 * (1 + res.norm()));
+      Eigen::MatrixXd ja = Eigen::MatrixXd::Zero(6, n + nl);
+      for (size_t b = 0; b < t.blocks.size(); ++b) {
+        const BlockRef& r = t.blocks[b];
+        for (int row = 0; row < 6; ++row)
+          for (int k = 0; k < r.size; ++k)
+            ja(row, (r.where == BlockRef::Where::kGlobal ? 0 : n) + r.offset + k) += jac[b][row * r.size + k];
+      }
+      for (int c = 0; c < n + nl; ++c) {
+        const double h = 1e-6;
+        Eigen::VectorXd xp = x, xm = x, lp = local, lm = local;
+        if (c < n) xp[c] += h, xm[c] -= h;
+        else lp[c - n] += h, lm[c - n] -= h;
+        const Vector6d col = (model(xp, lp) - model(xm, lm)) / (2 * h);
+        EXPECT_LT((ja.col(c) - col).norm(), 1e-6 * (1 + col.norm()))
+            << "measurement " << i << " column " << (c < n ? p.layout.labels[c] : "local " + std::to_string(c - n));
+      }
+      // The device's columns exist only when it is estimated.
+      if (known) {
+        EXPECT_EQ(p.layout.labels[n - 6], "tool[nest].tx");
+      }
+    }
+  }
 }
 
 }  // namespace

@@ -32,11 +32,8 @@ PoseSimulation SimulatePoses(const Head& head, int tool_link, const Eigen::Isome
   s.base_from_device = base_from_device;
   s.link_from_tool = link_from_tool * Exp(Eigen::Vector3d(u(rng), u(rng), u(rng)),
                                           DegToRad(0.5) * Eigen::Vector3d(u(rng), u(rng), u(rng)));
-  PoseMeasurementSet& set = s.set;
-  set.path = "simulated";
-  set.devices = {{"tracker", -1, std::nullopt, false, 1}};
-  set.tools = {{"nest", tool_link, link_from_tool, false, 2}};
-  KinematicsData kin(head);
+  std::vector<std::string> ids;
+  std::vector<Eigen::VectorXd> readings;
   for (int f = 0; f < o.frames; ++f) {
     Eigen::VectorXd q(head.num_joints()), reading(head.num_joints());
     for (int j = 0; j < head.num_joints(); ++j) {
@@ -45,22 +42,42 @@ PoseSimulation SimulatePoses(const Head& head, int tool_link, const Eigen::Isome
       const bool rev = jt.type == JointType::kRevolute;
       reading[j] = q[j] + n(rng) * (rev ? o.encoder_noise_angle : o.encoder_noise_length);
     }
-    ForwardKinematics(head, q, &s.link_errors, &kin);
-    const Eigen::Isometry3d base_from_tool = kin.base_from_link[tool_link] * s.link_from_tool;
-    const Eigen::Isometry3d exact = base_from_device.inverse() * base_from_tool;
+    ids.push_back("f" + std::to_string(100 + f).substr(1));
+    s.true_joints.push_back(q);
+    readings.push_back(reading);
+  }
+  s.set = MeasurePoses(head, s.link_errors, ids, s.true_joints, readings, tool_link, base_from_device, s.link_from_tool,
+                       link_from_tool, o, &rng);
+  return s;
+}
+
+PoseMeasurementSet MeasurePoses(const Head& head, const Eigen::VectorXd& link_errors,
+                                const std::vector<std::string>& ids, const std::vector<Eigen::VectorXd>& true_joints,
+                                const std::vector<Eigen::VectorXd>& readings, int tool_link,
+                                const Eigen::Isometry3d& base_from_device, const Eigen::Isometry3d& true_link_from_tool,
+                                const Eigen::Isometry3d& nominal_link_from_tool, const PoseSimulationOptions& o,
+                                std::mt19937_64* rng) {
+  std::normal_distribution<double> n(0, 1);
+  PoseMeasurementSet set;
+  set.path = "simulated";
+  set.devices = {{"tracker", -1, std::nullopt, false, 1}};
+  set.tools = {{"nest", tool_link, nominal_link_from_tool, false, 2}};
+  KinematicsData kin(head);
+  for (size_t f = 0; f < ids.size(); ++f) {
+    ForwardKinematics(head, true_joints[f], &link_errors, &kin);
+    const Eigen::Isometry3d exact = base_from_device.inverse() * kin.base_from_link[tool_link] * true_link_from_tool;
     PoseMeasurement m;
-    m.id = "f" + std::to_string(100 + f).substr(1);
+    m.id = ids[f];
     m.file = set.path;
-    m.line = f + 1;
-    m.joints = reading;
-    m.device_from_tool = exact * Exp(Eigen::Vector3d::Zero(), o.sigma_angle * Eigen::Vector3d(n(rng), n(rng), n(rng)));
-    m.device_from_tool.translation() += o.sigma_position * Eigen::Vector3d(n(rng), n(rng), n(rng));
+    m.line = static_cast<int>(f) + 1;
+    m.joints = readings[f];
+    m.device_from_tool = exact * Exp(Eigen::Vector3d::Zero(), o.sigma_angle * Eigen::Vector3d(n(*rng), n(*rng), n(*rng)));
+    m.device_from_tool.translation() += o.sigma_position * Eigen::Vector3d(n(*rng), n(*rng), n(*rng));
     m.sigma_position = o.sigma_position;
     m.sigma_angle = o.sigma_angle;
     set.measurements.push_back(m);
-    s.true_joints.push_back(q);
   }
-  return s;
+  return set;
 }
 
 }  // namespace avs::testing

@@ -40,4 +40,15 @@ struct PoseSimulation {
 PoseSimulation SimulatePoses(const Head& head, int tool_link, const Eigen::Isometry3d& base_from_device,
                              const Eigen::Isometry3d& link_from_tool, const PoseSimulationOptions& options);
 
+// The measurements alone, at given frames (e.g. those of a corner capture, to mix both): per
+// frame its id, true joints and readings; the device "tracker" on the base at base_from_device
+// (true, no start pose given), the tool "nest" on tool_link at true_link_from_tool (truth) with
+// nominal_link_from_tool as its start pose. Noise: options' σ_position, σ_angle.
+PoseMeasurementSet MeasurePoses(const Head& head, const Eigen::VectorXd& link_errors,
+                                const std::vector<std::string>& ids, const std::vector<Eigen::VectorXd>& true_joints,
+                                const std::vector<Eigen::VectorXd>& readings, int tool_link,
+                                const Eigen::Isometry3d& base_from_device, const Eigen::Isometry3d& true_link_from_tool,
+                                const Eigen::Isometry3d& nominal_link_from_tool, const PoseSimulationOptions& options,
+                                std::mt19937_64* rng);
+
 }  // namespace avs::testing

@@ -1,108 +1,50 @@
-// Pose measurements in a solve: the eye-to-hand case of issue 13 with a static tracker measuring
-// a tool on the last link of a simulated two-axis positioner, noise of the stated σ. The problem
-// here is a small Ceres problem of the test (link errors, tracker pose, tool mount, per-frame
-// joint offsets with their encoder prior) built from MakePoseCost, to check the residual and its
-// Jacobian where they matter: the identified errors and their σ.
+// Pose measurements in the identification (issue 13): the eye-to-hand case with a static
+// tracker measuring a tool on the last link of a simulated two-axis positioner, noise of the
+// stated σ, identified by the ONE problem of calib/identify.h (BuildIdentifyProblem with the
+// pose set: link errors, the tracker's pose and the tool's mount as layout blocks, per-frame
+// joint offsets with their encoder prior, eliminated per frame; the same covariance,
+// estimability and absorption analysis as corners get).
 //
 // What is estimable is derived by hand, independently of the code: on a two-axis positioner,
 // whatever sits before the first joint's rotation (dθ, dd of the first link: a rotation about and
 // a shift along its axis, which commute with the joint) is taken up by the tracker's pose, and
 // whatever sits after the second joint's rotation (all four errors of the last link) by the tool
 // mount. What remains is dr and dα of the first link: the distance and the angle between the two
-// axes. The test checks that the information's null space is exactly that, and that the two
-// estimable errors land within 3σ of the truth over several seeds.
-#include <ceres/ceres.h>
+// axes. The test checks that the identification measures exactly those two, that the absorption
+// lines name the tracker for the first and the tool for the second group, and that the two land
+// within 3σ of the truth over 20 seeds with a normalised-error RMS near 1.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
 
+#include "calib/identify.h"
 #include "calib/pose_cost.h"
 #include "calib/pose_measurements.h"
 #include "model/io/atomic_file.h"
 #include "model/io/head_file.h"
+#include "model/io/input_file.h"
 #include "model/io/parse_number.h"
 #include "model/io/yaml_node.h"
 #include "model/units.h"
+#include "calib/identify_report.h"
 #include "pose_simulation.h"
+#include "random_capture.h"
+#include "random_head.h"
+#include "temp_dir.h"
 
 namespace avs {
 namespace {
 
-// Prior δq_j / σ_j of a frame's joint offsets (errors in variables).
-struct JointPrior {
-  template <typename T>
-  bool operator()(const T* dq, T* r) const {
-    for (int j = 0; j < 2; ++j) r[j] = dq[j] / T(sigma[j]);
-    return true;
-  }
-  double sigma[2];
-};
-
-struct Solved {
-  Eigen::VectorXd x;           // [link errors (8), device (6), tool (6)]
-  Eigen::VectorXd sigma;       // of x, from the pseudo-inverse (meaningful where estimable)
-  Eigen::MatrixXd null_space;  // orthonormal, of the column-scaled information (rows: x's entries)
-  double final_cost = 0;
-};
-
-Solved SolvePoses(const Head& head, const PoseMeasurementSet& set, double encoder_sigma) {
-  const PoseStartPoses start = StartPoses(head, set);
-  std::vector<double> x(20, 0.0);
-  std::vector<std::vector<double>> dq(set.num_measurements(), std::vector<double>(2, 0.0));
-  ceres::Problem problem;
-  std::vector<double*> globals = {x.data(), x.data() + 4, x.data() + 8, x.data() + 14};
-  for (int i = 0; i < set.num_measurements(); ++i) {
-    const PoseResidualData d = PoseResidualFor(head, set, start, i);
-    EXPECT_EQ(PoseCostLinks(head, d.device_link, d.tool_link), (std::vector<int>{0, 1}));
-    problem.AddResidualBlock(MakePoseCost(JacobianKind::kAnalytic, d).release(), nullptr,
-                             {globals[0], globals[1], globals[2], globals[3], dq[i].data()});
-    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<JointPrior, 2, 2>(
-                                 new JointPrior{{encoder_sigma, encoder_sigma}}),
-                             nullptr, dq[i].data());
-  }
-  ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_QR;
-  so.max_num_iterations = 100;
-  so.function_tolerance = 1e-14;
-  so.gradient_tolerance = 1e-14;
-  so.parameter_tolerance = 1e-14;
-  ceres::Solver::Summary summary;
-  ceres::Solve(so, &problem, &summary);
-  EXPECT_TRUE(summary.IsSolutionUsable()) << summary.BriefReport();
-  // The whitened Jacobian at the solution, globals then the frames' offsets.
-  std::vector<double*> order = globals;
-  for (auto& b : dq) order.push_back(b.data());
-  ceres::Problem::EvaluateOptions eo;
-  eo.parameter_blocks = order;
-  ceres::CRSMatrix crs;
-  double cost = 0;
-  problem.Evaluate(eo, &cost, nullptr, nullptr, &crs);
-  Eigen::MatrixXd j = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
-  for (int r = 0; r < crs.num_rows; ++r)
-    for (int k = crs.rows[r]; k < crs.rows[r + 1]; ++k) j(r, crs.cols[k]) = crs.values[k];
-  // Column scaling by a physical range (5°, 10 mm for link errors; 20°, 200 mm for the poses;
-  // 1° for joint offsets) so the null space is judged in comparable units.
-  Eigen::VectorXd scale(crs.num_cols);
-  for (int c = 0; c < crs.num_cols; ++c) {
-    const bool link = c < 8, pose = c >= 8 && c < 20;
-    const bool angular = link ? DhIsAngular(c % 4) : pose ? (c - 8) % 6 >= 3 : true;
-    scale[c] = link ? (angular ? DegToRad(5) : 10) : pose ? (angular ? DegToRad(20) : 200) : DegToRad(1);
-  }
-  const Eigen::MatrixXd js = j * scale.asDiagonal();
-  Eigen::JacobiSVD<Eigen::MatrixXd> svd(js, Eigen::ComputeThinV);
-  const Eigen::VectorXd s = svd.singularValues();
-  int rank = 0;
-  while (rank < s.size() && s[rank] > 1e-8 * s[0]) ++rank;
-  Solved out;
-  out.x = Eigen::Map<Eigen::VectorXd>(x.data(), 20);
-  out.null_space = svd.matrixV().rightCols(s.size() - rank).topRows(20);
-  Eigen::MatrixXd cov = Eigen::MatrixXd::Zero(crs.num_cols, crs.num_cols);
-  for (int k = 0; k < rank; ++k) cov += svd.matrixV().col(k) * svd.matrixV().col(k).transpose() / (s[k] * s[k]);
-  cov = scale.asDiagonal() * cov * scale.asDiagonal();
-  out.sigma = cov.diagonal().head(20).cwiseSqrt();
-  out.final_cost = summary.final_cost;
-  return out;
+// The identification of pose measurements alone: a capture of the head with no corners, the
+// frames those of the measurements. `data` is kept (the result's problem refers to it).
+IdentificationResult IdentifyPoses(const Head& head, const PoseMeasurementSet& set, const IdentifyOptions& options,
+                                   CaptureData* data) {
+  data->head = &head;
+  data->intrinsics.assign(head.num_cameras(), CameraIntrinsics{});
+  AddPoseFrames(set, data);
+  return IdentifyFromProblem(BuildIdentifyProblem(*data, options, set), options);
 }
 
 Eigen::Isometry3d Tracker() {
@@ -126,48 +68,59 @@ TEST(PoseSolve, EyeToHandPositionerWithTrackerRecoversTheEstimableErrors) {
   const int dr_az = 4 * az + kR, dalpha_az = 4 * az + kAlpha;
   double sum_sq = 0;
   int count = 0;
-  for (uint64_t seed = 1; seed <= 6; ++seed) {
+  for (uint64_t seed = 1; seed <= 20; ++seed) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
     testing::PoseSimulationOptions o;
     o.seed = seed;
     const testing::PoseSimulation sim = testing::SimulatePoses(head, el, tracker, tool, o);
-    const Solved r = SolvePoses(head, sim.set, o.encoder_noise_angle);
-    // Whitened cost ~ half the redundancy: 6·30 + 2·30 rows, 20 + 60 unknowns, 6 of them null.
-    const double redundancy = 6 * 30 + 2 * 30 - (80 - r.null_space.cols());
-    EXPECT_NEAR(2 * r.final_cost / redundancy, 1.0, 0.35) << "seed " << seed;
-    // Null space: six directions, each of them tying the tracker pose or the tool mount to exactly
-    // the link errors the reasoning above names, and none touching dr[az] or dα[az].
-    ASSERT_EQ(r.null_space.cols(), 6) << "seed " << seed;
-    // Parameter i alone is estimable iff its row of the (scaled, orthonormal) null space is zero.
-    for (int i = 0; i < 8; ++i) {
-      const double in_null = r.null_space.row(i).norm();
-      const bool absorbed = i == 4 * az + kTheta || i == 4 * az + kD || i >= 4 * el;
-      if (absorbed) {
-        EXPECT_GT(in_null, 1e-3) << head.ErrorLabel(i) << " seed " << seed;
-      } else {
-        EXPECT_LT(in_null, 1e-6) << head.ErrorLabel(i) << " seed " << seed;
-      }
+    CaptureData data;
+    const IdentificationResult r = IdentifyPoses(head, sim.set, IdentifyOptions{}, &data);
+    ASSERT_TRUE(r.converged) << r.message;
+    EXPECT_EQ(r.num_corners, 0);
+    EXPECT_EQ(r.num_poses, 30);
+    EXPECT_TRUE(r.noise.trusted) << r.noise.note;
+    // The layout names the pose blocks; the camera and the target are not in the problem.
+    EXPECT_EQ(r.layout.labels[r.layout.PoseBlockOffset(0)], "device[tracker].tx");
+    EXPECT_EQ(r.layout.labels[r.layout.PoseBlockOffset(1) + 5], "tool[nest].rz");
+    EXPECT_FALSE(r.reference.empty());
+    // Measured: exactly dr[az] and dα[az] of the link errors.
+    for (int i = 0; i < head.num_errors(); ++i)
+      EXPECT_EQ(r.measured[i], i == dr_az || i == dalpha_az) << head.ErrorLabel(i);
+    // The absorption lines: the tracker's pose takes dθ, dd of az; the tool's mount the four of el.
+    std::string device_line, tool_line;
+    for (const std::string& line : r.absorbed) {
+      if (line.find("(device[tracker])") != std::string::npos) device_line = line;
+      if (line.find("(tool[nest])") != std::string::npos) tool_line = line;
     }
-    // The first link's dθ, dd move with the tracker's pose only; the last link's with the tool's.
-    for (int k = 0; k < 6; ++k) {
-      const Eigen::VectorXd v = r.null_space.col(k);
-      const bool device = v.segment(8, 6).norm() > 1e-9, tool_block = v.segment(14, 6).norm() > 1e-9;
-      EXPECT_TRUE(device || tool_block);
-    }
+    EXPECT_NE(device_line.find("dtheta[az]"), std::string::npos) << device_line;
+    EXPECT_NE(device_line.find("dd[az]"), std::string::npos) << device_line;
+    EXPECT_EQ(device_line.find("[el]"), std::string::npos) << device_line;
+    for (const char* e : {"dtheta[el]", "dd[el]", "dr[el]", "dalpha[el]"})
+      EXPECT_NE(tool_line.find(e), std::string::npos) << tool_line;
+    EXPECT_EQ(tool_line.find("[az]"), std::string::npos) << tool_line;
+    if (seed == 1)
+      for (const std::string& line : r.absorbed) std::printf("absorbed: %s\n", line.c_str());
     for (int i : {dr_az, dalpha_az}) {
-      const double z = (r.x[i] - sim.link_errors[i]) / r.sigma[i];
-      EXPECT_LT(std::abs(z), 3.0) << head.ErrorLabel(i) << " seed " << seed << ": " << r.x[i] << " vs "
-                                  << sim.link_errors[i] << " σ " << r.sigma[i];
+      const double z = (r.estimate[i] - sim.link_errors[i]) / r.sigma[i];
+      EXPECT_LT(std::abs(z), 3.0) << head.ErrorLabel(i) << ": " << r.estimate[i] << " vs " << sim.link_errors[i]
+                                  << " σ " << r.sigma[i];
       sum_sq += z * z;
       ++count;
     }
+    // The errors after the solve are at the level of the stated σ (per axis).
+    ASSERT_EQ(r.pose_rms.size(), 1u);
+    EXPECT_GT(r.pose_rms[0].position_after, 0.5 * o.sigma_position);
+    EXPECT_LT(r.pose_rms[0].position_after, 1.5 * o.sigma_position);
+    EXPECT_LT(r.pose_rms[0].angle_after, 1.5 * o.sigma_angle);
     if (seed == 1)
-      std::printf("seed 1: dr[az] %.4f mm (truth %.4f, σ %.4f); dalpha[az] %.6f rad (truth %.6f, σ %.6f)\n",
-                  r.x[dr_az], sim.link_errors[dr_az], r.sigma[dr_az], r.x[dalpha_az], sim.link_errors[dalpha_az],
-                  r.sigma[dalpha_az]);
+      std::printf("seed 1: dr[az] %.4f mm (truth %.4f, σ %.4f); dalpha[az] %.6f rad (truth %.6f, σ %.6f); %s\n",
+                  r.estimate[dr_az], sim.link_errors[dr_az], r.sigma[dr_az], r.estimate[dalpha_az],
+                  sim.link_errors[dalpha_az], r.sigma[dalpha_az], r.message.c_str());
   }
   const double rms = std::sqrt(sum_sq / count);
-  std::printf("normalised-error RMS of the estimable link errors over 6 seeds: %.2f\n", rms);
-  EXPECT_LT(rms, 1.6);
+  std::printf("normalised-error RMS of the estimable link errors over 20 seeds: %.3f\n", rms);
+  EXPECT_GT(rms, 0.8);
+  EXPECT_LT(rms, 1.25);
 }
 
 // The shipped example (datasets/positioner-poses): its poses identify dr[az] and dα[az] within 3σ
@@ -177,14 +130,170 @@ TEST(PoseSolve, ShippedPositionerExample) {
   const PoseMeasurementSet set = LoadPoseMeasurements("datasets/positioner-poses/poses.yaml", head.head);
   EXPECT_EQ(set.head_path, "datasets/positioner-poses/head.yaml");
   const io::YamlNode truth = io::YamlNode::LoadFile("datasets/positioner-poses/truth.yaml");
-  const Solved r = SolvePoses(head.head, set, truth["encoder_sigma"].Double());
+  CaptureData data;
+  const IdentificationResult r = IdentifyPoses(head.head, set, IdentifyOptions{}, &data);
+  ASSERT_TRUE(r.converged) << r.message;
   for (const char* label : {"dr[az]", "dalpha[az]"}) {
     int i = 0;
     while (head.head.ErrorLabel(i) != label) ++i;
     const double t = truth["link_errors"][label].Double();
-    EXPECT_LT(std::abs(r.x[i] - t), 3 * r.sigma[i]) << label << ": " << r.x[i] << " vs " << t << " σ " << r.sigma[i];
-    std::printf("%s: %.5f (truth %.5f, σ %.5f)\n", label, r.x[i], t, r.sigma[i]);
+    ASSERT_TRUE(r.measured[i]) << label;
+    EXPECT_LT(std::abs(r.estimate[i] - t), 3 * r.sigma[i]) << label << ": " << r.estimate[i] << " vs " << t << " σ " << r.sigma[i];
+    std::printf("%s: %.5f (truth %.5f, σ %.5f)\n", label, r.estimate[i], t, r.sigma[i]);
   }
+}
+
+// Mixed corners and poses on a random head (a prismatic slide, skewed axes, cameras on two
+// links): a static board seen by both cameras and a static tracker measuring a tool on the second
+// camera's link at the same frames (matched by id, sharing the readings and so δq_f). Information
+// adds, so every link error measured by the corners alone and by the poses alone has a smaller σ
+// with both (the joint σ given, the same in the three, so the comparison is of information, not
+// of noise estimates); and the mixed estimate is within 3σ of the truth.
+TEST(PoseSolve, CornersAndPosesTogetherBeatEitherAloneOnARandomHead) {
+  for (uint64_t seed : {11u, 12u, 13u}) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    std::mt19937_64 rng(seed);
+    const Head head = testing::RandomCameraHead(testing::HeadFamily::kSlide, &rng, 1000);
+    const Eigen::VectorXd truth = testing::RandomErrors(head, &rng, 0.002, 0.3);
+    testing::RandomCaptureOptions co;
+    co.frames = 20, co.seed = seed;
+    const testing::RandomCapture cap = testing::MakeRandomCapture(head, truth, co);
+    std::vector<std::string> ids;
+    for (int f = 0; f < cap.data.num_frames(); ++f) ids.push_back(cap.data.FrameName(f));
+    const int tool_link = head.cameras()[1].link;
+    Eigen::Isometry3d tracker = Eigen::Isometry3d::Identity();
+    tracker.linear() = Eigen::AngleAxisd(kPi / 2, Eigen::Vector3d::UnitY()).toRotationMatrix();
+    tracker.translation() = Eigen::Vector3d(2500, 150, 300);
+    Eigen::Isometry3d tool = Eigen::Isometry3d::Identity();
+    tool.translation() = Eigen::Vector3d(30, -20, 80);
+    Eigen::Isometry3d true_tool = tool;
+    true_tool.translation() += Eigen::Vector3d(0.7, -0.4, 0.5);
+    true_tool.linear() = Eigen::AngleAxisd(0.006, Eigen::Vector3d(1, 2, -1).normalized()).toRotationMatrix();
+    testing::PoseSimulationOptions po;
+    po.sigma_position = 0.05, po.sigma_angle = 3e-4;  // comparable to the corners' information
+    const PoseMeasurementSet set = testing::MeasurePoses(head, truth, ids, cap.true_joints, cap.data.frame_joints,
+                                                         tool_link, tracker, true_tool, tool, po, &rng);
+    IdentifyOptions opt;
+    opt.joint_noise = testing::EncoderSigma(head, co);
+    const IdentificationResult corners = IdentifyHead(cap.data, opt);
+    CaptureData pose_data;
+    const IdentificationResult poses = IdentifyPoses(head, set, opt, &pose_data);
+    CaptureData both_data = cap.data;
+    AddPoseFrames(set, &both_data);
+    ASSERT_EQ(both_data.num_frames(), cap.data.num_frames());
+    const IdentificationResult both = IdentifyFromProblem(BuildIdentifyProblem(both_data, opt, set), opt);
+    for (const IdentificationResult* r : {&corners, &poses, &both}) ASSERT_TRUE(r->converged) << r->message;
+    EXPECT_EQ(both.num_poses, set.num_measurements());
+    EXPECT_EQ(both.num_corners, corners.num_corners);
+    int compared = 0, measured = 0;
+    for (int i = 0; i < head.num_errors(); ++i) {
+      if (corners.measured[i] && poses.measured[i]) {
+        ASSERT_TRUE(both.measured[i]) << head.ErrorLabel(i);
+        EXPECT_LT(both.sigma[i], corners.sigma[i]) << head.ErrorLabel(i);
+        EXPECT_LT(both.sigma[i], poses.sigma[i]) << head.ErrorLabel(i);
+        ++compared;
+      }
+      if (!both.measured[i]) continue;
+      ++measured;
+      EXPECT_LT(std::abs(both.estimate[i] - truth[i]), 3 * both.sigma[i])
+          << head.ErrorLabel(i) << ": " << both.estimate[i] << " vs " << truth[i] << " σ " << both.sigma[i];
+    }
+    EXPECT_GE(compared, 3);
+    std::printf("seed %d: %d link errors measured by corners and by poses alone, %d with both; %s\n",
+                static_cast<int>(seed), compared, measured, both.message.c_str());
+  }
+}
+
+// A tracker registered to the base (known: true, at its true pose) lets the poses reach what its
+// estimated pose absorbed: dθ and dd of the first link become measured, within 3σ. The report
+// names the pose blocks and the pose RMS.
+TEST(PoseSolve, AKnownTrackerMeasuresWhatItsPoseAbsorbed) {
+  const Head head = testing::TwoAxisPositioner();
+  const int az = head.FindLink("az");
+  testing::PoseSimulationOptions o;
+  o.seed = 5;
+  testing::PoseSimulation sim = testing::SimulatePoses(head, head.FindLink("el"), Tracker(), NominalTool(), o);
+  sim.set.devices[0].parent_from_frame = Tracker();
+  sim.set.devices[0].known = true;
+  CaptureData data;
+  const IdentificationResult r = IdentifyPoses(head, sim.set, IdentifyOptions{}, &data);
+  ASSERT_TRUE(r.converged) << r.message;
+  ASSERT_EQ(r.layout.pose_blocks.size(), 1u);  // the tool only
+  for (int i : {4 * az + kTheta, 4 * az + kD, 4 * az + kR, 4 * az + kAlpha}) {
+    ASSERT_TRUE(r.measured[i]) << head.ErrorLabel(i);
+    EXPECT_LT(std::abs(r.estimate[i] - sim.link_errors[i]), 3 * r.sigma[i]) << head.ErrorLabel(i);
+  }
+  ReportContext ctx;
+  ctx.head = &head;
+  const std::string report = FormatIdentificationReport(r, data, ctx);
+  EXPECT_NE(report.find("tool[nest].tx"), std::string::npos);
+  EXPECT_NE(report.find("30 pose measurements"), std::string::npos);
+  EXPECT_NE(report.find("device tracker"), std::string::npos) << report;
+}
+
+// Frames are matched by id; the same id with other readings, too few measurements and intrinsics
+// without corners are clear errors.
+TEST(PoseSolve, FrameMatchingAndWhatCannotBeDetermined) {
+  const Head head = testing::TwoAxisPositioner();
+  testing::PoseSimulationOptions o;
+  o.frames = 3;
+  const testing::PoseSimulation sim = testing::SimulatePoses(head, head.FindLink("el"), Tracker(), NominalTool(), o);
+  CaptureData data;
+  data.head = &head;
+  data.intrinsics.assign(1, CameraIntrinsics{});
+  data.frame_joints = {sim.set.measurements[1].joints};
+  data.frame_ids = {sim.set.measurements[1].id};
+  const std::vector<int> frames = AddPoseFrames(sim.set, &data);
+  EXPECT_EQ(frames, (std::vector<int>{1, 0, 2}));  // f01 is the capture's frame 0; the others appended
+  EXPECT_EQ(data.frame_ids[2], sim.set.measurements[2].id);
+  // Three measurements cannot determine 8 link errors and two poses.
+  try {
+    BuildIdentifyProblem(data, IdentifyOptions{}, sim.set);
+    ADD_FAILURE() << "no error";
+  } catch (const IdentifyError& e) {
+    EXPECT_NE(std::string(e.what()).find("3 pose measurements (18 residuals) cannot determine 20 unknowns"),
+              std::string::npos) << e.what();
+  }
+  IdentifyOptions intr;
+  intr.estimate_intrinsics = true;
+  EXPECT_THROW(BuildIdentifyProblem(data, intr, sim.set), IdentifyError);
+  // The same id at another reading.
+  CaptureData other;
+  other.head = &head;
+  other.intrinsics.assign(1, CameraIntrinsics{});
+  other.frame_joints = {sim.set.measurements[0].joints + Eigen::VectorXd::Constant(2, DegToRad(0.01))};
+  other.frame_ids = {sim.set.measurements[0].id};
+  try {
+    AddPoseFrames(sim.set, &other);
+    ADD_FAILURE() << "no error";
+  } catch (const IdentifyError& e) {
+    EXPECT_NE(std::string(e.what()).find("simulated:1: pose measurement 'f00': joint 'azimuth' reads"), std::string::npos)
+        << e.what();
+  }
+}
+
+// `avs identify --poses` alone, on the shipped example: the head from the pose file's `head:`,
+// the report names the pose blocks and the pose RMS, the as-built file has dr[az] determined.
+TEST(PoseSolve, IdentifyCommandWithPosesAlone) {
+  const std::string dir = testing::UniqueTempDir("pose-identify");
+  const std::string out = dir + "/as-built.yaml", json = dir + "/identify.json", log = dir + "/log.txt";
+  const std::string cmd = std::string(AVS_BINARY) + " identify --progress=never --poses=" + AVS_SOURCE_DIR +
+                          "/datasets/positioner-poses/poses.yaml --out=" + out + " --json=" + json + " > " + log + " 2>&1";
+  ASSERT_EQ(WEXITSTATUS(std::system(cmd.c_str())), 0) << io::ReadInputFile(log);
+  const std::string text = io::ReadInputFile(log);
+  EXPECT_NE(text.find("device[tracker].tx"), std::string::npos) << text;
+  EXPECT_NE(text.find("absorbed: the pose of device 'tracker' in the base frame (device[tracker]) absorbs"),
+            std::string::npos) << text;
+  EXPECT_NE(text.find("device tracker"), std::string::npos) << text;
+  EXPECT_NE(io::ReadInputFile(json).find("\"pose_measurements\""), std::string::npos);
+  const io::HeadFile hf = io::LoadHeadFile(out);
+  ASSERT_TRUE(hf.as_built.has_value());
+  int dr = 0;
+  while (hf.head.ErrorLabel(dr) != "dr[az]") ++dr;
+  EXPECT_TRUE(hf.as_built->determined[dr]);
+  EXPECT_FALSE(hf.as_built->determined[0]);  // dθ[az]: the tracker's pose absorbs it
+  // Neither a capture nor poses; --head beside --dataset: refused (exit 2).
+  EXPECT_EQ(WEXITSTATUS(std::system((std::string(AVS_BINARY) + " identify --out=" + out + " > /dev/null 2>&1").c_str())), 2);
 }
 
 // Writes datasets/positioner-poses/{poses,truth}.yaml (run with --gtest_also_run_disabled_tests
