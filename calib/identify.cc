@@ -1252,6 +1252,7 @@ IdentificationResult IdentifyFromProblem(const IdentifyProblem& p, const Identif
     res.analysis_seconds += Seconds(t0);
     res.covariance_method = "errors in variables: per-frame joint-reading offsets with a prior, corners whitened by "
                             "the pixel sigma; (J'WJ)+ with the offsets eliminated";
+    if (!p.poses.residuals.empty()) res.covariance_method += "; pose measurements whitened by their stated sigma";
     if (!noise.trusted) res.warnings.push_back("the noise model cannot be trusted: " + noise.note + "no PASS/FAIL");
   } else if (!res.summary.usable) {
     res.warnings.push_back("the solve produced no usable solution: no covariance");

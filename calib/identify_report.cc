@@ -65,10 +65,14 @@ std::string FormatIdentificationReport(const IdentificationResult& r, const Capt
   s << "avs identify: " << r.message << "\n";
   std::snprintf(buf, sizeof buf, "%d frames, %d corners; cost per corner %.4g -> %.4g\n", data.num_frames(),
                 r.num_corners, r.cost_before, r.cost_after);
+  if (r.num_corners == 0) std::snprintf(buf, sizeof buf, "%d frames, no corners\n", data.num_frames());
   s << buf;
   if (r.num_poses > 0) s << r.num_poses << " pose measurements (given sigma)\n";
-  s << "noise (errors in variables): pixel sigma " << r.noise.pixel_sigma << " px per axis (estimated, redundancy "
-    << r.noise.pixel_redundancy << ")";
+  s << "noise (errors in variables): ";
+  if (r.num_corners > 0)
+    s << "pixel sigma " << r.noise.pixel_sigma << " px per axis (estimated, redundancy " << r.noise.pixel_redundancy << ")";
+  else
+    s << "no pixel sigma (no corners)";
   for (int j = 0; j < r.noise.joint_sigma.size(); ++j) {
     const Joint& jt = ctx.head->joints()[j];
     const bool rev = jt.type == JointType::kRevolute;
