@@ -254,7 +254,9 @@ def draw_map(ax, xs, ys, z, norm, title, axes):
     if np.isfinite(z).any():
         # Labelled contours on the 1-2-5 series: the shape of a map whose values span a small part
         # of the shared scale stays readable.
-        levels = [v for v in CONTOUR_LEVELS if np.nanmin(zp) < v < np.nanmax(zp)]
+        # (none on a map with no positive value: zp is then all NaN, e.g. a map of zeros)
+        positive = np.isfinite(zp).any()
+        levels = [v for v in CONTOUR_LEVELS if positive and np.nanmin(zp) < v < np.nanmax(zp)]
         if levels and len(xs) > 1 and len(ys) > 1:
             with np.errstate(invalid="ignore"):
                 cs = ax.contour(xs, ys, zp, levels=levels, colors="k", linewidths=0.5, alpha=0.7)

@@ -162,6 +162,10 @@ void WritesNothingIntoTheSourceTree(const MainJob& j) {
   const std::filesystem::path cache = j.dir + "/out/triclops-sim/detections.yaml";
   EXPECT_TRUE(std::filesystem::is_regular_file(std::filesystem::symlink_status(cache))) << cache;
   EXPECT_EQ(j.output.find("Building CXX"), std::string::npos) << "run-main built avs";
+  // Every message is avs's own: no Python warning (numpy's "RuntimeWarning: All-NaN slice" once
+  // came from the report's contour levels of a map of zeros) and no traceback.
+  EXPECT_EQ(j.output.find("Warning:"), std::string::npos) << j.output;
+  EXPECT_EQ(j.output.find("Traceback"), std::string::npos) << j.output;
 }
 
 // One test, one run of the main job (several minutes of work shared by the checks below).
