@@ -1,6 +1,7 @@
 #include "model/io/head_writer.h"
 
 #include "model/io/parse_number.h"
+#include "model/io/yaml_node.h"
 
 #include <cmath>
 #include <cstdio>
@@ -143,13 +144,24 @@ std::string FormatAsBuiltBlock(const Head& head, const FileUnits& units, const A
 
 std::string FormatAsBuiltHeadFile(const std::string& original_text, const Head& head, const FileUnits& units,
                                   const AsBuiltBlock& block) {
+  // The old as_built block is the lines from its key to the next top-level key, found by the
+  // parser: a line at column 0 is not always a key (a flow map may continue there; issue 16,
+  // a fuzz finding: the old line-based cut kept half a block and wrote invalid YAML).
+  int first = 0, end = 0;  // 1-based lines [first, end) to leave out; end 0: to the end
+  const YamlNode root = YamlNode::LoadString(original_text, "as-built head file");
+  if (root.IsMap() && root.Has("as_built")) {
+    first = root.KeyLine("as_built");
+    const std::vector<std::string> keys = root.Keys();
+    for (const std::string& k : keys) {
+      const int l = root.KeyLine(k);
+      if (l > first && (end == 0 || l < end)) end = l;
+    }
+  }
   std::istringstream in(original_text);
   std::ostringstream out;
   std::string line;
-  bool skipping = false;
-  while (std::getline(in, line)) {
-    const bool top_level = !line.empty() && line[0] != ' ' && line[0] != '\t' && line[0] != '#';
-    if (top_level) skipping = line.rfind("as_built:", 0) == 0;
+  for (int n = 1; std::getline(in, line); ++n) {
+    const bool skipping = first > 0 && n >= first && (end == 0 || n < end);
     if (!skipping) out << line << "\n";
   }
   std::string text = out.str();

@@ -239,6 +239,18 @@ YamlNode YamlNode::operator[](const std::string& key) const {
   throw InputError(file(), line(), Child(key), "missing required field");
 }
 
+int YamlNode::KeyLine(const std::string& key) const {
+  if (!IsMap()) Fail("expected a map with the field '" + Excerpt(key) + "', got " + Describe());
+  for (size_t i = 0; i < node_->keys.size(); ++i)
+    if (node_->keys[i] == key) return node_->key_lines[i];
+  throw InputError(file(), line(), Child(key), "missing required field");
+}
+
+std::vector<std::string> YamlNode::Keys() const {
+  if (!IsMap()) Fail("expected a map, got " + Describe());
+  return node_->keys;
+}
+
 std::optional<YamlNode> YamlNode::Optional(const std::string& key) const {
   if (!Has(key)) return std::nullopt;
   return (*this)[key];

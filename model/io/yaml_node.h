@@ -66,6 +66,11 @@ class YamlNode {
   // Required member: a missing key is reported at this node's line.
   YamlNode operator[](const std::string& key) const;
   std::optional<YamlNode> Optional(const std::string& key) const;
+  // The file line of a key of this map, in file order (a map value's own line() is where the
+  // value starts, the next line for a block); throws when absent.
+  int KeyLine(const std::string& key) const;
+  // The keys of this map in file order.
+  std::vector<std::string> Keys() const;
   // Every key must be one of `allowed`.
   void CheckKeys(std::initializer_list<const char*> allowed) const;
 

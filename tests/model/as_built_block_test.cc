@@ -139,6 +139,39 @@ TEST(AsBuiltBlock, OlderFilesWithoutTargetOrIntrinsicsStillRead) {
   EXPECT_TRUE(back.as_built->intrinsics.empty());
 }
 
+// Rewriting a file whose as_built block has a flow map continued at column 0, with a comment and
+// a key after the block (a fuzz finding, issue 16: the line-based cut took the continuation for
+// the next top-level key, kept the rest of the old block and wrote invalid YAML).
+TEST(AsBuiltBlock, RewritingCutsTheOldBlockWhereTheParserSaysItEnds) {
+  const std::string head = ReadText("datasets/heads/triclops.yaml");
+  const HeadFile nominal = ParseHeadFile(YamlNode::LoadString(head, "t.yaml"));
+  const AsBuiltBlock b = RandomBlock(nominal.head, 11);
+  std::string old = FormatAsBuiltHeadFile(head, nominal.head, nominal.units, RandomBlock(nominal.head, 12));
+  const size_t block = old.rfind("\nas_built:") + 1;
+  const size_t at = old.find("sigma: ", block);
+  ASSERT_NE(at, std::string::npos);
+  old.insert(at, "\n\n");  // `dtheta: {value: v, ` then, two lines on, `sigma: s, ...}` at column 0
+  const std::string text = old;
+  ASSERT_NO_THROW(ParseHeadFile(YamlNode::LoadString(text, "old.yaml")));
+  const std::string written = FormatAsBuiltHeadFile(text, nominal.head, nominal.units, b);
+  const HeadFile back = ParseHeadFile(YamlNode::LoadString(written, "w.yaml"));
+  ASSERT_TRUE(back.as_built);
+  // (Written in the file's units, deg and in: equal to rounding.)
+  for (int k = 0; k < nominal.head.num_errors(); ++k)
+    EXPECT_NEAR(back.as_built->link_errors[k], b.link_errors[k], 1e-15 + 1e-13 * std::abs(b.link_errors[k])) << k;
+  // A key after the block (with a comment before it) survives the rewrite; the block moves to the end.
+  const size_t study = head.find("\nstudy:") + 1;
+  ASSERT_NE(study, std::string::npos);
+  const std::string reordered =
+      head.substr(0, study) + text.substr(block) + "# the study\n" + head.substr(study);
+  const std::string rewritten = FormatAsBuiltHeadFile(reordered, nominal.head, nominal.units, b);
+  const HeadFile again = ParseHeadFile(YamlNode::LoadString(rewritten, "r.yaml"));
+  ASSERT_TRUE(again.as_built);
+  EXPECT_TRUE(again.study.has_value());
+  for (int k = 0; k < nominal.head.num_errors(); ++k)
+    EXPECT_NEAR(again.as_built->link_errors[k], b.link_errors[k], 1e-15 + 1e-13 * std::abs(b.link_errors[k])) << k;
+}
+
 // Each mistake: the message names the file, the line and the field.
 TEST(AsBuiltBlock, MistakesNameFileLineAndField) {
   const std::string text = ReadText("datasets/heads/triclops.yaml");
