@@ -82,6 +82,9 @@ if(AVS_BUILD_CALIB)
   find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc calib3d aruco)
   find_package(PNG REQUIRED)
   find_package(JPEG REQUIRED)
+  # OpenCV XML camera files are read with expat (calib/camera_files.cc), not cv::FileStorage,
+  # whose XML parser crashes on some malformed files (fuzz_camera_file).
+  find_package(EXPAT REQUIRED)
   find_package(apriltag REQUIRED)
 endif()
 if(AVS_BUILD_APPS)

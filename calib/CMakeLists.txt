@@ -37,7 +37,7 @@ set_target_properties(avs_calib PROPERTIES EXPORT_NAME calib)
 # headers, so it stays PRIVATE.
 target_link_libraries(avs_calib
   PUBLIC avs_model avs_model_io ${OpenCV_LIBS} Ceres::ceres
-  PRIVATE apriltag::apriltag apriltag::apriltag-utils PNG::PNG JPEG::JPEG)
+  PRIVATE apriltag::apriltag apriltag::apriltag-utils PNG::PNG JPEG::JPEG EXPAT::EXPAT)
 # evaluate.cc and folds.cc write JSON reports. nlohmann-json is header-only and none of our
 # headers include it, so users of the installed library do not need it.
 find_package(nlohmann_json 3 REQUIRED)

@@ -1,12 +1,19 @@
 #include "calib/camera_files.h"
 
+#include <expat.h>
+
 #include <algorithm>
 #include <fstream>
 #include <functional>
+#include <limits>
+#include <map>
+#include <optional>
 #include <opencv2/core.hpp>
 #include <regex>
 #include <sstream>
 #include <stdexcept>
+#include <string_view>
+#include <vector>
 
 #include "calib/lens.h"
 #include "model/io/head_file.h"
@@ -64,7 +71,7 @@ void Validate(const CameraIntrinsics& k, const std::function<void(const std::str
   if (!why.empty()) fail(why);
 }
 
-// ---- OpenCV FileStorage (YAML or XML) ----
+// ---- OpenCV FileStorage (YAML or XML): read by avs, written by cv::FileStorage ----
 
 // What an OpenCV camera file holds, read from either syntax; FromOpenCv gives it its meaning (one
 // place for both). A matrix is rows, cols and its data in row order.
@@ -176,63 +183,214 @@ std::vector<CameraFileEntry> LoadOpenCvYaml(const std::string& path) {
   });
 }
 
-// OpenCV's XML, through cv::FileStorage. It asserts (throws cv::Exception) on structures it does
-// not expect, anywhere a node is read (fuzz_camera_file: a scalar where a map was expected,
-// matrix data of the wrong length): every such case is a bad file, reported in avs's words.
-std::vector<CameraFileEntry> LoadOpenCvXml(const std::string& path) {
-  io::CheckRegularFile(path);
-  OpenCvFields f;
-  try {
-    cv::FileStorage fs;
-    try {
-      fs.open(path, cv::FileStorage::READ);
-    } catch (const cv::Exception&) {
-      throw io::InputError(path, 0, "", "not a file OpenCV's FileStorage can read (malformed XML)");
-    }
-    if (!fs.isOpened()) throw io::InputError(path, 0, "", "not a file OpenCV's FileStorage can read");
-    auto matrix = [&](std::initializer_list<const char*> names, std::string* found) -> std::optional<CvMatrix> {
-      for (const char* name : names) {
-        const cv::FileNode n = fs[name];
-        if (n.empty()) continue;
-        if (found) *found = name;
-        const cv::FileNode rows = n["rows"], cols = n["cols"];
-        if (!n.isMap() || !rows.isInt() || !cols.isInt() || static_cast<int>(rows) < 1 || static_cast<int>(cols) < 1 ||
-            static_cast<long>(static_cast<int>(rows)) * static_cast<int>(cols) > kMaxMatrixElements)
-          throw io::InputError(path, 0, name, "expected an opencv-matrix of at most " + std::to_string(kMaxMatrixElements) +
-                                                  " elements (rows and cols from 1)");
-        cv::Mat m;
-        try {  // data whose length disagrees with rows x cols (found by fuzz_camera_file)
-          n >> m;
-        } catch (const cv::Exception&) {
-          throw io::InputError(path, 0, name, "expected an opencv-matrix whose data match its rows and cols");
-        }
-        m.convertTo(m, CV_64F);
-        CvMatrix out;
-        out.rows = m.rows, out.cols = m.cols;
-        out.data.assign(m.begin<double>(), m.end<double>());
-        return out;
-      }
-      return std::nullopt;
-    };
-    if (!fs["distortion_model"].empty()) f.distortion_model = fs["distortion_model"].string();
-    if (!fs["camera_name"].empty()) f.camera_name = fs["camera_name"].string();
-    f.k = matrix({"camera_matrix", "cameraMatrix"}, &f.k_name);
-    f.d = matrix({"distortion_coefficients", "distCoeffs"}, &f.d_name);
-    f.r = matrix({"R"}, nullptr);
-    f.t = matrix({"T"}, nullptr);
-    for (auto [key, out] : {std::pair{"image_width", &f.width}, std::pair{"image_height", &f.height}}) {
-      const cv::FileNode n = fs[key];
-      if (n.empty()) continue;
-      if (!n.isInt() || static_cast<int>(n) < 1 || static_cast<int>(n) > 100000)
-        throw io::InputError(path, 0, key, "expected an integer from 1 to 100000 (px)");
-      *out = static_cast<int>(n);
-    }
-  } catch (const cv::Exception&) {
-    throw io::InputError(path, 0, "", "not an OpenCV camera file avs can read: expected camera_matrix and "
-                                      "distortion_coefficients opencv-matrices (and optionally R, T, image_width, image_height)");
+// ---- OpenCV XML, read with expat ----
+//
+// OpenCV's XML is read with expat into a small element tree and given its meaning by the same
+// FromOpenCv as the YAML, never by cv::FileStorage: OpenCV 4.6's XML parser crashes (SEGV in
+// cv::FileStorage::open) on some malformed files (tests/fuzz/fuzz_camera_file, CI of 2026-12-24).
+// Expat checks well-formedness and UTF-8 and gives every element its line. A camera file is a
+// flat <opencv_storage> of scalars and opencv-matrix elements, so anything deeper than
+// kMaxXmlDepth or larger than kMaxXmlElements is refused, and so is a DOCTYPE (no entity
+// expansion, no external files).
+constexpr int kMaxXmlDepth = 8;
+constexpr int kMaxXmlElements = 4096;
+
+struct XmlElement {
+  std::string name;
+  int line = 0;
+  std::vector<std::pair<std::string, std::string>> attributes;
+  std::string text;  // character data directly inside (not in children)
+  std::vector<XmlElement> children;
+};
+
+class XmlTreeBuilder {
+ public:
+  XmlTreeBuilder(const std::string& path) : path_(path), parser_(XML_ParserCreate(nullptr)) {
+    if (!parser_) throw std::bad_alloc();
+    XML_SetUserData(parser_, this);
+    XML_SetElementHandler(parser_, &XmlTreeBuilder::Start, &XmlTreeBuilder::End);
+    XML_SetCharacterDataHandler(parser_, &XmlTreeBuilder::Text);
+    XML_SetStartDoctypeDeclHandler(parser_, &XmlTreeBuilder::Doctype);
   }
+  ~XmlTreeBuilder() { XML_ParserFree(parser_); }
+  XmlTreeBuilder(const XmlTreeBuilder&) = delete;
+  XmlTreeBuilder& operator=(const XmlTreeBuilder&) = delete;
+
+  XmlElement Parse(const std::string& text) {
+    if (text.size() > static_cast<size_t>(std::numeric_limits<int>::max())) throw io::InputError(path_, 0, "", "too large");
+    if (XML_Parse(parser_, text.data(), static_cast<int>(text.size()), 1) == XML_STATUS_ERROR) {
+      const int line = static_cast<int>(XML_GetCurrentLineNumber(parser_));
+      if (!refusal_.empty()) throw io::InputError(path_, refusal_line_, "", refusal_);
+      throw io::InputError(path_, line, "", std::string("not well-formed XML: ") + XML_ErrorString(XML_GetErrorCode(parser_)));
+    }
+    if (!has_root_) throw io::InputError(path_, 1, "", "no XML element");
+    return std::move(root_);
+  }
+
+ private:
+  void Refuse(const std::string& why) {
+    if (refusal_.empty()) refusal_ = why, refusal_line_ = static_cast<int>(XML_GetCurrentLineNumber(parser_));
+    XML_StopParser(parser_, XML_FALSE);
+  }
+  static void Start(void* self_ptr, const XML_Char* name, const XML_Char** attributes) {
+    auto* self = static_cast<XmlTreeBuilder*>(self_ptr);
+    if (!self->refusal_.empty()) return;
+    if (static_cast<int>(self->open_.size()) >= kMaxXmlDepth)
+      return self->Refuse("XML nested deeper than " + std::to_string(kMaxXmlDepth) + " elements: not a camera file");
+    if (++self->elements_ > kMaxXmlElements)
+      return self->Refuse("more than " + std::to_string(kMaxXmlElements) + " XML elements: not a camera file");
+    XmlElement* e = nullptr;
+    if (self->open_.empty()) {
+      e = &self->root_, self->has_root_ = true;
+    } else {
+      // A parent's children grow only while the parent is the innermost open element, so the
+      // pointers on the stack stay valid.
+      self->open_.back()->children.emplace_back();
+      e = &self->open_.back()->children.back();
+    }
+    e->name = name;
+    e->line = static_cast<int>(XML_GetCurrentLineNumber(self->parser_));
+    for (const XML_Char** a = attributes; a[0] && a[1]; a += 2) e->attributes.emplace_back(a[0], a[1]);
+    self->open_.push_back(e);
+  }
+  static void End(void* self_ptr, const XML_Char*) {
+    auto* self = static_cast<XmlTreeBuilder*>(self_ptr);
+    if (!self->open_.empty()) self->open_.pop_back();
+  }
+  static void Text(void* self_ptr, const XML_Char* s, int n) {
+    auto* self = static_cast<XmlTreeBuilder*>(self_ptr);
+    if (!self->open_.empty() && self->refusal_.empty()) self->open_.back()->text.append(s, static_cast<size_t>(n));
+  }
+  static void Doctype(void* self_ptr, const XML_Char*, const XML_Char*, const XML_Char*, int) {
+    static_cast<XmlTreeBuilder*>(self_ptr)->Refuse("a DOCTYPE is not allowed in a camera file (OpenCV writes none)");
+  }
+
+  std::string path_;
+  XML_Parser parser_;
+  XmlElement root_;
+  bool has_root_ = false;
+  std::vector<XmlElement*> open_;
+  int elements_ = 0;
+  std::string refusal_;
+  int refusal_line_ = 0;
+};
+
+std::string_view Trimmed(std::string_view s) {
+  const auto space = [](char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r'; };
+  while (!s.empty() && space(s.front())) s.remove_prefix(1);
+  while (!s.empty() && space(s.back())) s.remove_suffix(1);
+  return s;
+}
+
+// The meaning of the elements, with the file and line of each for the errors.
+class OpenCvXmlReader {
+ public:
+  explicit OpenCvXmlReader(const std::string& path) : path_(path) {}
+
+  [[noreturn]] void Fail(const XmlElement& e, const std::string& field, const std::string& what) const {
+    throw io::InputError(path_, e.line, field, what);
+  }
+  // Text of an element that holds no elements, trimmed.
+  std::string_view Scalar(const XmlElement& e, const std::string& field) const {
+    if (!e.children.empty()) Fail(e.children[0], field, "expected a value, got an element <" + io::Excerpt(e.children[0].name) + ">");
+    return Trimmed(e.text);
+  }
+  std::string String(const XmlElement& e, const std::string& field) const {
+    std::string_view s = Scalar(e, field);
+    if (s.size() >= 2 && s.front() == '"' && s.back() == '"') s = s.substr(1, s.size() - 2);  // OpenCV quotes some strings
+    return std::string(s);
+  }
+  long long Integer(const XmlElement& e, const std::string& field, long long lo, long long hi) const {
+    const std::string_view s = Scalar(e, field);
+    std::string why;
+    const std::optional<long long> v = io::ParseInteger(s, &why);
+    if (!v) Fail(e, field, "expected an integer, got '" + io::Excerpt(std::string(s)) + "'");
+    if (*v < lo || *v > hi) Fail(e, field, "expected an integer from " + std::to_string(lo) + " to " + std::to_string(hi) + ", got " + std::to_string(*v));
+    return *v;
+  }
+  // Every element name once: a duplicate is an error naming both lines (the YAML rule, issue 16).
+  std::map<std::string, const XmlElement*> Children(const XmlElement& e, const std::string& field) const {
+    std::map<std::string, const XmlElement*> out;
+    for (const XmlElement& c : e.children) {
+      const auto [it, fresh] = out.emplace(c.name, &c);
+      if (!fresh)
+        Fail(c, field.empty() ? c.name : field + "." + c.name,
+             "given twice, at lines " + std::to_string(it->second->line) + " and " + std::to_string(c.line));
+    }
+    if (!Trimmed(e.text).empty()) Fail(e, field, "unexpected text '" + io::Excerpt(std::string(Trimmed(e.text))) + "' between elements");
+    return out;
+  }
+  // <name type_id="opencv-matrix"><rows/><cols/><dt/><data/></name>, as FileStorage writes it.
+  CvMatrix Matrix(const XmlElement& e) const {
+    const std::string& field = e.name;
+    bool typed = false;
+    for (const auto& [k, v] : e.attributes) typed |= k == "type_id" && v == "opencv-matrix";
+    if (!typed) Fail(e, field, "expected an opencv-matrix (type_id=\"opencv-matrix\" with rows, cols, dt, data)");
+    const auto parts = Children(e, field);
+    for (const auto& [k, c] : parts)
+      if (k != "rows" && k != "cols" && k != "dt" && k != "data")
+        Fail(*c, field + "." + k, "unknown element: an opencv-matrix holds rows, cols, dt and data");
+    for (const char* k : {"rows", "cols", "dt", "data"})
+      if (!parts.count(k)) Fail(e, field + "." + k, "missing: an opencv-matrix holds rows, cols, dt and data");
+    const std::string dt = String(*parts.at("dt"), field + ".dt");
+    if (dt != "d" && dt != "f") Fail(*parts.at("dt"), field + ".dt", "expected d (double) or f (float), got '" + io::Excerpt(dt) + "'");
+    CvMatrix m;
+    m.rows = static_cast<int>(Integer(*parts.at("rows"), field + ".rows", 1, kMaxMatrixElements));
+    m.cols = static_cast<int>(Integer(*parts.at("cols"), field + ".cols", 1, kMaxMatrixElements));
+    if (m.rows * m.cols > kMaxMatrixElements)
+      Fail(e, field, "expected a matrix of at most " + std::to_string(kMaxMatrixElements) + " elements");
+    const XmlElement& data = *parts.at("data");
+    std::string_view rest = Scalar(data, field + ".data");
+    while (!(rest = Trimmed(rest)).empty()) {
+      size_t end = 0;
+      while (end < rest.size() && rest[end] != ' ' && rest[end] != '\t' && rest[end] != '\n' && rest[end] != '\r') ++end;
+      const std::string_view word = rest.substr(0, end);
+      const std::optional<double> v = io::ParseDouble(word);
+      if (!v) Fail(data, field + ".data", "expected a number, got '" + io::Excerpt(std::string(word)) + "'");
+      if (m.data.size() == static_cast<size_t>(kMaxMatrixElements)) Fail(data, field + ".data", "more numbers than rows × cols");
+      m.data.push_back(*v);
+      rest.remove_prefix(end);
+    }
+    if (static_cast<int>(m.data.size()) != m.rows * m.cols)
+      Fail(data, field + ".data", "expected rows × cols = " + std::to_string(m.rows * m.cols) + " numbers, got " + std::to_string(m.data.size()));
+    return m;
+  }
+
+ private:
+  std::string path_;
+};
+
+std::vector<CameraFileEntry> LoadOpenCvXml(const std::string& path) {
+  const XmlElement root = XmlTreeBuilder(path).Parse(io::ReadInputFile(path));
+  const OpenCvXmlReader read(path);
+  if (root.name != "opencv_storage")
+    read.Fail(root, "", "expected <opencv_storage> (OpenCV FileStorage XML), got <" + io::Excerpt(root.name) + ">");
+  // Elements avs does not read are left alone, as in the YAML (calibration programs write many).
+  const auto top = read.Children(root, "");
+  const auto find = [&](const char* name) -> const XmlElement* {
+    const auto it = top.find(name);
+    return it == top.end() ? nullptr : it->second;
+  };
+  OpenCvFields f;
+  if (const XmlElement* e = find("distortion_model")) f.distortion_model = read.String(*e, "distortion_model");
+  if (const XmlElement* e = find("camera_name")) f.camera_name = read.String(*e, "camera_name");
+  const auto matrix = [&](std::initializer_list<const char*> names, std::string* found) -> std::optional<CvMatrix> {
+    for (const char* n : names)
+      if (const XmlElement* e = find(n)) {
+        if (found) *found = n;
+        return read.Matrix(*e);
+      }
+    return std::nullopt;
+  };
+  f.k = matrix({"camera_matrix", "cameraMatrix"}, &f.k_name);
+  f.d = matrix({"distortion_coefficients", "distCoeffs"}, &f.d_name);
+  f.r = matrix({"R"}, nullptr);
+  f.t = matrix({"T"}, nullptr);
+  if (const XmlElement* e = find("image_width")) f.width = static_cast<int>(read.Integer(*e, "image_width", 1, 100000));
+  if (const XmlElement* e = find("image_height")) f.height = static_cast<int>(read.Integer(*e, "image_height", 1, 100000));
   return FromOpenCv(path, f, [&](const std::string& field, const std::string& what) {
-    throw io::InputError(path, 0, field, what);
+    const XmlElement* e = find(field.c_str());
+    read.Fail(e ? *e : root, field, what);
   });
 }
 

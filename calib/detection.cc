@@ -218,7 +218,6 @@ std::map<std::string, CachedImage> ParseCache(const io::YamlNode& root, std::vec
   settings->decode_sharpening = s["decode_sharpening"].Double();
   settings->max_hamming = s["max_hamming"].Int(0, 3);
   settings->refine_corners = s["refine_corners"].Bool();
-  const auto pixel = [](const io::YamlNode& n) { return n.Scaled(1, io::kMaxPixels, "px"); };
   std::map<std::string, CachedImage> out;
   std::map<std::string, int> line_of;  // path -> line of its entry
   for (const io::YamlNode& im : root["images"].Sequence()) {

@@ -7,6 +7,8 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <utility>
+#include <vector>
 
 #include "calib/camera_files.h"
 #include "calib/dataset.h"
@@ -286,7 +288,9 @@ void ExpectOpenCvYamlError(const std::string& from, const std::string& to, int l
     ADD_FAILURE() << "accepted " << to;
   } catch (const io::InputError& e) {
     EXPECT_EQ(e.file(), path) << e.what();
-    if (line >= 0) EXPECT_EQ(e.line(), line) << e.what();
+    if (line >= 0) {
+      EXPECT_EQ(e.line(), line) << e.what();
+    }
     EXPECT_EQ(e.field(), field) << e.what();
     EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
   }
@@ -308,14 +312,82 @@ TEST(HostileCameraFile, OpenCvYamlFollowsTheRulesOfEveryFile) {
   ExpectOpenCvYamlError("distortion_coefficients:", "distortion_coefficientz:", -1, "distortion_coefficients", "missing");
 }
 
-// Files that made OpenCV 4.6's FileStorage YAML parser abort the process (std::length_error
-// thrown through its own error handling, std::terminate: a key left empty inside a matrix; found
-// by fuzzing FileStorage directly on the seeds). avs reads OpenCV YAML with its own reader, so
-// each is one InputError naming the file and its line.
-TEST(HostileCameraFile, YamlThatCrashedOpenCvIsAnInputError) {
+// OpenCV's XML camera files are read with expat and avs's own rules, not cv::FileStorage (whose
+// XML parser SEGVs on malformed files: CI's fuzz run of 2026-12-24). The same rules as the YAML,
+// with the element's line: duplicates, strict numbers, matrix sizes, UTF-8; and no DOCTYPE.
+void ExpectOpenCvXmlError(const std::vector<std::pair<std::string, std::string>>& edits, int line, const std::string& field,
+                          const std::string& what) {
+  std::ifstream in(std::string(AVS_SOURCE_DIR) + "/tests/fuzz/seeds/camera_files/opencv.xml");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::string text = ss.str();
+  for (const auto& [from, to] : edits) {
+    const size_t at = text.find(from);
+    ASSERT_NE(at, std::string::npos) << from;
+    text.replace(at, from.size(), to);
+  }
+  const std::string path = "/tmp/avs-camera-" + std::to_string(::getpid()) + ".xml";
+  { std::ofstream(path) << text; }
+  try {
+    calib::LoadCameraFile(path);
+    ADD_FAILURE() << "accepted " << edits[0].second;
+  } catch (const io::InputError& e) {
+    EXPECT_EQ(e.file(), path) << e.what();
+    if (line >= 0) {
+      EXPECT_EQ(e.line(), line) << e.what();
+    }
+    EXPECT_EQ(e.field(), field) << e.what();
+    EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+  }
+  std::filesystem::remove(path);
+}
+void ExpectOpenCvXmlError(const std::string& from, const std::string& to, int line, const std::string& field,
+                          const std::string& what) {
+  ExpectOpenCvXmlError({{from, to}}, line, field, what);
+}
+
+TEST(HostileCameraFile, OpenCvXmlFollowsTheRulesOfEveryFile) {
+  ExpectOpenCvXmlError("<image_height>480</image_height>\n", "<image_height>480</image_height>\n<image_width>320</image_width>\n",
+                       5, "image_width", "given twice, at lines 3 and 5");
+  ExpectOpenCvXmlError("<image_width>640<", "<image_width>6.4e2<", 3, "image_width", "integer");
+  ExpectOpenCvXmlError("<image_width>640<", "<image_width>4294967936<", 3, "image_width", "from 1 to 100000");
+  ExpectOpenCvXmlError("<camera_name>left<", "<camera_name>l\xff<", 5, "", "not well-formed");
+  ExpectOpenCvXmlError("905.2 0. 321.4", "905.2 0. 0x1p8", 8, "camera_matrix.data", "expected a number, got '0x1p8'");
+  ExpectOpenCvXmlError("905.2 0. 321.4", "905.2 0. 1e400", 8, "camera_matrix.data", "expected a number");
+  ExpectOpenCvXmlError("<dt>d</dt>\n  <data>905.2", "<dt>u</dt>\n  <data>905.2", 7, "camera_matrix.dt", "expected d (double)");
+  ExpectOpenCvXmlError("0. 0. 1.</data>", "0. 0.</data>", 8, "camera_matrix.data", "expected rows × cols = 9 numbers, got 8");
+  ExpectOpenCvXmlError("<rows>3</rows><cols>3</cols><dt>d</dt>\n  <data>905.2",
+                       "<rows>3</rows><cols>3</cols><step>1</step><dt>d</dt>\n  <data>905.2", 7, "camera_matrix.step", "unknown element");
+  ExpectOpenCvXmlError("<rows>5</rows><cols>1</cols>", "<rows>5</rows><cols>1000000000</cols>", 10,
+                       "distortion_coefficients.cols", "from 1 to 16");
+  ExpectOpenCvXmlError("905.2 0. 321.4", "905.2 0.5 321.4", 6, "camera_matrix", "skew");
+  ExpectOpenCvXmlError("<camera_matrix type_id=\"opencv-matrix\">", "<camera_matrix>", 6, "camera_matrix", "type_id");
+  ExpectOpenCvXmlError({{"<distortion_coefficients type_id", "<distortion_coefficientz type_id"},
+                        {"</distortion_coefficients>", "</distortion_coefficientz>"}},
+                       -1, "distortion_coefficients", "missing");
+  ExpectOpenCvXmlError("</distortion_coefficients>", "</distortion_coefficientz>", 11, "", "not well-formed XML: mismatched tag");
+  ExpectOpenCvXmlError({{"<opencv_storage>", "<storage>"}, {"</opencv_storage>", "</storage>"}}, 2, "",
+                       "expected <opencv_storage>");
+  // Entity expansion ("billion laughs") and external entities never start: no DOCTYPE at all.
+  ExpectOpenCvXmlError("<?xml version=\"1.0\"?>\n",
+                       "<?xml version=\"1.0\"?>\n<!DOCTYPE r [<!ENTITY a \"aaaaaaaaaa\"><!ENTITY b \"&a;&a;&a;&a;\">]>", 2, "",
+                       "DOCTYPE is not allowed");
+  std::string deep;
+  for (int i = 0; i < 20; ++i) deep += "<a>";
+  ExpectOpenCvXmlError("<image_width>640</image_width>", deep, 3, "", "nested deeper than 8");
+}
+
+// Files that made OpenCV 4.6's FileStorage abort or crash the process: YAML with a key left empty
+// inside a matrix (std::length_error thrown through its own error handling; found by fuzzing
+// FileStorage directly on the seeds), and XML it SEGVs on (a NUL in the declaration, a declaration
+// inside an element, a cut-off declaration: CI's fuzz run of 2026-12-24) or accepted with a name
+// that is not UTF-8. avs reads both syntaxes itself, so each is one InputError naming the file and
+// its line, in avs's words.
+TEST(HostileCameraFile, FilesThatCrashedOpenCvAreInputErrors) {
   int seen = 0;
   for (const auto& f : std::filesystem::directory_iterator(std::string(AVS_SOURCE_DIR) + "/tests/fuzz/seeds/camera_files")) {
-    if (f.path().filename().string().rfind("opencv-crash-", 0) != 0) continue;
+    const std::string name = f.path().filename().string();
+    if (name.rfind("opencv-crash-", 0) != 0 && name.rfind("opencv-xml-", 0) != 0) continue;
     ++seen;
     try {
       calib::LoadCameraFile(f.path().string());
@@ -326,7 +398,7 @@ TEST(HostileCameraFile, YamlThatCrashedOpenCvIsAnInputError) {
       EXPECT_EQ(std::string(e.what()).find("OpenCV("), std::string::npos) << e.what();
     }
   }
-  EXPECT_GE(seen, 2);
+  EXPECT_GE(seen, 7);
 }
 
 }  // namespace

@@ -31,6 +31,7 @@ inline const std::string& WorkDir() {
   static const std::string dir = [] {
     const std::string base = std::filesystem::exists("/dev/shm") ? "/dev/shm" : "/tmp";
     const std::string d = base + "/avs-fuzz-" + std::to_string(::getpid());
+    std::filesystem::remove_all(d);  // a folder left by an earlier process with the same pid
     std::filesystem::create_directories(d);
     return d;
   }();
@@ -41,6 +42,11 @@ inline std::string WriteWorkFile(const std::string& name, const uint8_t* data, s
   const std::string path = WorkDir() + "/" + name;
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
   out.write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(size));
+  out.close();
+  if (!out) {  // a full /dev/shm would otherwise look like a loader's finding
+    std::fprintf(stderr, "fuzz harness: cannot write %s\n", path.c_str());
+    std::exit(2);
+  }
   return path;
 }
 
