@@ -35,7 +35,7 @@ add_library(avs_app_core OBJECT command.cc flags.cc support_joints.cc)
 target_link_libraries(avs_app_core PRIVATE avs_model avs_model_io gflags)
 target_include_directories(avs_app_core PRIVATE ${PROJECT_SOURCE_DIR})
 
-add_library(avs_calib_commands_objects OBJECT ${AVS_CALIB_COMMAND_SOURCES})
+add_library(avs_calib_commands_objects OBJECT ${AVS_CALIB_COMMAND_SOURCES} calib_module.cc)
 target_link_libraries(avs_calib_commands_objects PRIVATE avs_calib gflags nlohmann_json::nlohmann_json)
 target_include_directories(avs_calib_commands_objects PRIVATE ${PROJECT_SOURCE_DIR})
 

@@ -28,6 +28,7 @@ add_library(avs_calib
   render.cc
   tag_corners.cc
   simulate.cc
+  solver_logging.cc
   target.cc
 )
 add_library(avs::calib ALIAS avs_calib)

@@ -131,6 +131,7 @@ ModelEvaluation EvaluateModel(const CaptureData& input, const ModelToEvaluate& m
   so.linear_solver_type = ceres::DENSE_QR;
   so.max_num_iterations = options.max_iterations;
   so.num_threads = 1;
+  so.logging_type = ceres::SILENT;  // the outcome is reported in avs's words (converged or not)
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
 

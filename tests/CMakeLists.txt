@@ -94,6 +94,7 @@ if(AVS_BUILD_APPS)
       calib/random_capture.cc
       calib/render_test.cc
       calib/simulate_test.cc
+      calib/solver_logging_test.cc
       calib/target_test.cc
       calib/verdict_statistics_test.cc
     LIBS avs_calib avs_test_support opencv_imgcodecs)
