@@ -162,6 +162,10 @@ if(orocos_kdl_FOUND AND AVS_BUILD_IO)
   target_include_directories(kdl_sweep PRIVATE ${PROJECT_SOURCE_DIR} ${orocos_kdl_INCLUDE_DIRS})
   target_link_libraries(kdl_sweep PRIVATE avs_model_io avs_model ${orocos_kdl_LIBRARIES})
   set_target_properties(kdl_sweep PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/benchmarks)
+  if(TARGET app_tests)  # the baseline must compute what avs design computes before it is timed
+    target_compile_definitions(app_tests PRIVATE AVS_KDL_SWEEP="$<TARGET_FILE:kdl_sweep>")
+    add_dependencies(app_tests kdl_sweep)
+  endif()
 endif()
 
 option(AVS_FUZZ "Build the libFuzzer targets of tests/fuzz (clang)" OFF)

@@ -33,6 +33,33 @@ TEST(DesignCli, WritesJsonWithThePaperFields) {
   EXPECT_EQ(rows, 6u * j["study"]["configurations"].get<size_t>());
 }
 
+// The Orocos-KDL baseline of issue 15 (tests/benchmarks/kdl_sweep.cc: KDL's DH frames, the
+// least-squares point, a central finite-difference gradient) is an independent computation of
+// the paper-mode first-order sweep: its per-plan maxima must equal avs design's before the two
+// are compared for speed (docs/performance.md). It prints 4 decimals of a percentage; the finite
+// differences add ~1e-6.
+TEST(DesignCli, OrocosKdlBaselineComputesTheSameMaxima) {
+#ifndef AVS_KDL_SWEEP
+  GTEST_SKIP() << "kdl_sweep not built (liborocos-kdl-dev missing; apps/install-deps installs it)";
+#else
+  const std::string dir = TempDir("kdl");
+  const CliResult kdl = RunCommand(std::string(AVS_KDL_SWEEP) + " datasets/heads/triclops.yaml datasets/plans/triclops-table1.yaml");
+  ASSERT_EQ(kdl.status, 0) << kdl.output;
+  const CliResult r = RunAvs("design " + kHead + " " + kPlans + " --mode paper --model first-order --mc_samples 0 --json " +
+                             dir + "/d.json");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const nlohmann::json j = nlohmann::json::parse(ReadFile(dir + "/d.json"));
+  ASSERT_EQ(j["plans"].size(), 6u);
+  for (size_t i = 0; i < 6; ++i) {
+    const std::string key = "plan " + std::to_string(i + 1) + ": paper max relative error ";
+    const size_t at = kdl.output.find(key);
+    ASSERT_NE(at, std::string::npos) << kdl.output;
+    const double kdl_percent = std::stod(kdl.output.substr(at + key.size()));
+    EXPECT_NEAR(j["plans"][i]["max_relative_error_percent"].get<double>(), kdl_percent, 6e-5) << key;
+  }
+#endif
+}
+
 TEST(DesignCli, BadInputIsExitTwoWithFileAndLine) {
   const std::string dir = TempDir("bad");
   std::system(("sed 's/alpha: 90}/alpha: ninety}/' datasets/heads/triclops.yaml > " + dir + "/h.yaml").c_str());
