@@ -83,8 +83,7 @@ int Run() {
   outputs.Check(FLAGS_json);
   outputs.Check(FLAGS_csv);
 
-  CheckBudget(EstimateSweep(domain, selected.size() + (hf.as_built ? 1 : 0), options.monte_carlo.samples, "the study",
-                            !FLAGS_csv.empty()),
+  CheckBudget(EstimateSweep(domain, selected.size() + (hf.as_built ? 1 : 0), options.monte_carlo.samples, "the study"),
               FLAGS_allow_large);  // model/budget.h: before anything is built
   const size_t n_eval = domain.NumConfigurations() * domain.NumPoints();
   std::cout << "avs design: " << hf.head.name() << ", " << selected.size() << " plan(s), "
@@ -221,7 +220,7 @@ int Run() {
   }
 
   // Feedback from a built head (issue 4): uncompensated and compensated errors.
-  std::string as_built_csv;  // their per-configuration rows, appended to --csv
+  std::optional<SweepResult> as_built_uncompensated, as_built_compensated;  // their rows go to --csv too
   if (hf.as_built) {
     const io::AsBuiltBlock& ab = *hf.as_built;
     const Head built = hf.ModelForUse();  // the one head-file rule (model/io/head_file.h)
@@ -234,7 +233,7 @@ int Run() {
     o.progress = bar.Callback("uncompensated");
     SweepInput unc;
     unc.true_head = &built;
-    const SweepResult uncompensated = RunSweep(hf.head, domain, unc, o);
+    const SweepResult& uncompensated = as_built_uncompensated.emplace(RunSweep(hf.head, domain, unc, o));
     const std::string w = EnforceCoverage(hf, domain, uncompensated.coverage, "avs design (as built)");
     if (!w.empty()) warnings.push_back(w);
     // Compensated: the identified model is used; what remains is its uncertainty (link errors and
@@ -253,12 +252,7 @@ int Run() {
     SweepInput comp;
     comp.covariance = cov;
     o.progress = bar.Callback("compensated");
-    const SweepResult compensated = RunSweep(built, domain, comp, o);
-    // CSV: the uncompensated error is in fixed_rel / fixed_abs_mm, the compensated 1-sigma rms in
-    // covariance_rms_mm.
-    as_built_csv = SweepCsv(hf, domain, uncompensated, "as-built (uncompensated)");
-    const std::string comp_csv = SweepCsv(hf, domain, compensated, "compensated (1 sigma)");
-    as_built_csv += comp_csv.substr(comp_csv.find('\n') + 1);  // one header
+    const SweepResult& compensated = as_built_compensated.emplace(RunSweep(built, domain, comp, o));
     bar.Finish();
     std::cout << "\nas built (" << (ab.source.empty() ? FLAGS_as_built : ab.source) << "):\n"
               << "  uncompensated (built head, nominal model): max relative error "
@@ -280,14 +274,20 @@ int Run() {
   out["warnings"] = warnings;
   if (!FLAGS_json.empty()) outputs.Stage(FLAGS_json, out.dump(2) + "\n");
   if (!FLAGS_csv.empty()) {
-    std::string csv;
-    for (size_t i = 0; i < outcomes.size(); ++i) {
-      std::string part = SweepCsv(hf, domain, outcomes[i].sweep, outcomes[i].plan->name);
-      if (i) part = part.substr(part.find('\n') + 1);  // one header
-      csv += part;
-    }
-    if (!as_built_csv.empty()) csv += csv.empty() ? as_built_csv : as_built_csv.substr(as_built_csv.find('\n') + 1);
-    outputs.Stage(FLAGS_csv, csv);
+    // Streamed into its temporary file, one header: ~200 bytes a row would otherwise be held
+    // (12 GB for 6 plans at 10^7 configurations). The as-built rows: the uncompensated error in
+    // fixed_rel / fixed_abs_mm, the compensated 1-sigma rms in covariance_rms_mm.
+    outputs.StageStreamed(FLAGS_csv, [&](const io::TextSink& append) {
+      bool header = true;
+      for (const PlanOutcome& o : outcomes) {
+        WriteSweepCsv(hf, domain, o.sweep, o.plan->name, header, append);
+        header = false;
+      }
+      if (as_built_uncompensated) {
+        WriteSweepCsv(hf, domain, *as_built_uncompensated, "as-built (uncompensated)", header, append);
+        WriteSweepCsv(hf, domain, *as_built_compensated, "compensated (1 sigma)", false, append);
+      }
+    });
   }
   outputs.Commit();
   std::cout << "\navs design: " << outcomes.size() << " plan(s) over " << n_eval << " evaluations";

@@ -336,17 +336,25 @@ const std::string& FileUnitName(const io::FileUnits& u, int parameter) {
   return DhIsAngular(parameter) ? u.angle.name : u.length.name;
 }
 
-std::string SweepCsv(const io::HeadFile& hf, const SweepDomain& d, const SweepResult& r,
-                     const std::string& plan_name) {
+void WriteSweepCsv(const io::HeadFile& hf, const SweepDomain& d, const SweepResult& r, const std::string& plan_name,
+                   bool header, const io::TextSink& append) {
   std::ostringstream os;
   os.precision(9);
-  os << "plan,configuration,image_point";  // the study point index (any kind); the report reads this name
-  for (const SweepAxis& a : d.axes) os << "," << a.name << "_" << (a.angular ? hf.units.angle.name : hf.units.length.name);
-  os << ",status,px_mm,py_mm,pz_mm,range_mm,fixed_ex_mm,fixed_ey_mm,fixed_ez_mm,fixed_abs_mm,fixed_rel,"
-        "worst_abs_mm,rss_abs_mm,mc_mean_mm,mc_percentile_mm,mc_max_mm,covariance_rms_mm\n";
+  if (header) {
+    os << "plan,configuration,image_point";  // the study point index (any kind); the report reads this name
+    for (const SweepAxis& a : d.axes) os << "," << a.name << "_" << (a.angular ? hf.units.angle.name : hf.units.length.name);
+    os << ",status,px_mm,py_mm,pz_mm,range_mm,fixed_ex_mm,fixed_ey_mm,fixed_ez_mm,fixed_abs_mm,fixed_rel,"
+          "worst_abs_mm,rss_abs_mm,mc_mean_mm,mc_percentile_mm,mc_max_mm,covariance_rms_mm\n";
+  }
+  const auto flush_if_full = [&](bool force) {
+    if (!force && os.tellp() < (std::streamoff{1} << 16)) return;
+    append(os.str());
+    os.str("");
+  };
   Eigen::VectorXd axis, q;
   const auto grid = d.Grid();
   for (const ConfigurationRecord& rec : r.records) {
+    flush_if_full(false);
     d.Configuration(rec.configuration, grid, &axis, &q);
     os << '"' << plan_name << "\"," << rec.configuration << "," << rec.point;
     for (size_t a = 0; a < d.axes.size(); ++a)
@@ -362,7 +370,7 @@ std::string SweepCsv(const io::HeadFile& hf, const SweepDomain& d, const SweepRe
        << rec.fixed_error.norm() << "," << rec.fixed_error.norm() / range << "," << rec.worst << "," << rec.rss << ","
        << rec.mc_mean << "," << rec.mc_percentile << "," << rec.mc_max << "," << rec.covariance_rms << "\n";
   }
-  return os.str();
+  flush_if_full(true);
 }
 
 }  // namespace avs::app

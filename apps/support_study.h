@@ -4,6 +4,7 @@
 // apps/study_json.h, so that this header does not carry nlohmann).
 #include <string>
 
+#include "model/io/atomic_file.h"
 #include "model/io/head_file.h"
 #include "model/sensitivity.h"
 #include "model/sweep.h"
@@ -45,8 +46,10 @@ std::string MetricDescription(const io::HeadFile& hf, const SweepDomain& d);
 std::string EnforceCoverage(const io::HeadFile& hf, const SweepDomain& d, const Coverage& coverage,
                             const std::string& what);
 
-// Per-configuration CSV of a sweep (one row per configuration and image point).
-std::string SweepCsv(const io::HeadFile& hf, const SweepDomain& d, const SweepResult& r,
-                     const std::string& plan_name);
+// Per-configuration CSV of a sweep (one row per configuration and image point; the header first
+// when `header`), handed to `append` about 64 KB at a time: `avs design --csv` streams it into
+// its output (io::OutputSet::StageStreamed) instead of holding ~200 bytes a row in memory.
+void WriteSweepCsv(const io::HeadFile& hf, const SweepDomain& d, const SweepResult& r, const std::string& plan_name,
+                   bool header, const io::TextSink& append);
 
 }  // namespace avs::app

@@ -61,8 +61,7 @@ double StudyConfigurations(const SweepDomain& d) {
   return n;
 }
 
-WorkEstimate EstimateSweep(const SweepDomain& d, size_t plans, int mc_samples, const std::string& what,
-                           bool holds_csv) {
+WorkEstimate EstimateSweep(const SweepDomain& d, size_t plans, int mc_samples, const std::string& what) {
   const double configurations = StudyConfigurations(d);
   const double points = std::max<double>(1, d.NumPoints());
   const double n_plans = double(std::max<size_t>(1, plans));
@@ -73,11 +72,10 @@ WorkEstimate EstimateSweep(const SweepDomain& d, size_t plans, int mc_samples, c
   e.work = records * (1.0 + std::max(0, mc_samples) + 8.0);
   // Bytes, fitted to the growth of avs design's peak RSS between two grid sizes (TRICLOPS, 6 plans,
   // 8 366 and 131 669 configurations; docs/limits.md): 227 per configuration x point without
-  // Monte Carlo, 369 with it, 1 321 and 1 599 with --csv. Shared by the plans: the status and
-  // nominal point (25). Per plan: the rss, worst-case and fixed-error columns and the summaries'
-  // sorted copies (34), the Monte Carlo mean, percentile and max (24), and with --csv its line
-  // (90-110 bytes) held about twice while the text is assembled (182, 205 with Monte Carlo).
-  const double per_plan = 34.0 + (mc ? 24.0 : 0.0) + (holds_csv ? (mc ? 205.0 : 182.0) : 0.0);
+  // Monte Carlo, 369 with it (with --csv too: it is streamed to its file). Shared by the plans:
+  // the status and nominal point (25). Per plan: the rss, worst-case and fixed-error columns and
+  // the summaries' sorted copies (34), the Monte Carlo mean, percentile and max (24).
+  const double per_plan = 34.0 + (mc ? 24.0 : 0.0);
   e.memory_bytes = configurations * points * (25.0 + n_plans * per_plan);
   e.detail = Figure(configurations) + " configurations x " + Figure(points) + " study point(s) x " +
              Figure(std::max<size_t>(1, plans)) + " plan(s), " + std::to_string(std::max(0, mc_samples)) +

@@ -45,11 +45,10 @@ double StudyConfigurations(const SweepDomain& domain);
 // A design sweep: configurations x image points x plans, each point costing 1 + the Monte Carlo
 // samples + the worst-case search (~8 evaluations). Memory is what the sweep's columnar
 // RecordTable holds (model/sweep.h: per configuration x point, its status and nominal point; per
-// plan, its error columns, 3 more with Monte Carlo) and, when `holds_csv` (design --csv), the CSV
-// text built in memory before it is committed. The constants are fitted to avs design's peak RSS
-// (docs/limits.md; tests/apps/hostile_input_test.cc checks them against a measured run).
-WorkEstimate EstimateSweep(const SweepDomain& domain, size_t plans, int mc_samples, const std::string& what,
-                           bool holds_csv = false);
+// plan, its error columns, 3 more with Monte Carlo); design's --csv is streamed to its file and
+// adds nothing. The constants are fitted to avs design's peak RSS (docs/limits.md;
+// tests/apps/hostile_input_test.cc checks them against a measured run).
+WorkEstimate EstimateSweep(const SweepDomain& domain, size_t plans, int mc_samples, const std::string& what);
 
 // Rendering `frames` x `cameras` images of width x height px, supersampled s x s, and holding
 // them encoded until the dataset is committed.

@@ -130,7 +130,7 @@ std::string FolderOf(const std::string& path) {
   return p.has_parent_path() ? p.parent_path().string() : ".";
 }
 
-void WriteAll(int fd, const std::string& contents, const std::string& path) {
+void WriteAll(int fd, std::string_view contents, const std::string& path) {
   size_t done = 0;
   while (done < contents.size()) {
     const ssize_t n = ::write(fd, contents.data() + done, contents.size() - done);
@@ -140,6 +140,10 @@ void WriteAll(int fd, const std::string& contents, const std::string& path) {
     }
     done += static_cast<size_t>(n);
   }
+}
+
+void WriteAllAndSync(int fd, std::string_view contents, const std::string& path) {
+  WriteAll(fd, contents, path);
   if (::fsync(fd) != 0) throw IoError(path + ": write failed (" + Why() + ")");
 }
 
@@ -210,6 +214,10 @@ void OutputSet::Check(const std::string& path) const {
 }
 
 void OutputSet::Stage(const std::string& path, const std::string& contents) {
+  StageStreamed(path, [&](const TextSink& append) { append(contents); });
+}
+
+void OutputSet::StageStreamed(const std::string& path, const std::function<void(const TextSink&)>& write) {
   Check(path);
   const std::string folder = FolderOf(path);
   std::error_code ec;
@@ -224,7 +232,17 @@ void OutputSet::Stage(const std::string& path, const std::string& contents) {
     throw IoError(path + ": cannot write (" + why + ")");
   }
   try {
-    WriteAll(fd, contents, path);
+    constexpr size_t kChunk = size_t{1} << 20;
+    std::string buffer;
+    write([&](std::string_view piece) {
+      if (buffer.size() + piece.size() > kChunk) {
+        WriteAll(fd, buffer, path);
+        buffer.clear();
+      }
+      if (piece.size() > kChunk) WriteAll(fd, piece, path);  // a large piece goes as it is
+      else buffer.append(piece);
+    });
+    WriteAllAndSync(fd, buffer, path);
   } catch (...) {
     ::close(fd);
     ::unlink(tmp.c_str());
@@ -359,7 +377,7 @@ void FolderCommit::Stage(const std::string& relative, const std::string& content
   }
   temporaries_.push_back({path, slot});
   try {
-    WriteAll(fd, contents, old_path);
+    WriteAllAndSync(fd, contents, old_path);
   } catch (...) {
     ::close(fd);
     throw;

@@ -13,10 +13,15 @@
 //    "<path>.tmp.*" file, never a partial output).
 // An output path that is a symbolic link is replaced by a regular file (the link's target is left
 // alone): rename replaces the link itself. See docs/limits.md.
+#include <functional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace avs::io {
+
+// Receives an output's contents piece by piece (OutputSet::StageStreamed).
+using TextSink = std::function<void(std::string_view)>;
 
 // The outputs of one command. Every Stage/Check refuses (IoError) a path that names one of
 // `inputs`, an existing directory, or a path whose folder cannot be created.
@@ -32,6 +37,10 @@ class OutputSet {
   void Check(const std::string& path) const;
   // Writes `contents` to a temporary file beside `path` (creating its folder) and fsyncs it.
   void Stage(const std::string& path, const std::string& contents);
+  // The same for an output too large to hold in memory (`avs design --csv` of a large study):
+  // `write` hands the contents to its sink piece by piece, and they go to the temporary file as
+  // they come (1 MiB at a time). If `write` throws, the temporary file is removed.
+  void StageStreamed(const std::string& path, const std::function<void(const TextSink&)>& write);
   // Renames every staged file into place, in staging order (stage a manifest last), then fsyncs
   // each folder. Returns the committed paths. Throws IoError if a rename fails (the files not yet
   // renamed are removed).

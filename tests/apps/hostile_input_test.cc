@@ -295,6 +295,7 @@ double PeakRssBytes(const std::vector<std::string>& args) {
 // RSS between two grid sizes (the fixed start-up memory cancels) must be the growth of the
 // estimate within a factor of 1.3, with and without Monte Carlo and --csv. The estimate assumed
 // 300 bytes per record before the records became columnar: 6-8 times too much without --csv.
+// --csv is streamed to its file (it held ~200 bytes a row): the same estimate holds with it.
 TEST(HostileInput, MemoryEstimateOfDesignMatchesItsPeakRss) {
 #if defined(__SANITIZE_ADDRESS__)
   GTEST_SKIP() << "ASan's shadow and quarantine are not avs's memory";
@@ -311,7 +312,7 @@ TEST(HostileInput, MemoryEstimateOfDesignMatchesItsPeakRss) {
         const double step = i ? fine : coarse;
         SweepDomain d = *hf.study;
         for (SweepAxis& a : d.axes) a.step = step * hf.units.angle.radians;
-        estimate[i] = EstimateSweep(d, plans, mc, "the study", csv).memory_bytes;
+        estimate[i] = EstimateSweep(d, plans, mc, "the study").memory_bytes;
         std::vector<std::string> args{"design", "--head", "datasets/heads/triclops.yaml", "--plans",
                                       "datasets/plans/triclops-table1.yaml", "--progress", "never",
                                       "--mc_samples", std::to_string(mc), "--steps",

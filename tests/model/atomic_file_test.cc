@@ -11,6 +11,7 @@
 #include <fstream>
 #include <set>
 #include <sstream>
+#include <stdexcept>
 
 #include "model/io/input_error.h"
 
@@ -57,6 +58,40 @@ TEST(OutputSet, CommitWritesEveryOutput) {
   EXPECT_EQ(Read(d + "/a.json"), "A");
   EXPECT_EQ(Read(d + "/b.csv"), "B");
   EXPECT_EQ(Entries(d), 2u);
+}
+
+// A streamed output (design --csv) is the concatenation of its pieces, small ones buffered and
+// pieces larger than the 1 MiB buffer written as they are; a writer that throws leaves nothing.
+TEST(OutputSet, StreamedOutputIsItsPiecesInOrder) {
+  const std::string d = Dir("stream");
+  std::string expected;
+  {
+    OutputSet out;
+    out.StageStreamed(d + "/big.csv", [&](const TextSink& append) {
+      for (int i = 0; i < 200000; ++i) {
+        const std::string row = std::to_string(i) + ",row\n";
+        expected += row;
+        append(row);
+      }
+      const std::string large(3 << 20, 'x');  // larger than the buffer
+      expected += large;
+      append(large);
+      expected += "end\n";
+      append("end\n");
+    });
+    out.Commit();
+  }
+  EXPECT_EQ(Read(d + "/big.csv"), expected);
+  {
+    OutputSet out;
+    EXPECT_THROW(out.StageStreamed(d + "/failed.csv",
+                                   [](const TextSink& append) {
+                                     append(std::string(2 << 20, 'y'));
+                                     throw std::runtime_error("the sweep failed");
+                                   }),
+                 std::runtime_error);
+  }
+  EXPECT_EQ(Entries(d), 1u);  // big.csv only: no temporary, no failed.csv
 }
 
 TEST(OutputSet, ChecksEveryPathBeforeAnyWrite) {
