@@ -45,7 +45,7 @@ struct Scenario {
 
 Scenario TriclopsScenario() {
   static const calib::SimulationConfig cfg = calib::LoadSimulationConfig("datasets/triclops-sim/simulation.yaml");
-  Scenario s{"TRICLOPS", cfg.head->head};
+  Scenario s{"TRICLOPS", cfg.head->head, {}, {}, {}, {}, 0};
   s.sim_config = cfg.path;
   s.scene = calib::SceneFromSimulation(cfg);
   const io::PlanFile plans = io::LoadPlanFile("datasets/plans/triclops-table1.yaml", s.head);
@@ -59,7 +59,7 @@ Scenario TriclopsScenario() {
 // cameras look; tolerances 0.1° and 0.5 mm on every link error.
 Scenario RandomScenario(testing::HeadFamily family, uint64_t seed) {
   std::mt19937_64 rng(seed);
-  Scenario s{testing::HeadFamilyName(family), testing::RandomCameraHead(family, &rng)};
+  Scenario s{testing::HeadFamilyName(family), testing::RandomCameraHead(family, &rng), {}, {}, {}, {}, 0};
   testing::RandomCaptureOptions o;
   o.frames = 1;
   o.seed = seed;

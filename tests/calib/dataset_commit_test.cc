@@ -154,7 +154,9 @@ TEST(DatasetCommit, KillAtAnyMomentLeavesTheOldOrTheNewDatasetSlow) {
         for (int cam = 0; cam < 2; ++cam) ASSERT_TRUE(fs::is_regular_file(d.ImagePath(static_cast<int>(f), cam))) << d.ImagePath(static_cast<int>(f), cam);
       EXPECT_EQ(Read(ds + "/simulation.yaml"), Read(snapshot + "/simulation.yaml"));
       EXPECT_EQ(Read(ds + "/NOTES.txt"), "kept across simulations\n");
-      if (sig == SIGTERM) EXPECT_EQ(HiddenEntries(root), 0u) << "SIGTERM left a staging folder";
+      if (sig == SIGTERM) {
+        EXPECT_EQ(HiddenEntries(root), 0u) << "SIGTERM left a staging folder";
+      }
       for (const auto& e : fs::directory_iterator(root))  // SIGKILL may leave it: deletable junk
         if (e.path().filename().string().rfind(".ds.new.", 0) == 0) fs::remove_all(e.path());
     }
