@@ -20,6 +20,12 @@ std::string Dataset::ImagePath(int frame, int camera) const {
 
 namespace {
 
+std::vector<std::string> TargetPaths(const Dataset& d) {
+  std::vector<std::string> paths;
+  for (const Target& t : d.targets) paths.push_back(t.path);
+  return paths;
+}
+
 std::string JointList(const Head& h) {
   std::string s;
   for (const Joint& j : h.joints()) s += (s.empty() ? "" : ", ") + j.name;
@@ -79,10 +85,8 @@ void LoadManifestTargets(const io::YamlNode& root, const Rel& rel, Dataset* d) {
 // it as the head file does and holding what its placement leaves unknown (docs/dataset-format.md).
 void ReadTargetPoses(const io::YamlNode& gt, const io::FileUnits& units, const Dataset& d, GroundTruth* t) {
   const int nt = static_cast<int>(d.targets.size());
-  if (!d.model().targets().empty() && static_cast<int>(d.model().targets().size()) != nt)
-    gt.Fail("the dataset shows " + std::to_string(nt) + " target(s), its head file declares " +
-            std::to_string(d.model().targets().size()) + " (its targets: list is in the dataset's target order)");
-  const std::vector<TargetMount> placements = DatasetTargetPlacements(d.model(), nt);
+  if (const std::string why = TargetCountMismatch(d.model(), d.head.path, nt, "the dataset"); !why.empty()) gt.Fail(why);
+  const std::vector<TargetMount> placements = DatasetTargetPlacements(d.model(), TargetPaths(d));
   t->base_from_targets.assign(nt, Eigen::Isometry3d::Identity());
   t->link_from_targets.assign(nt, Eigen::Isometry3d::Identity());
   bool all_static = true;
@@ -126,7 +130,7 @@ void ReadTargetPoses(const io::YamlNode& gt, const io::FileUnits& units, const D
 // ground_truth.frames[i].moving_targets: {name: base_from_target} of every moving target.
 std::map<int, Eigen::Isometry3d> ReadMovingPoses(const io::YamlNode& frame, const io::FileUnits& units, const Dataset& d,
                                                  const std::string& id) {
-  const std::vector<TargetMount> placements = DatasetTargetPlacements(d.model(), static_cast<int>(d.targets.size()));
+  const std::vector<TargetMount> placements = DatasetTargetPlacements(d.model(), TargetPaths(d));
   std::map<int, Eigen::Isometry3d> out;
   bool any = false;
   for (const TargetMount& m : placements) any = any || m.placement == TargetPlacement::kFree;
@@ -150,14 +154,33 @@ std::map<int, Eigen::Isometry3d> ReadMovingPoses(const io::YamlNode& frame, cons
 
 }  // namespace
 
-std::vector<TargetMount> DatasetTargetPlacements(const Head& head, int num_targets) {
+std::vector<TargetMount> DatasetTargetPlacements(const Head& head, const std::vector<std::string>& target_paths) {
   if (!head.targets().empty()) return head.targets();
-  return std::vector<TargetMount>(std::max(num_targets, 0));
+  const int nt = static_cast<int>(target_paths.size());
+  std::vector<TargetMount> out(nt);  // static, named "target"
+  if (nt < 2) return out;
+  std::set<std::string> names;
+  for (int t = 0; t < nt; ++t) {
+    TargetMount& m = out[t];
+    m.name = fs::path(target_paths[t]).stem().string();
+    if (m.name.empty() || !names.insert(m.name).second) m.name = "target" + std::to_string(t);
+    names.insert(m.name);
+  }
+  return out;
 }
+
+std::string TargetCountMismatch(const Head& head, const std::string& head_path, int num_targets,
+                                const std::string& capture) {
+  const int declared = static_cast<int>(head.targets().size());
+  if (declared == 0 || declared == num_targets) return "";
+  return capture + " shows " + std::to_string(num_targets) + " target(s), the head file " + head_path + " declares " +
+         std::to_string(declared) + " (its targets: list has one entry per target, in the same order)";
+}
+
 
 Eigen::Isometry3d TrueBaseFromTarget(const Dataset& d, int frame, int target) {
   const GroundTruth& t = *d.truth;
-  const TargetMount m = DatasetTargetPlacements(d.model(), static_cast<int>(d.targets.size()))[target];
+  const TargetMount m = DatasetTargetPlacements(d.model(), TargetPaths(d))[target];
   switch (m.placement) {
     case TargetPlacement::kStatic: return t.base_from_targets[target];
     case TargetPlacement::kFree: return t.moving_poses[frame].at(target);
@@ -388,7 +411,7 @@ std::string FormatManifest(const Dataset& d, const std::string& head_path, const
       s << "    " << io::YamlQuote(head.cameras()[c].name) << ":\n";
       WritePose(s, "      ", t.link_from_camera[c]);
     }
-    const std::vector<TargetMount> placements = DatasetTargetPlacements(head, static_cast<int>(d.targets.size()));
+    const std::vector<TargetMount> placements = DatasetTargetPlacements(head, TargetPaths(d));
     bool all_static = true;
     for (const TargetMount& m : placements) all_static = all_static && m.placement == TargetPlacement::kStatic;
     if (all_static && t.base_from_targets.size() == 1) {

@@ -55,9 +55,18 @@ struct GroundTruth {
   std::vector<std::vector<std::vector<TrueCorner>>> corners;
 };
 
-// The target placements a dataset's head gives its targets (the head file's targets: list, else
-// every target static): the one rule LoadDataset, FormatManifest and avs simulate share.
-std::vector<TargetMount> DatasetTargetPlacements(const Head& head, int num_targets);
+// Where each target of a capture hangs: THE rule of LoadDataset, FormatManifest, avs simulate and
+// avs identify. The head file's targets: list, one entry per target in the capture's target order;
+// without one, every target static, each named after its file's stem (target_paths, the capture's
+// order; "target<i>" where a stem is empty or repeats), one target alone "target" (the labels
+// target.tx of the arrangement before issue 13). The number must match:
+// TargetCountMismatch says why not, for the caller to name its file and line.
+std::vector<TargetMount> DatasetTargetPlacements(const Head& head, const std::vector<std::string>& target_paths);
+// Empty when the head file's targets: list (if any) has one entry per target of a capture of
+// num_targets; otherwise the reason: "<capture> shows N target(s), the head file <head_path>
+// declares M (...)", capture naming what lists the targets ("the dataset", "this file").
+std::string TargetCountMismatch(const Head& head, const std::string& head_path, int num_targets,
+                                const std::string& capture);
 
 struct Dataset {
   explicit Dataset(io::HeadFile head_file) : head(std::move(head_file)) {}

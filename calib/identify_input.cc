@@ -10,7 +10,6 @@
 
 #include "calib/lens.h"
 #include "calib/target.h"
-#include "calib/lens.h"
 #include "model/io/input_error.h"
 #include "model/io/input_file.h"
 
@@ -69,27 +68,13 @@ std::unique_ptr<IdentificationInput> ObservationsFromDetections(const calib::Dat
     }
   }
   // The targets the observations index (CornerObservation::target is the dataset's target
-  // order). A head that declares its targets (targets on a link, moving ones) must declare one per
-  // dataset target; otherwise every dataset target is a static board with its own pose block
-  // (one target keeps the labels "target.tx" of the arrangement before issue 13).
+  // order), placed by the one rule of calib/dataset.h.
   const int nt = static_cast<int>(ds.targets.size());
-  if (!head.targets().empty()) {
-    if (static_cast<int>(head.targets().size()) != nt)
-      throw io::InputError(ds.manifest_path, 1, nt > 1 ? "targets" : "target",
-                           "the dataset shows " + std::to_string(nt) + " target(s), the head file " + ds.head.path +
-                               " declares " + std::to_string(head.targets().size()) +
-                               " (its targets: list is in the dataset's target order)");
-  } else if (nt > 1) {
-    std::set<std::string> names;
-    for (int t = 0; t < nt; ++t) {
-      TargetMount m;
-      m.placement = TargetPlacement::kStatic;
-      m.name = std::filesystem::path(ds.targets[t].path).stem().string();
-      if (m.name.empty() || !names.insert(m.name).second) m.name = "target" + std::to_string(t);
-      names.insert(m.name);
-      d.targets.push_back(m);
-    }
-  }
+  if (const std::string why = calib::TargetCountMismatch(head, ds.head.path, nt, "the dataset"); !why.empty())
+    throw io::InputError(ds.manifest_path, 1, nt > 1 ? "targets" : "target", why);
+  std::vector<std::string> target_paths;
+  for (const calib::Target& t : ds.targets) target_paths.push_back(t.path);
+  d.targets = calib::DatasetTargetPlacements(head, target_paths);
   in->detection = det.summary;
   in->truth = ds.truth;
   return in;
@@ -164,6 +149,7 @@ CaptureData SelectFrames(const CaptureData& data, const std::vector<int>& frames
   CaptureData out;
   out.head = data.head;
   out.intrinsics = data.intrinsics;
+  out.targets = data.targets;  // observations keep their target index
   std::vector<int> index(data.num_frames(), -1);
   for (int f : frames) {
     if (f < 0 || f >= data.num_frames()) throw std::out_of_range("SelectFrames: frame index out of range");

@@ -43,14 +43,16 @@ void LoadMoreTargets(const io::YamlNode& root, const io::FileUnits& units, const
   if (!more) return;
   std::vector<const Target*> all = {&c->target};
   c->more_targets.reserve(more->Sequence().size());
+  const std::vector<TargetMount> placements =
+      DatasetTargetPlacements(c->head->head, std::vector<std::string>(1 + more->Sequence().size()));
   for (const io::YamlNode& n : more->Sequence()) {
     n.CheckKeys({"target", "base_from_target"});
     SimulationConfig::MoreTarget m;
     m.path = existing(n["target"]);
     m.target = LoadTargetFile(m.path);
     const size_t index = c->more_targets.size() + 1;  // in the dataset's target order
-    const auto& declared = c->head->head.targets();
-    const bool is_static = declared.empty() || (index < declared.size() && declared[index].placement == TargetPlacement::kStatic);
+    // Placed by the one rule (calib/dataset.h; a count mismatch is refused after the list is read).
+    const bool is_static = index < placements.size() && placements[index].placement == TargetPlacement::kStatic;
     if (is_static) {
       m.base_from_target = io::ReadPose(n["base_from_target"], units);
     } else if (n.Has("base_from_target")) {
@@ -134,13 +136,13 @@ SimulationConfig LoadSimulationConfig(const std::string& path) {
   }
   LoadMoreTargets(root, units, existing, &c);
   // Where each target hangs: the head file's targets: list (one per dataset target), else static.
-  const size_t num_targets = 1 + c.more_targets.size();
-  if (!head.targets().empty() && head.targets().size() != num_targets)
-    root[root.Has("more_targets") ? "more_targets" : "target"].Fail(
-        "the head file " + c.head_path + " declares " + std::to_string(head.targets().size()) +
-        " target(s) (its targets: list, in this file's order: target, then more_targets), this file " +
-        std::to_string(num_targets));
-  c.placements = head.targets().empty() ? std::vector<TargetMount>(num_targets) : head.targets();
+  std::vector<std::string> target_paths = {c.target_path};
+  for (const SimulationConfig::MoreTarget& m : c.more_targets) target_paths.push_back(m.path);
+  if (const std::string why = TargetCountMismatch(head, c.head_path, static_cast<int>(target_paths.size()),
+                                                  "this file (target, then more_targets)");
+      !why.empty())
+    root[root.Has("more_targets") ? "more_targets" : "target"].Fail(why);
+  c.placements = DatasetTargetPlacements(head, target_paths);
   bool any_moving = false, any_on_link = false;
   for (const TargetMount& m : c.placements) {
     any_moving = any_moving || m.placement == TargetPlacement::kFree;
