@@ -1,5 +1,6 @@
 #include "calib/identify_report.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <nlohmann/json.hpp>
@@ -56,6 +57,67 @@ std::string DescribeInUnits(const EstimableCombination& c, const IdentificationR
   return shown.Describe(r.layout.labels);
 }
 
+// Parameters no observation sees: those the analysis finds alone in a null direction (the
+// "does not change any observation" of calib/identifiability.h), before or after the solve. With
+// pose measurements and no corners, every camera mount and target pose is one (held where it
+// starts, IdentifyProblem::reference); with corners, e.g. a camera that sees nothing.
+std::vector<bool> UnseenParameters(const IdentificationResult& r) {
+  std::vector<bool> unseen(r.layout.size(), false);
+  for (const IdentifiabilityAnalysis* a : {&r.before, &r.after})
+    for (const NullDirection& d : a->null_directions) {
+      bool alone = true;
+      for (const auto& [k, c] : d.components) alone = alone && k == d.resolved_by;
+      if (alone && d.resolved_by >= 0 && d.resolved_by < r.layout.size()) unseen[d.resolved_by] = true;
+    }
+  return unseen;
+}
+
+// Why the unseen parameters are unseen, for the report's lines.
+std::string UnseenReason(const IdentificationResult& r) {
+  if (r.num_corners == 0 && r.num_poses > 0)
+    return "no corners: the cameras and targets take no part in pose measurements alone";
+  return "no observation depends on them";
+}
+
+// Labels grouped by block: "mount[cam] (tx ty tz rx ry rz), target (tx ty tz rx ry rz)".
+std::string GroupedLabels(const std::vector<std::string>& labels, const std::vector<int>& which) {
+  std::vector<std::pair<std::string, std::string>> groups;  // block, its suffixes
+  for (int i : which) {
+    const std::string& l = labels[i];
+    const size_t dot = l.rfind('.');
+    const std::string block = dot == std::string::npos ? l : l.substr(0, dot);
+    const std::string part = dot == std::string::npos ? "" : l.substr(dot + 1);
+    if (groups.empty() || groups.back().first != block) groups.push_back({block, part});
+    else groups.back().second += " " + part;
+  }
+  std::string s;
+  for (const auto& [block, parts] : groups) s += (s.empty() ? "" : ", ") + block + (parts.empty() ? "" : " (" + parts + ")");
+  return s;
+}
+
+// IdentifiabilityAnalysis::Describe with the directions of unseen parameters said once, grouped
+// (a pose-only problem would otherwise list twelve "does not change any observation" lines).
+std::string DescribeAnalysis(const IdentifiabilityAnalysis& a, const IdentificationResult& r,
+                             const std::vector<bool>& unseen) {
+  IdentifiabilityAnalysis seen = a;
+  seen.null_directions.clear();
+  std::vector<int> alone;
+  for (const NullDirection& d : a.null_directions) {
+    bool only = true;
+    for (const auto& [k, c] : d.components) only = only && k == d.resolved_by;
+    if (only && d.resolved_by >= 0 && unseen[d.resolved_by]) alone.push_back(d.resolved_by);
+    else seen.null_directions.push_back(d);
+  }
+  std::string text = seen.Describe(r.layout.labels);
+  if (alone.empty()) return text;
+  const std::string all = "  every parameter is determined by the data\n";
+  if (const size_t at = text.find(all); at != std::string::npos)
+    text.replace(at, all.size(), "  every other parameter is determined by the data\n");
+  std::sort(alone.begin(), alone.end());
+  return text + "  not seen by any observation (" + UnseenReason(r) + "), held where they start: " +
+         GroupedLabels(r.layout.labels, alone) + "\n";
+}
+
 }  // namespace
 
 std::string FormatIdentificationReport(const IdentificationResult& r, const CaptureData& data, const ReportContext& ctx) {
@@ -85,12 +147,13 @@ std::string FormatIdentificationReport(const IdentificationResult& r, const Capt
   s << "\n";
   if (!r.noise.trusted) s << "THE NOISE MODEL CANNOT BE TRUSTED: " << r.noise.note << "no PASS/FAIL\n";
   for (const std::string& w : r.warnings) s << "warning: " << w << "\n";
-  s << "\nidentifiability before the solve (nominal head, assumed noise):\n" << r.before.Describe(r.layout.labels);
+  const std::vector<bool> unseen = UnseenParameters(r);
+  s << "\nidentifiability before the solve (nominal head, assumed noise):\n" << DescribeAnalysis(r.before, r, unseen);
   s << "resolved: " << r.gauge_resolution << "\n";
   for (const std::string& a : r.absorbed) s << "absorbed: " << a << "\n";
   if (!r.reference.empty()) s << "reference: " << r.reference << "\n";
   for (const std::string& k : r.skipped) s << "skipped: " << k << "\n";
-  s << "identifiability at the solution:\n" << r.after.Describe(r.layout.labels);
+  s << "identifiability at the solution:\n" << DescribeAnalysis(r.after, r, unseen);
   std::snprintf(buf, sizeof buf,
                 "estimability: %d weak direction(s); a value is MEASURED when its weak part can move it by at most %.0f %% of "
                 "its sigma for any gauge within the parameters' physical range\n",
@@ -117,6 +180,9 @@ std::string FormatIdentificationReport(const IdentificationResult& r, const Capt
     if (r.measured[i]) {
       std::snprintf(buf, sizeof buf, "  %-24s %13.6f %-2s %11.6f %-2s %s  %s\n", r.layout.labels[i].c_str(), shown / scale,
                     unit.c_str(), r.sigma[i] / scale, unit.c_str(), tol.c_str(), VerdictOf(r, ctx, i, k).c_str());
+    } else if (unseen[i]) {
+      std::snprintf(buf, sizeof buf, "  %-24s %16s %14s %s  not seen by any observation (held at %.4g)\n",
+                    r.layout.labels[i].c_str(), "-", "-", tol.c_str(), r.estimate[i] / scale);
     } else {
       std::snprintf(buf, sizeof buf, "  %-24s %16s %14s %s  not measured on its own (shown at %.4g in this gauge)\n",
                     r.layout.labels[i].c_str(), "-", "-", tol.c_str(), r.estimate[i] / scale);
@@ -133,19 +199,36 @@ std::string FormatIdentificationReport(const IdentificationResult& r, const Capt
     std::snprintf(buf, sizeof buf, "  %-60s = %12.6f %-2s sigma %.6f %s\n", d.c_str(), v, unit.c_str(), sg, unit.c_str());
     s << buf;
   }
-  s << "  (mount and target rows are corrections to the nominal mount and to the solvePnP start pose";
-  if (!r.layout.pose_blocks.empty()) s << "; device and tool rows to their start poses (docs/pose-measurements.md)";
-  s << ")\n";
-  s << "\nreprojection RMS (px per axis), before -> after:\n";
-  std::snprintf(buf, sizeof buf, "  all corners   %9.4f -> %.4f\n", r.rms_before, r.rms_after);
-  s << buf;
-  for (const ReprojectionRms& c : r.rms_per_camera) {
-    std::snprintf(buf, sizeof buf, "  camera %-8s %9.4f -> %.4f  (%d corners)\n", c.name.c_str(), c.before, c.after, c.corners);
+  std::vector<std::string> notes;
+  if (r.num_corners > 0) notes.push_back("mount and target rows are corrections to the nominal mount and to the solvePnP start pose");
+  if (!r.layout.pose_blocks.empty()) notes.push_back("device and tool rows to their start poses (docs/pose-measurements.md)");
+  for (size_t n = 0; n < notes.size(); ++n) s << (n ? "; " : "  (") << notes[n] << (n + 1 == notes.size() ? ")\n" : "");
+  if (r.num_corners == 0) {
+    s << "\nreprojection RMS: no corners (pose measurements only)\n";
+  } else {
+    s << "\nreprojection RMS (px per axis), before -> after:\n";
+    std::snprintf(buf, sizeof buf, "  all corners   %9.4f -> %.4f\n", r.rms_before, r.rms_after);
     s << buf;
-  }
-  for (const ReprojectionRms& f : r.rms_per_frame) {
-    std::snprintf(buf, sizeof buf, "  frame %-9s %9.4f -> %.4f  (%d corners)\n", f.name.c_str(), f.before, f.after, f.corners);
-    s << buf;
+    for (const ReprojectionRms& c : r.rms_per_camera) {
+      std::snprintf(buf, sizeof buf, "  camera %-8s %9.4f -> %.4f  (%d corners)\n", c.name.c_str(), c.before, c.after, c.corners);
+      s << buf;
+    }
+    // Frames without corners (a pose measurement's own frame, or no tag seen) on one line.
+    std::vector<std::string> cornerless;
+    for (const ReprojectionRms& f : r.rms_per_frame) {
+      if (f.corners == 0) {
+        cornerless.push_back(f.name);
+        continue;
+      }
+      std::snprintf(buf, sizeof buf, "  frame %-9s %9.4f -> %.4f  (%d corners)\n", f.name.c_str(), f.before, f.after, f.corners);
+      s << buf;
+    }
+    if (!cornerless.empty()) {
+      s << "  " << cornerless.size() << " frame(s) without corners" << (r.num_poses > 0 ? " (pose measurements only, or no tag seen)" : "")
+        << ":";
+      for (const std::string& f : cornerless) s << " " << f;
+      s << "\n";
+    }
   }
   if (!r.pose_rms.empty()) {
     s << "\npose measurements, RMS per axis of the error in the measured tool frame, before -> after:\n";
@@ -156,6 +239,7 @@ std::string FormatIdentificationReport(const IdentificationResult& r, const Capt
       s << buf;
     }
   }
+  if (r.num_corners == 0) return s.str();  // no robust loss without corners (pose residuals are not robustified)
   std::snprintf(buf, sizeof buf, "\ndown-weighted by the robust loss (|r| above its scale): %zu of %d corners (%.1f %%; a "
                 "warning above %.0f %%)\n", r.down_weighted.size(), r.num_corners,
                 r.num_corners ? 100.0 * r.down_weighted.size() / r.num_corners : 0.0, 100 * kDownWeightedShareWarning);

@@ -231,6 +231,92 @@ TEST(PoseSolve, AKnownTrackerMeasuresWhatItsPoseAbsorbed) {
   EXPECT_NE(report.find("device tracker"), std::string::npos) << report;
 }
 
+// The report says what the data sees. Pose measurements alone: the camera mounts and target poses
+// take no part (held, IdentifyProblem::reference), so instead of a "does not change any
+// observation" line for each of their 12 parameters (before and after the solve) and a table of
+// zero reprojection RMS, it says once that they are not seen and why, and that there are no
+// corners; the link errors' null directions are still listed one by one.
+TEST(PoseSolve, APoseOnlyReportSaysOnceWhatNoObservationSees) {
+  const Head head = testing::TwoAxisPositioner();
+  testing::PoseSimulationOptions o;
+  o.seed = 3;
+  const testing::PoseSimulation sim = testing::SimulatePoses(head, head.FindLink("el"), Tracker(), NominalTool(), o);
+  CaptureData data;
+  const IdentificationResult r = IdentifyPoses(head, sim.set, IdentifyOptions{}, &data);
+  ASSERT_TRUE(r.converged) << r.message;
+  ReportContext ctx;
+  ctx.head = &head;
+  const std::string report = FormatIdentificationReport(r, data, ctx);
+  EXPECT_EQ(report.find("does not change any observation"), std::string::npos) << report;
+  const std::string unseen = "not seen by any observation (no corners: the cameras and targets take no part in pose "
+                             "measurements alone), held where they start: mount[cam] (tx ty tz rx ry rz), target (tx ty "
+                             "tz rx ry rz)";
+  // Once before and once after the solve.
+  const size_t first = report.find(unseen);
+  ASSERT_NE(first, std::string::npos) << report;
+  EXPECT_NE(report.find(unseen, first + 1), std::string::npos) << report;
+  EXPECT_NE(report.find("cannot be determined: dtheta[az] moves with device[tracker].rz"), std::string::npos) << report;
+  EXPECT_NE(report.find("  mount[cam].tx                           -              -                 not seen by any "
+                        "observation (held at 0)"),
+            std::string::npos)
+      << report;
+  EXPECT_NE(report.find("reprojection RMS: no corners (pose measurements only)"), std::string::npos) << report;
+  EXPECT_EQ(report.find("(0 corners)"), std::string::npos) << report;
+  EXPECT_EQ(report.find("down-weighted by the robust loss"), std::string::npos) << report;
+  EXPECT_EQ(report.find("solvePnP"), std::string::npos) << report;  // no corners, no solvePnP start
+  EXPECT_NE(report.find("pose measurements, RMS per axis of the error in the measured tool frame"), std::string::npos);
+  // Measured values keep their rows.
+  EXPECT_NE(report.find("  dr[az]   "), std::string::npos) << report;
+}
+
+// Mixed, with measurements at frames of their own (no images): the corner frames keep their RMS
+// lines, the pose-only frames are named on one line, and nothing is "not seen".
+TEST(PoseSolve, AMixedReportNamesThePoseOnlyFramesOnOneLine) {
+  std::mt19937_64 rng(11);
+  const Head head = testing::RandomCameraHead(testing::HeadFamily::kSlide, &rng, 1000);
+  const Eigen::VectorXd truth = testing::RandomErrors(head, &rng, 0.002, 0.3);
+  testing::RandomCaptureOptions co;
+  co.frames = 12, co.seed = 11;
+  const testing::RandomCapture cap = testing::MakeRandomCapture(head, truth, co);
+  // Poses at the capture's frames and at 4 frames of their own (ids p0..p3, the same joints).
+  std::vector<std::string> ids;
+  std::vector<Eigen::VectorXd> true_joints = cap.true_joints, readings = cap.data.frame_joints;
+  for (int f = 0; f < cap.data.num_frames(); ++f) ids.push_back(cap.data.FrameName(f));
+  for (int f = 0; f < 4; ++f) {
+    ids.push_back("p" + std::to_string(f));
+    true_joints.push_back(cap.true_joints[f]);
+    readings.push_back(cap.data.frame_joints[f]);
+  }
+  Eigen::Isometry3d tracker = Eigen::Isometry3d::Identity();
+  tracker.translation() = Eigen::Vector3d(2500, 150, 300);
+  Eigen::Isometry3d tool = Eigen::Isometry3d::Identity();
+  tool.translation() = Eigen::Vector3d(30, -20, 80);
+  const PoseMeasurementSet set = testing::MeasurePoses(head, truth, ids, true_joints, readings, head.cameras()[1].link,
+                                                       tracker, tool, tool, testing::PoseSimulationOptions{}, &rng);
+  CaptureData both = cap.data;
+  AddPoseFrames(set, &both);
+  ASSERT_EQ(both.num_frames(), cap.data.num_frames() + 4);
+  IdentifyOptions opt;
+  opt.joint_noise = testing::EncoderSigma(head, co);
+  const IdentificationResult r = IdentifyFromProblem(BuildIdentifyProblem(both, opt, set), opt);
+  ASSERT_TRUE(r.converged) << r.message;
+  ReportContext ctx;
+  ctx.head = &head;
+  const std::string report = FormatIdentificationReport(r, both, ctx);
+  EXPECT_EQ(report.find("does not change any observation"), std::string::npos) << report;
+  EXPECT_EQ(report.find("not seen by any observation"), std::string::npos) << report;
+  EXPECT_NE(report.find("  4 frame(s) without corners (pose measurements only, or no tag seen): p0 p1 p2 p3\n"),
+            std::string::npos)
+      << report;
+  EXPECT_EQ(report.find("(0 corners)"), std::string::npos) << report;
+  EXPECT_NE(report.find("frame " + cap.data.FrameName(0)), std::string::npos) << report;
+  EXPECT_NE(report.find("mount and target rows are corrections to the nominal mount and to the solvePnP start pose; "
+                        "device and tool rows to their start poses"),
+            std::string::npos)
+      << report;
+  EXPECT_NE(report.find("down-weighted by the robust loss"), std::string::npos) << report;
+}
+
 // Frames are matched by id; the same id with other readings, too few measurements and intrinsics
 // without corners are clear errors.
 TEST(PoseSolve, FrameMatchingAndWhatCannotBeDetermined) {
