@@ -468,6 +468,14 @@ std::string FormatPoseMeasurements(const PoseMeasurementSet& set, const Head& he
   return s.str();
 }
 
+Eigen::Isometry3d DisturbPose(const Eigen::Isometry3d& exact, double sigma_position, double sigma_angle,
+                              const Eigen::Vector3d& eta, const Eigen::Vector3d& nu) {
+  Eigen::Isometry3d out = exact;
+  out.linear() = exact.linear() * RotationFromVector(sigma_angle * eta);
+  out.translation() += sigma_position * nu;
+  return out;
+}
+
 namespace {
 
 // Chordal mean of rigid transforms: rotations through the SVD of their sum, translations averaged.

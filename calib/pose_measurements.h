@@ -89,6 +89,12 @@ std::string PoseFileHeadPath(const std::string& path);
 // start poses as axis-angle), e.g. for a simulated dataset. `head_path` is written when not empty.
 std::string FormatPoseMeasurements(const PoseMeasurementSet& set, const Head& head, const std::string& head_path = "");
 
+// A simulated measurement (avs simulate, the tests): the exact device_from_tool disturbed as the
+// stated σ describe the noise, rotation R·Exp(σ_angle·eta) (eta in the tool frame), position
+// p + σ_position·nu; eta and nu are standard normal draws, one per axis.
+Eigen::Isometry3d DisturbPose(const Eigen::Isometry3d& exact, double sigma_position, double sigma_angle,
+                              const Eigen::Vector3d& eta, const Eigen::Vector3d& nu);
+
 // Start poses of every device and tool: those the file gives, and the others from the
 // measurements through the nominal kinematics, P = chordal mean over the frames that tie it to a
 // known pose (device from a known tool: base_from_device = base_from_tool(q)·T_m⁻¹; tool from a

@@ -42,6 +42,7 @@ enum RandomStream : uint64_t {
   // of a target moved by hand.
   kStreamTargetMounts = 101,
   kStreamMovingTargets = 102,
+  kStreamPoseMeasurements = 103,  // calib/simulate.cc: the noise of simulated pose measurements
 };
 
 struct RenderKey {

@@ -12,6 +12,7 @@
 #include "calib/detection.h"
 #include "calib/image_io.h"
 #include "calib/lens.h"
+#include "calib/pose_measurements.h"
 #include "model/io/atomic_file.h"
 #include "model/io/input_file.h"
 #include "model/io/plan_file.h"
@@ -72,7 +73,8 @@ void LoadMoreTargets(const io::YamlNode& root, const io::FileUnits& units, const
 SimulationConfig LoadSimulationConfig(const std::string& path) {
   const io::YamlNode root = io::YamlNode::LoadFile(path);
   root.CheckKeys({"description", "units", "head", "target", "as_built", "base_from_target", "cameras", "frames",
-                  "joints", "selection", "encoder_noise_sigma", "render", "image", "more_targets", "moving_target"});
+                  "joints", "selection", "encoder_noise_sigma", "render", "image", "more_targets", "moving_target",
+                  "pose_measurements"});
   SimulationConfig c;
   c.path = path;
   const fs::path dir = fs::path(path).parent_path();
@@ -256,6 +258,31 @@ SimulationConfig LoadSimulationConfig(const std::string& path) {
     const std::string why = ValidateRenderOptions(o);
     if (!why.empty()) r->Fail(why);
   }
+  if (auto pm = root.Optional("pose_measurements")) {
+    // device: {name, base_from_device, known}, tool: {name, link, link_from_tool, known}, sigma: {position, angle}
+    pm->CheckKeys({"device", "tool", "sigma"});
+    SimulationConfig::PoseMeasurements p;
+    const io::YamlNode dev = (*pm)["device"], tool = (*pm)["tool"], sigma = (*pm)["sigma"];
+    dev.CheckKeys({"name", "base_from_device", "known"});
+    tool.CheckKeys({"name", "link", "link_from_tool", "known"});
+    sigma.CheckKeys({"position", "angle"});
+    if (auto n = dev.Optional("name")) p.device = n->String();
+    if (auto n = tool.Optional("name")) p.tool = n->String();
+    if (p.device.empty()) dev["name"].Fail("empty name");
+    if (p.tool.empty()) tool["name"].Fail("empty name");
+    p.base_from_device = io::ReadPose(dev["base_from_device"], units);
+    if (auto k = dev.Optional("known")) p.device_known = k->Bool();
+    const std::string link = tool["link"].String();
+    p.tool_link = head.FindLink(link);
+    if (p.tool_link < 0)
+      tool["link"].Fail("expected a link of the head (the tool moves with it; the device stands on the base), got '" +
+                        io::Excerpt(link) + "'");
+    p.link_from_tool = io::ReadPose(tool["link_from_tool"], units);
+    if (auto k = tool.Optional("known")) p.tool_known = k->Bool();
+    p.sigma_position = sigma["position"].Length(units, io::Sign::kPositive);
+    p.sigma_angle = sigma["angle"].Angle(units, io::Sign::kPositive);
+    c.poses = p;
+  }
   if (auto im = root.Optional("image")) {
     im->CheckKeys({"format", "quality"});
     c.image_format = (*im)["format"].String();
@@ -396,8 +423,40 @@ int CountGoodTags(const SimulationConfig& c, const CameraIntrinsics& k, const Ei
 // other file of the folder is (a simulation file or notes kept there). A manifest that cannot be
 // read names no images: its images are then carried over, unused.
 namespace {
+constexpr const char* kPosesName = "poses.yaml";
+
+// The pose measurements of a simulated capture (SimulationConfig::PoseMeasurements): one per frame,
+// its id and joint readings, the exact device_from_tool at the true joints and link errors, disturbed.
+PoseMeasurementSet SimulatedPoses(const SimulationConfig& c, uint64_t seed, const Dataset& d) {
+  const Head& head = c.head->head;
+  const SimulationConfig::PoseMeasurements& p = *c.poses;
+  const GroundTruth& truth = *d.truth;
+  PoseMeasurementSet set;
+  set.devices = {{p.device, -1, std::nullopt, p.device_known, 0}};
+  if (p.device_known) set.devices[0].parent_from_frame = p.base_from_device;
+  set.tools = {{p.tool, p.tool_link, p.link_from_tool, p.tool_known, 0}};
+  KinematicsData kin(head);
+  for (size_t f = 0; f < d.frames.size(); ++f) {
+    ForwardKinematics(head, truth.true_joints[f], &truth.link_errors, &kin);
+    const Eigen::Isometry3d exact = p.base_from_device.inverse() * kin.base_from_link[p.tool_link] * p.link_from_tool;
+    Eigen::Vector3d eta, nu;
+    for (int k = 0; k < 3; ++k) {
+      eta[k] = CounterGaussian(seed, {kStreamPoseMeasurements, static_cast<uint64_t>(f), static_cast<uint64_t>(k)});
+      nu[k] = CounterGaussian(seed, {kStreamPoseMeasurements, static_cast<uint64_t>(f), static_cast<uint64_t>(3 + k)});
+    }
+    PoseMeasurement m;
+    m.id = d.frames[f].id;
+    m.joints = d.frames[f].joints;
+    m.device_from_tool = DisturbPose(exact, p.sigma_position, p.sigma_angle, eta, nu);
+    m.sigma_position = p.sigma_position;
+    m.sigma_angle = p.sigma_angle;
+    set.measurements.push_back(m);
+  }
+  return set;
+}
+
 std::vector<std::string> OldDatasetFiles(const std::string& dir) {
-  std::vector<std::string> files = {kManifestName, kDetectionsName};
+  std::vector<std::string> files = {kManifestName, kDetectionsName, kPosesName};
   const std::string manifest = (fs::path(dir) / kManifestName).string();
   std::error_code ec;
   if (!fs::is_regular_file(manifest, ec)) return files;
@@ -636,6 +695,10 @@ SimulationResult Simulate(const SimulationConfig& c, uint64_t seed, const std::s
   if (!c.plan_name.empty())
     header << "# As-built link errors drawn uniformly within plan '" << c.plan_name << "' of "
            << fs::path(c.plan_path).filename().string() << ".\n";
+  if (c.poses)
+    header << "# poses.yaml: device '" << c.poses->device << "' measuring tool '" << c.poses->tool
+           << "' in every frame (pose_measurements of the simulation file; docs/pose-measurements.md).\n";
+  if (c.poses) outputs.Stage(kPosesName, FormatPoseMeasurements(SimulatedPoses(c, seed, ds), head, "head.yaml"));
   const std::string manifest = (fs::path(out_dir) / kManifestName).string();
   outputs.Stage(kManifestName, FormatManifest(ds, "head.yaml", targets.copies, header.str()));
   result.written = outputs.Commit(OldDatasetFiles(out_dir));

@@ -92,6 +92,23 @@ struct SimulationConfig {
     Eigen::Isometry3d base_from_target = Eigen::Isometry3d::Identity();
   };
   std::vector<MoreTarget> more_targets;
+  // Pose measurements beside the images (`pose_measurements:`; docs/pose-measurements.md): a
+  // device standing in the world (a laser tracker on the base, at its true base_from_device)
+  // measures a tool on a link (at its true link_from_tool) in every frame, at the frame's true
+  // joints and with the true link errors, disturbed by Gaussian noise of the stated σ
+  // (calib/pose_measurements.h DisturbPose). Written as poses.yaml beside the manifest with the
+  // frames' ids and joint readings, so that `avs identify --dataset=DIR --poses=DIR/poses.yaml`
+  // pairs each measurement with its frame's images. The file gives the tool's pose (the truth:
+  // its start value, or held with known: true) and the device's only when it is known.
+  struct PoseMeasurements {
+    std::string device = "tracker", tool = "probe";
+    Eigen::Isometry3d base_from_device = Eigen::Isometry3d::Identity();
+    int tool_link = 0;
+    Eigen::Isometry3d link_from_tool = Eigen::Isometry3d::Identity();
+    bool device_known = false, tool_known = false;
+    double sigma_position = 0, sigma_angle = 0;  // mm, rad; > 0
+  };
+  std::optional<PoseMeasurements> poses;
   std::string image_format = "png";    // png or jpg
   int jpeg_quality = 95;
 };
@@ -120,7 +137,8 @@ struct SimulationResult {
 //
 // Simulates and writes the dataset into out_dir (created if needed): manifest.yaml, copies of
 // the head and target files (head.yaml, target.yaml, and target-2.yaml ... for more_targets,
-// byte for byte, so the folder is self-contained), images/<frame>-<camera>.png. Throws io::IoError when it cannot write, and
+// byte for byte, so the folder is self-contained), images/<frame>-<camera>.png, and poses.yaml
+// when the configuration asks for pose measurements. Throws io::IoError when it cannot write, and
 // std::runtime_error when too few configurations see the target.
 SimulationResult Simulate(const SimulationConfig& config, uint64_t seed, const std::string& out_dir, int threads,
                           const ProgressFn& progress = {});

@@ -1,11 +1,14 @@
 // The shipped datasets of the issue-13 arrangements (datasets/camera-sim, stereo-rig-sim,
-// eye-to-hand-sim) run through `avs calibrate` / `avs identify` as a user runs them: every
-// quantity the run reports as measured lies within 3σ of the dataset's ground truth, read from
-// its manifest (LoadDataset), never from the code under test. And the as-built file records
-// every target's identified pose, read back by the head-file loader and `avs check`.
+// eye-to-hand-sim, eye-to-hand-poses-sim) run through `avs calibrate` / `avs identify` (with
+// --poses) as a user runs them: every quantity the run reports as measured lies within 3σ of the
+// dataset's ground truth, read from its manifest (LoadDataset), never from the code under test.
+// And the as-built file records every target's identified pose, read back by the head-file
+// loader and `avs check`.
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -113,6 +116,16 @@ void Summarise(const std::string& name, const std::vector<double>& z) {
               z.empty() ? 0.0 : std::sqrt(sq / z.size()));
 }
 
+// The truth of the eye-to-hand datasets' parameters: every link error and the static camera's
+// pose, as its correction of the nominal mount (the start), right-multiplied.
+std::map<std::string, double> EyeToHandTruth(const Dataset& d) {
+  const Head& h = d.model();
+  std::map<std::string, double> truth;
+  for (int k = 0; k < h.num_errors(); ++k) truth[h.ErrorLabel(k)] = d.truth->link_errors[k];
+  AddPoseBlock("mount[cam]", BlockOf(h.cameras()[0].link_from_camera.inverse() * d.truth->link_from_camera[0]), &truth);
+  return truth;
+}
+
 // `avs calibrate` (or identify) on a copy of datasets/<name>: the copy's folder, its dataset (the
 // truth) and the JSON report.
 struct ShippedRun {
@@ -171,11 +184,7 @@ TEST(ShippedArrangements, EyeToHandSimIdentifyWithin3SigmaAndTheCameraPoseAbsorb
   const Dataset& d = run.dataset;
   const nlohmann::json& r = run.report;
   const Head& h = d.model();
-  std::map<std::string, double> truth;
-  for (int k = 0; k < h.num_errors(); ++k) truth[h.ErrorLabel(k)] = d.truth->link_errors[k];
-  // The static camera's pose: its correction of the nominal mount (the start), right-multiplied.
-  const Eigen::Matrix<double, 6, 1> m = BlockOf(h.cameras()[0].link_from_camera.inverse() * d.truth->link_from_camera[0]);
-  AddPoseBlock("mount[cam]", m, &truth);
+  const std::map<std::string, double> truth = EyeToHandTruth(d);
   std::vector<double> z;
   EXPECT_GE(ExpectWithin3Sigma(r, truth, &z), 2);
   Summarise("eye-to-hand-sim", z);
@@ -212,6 +221,85 @@ TEST(ShippedArrangements, EyeToHandSimIdentifyWithin3SigmaAndTheCameraPoseAbsorb
                                   "/datasets/plans/eye-to-hand-positioner.yaml --plan=build",
                               dir + "/check.txt");
   EXPECT_NE(out.find("against plan 'build'"), std::string::npos) << out;
+  fs::remove_all(dir);
+}
+
+// Corners and pose measurements in one problem, end to end through the command line:
+// datasets/eye-to-hand-poses-sim (the eye-to-hand-sim capture plus a tracker measuring a known probe
+// on the tilt link, both written by avs simulate) through `avs detect` and `avs identify --poses`.
+// Every estimable link error (alone or in a combination) within 3σ of the manifest's truth; the
+// tilt link's four errors, which the board's mount absorbs in the images, are measured; the
+// pan's dθ and dd stay absorbed (by the camera's and the tracker's poses); the report shows the
+// pose residuals, and the frames' corners and poses share their frames.
+TEST(ShippedArrangements, EyeToHandPosesSimCornersAndPosesWithin3Sigma) {
+  const std::string dir = CopyShipped("eye-to-hand-poses-sim");
+  const Dataset d = LoadDataset(dir);
+  ASSERT_TRUE(d.truth);
+  const std::string detect = RunAvs("detect --dataset=" + dir + " --progress=never", dir + "/detect.txt");
+  EXPECT_TRUE(fs::exists(dir + "/detections.yaml")) << detect;
+  const std::string log = RunAvs("identify --dataset=" + dir + " --poses=" + dir + "/poses.yaml --out=" + dir +
+                                     "/as-built.yaml --json=" + dir + "/report.json --progress=never",
+                                 dir + "/identify.txt");
+  const nlohmann::json r = ReadJson(dir + "/report.json");
+  EXPECT_TRUE(r["converged"].get<bool>());
+  EXPECT_GT(r["corners"].get<int>(), 1000);
+  ASSERT_TRUE(r.contains("pose_measurements")) << log;
+  EXPECT_EQ(r["pose_measurements"]["count"].get<int>(), static_cast<int>(d.frames.size()));
+  // Every measurement belongs to a frame with images (same ids): no frame of its own.
+  EXPECT_EQ(r["frames"].get<int>(), static_cast<int>(d.frames.size()));
+  EXPECT_NE(log.find("(" + std::to_string(d.frames.size()) + " frames: 0 with images only)"), std::string::npos) << log;
+  EXPECT_NE(log.find("pose measurements, RMS per axis of the error in the measured tool frame"), std::string::npos) << log;
+  EXPECT_NE(log.find("device tracker"), std::string::npos) << log;
+  const auto& pd = r["pose_measurements"]["per_device"][0];
+  EXPECT_EQ(pd["device"], "tracker");
+  // After the solve the errors are the noise the simulation put in (0.02 mm, 0.005 deg per axis).
+  EXPECT_LT(pd["position_rms_after_mm"].get<double>(), 2 * 0.02);
+  EXPECT_LT(pd["angle_rms_after_rad"].get<double>(), 2 * DegToRad(0.005));
+
+  std::vector<double> z;
+  EXPECT_GE(ExpectWithin3Sigma(r, EyeToHandTruth(d), &z), 6);
+  Summarise("eye-to-hand-poses-sim", z);
+  std::map<std::string, bool> measured;
+  for (const auto& p : r["parameters"]) measured[p["name"]] = p["measured"].get<bool>();
+  for (const char* e : {"dtheta[tilt]", "dd[tilt]", "dr[tilt]", "dalpha[tilt]", "dr[pan]", "dalpha[pan]"})
+    EXPECT_TRUE(measured[e]) << e << " not measured:\n" << log;
+  for (const char* e : {"dtheta[pan]", "dd[pan]"}) EXPECT_FALSE(measured[e]) << e;
+  bool camera = false, tracker = false;
+  for (const auto& a : r["absorbed"]) {
+    const std::string s = a;
+    camera = camera || s.find("static camera 'cam'") != std::string::npos;
+    tracker = tracker || s.find("device 'tracker'") != std::string::npos;
+  }
+  EXPECT_TRUE(camera && tracker) << r["absorbed"].dump();
+  fs::remove_all(dir);
+}
+
+// Bad input in a mixed capture: a chessboard not fully visible (frame f000's image shifted so
+// that part of the board leaves it) is a listed skip of `avs detect` (image, frame, camera,
+// reason), never a partial grid; `avs identify --poses` then uses that frame's pose measurement
+// alone, names it among the frames without corners, and still measures the tilt link.
+TEST(ShippedArrangements, EyeToHandPosesSimABoardNotFullyVisibleIsAListedSkip) {
+  const std::string dir = CopyShipped("eye-to-hand-poses-sim");
+  const std::string image = dir + "/images/f000-cam.png";
+  const cv::Mat in = cv::imread(image, cv::IMREAD_GRAYSCALE);
+  ASSERT_FALSE(in.empty());
+  cv::Mat out;
+  const cv::Mat shift = (cv::Mat_<double>(2, 3) << 1, 0, 300, 0, 1, 0);
+  cv::warpAffine(in, out, shift, in.size(), cv::INTER_NEAREST, cv::BORDER_CONSTANT, cv::Scalar(90));
+  ASSERT_TRUE(cv::imwrite(image, out));
+  const std::string detect = RunAvs("detect --dataset=" + dir + " --progress=never", dir + "/detect.txt");
+  EXPECT_NE(detect.find("skipped chessboard"), std::string::npos) << detect;
+  EXPECT_NE(detect.find("in frame 'f000', camera 'cam'"), std::string::npos) << detect;
+  EXPECT_NE(detect.find("every inner corner must be visible"), std::string::npos) << detect;
+  const std::string log = RunAvs("identify --dataset=" + dir + " --poses=" + dir + "/poses.yaml --out=" + dir +
+                                     "/as-built.yaml --json=" + dir + "/report.json --progress=never",
+                                 dir + "/identify.txt");
+  EXPECT_NE(log.find("1 frame(s) without corners (pose measurements only, or no tag seen): f000"), std::string::npos) << log;
+  const nlohmann::json r = ReadJson(dir + "/report.json");
+  EXPECT_TRUE(r["converged"].get<bool>());
+  EXPECT_EQ(r["pose_measurements"]["count"].get<int>(), 20);
+  for (const auto& p : r["parameters"])
+    if (p["name"] == "dr[tilt]") EXPECT_TRUE(p["measured"].get<bool>()) << log;
   fs::remove_all(dir);
 }
 

@@ -71,8 +71,10 @@ PoseMeasurementSet MeasurePoses(const Head& head, const Eigen::VectorXd& link_er
     m.file = set.path;
     m.line = static_cast<int>(f) + 1;
     m.joints = readings[f];
-    m.device_from_tool = exact * Exp(Eigen::Vector3d::Zero(), o.sigma_angle * Eigen::Vector3d(n(*rng), n(*rng), n(*rng)));
-    m.device_from_tool.translation() += o.sigma_position * Eigen::Vector3d(n(*rng), n(*rng), n(*rng));
+    // The draws in the order they always had (the shipped datasets/positioner-poses depends on it).
+    const Eigen::Vector3d eta(n(*rng), n(*rng), n(*rng));
+    const Eigen::Vector3d nu(n(*rng), n(*rng), n(*rng));
+    m.device_from_tool = DisturbPose(exact, o.sigma_position, o.sigma_angle, eta, nu);
     m.sigma_position = o.sigma_position;
     m.sigma_angle = o.sigma_angle;
     set.measurements.push_back(m);

@@ -12,6 +12,7 @@
 
 #include <opencv2/calib3d.hpp>
 
+#include "calib/pose_measurements.h"
 #include "calib/simulate.h"
 #include "model/kinematics.h"
 #include "model/io/input_error.h"
@@ -112,7 +113,8 @@ TEST(SimulateSlow, ShippedDatasetRegenerates) { ExpectShippedDatasetRegenerates(
 
 // The shipped datasets of the other arrangements, likewise (docs/capture.md). ~20 s: slow.
 TEST(SimulateSlow, ArrangementDatasetsRegenerate) {
-  for (const char* name : {"camera-sim", "stereo-rig-sim", "eye-to-hand-sim"}) ExpectShippedDatasetRegenerates(name);
+  for (const char* name : {"camera-sim", "stereo-rig-sim", "eye-to-hand-sim", "eye-to-hand-poses-sim"})
+    ExpectShippedDatasetRegenerates(name);
 }
 
 // The simulation file of a shipped dataset, its relative paths made absolute (so that a variant
@@ -209,6 +211,58 @@ TEST(SimulateArrangements, StereoRigBothCamerasSeeTheWholeBoard) {
   EXPECT_GT(off.translation().norm(), 0.01);
   EXPECT_LT(off.translation().norm(), 3 * std::sqrt(3.0) + 1e-9);
   ExpectTruthConsistent(d, 54);
+  fs::remove_all(dir);
+}
+
+// pose_measurements: one measurement per frame (its id and readings), each the exact
+// device_from_tool of the true head at the frame's true joints (composed here from the ground
+// truth: model/kinematics.h, not the simulator) disturbed by noise of the stated σ.
+TEST(SimulateArrangements, PoseMeasurementsAreTheTrueKinematicsWithTheStatedNoise) {
+  const std::string dir = MakeTempDir("avs_sim_poses");
+  const Dataset d = SimulateSmall("eye-to-hand-poses-sim", dir, 6);
+  const SimulationConfig c = LoadSimulationConfig(dir + "/sim.yaml");
+  ASSERT_TRUE(c.poses);
+  const Head& h = d.model();
+  const PoseMeasurementSet set = LoadPoseMeasurements(dir + "/out/poses.yaml", h);
+  EXPECT_EQ(set.head_path, dir + "/out/head.yaml");
+  ASSERT_EQ(set.devices.size(), 1u);
+  ASSERT_EQ(set.tools.size(), 1u);
+  EXPECT_EQ(set.devices[0].name, "tracker");
+  EXPECT_FALSE(set.devices[0].known);
+  EXPECT_FALSE(set.devices[0].parent_from_frame.has_value());  // started from the measurements
+  EXPECT_EQ(set.tools[0].name, "probe");
+  EXPECT_EQ(set.tools[0].link, h.FindLink("tilt"));
+  EXPECT_TRUE(set.tools[0].known);
+  // The probe's pose as simulation.yaml gives it: rpy (0, 90, 0) deg, (60, -40, 25) mm.
+  const Eigen::Isometry3d tool = *set.tools[0].parent_from_frame;
+  EXPECT_LT((tool.translation() - Eigen::Vector3d(60, -40, 25)).norm(), 1e-12);
+  EXPECT_LT((tool.linear() - Eigen::AngleAxisd(kPi / 2, Eigen::Vector3d::UnitY()).toRotationMatrix()).norm(), 1e-12);
+  ASSERT_EQ(set.num_measurements(), static_cast<int>(d.frames.size()));
+  const double sp = 0.02, sa = 0.005 * kPi / 180;  // simulation.yaml's sigma
+  KinematicsData kin(h);
+  double sum = 0;
+  int n = 0;
+  for (size_t f = 0; f < d.frames.size(); ++f) {
+    const PoseMeasurement& m = set.measurements[f];
+    EXPECT_EQ(m.id, d.frames[f].id);
+    EXPECT_LT((m.joints - d.frames[f].joints).norm(), 1e-12);  // the readings, not the true joints
+    EXPECT_DOUBLE_EQ(m.sigma_position, sp);
+    EXPECT_DOUBLE_EQ(m.sigma_angle, sa);
+    ForwardKinematics(h, d.truth->true_joints[f], &d.truth->link_errors, &kin);
+    const Eigen::Isometry3d exact = c.poses->base_from_device.inverse() * kin.base_from_link[h.FindLink("tilt")] * tool;
+    const Eigen::Vector3d dp = (m.device_from_tool.translation() - exact.translation()) / sp;
+    const Eigen::AngleAxisd da(exact.linear().transpose() * m.device_from_tool.linear());
+    const Eigen::Vector3d dw = da.angle() * da.axis() / sa;
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_LT(std::abs(dp[k]), 5) << "frame " << f;
+      EXPECT_LT(std::abs(dw[k]), 5) << "frame " << f;
+      sum += dp[k] * dp[k] + dw[k] * dw[k];
+      n += 2;
+    }
+  }
+  const double rms = std::sqrt(sum / n);  // 36 standard normal values: RMS 1 ± 0.12
+  EXPECT_GT(rms, 0.6);
+  EXPECT_LT(rms, 1.5);
   fs::remove_all(dir);
 }
 
