@@ -429,6 +429,8 @@ TEST(BoardKindsDataset, TargetsListLoadsAndConflictsAreRefusedNamingBothFilesAnd
     ASSERT_EQ(d.targets.size(), 1u);
   }
   std::string e = LoadError(WriteManifest(dir, files, "targets: [a.yaml, o.yaml]"));
+  EXPECT_NE(e.find("manifest.yaml:"), std::string::npos) << e;  // the manifest's line and field
+  EXPECT_NE(e.find("targets[1]"), std::string::npos) << e;
   EXPECT_NE(e.find("a.yaml"), std::string::npos) << e;
   EXPECT_NE(e.find("o.yaml"), std::string::npos) << e;
   EXPECT_NE(e.find("tag 4"), std::string::npos) << e;

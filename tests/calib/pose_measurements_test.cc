@@ -157,7 +157,9 @@ TEST_F(PoseFiles, BadYamlInputIsAClearError) {
       {h + frame_head + joints + pose + "    sigma: {position: 0, angle: 0.01}\n", "frames[0].sigma.position"},
       {h + frame_head + joints + pose + "    sigma: {position: 0.1, angle: -1}\n", "frames[0].sigma.angle"},
       {h + frame_head + joints + pose + "    sigma: {position: 0.1}\n", "frames[0].sigma"},
-      {h + frame_head + pose + sigma, "poses.yaml:7: frames[0]"},  // no joints
+      {h + frame_head + pose + sigma, "poses.yaml:7: frames[0].joints: missing required field"},  // no joints
+      {h + frame_head + "    joints: {}\n" + pose + sigma,
+       "poses.yaml:8: frames[0].joints: no reading for joint 'pan' (every frame needs all 4 joint readings)"},
       {h + frame_head + "    joints: {pan: 0, tilt: 0, verge_left: 0}\n" + pose + sigma,
        "poses.yaml:8: frames[0].joints: no reading for joint 'verge_right'"},
       {h + frame_head + "    joints: {pan: 0, tilt: 0, verge_left: 0, verge_right: 0, roll: 1}\n" + pose + sigma,
