@@ -245,5 +245,24 @@ TEST(IdentifyCommand, IdentifyThenCheck) {
   std::filesystem::remove_all(dir);
 }
 
+// A held-out split of a capture with two targets keeps them: its observations still index them.
+TEST(IdentifyInput, SelectFramesKeepsTheCapturesTargets) {
+  CaptureData d;
+  d.frame_joints = {Eigen::VectorXd::Zero(2), Eigen::VectorXd::Ones(2)};
+  d.frame_ids = {"a", "b"};
+  TargetMount wall, floor;
+  wall.name = "wall", floor.name = "floor";
+  d.targets = {wall, floor};
+  CornerObservation o;
+  o.frame = 1, o.target = 1;
+  d.observations = {o};
+  const CaptureData s = SelectFrames(d, {1});
+  ASSERT_EQ(s.Targets().size(), 2u);
+  EXPECT_EQ(s.Targets()[1].name, "floor");
+  ASSERT_EQ(s.observations.size(), 1u);
+  EXPECT_EQ(s.observations[0].frame, 0);
+  EXPECT_EQ(s.observations[0].target, 1);
+}
+
 }  // namespace
 }  // namespace avs
