@@ -11,10 +11,20 @@
 // intersections of neighbouring curves. A straight edge stays straight (the fit's curvature is
 // then ~0), so on a pinhole camera the corners are libapriltag's to within its own noise.
 //
-// Each edge point is the centroid of the intensity gradient along the edge's normal, in a window
-// of at most 0.4 cell each side (the next edge inside the tag is a cell away), re-centred
-// until it is symmetric about the point (so a blurred step is located without bias). Points
-// within max(2 px, 0.6 cell) of a corner are not used (the other edge's blur reaches them).
+// Each edge point is the centroid of the intensity gradient in a window of at most 0.4 cell each
+// side, re-centred until it is symmetric about the point (so a blurred step is located without
+// bias). Points within max(2 px, 0.6 cell) of a corner are not used. Two things would make the
+// profile asymmetric, and each biased the corners outwards on small or tilted tags, which a
+// camera calibration took for a larger focal length (fx, fy +0.07 px, ~1.5σ, in every seed:
+// docs/arrangements.md, "avs calibrate"):
+// - Sampling along the edge's normal near a corner of a sheared (perspective) tag crosses the
+//   other edge's blur obliquely. Each point is sampled along the tag's grid line through it
+//   instead (interpolated between the neighbouring edges' directions), along which everything
+//   printed is the same: the other edge, and the data cells' ends, stay at one distance.
+// - Where the data cell beside the border cell has the outside's colour, the border is a bar one
+//   cell wide whose inner edge, of opposite sign, is a cell away: with cells of 2.5-4 px its blur
+//   takes gradient off the window's inner side. There the profile across both edges is fitted by
+//   a blurred bar (BarEdgeOffset in tag_corners.cc).
 #include <Eigen/Core>
 #include <array>
 
@@ -28,5 +38,16 @@ namespace avs::calib {
 // outside the image, too few edge points) or a corner would move by more than max(1.5 px,
 // 0.3 cell) (then the detection was not what it seemed).
 bool RefineTagCorners(const cv::Mat& gray, int cells, std::array<Eigen::Vector2d, 4>* corners);
+
+// One point of an edge (exposed for the tests): where the line p + t·q meets the edge. p: a point
+// near the edge; dir: along the edge; n: its outward normal; q: the sampling direction, outwards
+// (q·n > 0.2), the tag's grid line through p (RefineTagCorners interpolates it between the
+// neighbouring edges); cell: the tag's cell across the edge (normal distance, px); h: the
+// half-window of the gradient centroid (normal distance, px); sign: +1 when the outside is
+// brighter; level, in: the grey level halfway between the sides, and the inside's. False when
+// the edge cannot be measured there.
+bool EdgePoint(const cv::Mat& gray, const Eigen::Vector2d& p, const Eigen::Vector2d& dir, const Eigen::Vector2d& n,
+               const Eigen::Vector2d& q, double cell, double h, double sign, double level, double in,
+               Eigen::Vector2d* point);
 
 }  // namespace avs::calib

@@ -10,6 +10,7 @@
 // quotes it. Reproduce: build/tests/calib_tests --gtest_filter='CalibrateRender*' --gtest_also_run_disabled_tests
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <map>
@@ -226,8 +227,14 @@ std::pair<Coverage, Coverage> Cover(const Target& t, const CameraIntrinsics& tru
 // What the detected corners carry against the true projections: mean and RMS, the radial
 // component by image radius, the component towards the tag centre by tag size, and the
 // correlation of the errors of one tag's corners (adjacent, diagonal) and of neighbouring tags.
-// Returns the largest |mean radial error| over the radius bins of 100 corners or more.
-double Diagnose(const Target& t, const CameraIntrinsics& k, int seeds, int views, bool refine, const char* what) {
+// The outward offset of a tag's edge (the mean over its two ends of the corner error along the
+// edge's outward normal) by the tag's cell across the edge: a bias there is a bias of the tag's
+// size and foreshortening.
+struct Diagnosis {
+  double worst_radial = 0;      // largest |mean radial error| over the radius bins of 100 corners or more
+  double small_cell_edges = 0;  // mean outward edge offset, cells 2.5-4 px across the edge
+};
+Diagnosis Diagnose(const Target& t, const CameraIntrinsics& k, int seeds, int views, bool refine, const char* what) {
   Eigen::Vector2d mean = Eigen::Vector2d::Zero();
   double sq = 0;
   int n = 0;
@@ -238,6 +245,10 @@ double Diagnose(const Target& t, const CameraIntrinsics& k, int seeds, int views
   std::map<int, std::pair<double, int>> inward;  // tag size bin (10 px) -> sum, count
   double adj = 0, diag = 0, neigh = 0, var = 0;
   int nadj = 0, ndiag = 0, nneigh = 0;
+  const double cell_edges[] = {0, 2.5, 3, 3.5, 4, 5, 6, 1e9};
+  std::vector<double> edge_sum(7, 0), edge_sq(7, 0);
+  std::vector<int> edge_n(7, 0);
+  const int cells = t.is_apriltag() ? FindTagFamily(t.family)->width_at_border : 1;
   for (int s = 0; s < seeds; ++s) {
     const RenderedCapture cap = RenderCapture(t, k, views, 1000 + s, refine);
     std::map<std::pair<int, int>, std::array<Eigen::Vector2d, 4>> err, where;  // (frame, tag)
@@ -255,6 +266,15 @@ double Diagnose(const Target& t, const CameraIntrinsics& k, int seeds, int views
       const auto& w = where[key];
       const Eigen::Vector2d centre = (w[0] + w[1] + w[2] + w[3]) / 4;
       const double size = ((w[0] - w[1]).norm() + (w[1] - w[2]).norm() + (w[2] - w[3]).norm() + (w[3] - w[0]).norm()) / 4;
+      for (int q = 0; q < 4; ++q) {
+        const Eigen::Vector2d a = w[q], b = w[(q + 1) % 4], dir = (b - a).normalized();
+        Eigen::Vector2d nrm(-dir.y(), dir.x());
+        if (nrm.dot(0.5 * (a + b) - centre) < 0) nrm = -nrm;
+        const double across = (0.5 * (a + b) - 0.5 * (w[(q + 2) % 4] + w[(q + 3) % 4])).dot(nrm) / cells;
+        const double off = 0.5 * (e[q] + e[(q + 1) % 4]).dot(nrm);
+        const int bin = static_cast<int>(std::upper_bound(std::begin(cell_edges), std::end(cell_edges), across) - std::begin(cell_edges)) - 1;
+        edge_sum[bin] += off, edge_sq[bin] += off * off, ++edge_n[bin];
+      }
       for (int c = 0; c < 4; ++c) {
         auto& in = inward[static_cast<int>(size / 10)];
         in.first += e[c].dot((centre - w[c]).normalized()), ++in.second;
@@ -271,14 +291,15 @@ double Diagnose(const Target& t, const CameraIntrinsics& k, int seeds, int views
   mean /= n;
   std::printf("[ diagnosis ] %s, %d seeds x %d views, %d corners: mean detected - true (%+.4f, %+.4f) px, RMS %.4f px\n",
               what, seeds, views, n, mean.x(), mean.y(), std::sqrt(sq / n));
-  double worst_radial = 0;
+  Diagnosis out;
+  double& worst_radial = out.worst_radial;
   for (int b = 0; b < nbins; ++b)
     if (radial_n[b] >= 100) worst_radial = std::max(worst_radial, std::abs(radial[b] / radial_n[b]));
   for (int b = 0; b < nbins; ++b)
     if (radial_n[b])
       std::printf("  radius %3.0f-%3.0f px: %5d corners, mean radial error %+.4f px, RMS %.4f px\n", b * rmax / nbins,
                   (b + 1) * rmax / nbins, radial_n[b], radial[b] / radial_n[b], std::sqrt(radial_sq[b] / radial_n[b]));
-  if (!t.is_apriltag()) return worst_radial;
+  if (!t.is_apriltag()) return out;
   for (const auto& [bin, sc] : inward)
     std::printf("  tags %3d-%3d px: %5d corners, mean shift towards the tag centre %+.4f px\n", 10 * bin, 10 * bin + 10,
                 sc.second, sc.first / sc.second);
@@ -286,7 +307,17 @@ double Diagnose(const Target& t, const CameraIntrinsics& k, int seeds, int views
   std::printf("  correlation of corner errors (e_i . e_j / E|e|^2): adjacent corners of a tag %+.2f, diagonal %+.2f, "
               "same corner of neighbouring tags %+.2f\n",
               adj / nadj / v, diag / ndiag / v, neigh / nneigh / v);
-  return worst_radial;
+  double small = 0;
+  int nsmall = 0;
+  for (int b = 0; b < 7; ++b) {
+    if (edge_n[b])
+      std::printf("  cells %.1f-%.1f px across the edge: %5d edges, mean outward offset %+.4f px, RMS %.4f px\n",
+                  cell_edges[b], std::min(cell_edges[b + 1], 99.0), edge_n[b], edge_sum[b] / edge_n[b],
+                  std::sqrt(edge_sq[b] / edge_n[b]));
+    if (b >= 1 && b <= 3) small += edge_sum[b], nsmall += edge_n[b];
+  }
+  out.small_cell_edges = small / std::max(1, nsmall);
+  return out;
 }
 
 // The refinement on its own: a tag of about 150 px near the image corner, through the barrel
@@ -323,6 +354,83 @@ TEST(CalibrateRender, RefinedCornersFollowCurvedEdges) {
     EXPECT_LT(worst_refined, 0.05);
     if (distortion) {
       EXPECT_GT(worst_raw, 0.2);  // what the refinement is for
+    }
+  }
+}
+
+// Edge points on their own (calib/tag_corners.h EdgePoint) against the true edges of a rendered
+// board through a pinhole lens (straight edges: the true edge is the line through the true
+// corners), sampled along the tag's grid lines as RefineTagCorners does. By the cell across the
+// edge and by what lies one cell inside: the border's colour (one edge) or the outside's (a bar
+// one cell wide, whose inner edge biased the plain gradient centroid outwards: +0.064 px at
+// 2.5-3 px cells, +0.027 px at 3-3.5 px) and near a corner (within 1.5 cells: +0.023 px at cells
+// below 4 px when sampled along the normal).
+// The grey level of the pixel nearest p (false outside the image).
+bool Grey(const cv::Mat& img, const Eigen::Vector2d& p, double* v) {
+  const int x = static_cast<int>(std::lround(p.x())), y = static_cast<int>(std::lround(p.y()));
+  if (x < 0 || y < 0 || x >= img.cols || y >= img.rows) return false;
+  *v = img.at<uint8_t>(y, x);
+  return true;
+}
+
+TEST(CalibrateRender, EdgePointsUnbiasedOnSmallTiltedTags) {
+  const CameraIntrinsics k = TrueLens(false);
+  const Target t = AprilBoard();
+  const BoardTexture board(t);
+  const int cells = FindTagFamily(t.family)->width_at_border;
+  std::mt19937_64 rng(1000);
+  std::uniform_real_distribution<double> u(-1, 1);
+  const Eigen::Vector3d centre(t.width_mm() / 2, t.height_mm() / 2, 0);
+  // (small cells < 4 px, bar inside, within 1.5 cells of a corner) -> sum, n
+  std::map<std::array<int, 3>, std::pair<double, int>> bins;
+  for (int view = 0; view < 8; ++view) {
+    const double z = 345 + 55 * u(rng);
+    const Eigen::Matrix3d r = (Eigen::AngleAxisd(DegToRad(40) * u(rng), Eigen::Vector3d::UnitX()) *
+                               Eigen::AngleAxisd(DegToRad(40) * u(rng), Eigen::Vector3d::UnitY()) *
+                               Eigen::AngleAxisd(DegToRad(25) * u(rng), Eigen::Vector3d::UnitZ()))
+                                  .toRotationMatrix();
+    Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+    pose.linear() = r;
+    pose.translation() = Eigen::Vector3d(0.22 * z * u(rng), 0.15 * z * u(rng), z) - r * centre;
+    const cv::Mat img = RenderView(board, k, pose, RenderOptions{}, RenderKey{1000, static_cast<uint64_t>(view), 0});
+    for (int id : t.FeatureIds()) {
+      std::array<Eigen::Vector2d, 4> w;
+      bool in = true;
+      for (int c = 0; c < 4; ++c) {
+        w[c] = Project(k, pose * *FeaturePoint(t, id, c));
+        in = in && Inside(k, w[c], 5);
+      }
+      if (!in) continue;
+      const Eigen::Vector2d ctr = (w[0] + w[1] + w[2] + w[3]) / 4;
+      for (int q = 0; q < 4; ++q) {
+        const Eigen::Vector2d a = w[q], b = w[(q + 1) % 4];
+        const double len = (b - a).norm();
+        const Eigen::Vector2d dir = (b - a) / len;
+        Eigen::Vector2d n(-dir.y(), dir.x());
+        if (n.dot(0.5 * (a + b) - ctr) < 0) n = -n;
+        const double cell = (0.5 * (a + b) - 0.5 * (w[(q + 2) % 4] + w[(q + 3) % 4])).dot(n) / cells;
+        const double h = std::min(0.4 * cell, 3.0), margin = std::max(2.0, 0.6 * cell);
+        if (h < 1.0) continue;
+        const Eigen::Vector2d qa = (w[q] - w[(q + 3) % 4]).normalized(), qb = (w[(q + 1) % 4] - w[(q + 2) % 4]).normalized();
+        for (double s = margin; s <= len - margin; s += 1.0) {
+          const Eigen::Vector2d p = a + s * dir, dq = ((1 - s / len) * qa + (s / len) * qb).normalized();
+          double vin = 0, vout = 0, inner = 0;
+          if (!Grey(img, p - h * n, &vin) || !Grey(img, p + h * n, &vout) || !Grey(img, p - 1.5 * cell * n, &inner)) continue;
+          Eigen::Vector2d x;
+          if (!EdgePoint(img, p, dir, n, dq, cell, h, 1.0, 0.5 * (vin + vout), vin, &x)) continue;
+          const double offset = (x - a).dot(n);  // the true edge is the line through a and b
+          auto& bin = bins[{cell < 4, inner > 0.5 * (vin + vout), std::min(s, len - s) < 1.5 * len / cells}];
+          bin.first += offset, ++bin.second;
+        }
+      }
+    }
+  }
+  for (const auto& [key, sum] : bins) {
+    const double mean = sum.first / sum.second;
+    std::printf("cells %s 4 px, %s inside, %s: %5d points, mean offset %+.4f px\n", key[0] ? "below" : "above",
+                key[1] ? "a bar" : "one edge", key[2] ? "near a corner" : "mid-edge", sum.second, mean);
+    if (sum.second >= 100) {
+      EXPECT_LT(std::abs(mean), 0.01);
     }
   }
 }
@@ -387,14 +495,19 @@ TEST(CalibrateRender, ClusterRobustSigmaCoverWithinTagCorrelation) {
 TEST(CalibrateRenderSlow, Diagnosis) {
   // libapriltag's corners drift outwards with the radius (measured: up to +0.08 px in the bins
   // of 100+ corners); refined corners must not (measured: below 0.002 px).
-  EXPECT_GT(Diagnose(AprilBoard(), TrueLens(true), 4, 16, false, "AprilTag 5x7, barrel lens, libapriltag"), 0.05);
-  EXPECT_LT(Diagnose(AprilBoard(), TrueLens(true), 4, 16, true, "AprilTag 5x7, barrel lens, refined"), 0.01);
+  EXPECT_GT(Diagnose(AprilBoard(), TrueLens(true), 4, 16, false, "AprilTag 5x7, barrel lens, libapriltag").worst_radial, 0.05);
+  const Diagnosis refined = Diagnose(AprilBoard(), TrueLens(true), 4, 16, true, "AprilTag 5x7, barrel lens, refined");
+  EXPECT_LT(refined.worst_radial, 0.01);
+  // Edges 2.5-4 cells across pushed outwards by the inner data cell's edge and by sampling along
+  // the normal near sheared corners (before the bar fit and the grid-line sampling: +0.013 px).
+  EXPECT_LT(std::abs(refined.small_cell_edges), 0.006);
 }
 
 // NOT YET MET (docs/arrangements.md, "avs calibrate"): with refined corners the radial bias is
-// gone and the cluster-robust σ model the within-tag correlation, but fx and fy still miss:
-// normalised-error RMS 1.48 (fx 1.96, fy 2.02, largest 5.3) over 20 seeds. Disabled until the
-// remaining cause is found; run it with --gtest_also_run_disabled_tests.
+// gone, the cluster-robust σ model the within-tag correlation and the focal-length bias of small
+// tilted tags is fixed (fx 1.26, fy 1.22), but the normalised-error RMS is 1.28 (cy 1.48, p2
+// 1.51, largest 4.1) over 20 seeds: errors common to a tag's four corners move the principal
+// point. Disabled until that is found; run it with --gtest_also_run_disabled_tests.
 TEST(CalibrateRenderSlow, DISABLED_AprilTagCoverage) {
   Cover(AprilBoard(), TrueLens(true), 20, 16, false, "AprilTag 5x7, barrel lens, libapriltag");
   const Coverage c = Cover(AprilBoard(), TrueLens(true), 20, 16, true, "AprilTag 5x7, barrel lens, refined").second;
@@ -409,6 +522,7 @@ TEST(CalibrateRenderSlow, ChessboardCoverage) {
   EXPECT_GE(c.rms_all, 0.8);
   EXPECT_LE(c.rms_all, 1.25);
 }
+
 
 }  // namespace
 }  // namespace avs::calib
