@@ -59,6 +59,7 @@ struct Corner {
 struct RenderedCapture {
   std::vector<Eigen::Isometry3d> poses;  // camera_from_target per view
   std::vector<Corner> corners;
+  int tags = 0, unrefined = 0;  // tags kept; of which the refinement left libapriltag's corners
 };
 
 bool Inside(const CameraIntrinsics& k, const Eigen::Vector2d& p, double margin) {
@@ -110,16 +111,19 @@ RenderedCapture RenderCapture(const Target& t, const CameraIntrinsics& k, int vi
     std::vector<Corner> found;
     if (t.is_apriltag()) {
       std::map<int, int> count;
+      int tags = 0, unrefined = 0;
       const std::vector<RawTagDetection> raw = det->Detect(img);
       for (const RawTagDetection& d : raw) ++count[d.tag_id];
       for (RawTagDetection d : raw) {
         const auto it = truth.find(d.tag_id);
         if (it == truth.end() || count[d.tag_id] > 1) continue;
-        if (refine) RefineTagCorners(img, FindTagFamily(t.family)->width_at_border, &d.corners);
+        if (refine && !RefineTagCorners(img, FindTagFamily(t.family)->width_at_border, &d.corners)) ++unrefined;
+        ++tags;
         for (int c = 0; c < 4; ++c)
           found.push_back({frame, d.tag_id, c, *FeaturePoint(t, d.tag_id, c), d.corners[c], it->second[c]});
       }
       if (found.size() < 48) continue;
+      cap.tags += tags, cap.unrefined += unrefined;
     } else {
       std::vector<PointFeature> pts;
       std::string why;
@@ -244,13 +248,14 @@ Diagnosis Diagnose(const Target& t, const CameraIntrinsics& k, int seeds, int vi
   std::vector<int> radial_n(nbins, 0);
   std::map<int, std::pair<double, int>> inward;  // tag size bin (10 px) -> sum, count
   double adj = 0, diag = 0, neigh = 0, var = 0;
-  int nadj = 0, ndiag = 0, nneigh = 0;
+  int nadj = 0, ndiag = 0, nneigh = 0, tags = 0, unrefined = 0;
   const double cell_edges[] = {0, 2.5, 3, 3.5, 4, 5, 6, 1e9};
   std::vector<double> edge_sum(7, 0), edge_sq(7, 0);
   std::vector<int> edge_n(7, 0);
   const int cells = t.is_apriltag() ? FindTagFamily(t.family)->width_at_border : 1;
   for (int s = 0; s < seeds; ++s) {
     const RenderedCapture cap = RenderCapture(t, k, views, 1000 + s, refine);
+    tags += cap.tags, unrefined += cap.unrefined;
     std::map<std::pair<int, int>, std::array<Eigen::Vector2d, 4>> err, where;  // (frame, tag)
     for (const Corner& c : cap.corners) {
       const Eigen::Vector2d e = c.detected - c.truth;
@@ -291,6 +296,7 @@ Diagnosis Diagnose(const Target& t, const CameraIntrinsics& k, int seeds, int vi
   mean /= n;
   std::printf("[ diagnosis ] %s, %d seeds x %d views, %d corners: mean detected - true (%+.4f, %+.4f) px, RMS %.4f px\n",
               what, seeds, views, n, mean.x(), mean.y(), std::sqrt(sq / n));
+  if (refine) std::printf("  refinement failed (libapriltag's corners kept) on %d of %d tags\n", unrefined, tags);
   Diagnosis out;
   double& worst_radial = out.worst_radial;
   for (int b = 0; b < nbins; ++b)
@@ -506,8 +512,10 @@ TEST(CalibrateRenderSlow, Diagnosis) {
 // NOT YET MET (docs/arrangements.md, "avs calibrate"): with refined corners the radial bias is
 // gone, the cluster-robust σ model the within-tag correlation and the focal-length bias of small
 // tilted tags is fixed (fx 1.26, fy 1.22), but the normalised-error RMS is 1.28 (cy 1.48, p2
-// 1.51, largest 4.1) over 20 seeds: errors common to a tag's four corners move the principal
-// point. Disabled until that is found; run it with --gtest_also_run_disabled_tests.
+// 1.51, largest 4.1) over 20 seeds. No bias is left (mean signed z of every intrinsic within
+// ±0.33): the σ of cy and p2 are too small, and the error common to a tag's four corners is what
+// they miss (the true corners plus each tag's mean error alone: cy 1.47, p2 1.40, largest 4.1).
+// Disabled until that is found; run it with --gtest_also_run_disabled_tests.
 TEST(CalibrateRenderSlow, DISABLED_AprilTagCoverage) {
   Cover(AprilBoard(), TrueLens(true), 20, 16, false, "AprilTag 5x7, barrel lens, libapriltag");
   const Coverage c = Cover(AprilBoard(), TrueLens(true), 20, 16, true, "AprilTag 5x7, barrel lens, refined").second;
@@ -522,6 +530,7 @@ TEST(CalibrateRenderSlow, ChessboardCoverage) {
   EXPECT_GE(c.rms_all, 0.8);
   EXPECT_LE(c.rms_all, 1.25);
 }
+
 
 
 }  // namespace
