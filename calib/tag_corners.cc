@@ -52,7 +52,7 @@ bool EdgeOffset(const cv::Mat& g, const Eigen::Vector2d& p, const Eigen::Vector2
 // (a data cell of the outside's colour): the border is then a bar one cell (w0 px) wide whose inner
 // edge, of opposite sign, is a cell away, and its blur takes gradient off the inner side of
 // EdgeOffset's window: the centroid moves outwards (measured on renders: +0.06 px at 2.5-3 px
-// cells, +0.03 px at 3-3.5 px, +0.01 px at 3.5-4 px; below 0.003 px where the inside cell has
+// cells, +0.03 px at 3-3.5 px, +0.01 px at 3.5-4 px; at most +0.007 px where the inside cell has
 // the border's colour). Here the profile across both edges is fitted by least squares:
 //   v(τ) = a − b·(Φ((c − τ)/σ) − m·Φ((c − w − τ)/σ)),
 // level a, contrast b (its sign the border's), outer edge c, bar width w, blur σ, and m the inner
