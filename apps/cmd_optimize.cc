@@ -509,7 +509,8 @@ int Run() {
     std::vector<optimize::CurvePoint> points;
     {
       ProgressBar bar("curve", FLAGS_progress);
-      points = optimize::CostAccuracyCurve(problem, fine, req, scales, search_options.optimize, bar.Callback());
+      // The curve's point at the requirement itself is the search's last solve (same problem).
+      points = optimize::CostAccuracyCurve(problem, fine, req, scales, search_options.optimize, bar.Callback(), &res);
       bar.Finish();
     }
     std::cout << "\ncost-accuracy curve (optimisation grid, first order, unrounded; study-grid first-order check):\n";

@@ -106,6 +106,12 @@ struct Workspace {
   Eigen::VectorXd y, cg, ch, x, gh, v, g, dz, trial;
   Eigen::MatrixXd H;
   Eigen::LDLT<Eigen::MatrixXd> ldlt;
+  // Phase I, at the last point where Barrier computed a gradient: Σ w_i, Σ w_i h_i and
+  // Σ w_i ∇h_i (y part) with w_i = 1/slack_i, the weights of InfeasibilityBound.
+  double dual_w = 0, dual_h = 0;
+  Eigen::VectorXd dual_g;
+  bool prove_infeasible = false;  // Phase I: stop when ProvedInfeasible (the value is not wanted)
+  bool infeasible = false;        // Phase I: InfeasibilityBound proved min max_i h_i > 0
 };
 
 // The barrier function of either phase at z = [y] (Phase II) or [y; s] (Phase I). Returns false
@@ -144,6 +150,11 @@ bool Barrier(const Scaled& sp, const Eigen::VectorXd& z, double t, bool phase1, 
   Eigen::VectorXd &gh = w->gh, &v = w->v;
   gh.resize(nz);
   double* H = hess ? hess->data() : nullptr;
+  const bool dual = phase1 && grad;
+  if (dual) {
+    w->dual_w = w->dual_h = 0;
+    w->dual_g.setZero(nf);
+  }
   for (int i = 0; i < sp.m(); ++i) {
     const ConvexConstraint& c = sp.cons()[i];
     double h;
@@ -179,6 +190,12 @@ bool Barrier(const Scaled& sp, const Eigen::VectorXd& z, double t, bool phase1, 
     }
     if (phase1) gh[nf] = -1;
     *grad += gh / slack;
+    if (dual) {
+      const double wi = 1 / slack;
+      w->dual_w += wi;
+      w->dual_h += wi * h;
+      w->dual_g += wi * gh.head(nf);
+    }
     // The lower triangle only (symmetrised below), in the arithmetic of Eigen's rank-1 update
     // (selfadjoint_rank1_update: H(k, j) += (α·u_j)·u_k) and of `H += s·AᵀA`, element by element,
     // without their per-call overhead at this size.
@@ -204,6 +221,30 @@ bool Barrier(const Scaled& sp, const Eigen::VectorXd& z, double t, bool phase1, 
   return true;
 }
 
+// Phase I: a lower bound on min over the box of max_i h_i from the weights of the last gradient
+// evaluation (Workspace::dual_*). For any λ ≥ 0 with Σ λ_i = 1, max_i h_i ≥ L(y') = Σ λ_i h_i(y')
+// at every y', and L is convex, so over the box [0, 1]^nf
+//   min max_i h_i ≥ min L ≥ L(y) + Σ_k min(−∂_k L(y)·y_k, ∂_k L(y)·(1 − y_k))
+// (its tangent plane at the iterate y, minimised over the box's corners). λ_i ∝ 1/slack_i are the
+// barrier's multipliers. Valid at any y, centred or not: no optimality is assumed.
+double InfeasibilityBound(const Eigen::VectorXd& y, const Workspace& w) {
+  if (!(w.dual_w > 0) || !std::isfinite(w.dual_w)) return -std::numeric_limits<double>::infinity();
+  double bound = w.dual_h / w.dual_w;
+  for (int k = 0; k < y.size(); ++k) {
+    const double g = w.dual_g[k] / w.dual_w;
+    bound += std::min(-g * y[k], g * (1 - y[k]));
+  }
+  return bound;
+}
+
+// An infeasible node's Phase I ends as soon as the bound proves min max_i h_i > 0, far from the
+// rounding of the h_i (their weighted magnitude), instead of running to the step budget: the
+// answer (infeasible: feasibility needs max_i h_i < −1e-10) is the same, only found sooner.
+bool ProvedInfeasible(const Eigen::VectorXd& y, const Workspace& w) {
+  const double bound = InfeasibilityBound(y, w);
+  return bound > 1e-6 * std::max(1.0, std::abs(w.dual_h / w.dual_w));
+}
+
 // Newton's method on the barrier at fixed t. Returns false if no progress could be made.
 // `stop` (optional) ends the centring early (Phase I: a strictly feasible point was found).
 bool Centre(const Scaled& sp, Eigen::VectorXd* z, double t, bool phase1, int* newton_left,
@@ -216,6 +257,10 @@ bool Centre(const Scaled& sp, Eigen::VectorXd* z, double t, bool phase1, int* ne
     if (!Barrier(sp, *z, t, phase1, have_phi ? nullptr : &phi, &g, &H, w)) return false;
     --*newton_left;
     ++*steps;
+    if (phase1 && w->prove_infeasible && ProvedInfeasible(z->head(sp.nf()), *w)) {
+      w->infeasible = true;
+      return true;
+    }
     const double reg = 1e-14 * std::max(1.0, H.diagonal().cwiseAbs().maxCoeff());
     H.diagonal().array() += reg;
     w->ldlt.compute(H);
@@ -249,6 +294,21 @@ bool Centre(const Scaled& sp, Eigen::VectorXd* z, double t, bool phase1, int* ne
     have_phi = true;
     if (stop && stop(*z)) return true;
   }
+  return true;
+}
+
+// Whether every h_i(y) < target (MaxH(sp, y) < target, the same values), trying first the
+// constraint that failed last time (*hint): Phase I asks after every step, and until it is done
+// one constraint usually answers.
+bool AllBelow(const Scaled& sp, const Eigen::VectorXd& y, double target, int* hint) {
+  const std::vector<ConvexConstraint>& cons = sp.cons();
+  const int m = static_cast<int>(cons.size());
+  if (*hint >= 0 && *hint < m && !(cons[*hint].Value(y) < target)) return false;
+  for (int i = 0; i < m; ++i)
+    if (i != *hint && !(cons[i].Value(y) < target)) {
+      *hint = i;
+      return false;
+    }
   return true;
 }
 
@@ -286,11 +346,19 @@ BarrierResult SolveBarrier(const BarrierProblem& problem, const BarrierOptions& 
       Eigen::VectorXd z(nf + 1);
       z << y, h0 + 1;
       const double target = -1e-3;
-      auto stop = [&](const Eigen::VectorXd& zz) { return !need_value && MaxH(sp, zz.head(nf)) < target; };
+      int hint = -1;
+      Eigen::VectorXd yy;
+      auto stop = [&](const Eigen::VectorXd& zz) {
+        if (need_value) return false;
+        yy = zz.head(nf);
+        return AllBelow(sp, yy, target, &hint);
+      };
+      ws.prove_infeasible = !need_value && options.prove_infeasible;
       const int total = m + 2 * nf;
       double t = 1;
       for (;;) {
         const bool ok = Centre(sp, &z, t, true, &newton_left, stop, &out.newton_steps, &ws);
+        if (ws.infeasible) break;
         if (stop(z)) break;
         if (!ok || newton_left <= 0) break;
         if (total / t < 1e-11) {

@@ -50,6 +50,10 @@ struct BarrierOptions {
   double mu = 20;           // barrier parameter growth per outer iteration
   int max_newton = 2000;    // over all centring steps
   bool phase1_only = false; // stop after Phase I (best reachable max_i h_i)
+  // Unless phase1_only: Phase I stops as soon as a lower bound on min max_i h_i (a convex
+  // combination of the h_i, from the barrier's weights, minimised over the box) proves it > 0.
+  // Same answer (infeasible), far fewer steps on a hopeless node; false: run to the step budget.
+  bool prove_infeasible = true;
 };
 
 struct BarrierResult {

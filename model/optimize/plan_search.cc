@@ -214,7 +214,8 @@ std::vector<double> CurveScales(const ToleranceProblem& problem, const Requireme
 
 std::vector<CurvePoint> CostAccuracyCurve(const ToleranceProblem& problem, const ToleranceProblem& study,
                                           const Requirement& req, const std::vector<double>& scales,
-                                          const OptimizeOptions& options, const ProgressFn& progress) {
+                                          const OptimizeOptions& options, const ProgressFn& progress,
+                                          const OptimizeResult* optimum_at_1) {
   // The points are independent optimisations: one per thread (each on one thread inside, so
   // the cores are not oversubscribed; results do not depend on the thread count).
   std::vector<CurvePoint> out(scales.size());
@@ -230,7 +231,8 @@ std::vector<CurvePoint> CostAccuracyCurve(const ToleranceProblem& problem, const
           Requirement rk = req;
           rk.relative *= c.scale;
           rk.absolute_mm *= c.scale;
-          c.optimum = OptimizeTolerances(problem, rk, inner);
+          // The optimum does not depend on the thread count (PointErrors is per point).
+          c.optimum = optimum_at_1 && c.scale == 1 ? *optimum_at_1 : OptimizeTolerances(problem, rk, inner);
           c.feasible = c.optimum.feasible;
           if (c.feasible) {
             const Eigen::VectorXd t = problem.Tolerances(c.optimum.x);

@@ -101,9 +101,12 @@ struct CurvePoint {
   OptimizeResult optimum;
   double ratio_optimisation = 0, ratio_study = 0;  // error / scaled requirement
 };
+// optimum_at_1 (optional): OptimizeTolerances(problem, requirement, options), already computed
+// (avs optimize's search ends with it): the point of scale 1 takes it instead of solving again.
 std::vector<CurvePoint> CostAccuracyCurve(const ToleranceProblem& problem, const ToleranceProblem& study,
                                           const Requirement& requirement, const std::vector<double>& scales,
-                                          const OptimizeOptions& options, const ProgressFn& progress = {});
+                                          const OptimizeOptions& options, const ProgressFn& progress = {},
+                                          const OptimizeResult* optimum_at_1 = nullptr);
 // Factors for `points` curve points from just above the best reachable ratio to the cheapest
 // plan's ratio (capped), plus 1, sorted.
 std::vector<double> CurveScales(const ToleranceProblem& problem, const Requirement& requirement, double best_ratio,

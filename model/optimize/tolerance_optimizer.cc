@@ -418,12 +418,18 @@ OptimizeResult Optimizer::Run() {
   Eigen::VectorXd best;
   double closed_bound = std::numeric_limits<double>::infinity();
   std::vector<std::vector<int>> stack = {root};
+  std::map<std::vector<int>, NodeSolve> leaves;
   while (!stack.empty()) {
     if (out.nodes >= opt_.max_nodes) throw std::runtime_error("branch and bound: more than max_nodes nodes");
     const std::vector<int> branch = stack.back();
     stack.pop_back();
     ++out.nodes;
     NodeSolve s = SolveNode(branch, false);
+    // A node with every branch chosen, kept: the optimum's branches are solved again below for
+    // their multipliers, and in the paper and statistical modes (fixed constraints) a node's
+    // solve is a function of its branches alone, so a leaf already solved is that very solve.
+    if (req_.mode != StudyMode::kWorst && std::find(branch.begin(), branch.end(), -1) == branch.end())
+      leaves.emplace(branch, s);
     if (!s.r.feasible) continue;  // infeasible branches hold no solution
     const double bound = fixed_cost_ + s.r.objective - s.r.duality_gap;
     const double cost = p_.Cost(s.r.x);  // the relaxation's point is feasible: a candidate
@@ -452,7 +458,9 @@ OptimizeResult Optimizer::Run() {
     while (b + 1 < v.NumBranches() && best[j] >= v.points[b + 1] * (1 - 1e-12)) ++b;
     branch[j] = b;
   }
-  NodeSolve s = SolveNode(branch, false);
+  const auto solved = leaves.find(branch);
+  const NodeSolve s = solved != leaves.end() ? std::move(solved->second) : SolveNode(branch, false);
+  leaves.clear();
   if (s.r.feasible && p_.Cost(s.r.x) <= incumbent * (1 + 1e-9)) {
     best = s.r.x;
     incumbent = std::min(incumbent, p_.Cost(s.r.x));

@@ -12,6 +12,7 @@
 
 #include "model/io/head_file.h"
 #include "model/io/plan_file.h"
+#include "model/sensitivity.h"
 #include "model/sweep.h"
 
 namespace avs {
@@ -42,6 +43,24 @@ void RunModel(benchmark::State& state, ErrorModel model, bool worst) {
     const SweepResult r = RunSweep(f.hf.head, f.domain, in, o);
     benchmark::DoNotOptimize(r.fixed.max_rel);
     configs += r.records.size();
+  }
+  state.counters["configs_per_s"] = benchmark::Counter(static_cast<double>(configs), benchmark::Counter::kIsRate);
+  state.counters["threads"] = static_cast<double>(o.threads);
+}
+
+// What `avs design --mode paper` computes: Table 1's six plans (E and RSS of each) and their
+// sensitivity rankings in one pass (StudyPlans), with every summary.
+void BM_StudyPlansPaper(benchmark::State& state) {
+  Fixture& f = F();
+  std::vector<const TolerancePlan*> plans;
+  for (const TolerancePlan& p : f.plans.plans) plans.push_back(&p);
+  SweepOptions o;
+  o.threads = static_cast<int>(state.range(0));
+  size_t configs = 0;
+  for (auto _ : state) {
+    const std::vector<PlanStudy> r = StudyPlans(f.hf.head, f.domain, plans, o);
+    benchmark::DoNotOptimize(r.front().sweep.fixed.max_rel);
+    configs += r.front().sweep.records.size();
   }
   state.counters["configs_per_s"] = benchmark::Counter(static_cast<double>(configs), benchmark::Counter::kIsRate);
   state.counters["threads"] = static_cast<double>(o.threads);
@@ -120,6 +139,7 @@ void BM_BaselineFiniteDifferences(benchmark::State& state) {
 // Arg: threads (issue 15 compares 2 with 1; tests/benchmarks/two_core.sh).
 BENCHMARK(BM_BaselineFiniteDifferences)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_SweepFirstOrder)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_StudyPlansPaper)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_SweepExact)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_SweepFirstOrderWithWorstAndRss)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 

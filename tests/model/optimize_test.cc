@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <functional>
 #include <limits>
+#include <random>
 
 #include <algorithm>
 
@@ -59,6 +60,71 @@ TEST(Barrier, InfeasibleReportsBestReachable) {
   const BarrierResult r = SolveBarrier(p, o);
   EXPECT_FALSE(r.feasible);
   EXPECT_NEAR(r.phase1, 1.0, 1e-6);  // x = 1: 1/0.5 − 1
+}
+
+// Random convex problems (3-row quadratic and linear constraints, some variables fixed), half of
+// them infeasible: proving infeasibility early (BarrierOptions::prove_infeasible) never changes
+// a result. Feasible problems give the same bits either way; an infeasible one is infeasible
+// either way, its Phase I minimum (phase1_only) is > 0, and the early answer took fewer steps.
+TEST(Barrier, ProvingInfeasibilityEarlyChangesNoResult) {
+  std::mt19937 rng(1234);
+  std::normal_distribution<double> normal;
+  std::uniform_real_distribution<double> uniform(0, 1);
+  int feasible = 0, infeasible = 0, proved_early = 0;
+  for (int trial = 0; trial < 60; ++trial) {
+    const int n = 2 + trial % 5, m = 5 + 7 * (trial % 9);
+    BarrierProblem p;
+    p.lower.resize(n);
+    p.upper.resize(n);
+    for (int j = 0; j < n; ++j) {
+      p.lower[j] = 0.05 + uniform(rng);
+      p.upper[j] = (j == 1 && trial % 3 == 0) ? p.lower[j] : p.lower[j] + 2 * uniform(rng);
+    }
+    p.cost = [](int j, double x, double* f, double* df, double* d2) {
+      *f = (1 + j) / x, *df = -(1 + j) / (x * x), *d2 = 2 * (1 + j) / (x * x * x);
+    };
+    Eigen::VectorXd x0(n);
+    for (int j = 0; j < n; ++j) x0[j] = p.lower[j] + uniform(rng) * (p.upper[j] - p.lower[j]);
+    // Bounds around the constraint's value at x0: below it (tight) in about half of the problems.
+    const double tight = trial % 2 ? 0.4 + 0.5 * uniform(rng) : 1.05 + uniform(rng);
+    for (int i = 0; i < m; ++i) {
+      ConvexConstraint c;
+      if (i % 4 == 3) {
+        c.linear = true;
+        c.a = Eigen::VectorXd::NullaryExpr(n, [&] { return std::abs(normal(rng)); });
+        c.b0 = uniform(rng);
+        c.r = (c.a.dot(x0) + c.b0) * (i == 3 ? tight : 1.2 + uniform(rng));
+      } else {
+        c.A = Eigen::MatrixXd::NullaryExpr(3, n, [&] { return normal(rng); });
+        c.b = Eigen::VectorXd::NullaryExpr(3, [&] { return normal(rng); });
+        c.c = i % 5 == 0 ? uniform(rng) : 0;
+        c.r = std::sqrt((c.A * x0 + c.b).squaredNorm() + c.c) * (i == 0 ? tight : 1.2 + uniform(rng));
+      }
+      p.constraints.push_back(c);
+    }
+    BarrierOptions early, late, value;
+    late.prove_infeasible = false;
+    value.phase1_only = true;
+    const BarrierResult a = SolveBarrier(p, early), b = SolveBarrier(p, late);
+    ASSERT_EQ(a.feasible, b.feasible) << "trial " << trial;
+    if (a.feasible) {
+      ++feasible;
+      EXPECT_EQ(a.newton_steps, b.newton_steps) << "trial " << trial;
+      EXPECT_TRUE(a.x == b.x) << "trial " << trial;
+      EXPECT_EQ(a.objective, b.objective) << "trial " << trial;
+      EXPECT_TRUE(a.lambda == b.lambda) << "trial " << trial;
+      continue;
+    }
+    ++infeasible;
+    const BarrierResult v = SolveBarrier(p, value);
+    EXPECT_GT(v.phase1, 0) << "trial " << trial;
+    EXPECT_GE(a.phase1, v.phase1 - 1e-9 * std::max(1.0, std::abs(v.phase1))) << "trial " << trial;
+    EXPECT_LE(a.newton_steps, b.newton_steps) << "trial " << trial;
+    if (a.newton_steps < b.newton_steps) ++proved_early;
+  }
+  EXPECT_GT(feasible, 10);
+  EXPECT_GT(infeasible, 10);
+  EXPECT_GT(proved_early, infeasible / 2);
 }
 
 struct SmallProblems : ::testing::Test {
@@ -210,10 +276,18 @@ TEST_F(SmallProblems, CurvePointsDoNotDependOnThreads) {
     o.threads = threads;
     runs.push_back(optimize::CostAccuracyCurve(p, p, req, scales, o));
   }
-  ASSERT_EQ(runs[0].size(), scales.size());
-  ASSERT_EQ(runs[1].size(), scales.size());
-  for (size_t i = 0; i < scales.size(); ++i) {
-    const optimize::CurvePoint &a = runs[0][i], &b = runs[1][i];
+  // The point of scale 1 handed over (as avs optimize does with its search's optimum), computed
+  // on the other thread count: the same curve.
+  {
+    OptimizeOptions o;
+    o.threads = 2;
+    const OptimizeResult at_1 = OptimizeTolerances(p, req, o);
+    o.threads = 1;
+    runs.push_back(optimize::CostAccuracyCurve(p, p, req, scales, o, {}, &at_1));
+  }
+  for (const auto& run : runs) ASSERT_EQ(run.size(), scales.size());
+  for (size_t i = 0; i < 2 * scales.size(); ++i) {
+    const optimize::CurvePoint &a = runs[0][i % scales.size()], &b = runs[1 + i / scales.size()][i % scales.size()];
     EXPECT_EQ(a.scale, b.scale);
     ASSERT_EQ(a.feasible, b.feasible) << "scale " << a.scale;
     if (!a.feasible) continue;
@@ -221,6 +295,9 @@ TEST_F(SmallProblems, CurvePointsDoNotDependOnThreads) {
     EXPECT_EQ(a.optimum.x, b.optimum.x) << "scale " << a.scale;
     EXPECT_EQ(a.ratio_optimisation, b.ratio_optimisation);
     EXPECT_EQ(a.ratio_study, b.ratio_study);
+    EXPECT_EQ(a.optimum.lower_bound, b.optimum.lower_bound);
+    EXPECT_EQ(a.optimum.duality_gap, b.optimum.duality_gap);
+    EXPECT_EQ(a.optimum.dcost_dscale, b.optimum.dcost_dscale);
   }
   // A looser requirement never costs more (each point is a certified optimum).
   for (size_t i = 1; i < scales.size(); ++i) {
