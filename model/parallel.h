@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <exception>
 #include <mutex>
 #include <thread>
@@ -32,6 +33,11 @@ void ParallelFor(size_t n, int threads, size_t chunk, Body&& body, const Progres
   std::exception_ptr failure;
   std::mutex failure_mutex;
   std::atomic<bool> failed{false};
+  // The reporting thread waits on this between reports and is woken when the work is done (or
+  // failed): it used to sleep 100 ms a report, which held every short parallel sweep with a
+  // progress callback (avs design's, ~20 ms of work) to at least 100 ms.
+  std::mutex done_mutex;
+  std::condition_variable done_cv;
   auto worker = [&](int t) {
     for (;;) {
       const size_t c = next.fetch_add(1);
@@ -45,7 +51,10 @@ void ParallelFor(size_t n, int threads, size_t chunk, Body&& body, const Progres
         failed = true;
         next = chunks;
       }
-      done.fetch_add(end - begin);
+      if (done.fetch_add(end - begin) + (end - begin) == n || failed.load()) {
+        std::lock_guard<std::mutex> lock(done_mutex);
+        done_cv.notify_all();
+      }
     }
   };
   const int used = static_cast<int>(std::min<size_t>(threads, std::max<size_t>(1, chunks)));
@@ -54,9 +63,13 @@ void ParallelFor(size_t n, int threads, size_t chunk, Body&& body, const Progres
   if (progress && used > 1) {
     // The calling thread reports; worker 0 runs on it only when single-threaded.
     pool.emplace_back(worker, 0);
-    while (done.load() < n && !failed.load()) {
+    auto finished = [&] { return done.load() >= n || failed.load(); };
+    std::unique_lock<std::mutex> lock(done_mutex);
+    while (!finished()) {
+      lock.unlock();
       progress(done.load(), n);
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      lock.lock();
+      done_cv.wait_for(lock, std::chrono::milliseconds(100), finished);
     }
   } else if (progress) {
     // Single thread: report between chunks.

@@ -126,12 +126,13 @@ class SweepWriter {
 namespace {
 
 struct ThreadState {
-  explicit ThreadState(const Head& head) : ws(head), true_ws(head) {}
+  ThreadState(const Head& head, size_t inputs) : ws(head), true_ws(head), coverage(inputs) {}
   DepthErrorWorkspace ws, true_ws;
   Eigen::VectorXd axis_values, joints, errors, signs;
   Eigen::Matrix3Xd generators, extended;
   std::vector<double> samples;
   WorstSignsWorkspace worst;
+  std::vector<Coverage> coverage;  // per input, of the records this worker wrote
 };
 
 double Percentile(std::vector<double>* v, double pct) {
@@ -243,6 +244,12 @@ const char* StudyModeName(StudyMode m) {
   return "?";
 }
 
+Coverage& Coverage::operator+=(const Coverage& o) {
+  total += o.total, valid += o.valid, behind += o.behind, degenerate += o.degenerate;
+  not_visible += o.not_visible, outside_depth += o.outside_depth;
+  return *this;
+}
+
 void Coverage::Count(PointStatus s) {
   ++total;
   switch (s) {
@@ -334,32 +341,40 @@ size_t MetricArgmax(const ModeSummary& s, const SweepDomain& d) {
   return d.metric == ErrorMetric::kRelative ? s.argmax_rel : s.argmax_abs;
 }
 
-ModeSummary Summarise(const SweepResult& r, double (*value)(const ConfigurationRecord&)) {
-  ModeSummary s;
-  s.present = true;
-  std::vector<double> abs_v, rel_v;
-  abs_v.reserve(r.coverage.valid);
-  rel_v.reserve(r.coverage.valid);
-  double best_abs = -1, best_rel = -1;
+namespace {
+
+// One half of a ModeSummary: the absolute (relative = false) or the relative statistics. The two
+// halves are independent (their own values, maximum, mean and percentiles), so RunSweeps computes
+// them on different threads; each is the same arithmetic, in the same order, as a whole summary.
+void SummariseHalf(const SweepResult& r, double (*value)(const ConfigurationRecord&), bool relative,
+                   ModeSummary* s) {
+  std::vector<double> v;
+  v.reserve(r.coverage.valid);
+  double best = -1, mean = 0;
+  size_t argmax = 0;
   for (size_t i = 0; i < r.records.size(); ++i) {
     if (r.records.status(i) != PointStatus::kOk) continue;
     const ConfigurationRecord rec = r.records[i];
-    const double a = value(rec), rel = a / rec.Range();
-    abs_v.push_back(a);
-    rel_v.push_back(rel);
-    if (a > best_abs) best_abs = a, s.argmax_abs = i;
-    if (rel > best_rel) best_rel = rel, s.argmax_rel = i;
+    const double a = value(rec), x = relative ? a / rec.Range() : a;
+    v.push_back(x);
+    if (x > best) best = x, argmax = i;
   }
-  if (abs_v.empty()) return s;
-  s.max_abs = best_abs;
-  s.max_rel = best_rel;
-  for (size_t i = 0; i < abs_v.size(); ++i) s.mean_abs += abs_v[i], s.mean_rel += rel_v[i];
-  s.mean_abs /= abs_v.size();
-  s.mean_rel /= rel_v.size();
-  for (int p = 0; p < 4; ++p) {
-    s.p_abs[p] = Percentile(&abs_v, kSummaryPercentiles[p]);
-    s.p_rel[p] = Percentile(&rel_v, kSummaryPercentiles[p]);
-  }
+  (relative ? s->argmax_rel : s->argmax_abs) = argmax;
+  if (v.empty()) return;
+  for (double x : v) mean += x;
+  (relative ? s->max_rel : s->max_abs) = best;
+  (relative ? s->mean_rel : s->mean_abs) = mean / v.size();
+  double* p = relative ? s->p_rel : s->p_abs;
+  for (int k = 0; k < 4; ++k) p[k] = Percentile(&v, kSummaryPercentiles[k]);
+}
+
+}  // namespace
+
+ModeSummary Summarise(const SweepResult& r, double (*value)(const ConfigurationRecord&)) {
+  ModeSummary s;
+  s.present = true;
+  SummariseHalf(r, value, false, &s);
+  SummariseHalf(r, value, true, &s);
   return s;
 }
 
@@ -401,7 +416,7 @@ std::vector<SweepResult> RunSweeps(const Head& head, const SweepDomain& domain, 
   ParallelFor(
       total, threads, 256,
       [&](size_t begin, size_t end, int thread) {
-        if (!states[thread]) states[thread] = std::make_unique<ThreadState>(head);
+        if (!states[thread]) states[thread] = std::make_unique<ThreadState>(head, inputs.size());
         ThreadState* st = states[thread].get();
         for (size_t i = begin; i < end; ++i) {
           // P^N and G once per configuration, for every input and the visitor.
@@ -413,26 +428,48 @@ std::vector<SweepResult> RunSweeps(const Head& head, const SweepDomain& domain, 
             ConfigurationRecord rec;
             Evaluate(head, domain, inputs[p], options, i, status, nominal, st, &rec);
             writer.Store(p, i, rec);
+            st->coverage[p].Count(rec.status);
           }
         }
       },
       options.progress);
 
+  // The coverage the workers counted (integers: their sum does not depend on the split).
+  for (const std::unique_ptr<ThreadState>& st : states)
+    if (st)
+      for (size_t p = 0; p < inputs.size(); ++p) results[p].coverage += st->coverage[p];
+
+  // The summaries, every half of every mode of every input a task of its own, on the sweep's
+  // threads (profiled: serial, they were a fifth of a six-plan paper study's CPU, and most of
+  // what kept two threads from halving a 20 ms sweep). Each task writes its own fields.
+  struct Task {
+    SweepResult* result;
+    ModeSummary* summary;
+    double (*value)(const ConfigurationRecord&);
+    bool relative;
+  };
+  std::vector<Task> tasks;
+  auto add = [&](SweepResult& r, ModeSummary& s, double (*value)(const ConfigurationRecord&)) {
+    s.present = true;  // here: the two halves' tasks write only their own fields
+    for (bool relative : {false, true}) tasks.push_back({&r, &s, value, relative});
+  };
   for (size_t p = 0; p < inputs.size(); ++p) {
     const SweepInput& input = inputs[p];
     SweepResult& result = results[p];
-    for (size_t i = 0; i < result.records.size(); ++i) result.coverage.Count(result.records.status(i));
     if (input.fixed_errors.size() || input.true_head)
-      result.fixed = Summarise(result, [](const ConfigurationRecord& r) { return r.fixed_error.norm(); });
+      add(result, result.fixed, [](const ConfigurationRecord& r) { return r.fixed_error.norm(); });
     if (input.tolerances.size()) {
-      if (options.worst) result.worst = Summarise(result, [](const ConfigurationRecord& r) { return r.worst; });
-      result.rss = Summarise(result, [](const ConfigurationRecord& r) { return r.rss; });
+      if (options.worst) add(result, result.worst, [](const ConfigurationRecord& r) { return r.worst; });
+      add(result, result.rss, [](const ConfigurationRecord& r) { return r.rss; });
       if (options.monte_carlo.samples > 0)
-        result.monte_carlo = Summarise(result, [](const ConfigurationRecord& r) { return r.mc_percentile; });
+        add(result, result.monte_carlo, [](const ConfigurationRecord& r) { return r.mc_percentile; });
     }
     if (input.covariance.size())
-      result.covariance = Summarise(result, [](const ConfigurationRecord& r) { return r.covariance_rms; });
+      add(result, result.covariance, [](const ConfigurationRecord& r) { return r.covariance_rms; });
   }
+  ParallelFor(tasks.size(), threads, 1, [&](size_t begin, size_t end, int) {
+    for (size_t k = begin; k < end; ++k) SummariseHalf(*tasks[k].result, tasks[k].value, tasks[k].relative, tasks[k].summary);
+  });
   return results;
 }
 

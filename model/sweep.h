@@ -154,6 +154,7 @@ inline constexpr double kSummaryPercentiles[4] = {50, 90, 95, 99};
 struct Coverage {
   size_t total = 0, valid = 0, behind = 0, degenerate = 0, not_visible = 0, outside_depth = 0;
   void Count(PointStatus s);
+  Coverage& operator+=(const Coverage& other);
 };
 
 struct SweepResult {

@@ -56,6 +56,7 @@ void BM_StudyPlansPaper(benchmark::State& state) {
   for (const TolerancePlan& p : f.plans.plans) plans.push_back(&p);
   SweepOptions o;
   o.threads = static_cast<int>(state.range(0));
+  o.worst = false;  // --mode paper
   size_t configs = 0;
   for (auto _ : state) {
     const std::vector<PlanStudy> r = StudyPlans(f.hf.head, f.domain, plans, o);

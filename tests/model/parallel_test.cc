@@ -30,6 +30,20 @@ TEST(ParallelFor, SameResultsOnOneAndManyThreads) {
   EXPECT_EQ(one[999], 1.0 / 1000.0);
 }
 
+// The reporting thread is woken when the work ends: it used to sleep 100 ms per report, so ten
+// loops of ~8 ms took over a second (the bound leaves room for a loaded machine).
+TEST(ParallelFor, ShortWorkWithProgressDoesNotWaitForTheNextReport) {
+  const auto start = std::chrono::steady_clock::now();
+  size_t reports = 0;
+  for (int k = 0; k < 10; ++k)
+    ParallelFor(
+        64, 2, 4, [](size_t, size_t, int) { std::this_thread::sleep_for(std::chrono::milliseconds(1)); },
+        [&](size_t, size_t) { ++reports; });
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_LT(seconds, 0.5);
+  EXPECT_GE(reports, 10u);  // at least the final report of each loop
+}
+
 TEST(ParallelFor, ProgressEndsAtTheTotal) {
   for (int threads : {1, 3}) {
     std::vector<size_t> seen;  // progress runs on the calling thread only
