@@ -1,6 +1,7 @@
 #include "model/optimize/tolerance_optimizer.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -380,7 +381,8 @@ class Optimizer {
   std::vector<ConvexConstraint> static_;
   std::vector<std::vector<ConvexConstraint>> cuts_;
   double fixed_cost_ = 0;
-  int convex_solves_ = 0, num_cuts_ = 0, newton_steps_ = 0;
+  int num_cuts_ = 0;
+  std::atomic<int> convex_solves_{0}, newton_steps_{0};  // children are solved concurrently
 };
 
 OptimizeResult Optimizer::Run() {
@@ -418,13 +420,15 @@ OptimizeResult Optimizer::Run() {
   Eigen::VectorXd best;
   double closed_bound = std::numeric_limits<double>::infinity();
   std::vector<std::vector<int>> stack = {root};
-  std::map<std::vector<int>, NodeSolve> leaves;
+  std::map<std::vector<int>, NodeSolve> leaves, children;
   while (!stack.empty()) {
     if (out.nodes >= opt_.max_nodes) throw std::runtime_error("branch and bound: more than max_nodes nodes");
     const std::vector<int> branch = stack.back();
     stack.pop_back();
     ++out.nodes;
-    NodeSolve s = SolveNode(branch, false);
+    const auto presolved = children.find(branch);
+    NodeSolve s = presolved != children.end() ? std::move(presolved->second) : SolveNode(branch, false);
+    if (presolved != children.end()) children.erase(presolved);
     // A node with every branch chosen, kept: the optimum's branches are solved again below for
     // their multipliers, and in the paper and statistical modes (fixed constraints) a node's
     // solve is a function of its branches alone, so a leaf already solved is that very solve.
@@ -441,10 +445,23 @@ OptimizeResult Optimizer::Run() {
       closed_bound = std::min(closed_bound, bound);
       continue;
     }
+    std::vector<std::vector<int>> kids;
     for (int b = 0; b < p_.variables[split].NumBranches(); ++b) {
       std::vector<int> child = branch;
       child[split] = b;
       stack.push_back(child);
+      kids.push_back(child);
+    }
+    // Every child pushed is popped and solved (pruning looks at a node's own solve), and a node's
+    // solve depends on its branches alone when the constraints are fixed (paper, statistical;
+    // the worst mode's cuts grow with every solve): solving the children now, side by side,
+    // gives the same solves the depth-first order would, which then takes them in its order.
+    if (req_.mode != StudyMode::kWorst && opt_.threads != 1 && kids.size() > 1) {
+      std::vector<NodeSolve> solved(kids.size());
+      ParallelFor(kids.size(), opt_.threads, 1, [&](size_t begin, size_t end, int) {
+        for (size_t k = begin; k < end; ++k) solved[k] = SolveNode(kids[k], false);
+      });
+      for (size_t k = 0; k < kids.size(); ++k) children.emplace(kids[k], std::move(solved[k]));
     }
   }
   if (!std::isfinite(incumbent)) throw std::runtime_error("branch and bound found no solution of a feasible problem");

@@ -266,6 +266,38 @@ TEST_F(SmallProblems, PaperModeTwoAnglesMatchesGridSearch) {
 // The cost-accuracy curve solves its points one per thread: the points must not depend on the
 // number of threads (each solve is independent and deterministic), and TSan runs this test
 // (tests/run-all --tsan) to check the threads share nothing they write.
+// Branch and bound solves a node's children side by side when it has threads (paper and
+// statistical modes): the same nodes, solves and optimum as on one thread, bit for bit.
+TEST_F(SmallProblems, BranchAndBoundDoesNotDependOnThreads) {
+  const ToleranceProblem p =
+      BuildProblem(hf.head, domain, Free({{1, kAlpha}, {2, kAlpha}, {1, kR}, {2, kD}, {0, kAlpha}}), 1);
+  for (StudyMode mode : {StudyMode::kPaper, StudyMode::kStatistical}) {
+    const Requirement req = FractionOfPlan1(hf.head, p, mode, 0.97);
+    std::vector<OptimizeResult> runs;
+    for (int threads : {1, 2, 3}) {
+      OptimizeOptions o;
+      o.threads = threads;
+      runs.push_back(OptimizeTolerances(p, req, o));
+    }
+    ASSERT_TRUE(runs[0].feasible);
+    EXPECT_GT(runs[0].nodes, 3);  // a tree, not just the root
+    for (size_t k = 1; k < runs.size(); ++k) {
+      const OptimizeResult &a = runs[0], &b = runs[k];
+      EXPECT_EQ(a.nodes, b.nodes);
+      EXPECT_EQ(a.convex_solves, b.convex_solves);
+      EXPECT_EQ(a.newton_steps, b.newton_steps);
+      EXPECT_EQ(a.x, b.x);
+      EXPECT_EQ(a.cost, b.cost);
+      EXPECT_EQ(a.lower_bound, b.lower_bound);
+      EXPECT_EQ(a.duality_gap, b.duality_gap);
+      EXPECT_EQ(a.kkt_residual, b.kkt_residual);
+      EXPECT_EQ(a.dcost_dscale, b.dcost_dscale);
+      ASSERT_EQ(a.binding.size(), b.binding.size());
+      for (size_t i = 0; i < a.binding.size(); ++i) EXPECT_EQ(a.binding[i].multiplier, b.binding[i].multiplier);
+    }
+  }
+}
+
 TEST_F(SmallProblems, CurvePointsDoNotDependOnThreads) {
   const ToleranceProblem p = BuildProblem(hf.head, domain, Free({{1, kAlpha}, {2, kAlpha}}), 1);
   const Requirement req = FractionOfPlan1(hf.head, p, StudyMode::kPaper, 0.97);
