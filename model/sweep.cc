@@ -346,16 +346,16 @@ namespace {
 // One half of a ModeSummary: the absolute (relative = false) or the relative statistics. The two
 // halves are independent (their own values, maximum, mean and percentiles), so RunSweeps computes
 // them on different threads; each is the same arithmetic, in the same order, as a whole summary.
-void SummariseHalf(const SweepResult& r, double (*value)(const ConfigurationRecord&), bool relative,
-                   ModeSummary* s) {
+// value(i): the quantity of record i.
+template <typename Value>
+void SummariseHalf(const SweepResult& r, const Value& value, bool relative, ModeSummary* s) {
   std::vector<double> v;
   v.reserve(r.coverage.valid);
   double best = -1, mean = 0;
   size_t argmax = 0;
   for (size_t i = 0; i < r.records.size(); ++i) {
     if (r.records.status(i) != PointStatus::kOk) continue;
-    const ConfigurationRecord rec = r.records[i];
-    const double a = value(rec), x = relative ? a / rec.Range() : a;
+    const double a = value(i), x = relative ? a / r.records.Range(i) : a;
     v.push_back(x);
     if (x > best) best = x, argmax = i;
   }
@@ -373,8 +373,9 @@ void SummariseHalf(const SweepResult& r, double (*value)(const ConfigurationReco
 ModeSummary Summarise(const SweepResult& r, double (*value)(const ConfigurationRecord&)) {
   ModeSummary s;
   s.present = true;
-  SummariseHalf(r, value, false, &s);
-  SummariseHalf(r, value, true, &s);
+  auto of = [&](size_t i) { return value(r.records[i]); };
+  SummariseHalf(r, of, false, &s);
+  SummariseHalf(r, of, true, &s);
   return s;
 }
 
@@ -442,33 +443,52 @@ std::vector<SweepResult> RunSweeps(const Head& head, const SweepDomain& domain, 
   // The summaries, every half of every mode of every input a task of its own, on the sweep's
   // threads (profiled: serial, they were a fifth of a six-plan paper study's CPU, and most of
   // what kept two threads from halving a 20 ms sweep). Each task writes its own fields.
+  // Each half reads only its own column (and status, P^N), not whole records.
+  enum class Column { kFixed, kWorst, kRss, kMonteCarlo, kCovariance };
   struct Task {
     SweepResult* result;
     ModeSummary* summary;
-    double (*value)(const ConfigurationRecord&);
+    Column column;
     bool relative;
   };
   std::vector<Task> tasks;
-  auto add = [&](SweepResult& r, ModeSummary& s, double (*value)(const ConfigurationRecord&)) {
+  auto add = [&](SweepResult& r, ModeSummary& s, Column column) {
     s.present = true;  // here: the two halves' tasks write only their own fields
-    for (bool relative : {false, true}) tasks.push_back({&r, &s, value, relative});
+    for (bool relative : {false, true}) tasks.push_back({&r, &s, column, relative});
   };
   for (size_t p = 0; p < inputs.size(); ++p) {
     const SweepInput& input = inputs[p];
     SweepResult& result = results[p];
-    if (input.fixed_errors.size() || input.true_head)
-      add(result, result.fixed, [](const ConfigurationRecord& r) { return r.fixed_error.norm(); });
+    if (input.fixed_errors.size() || input.true_head) add(result, result.fixed, Column::kFixed);
     if (input.tolerances.size()) {
-      if (options.worst) add(result, result.worst, [](const ConfigurationRecord& r) { return r.worst; });
-      add(result, result.rss, [](const ConfigurationRecord& r) { return r.rss; });
-      if (options.monte_carlo.samples > 0)
-        add(result, result.monte_carlo, [](const ConfigurationRecord& r) { return r.mc_percentile; });
+      if (options.worst) add(result, result.worst, Column::kWorst);
+      add(result, result.rss, Column::kRss);
+      if (options.monte_carlo.samples > 0) add(result, result.monte_carlo, Column::kMonteCarlo);
     }
-    if (input.covariance.size())
-      add(result, result.covariance, [](const ConfigurationRecord& r) { return r.covariance_rms; });
+    if (input.covariance.size()) add(result, result.covariance, Column::kCovariance);
   }
   ParallelFor(tasks.size(), threads, 1, [&](size_t begin, size_t end, int) {
-    for (size_t k = begin; k < end; ++k) SummariseHalf(*tasks[k].result, tasks[k].value, tasks[k].relative, tasks[k].summary);
+    for (size_t k = begin; k < end; ++k) {
+      const Task& t = tasks[k];
+      const RecordTable& rt = t.result->records;
+      switch (t.column) {
+        case Column::kFixed:
+          SummariseHalf(*t.result, [&](size_t i) { return rt.fixed_error(i).norm(); }, t.relative, t.summary);
+          break;
+        case Column::kWorst:
+          SummariseHalf(*t.result, [&](size_t i) { return rt.worst(i); }, t.relative, t.summary);
+          break;
+        case Column::kRss:
+          SummariseHalf(*t.result, [&](size_t i) { return rt.rss(i); }, t.relative, t.summary);
+          break;
+        case Column::kMonteCarlo:
+          SummariseHalf(*t.result, [&](size_t i) { return rt.mc_percentile(i); }, t.relative, t.summary);
+          break;
+        case Column::kCovariance:
+          SummariseHalf(*t.result, [&](size_t i) { return rt.covariance_rms(i); }, t.relative, t.summary);
+          break;
+      }
+    }
   });
   return results;
 }

@@ -104,6 +104,13 @@ class RecordTable {
   }
   PointStatus status(size_t i) const { return status_[i]; }
   double Range(size_t i) const { return point_[i].norm(); }
+  // One column's value of record i (the column must be present: the input computed that mode),
+  // the same number as operator[](i)'s field, without reading the other columns.
+  const Eigen::Vector3d& fixed_error(size_t i) const { return fixed_[i]; }
+  double worst(size_t i) const { return worst_[i]; }
+  double rss(size_t i) const { return rss_[i]; }
+  double mc_percentile(size_t i) const { return mc_percentile_[i]; }
+  double covariance_rms(size_t i) const { return covariance_[i]; }
 
   class const_iterator {
    public:

@@ -64,6 +64,7 @@ else:
 EOF
 }
 bm "sweep, first order, paper signs (TRICLOPS 187 x 177)" sweep_benchmark 'BM_SweepFirstOrder/'
+bm "six-plan paper study + rankings (avs design --mode paper's StudyPlans)" sweep_benchmark 'BM_StudyPlansPaper/'
 bm "sweep, first order, worst signs + RSS" sweep_benchmark 'BM_SweepFirstOrderWithWorstAndRss/'
 bm "detection, datasets/triclops-sim (90 images)" detect_benchmark 'DetectShippedDataset/'
 bm "identification, datasets/triclops-sim" identify_benchmark 'BM_IdentifyTriclopsSim/'
