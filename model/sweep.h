@@ -104,6 +104,13 @@ class RecordTable {
   }
   PointStatus status(size_t i) const { return status_[i]; }
   double Range(size_t i) const { return point_[i].norm(); }
+  // One column's value of record i (the column must be present: the input computed that mode),
+  // the same number as operator[](i)'s field, without reading the other columns.
+  const Eigen::Vector3d& fixed_error(size_t i) const { return fixed_[i]; }
+  double worst(size_t i) const { return worst_[i]; }
+  double rss(size_t i) const { return rss_[i]; }
+  double mc_percentile(size_t i) const { return mc_percentile_[i]; }
+  double covariance_rms(size_t i) const { return covariance_[i]; }
 
   class const_iterator {
    public:
@@ -154,6 +161,7 @@ inline constexpr double kSummaryPercentiles[4] = {50, 90, 95, 99};
 struct Coverage {
   size_t total = 0, valid = 0, behind = 0, degenerate = 0, not_visible = 0, outside_depth = 0;
   void Count(PointStatus s);
+  Coverage& operator+=(const Coverage& other);
 };
 
 struct SweepResult {
