@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <exception>
 #include <map>
 #include <memory>
 #include <opencv2/calib3d.hpp>
@@ -14,6 +15,7 @@
 
 #include "calib/plausibility.h"
 #include "model/kinematics.h"
+#include "model/parallel.h"
 #include "model/units.h"
 
 namespace avs {
@@ -233,28 +235,31 @@ std::vector<BlockRef> CornerBlockRefs(const IdentifyProblem& p, int i) {
 
 namespace {
 
-// r = w ⊙ δq: the joint-reading prior of one frame, whitened (w = 1/σ_j), on the first entries
-// of the frame's local block (block_size ≥ the number of joints).
+// r = w ⊙ δq for joints first and first + 1 (w = 1/σ_j, referenced): the joint-reading prior of one frame,
+// whitened, on entries of the frame's local block (block_size ≥ the number of joints). Two rows,
+// the second 0 (with a zero Jacobian row) past the last joint: the frames' residuals are then all
+// 2-row blocks, so Ceres' Schur elimination runs its fixed-size <2, 4, *> kernel on TRICLOPS-like
+// heads (4 joints, a static target) instead of the dynamic one.
 class JointPrior : public ceres::CostFunction {
  public:
-  JointPrior(const Eigen::VectorXd& w, int block_size) : w_(w), block_size_(block_size) {
-    set_num_residuals(static_cast<int>(w.size()));
+  JointPrior(const Eigen::VectorXd* w, int block_size, int first) : w_(*w), block_size_(block_size), first_(first) {
+    set_num_residuals(2);
     mutable_parameter_block_sizes()->push_back(block_size);
   }
   bool Evaluate(double const* const* p, double* r, double** j) const override {
     const int n = static_cast<int>(w_.size());
-    for (int k = 0; k < n; ++k) r[k] = w_[k] * p[0][k];
-    if (j && j[0]) {
-      Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> jm(j[0], n, block_size_);
-      jm.setZero();
-      jm.leftCols(n) = w_.asDiagonal();
+    if (j && j[0]) std::fill(j[0], j[0] + 2 * block_size_, 0.0);
+    for (int k = 0; k < 2; ++k) {
+      const int joint = first_ + k;
+      r[k] = joint < n ? w_[joint] * p[0][joint] : 0.0;
+      if (j && j[0] && joint < n) j[0][k * block_size_ + joint] = w_[joint];
     }
     return true;
   }
 
  private:
-  Eigen::VectorXd w_;
-  int block_size_;
+  const Eigen::VectorXd& w_;  // 1/σ_j, updated between solves (CeresSolves::Run)
+  int block_size_, first_;
 };
 
 // Per frame, the observations in the problem (p.use) and with include[i] (all when null).
@@ -273,15 +278,102 @@ std::vector<bool> FramesInProblem(const IdentifyProblem& p, const std::vector<st
   return in;
 }
 
-// One re-weighted Ceres solve of x and the frames' local vectors dq (in place) with the gauge
-// held by `resolved` (and the reference, p.reference).
-SolverSummary Solve(const IdentifyProblem& p, const IdentifyOptions& options, const NoiseModel& noise,
-                    const std::vector<int>& resolved, Eigen::VectorXd* xp, std::vector<Eigen::VectorXd>* dq) {
+// Per view (frame, camera, target), the observations in the problem (p.use) and with include[i]
+// (all when null), views in order of their first corner; `frame` of each view.
+struct Views {
+  std::vector<std::vector<int>> corners;
+  std::vector<int> frame;
+};
+Views ViewsOf(const IdentifyProblem& p, const std::vector<int>& idx) {
+  Views v;
+  std::map<std::tuple<int, int, int>, int> index;
+  for (int i : idx) {
+    const CornerObservation& o = p.data->observations[i];
+    auto [it, added] = index.emplace(std::make_tuple(o.frame, o.camera, o.target), static_cast<int>(v.corners.size()));
+    if (added) v.corners.emplace_back(), v.frame.push_back(o.frame);
+    v.corners[it->second].push_back(i);
+  }
+  return v;
+}
+
+// The views of a Ceres solve, kept at Ceres' current point: before every evaluation Ceres writes
+// the point into x and dq and calls PrepareForEvaluation, which computes each view once (in
+// parallel over views, each written by index: the thread count changes nothing); the corners'
+// costs (MakeViewCornerCost) then read their view.
+class ViewCache : public ceres::EvaluationCallback {
+ public:
+  ViewCache(const IdentifyProblem& p, double* x, std::vector<Eigen::VectorXd>* dq, int threads) : threads_(threads) {
+    std::vector<int> all;
+    for (size_t i = 0; i < p.corners.size(); ++i)
+      if (p.use[i]) all.push_back(static_cast<int>(i));
+    const Views v = ViewsOf(p, all);
+    views_.reserve(v.corners.size());
+    view_of_.assign(p.corners.size(), -1);
+    for (size_t k = 0; k < v.corners.size(); ++k) {
+      const int i = v.corners[k].front();
+      const int f = v.frame[k];
+      views_.emplace_back(*p.data->head);
+      const std::vector<double*> b = Pointers(CornerBlockRefs(p, i), x, (*dq)[f].size() ? (*dq)[f].data() : nullptr);
+      blocks_.emplace_back(b.begin(), b.end());
+      data_.push_back(&p.corners[i]);
+      for (int c : v.corners[k]) view_of_[c] = static_cast<int>(k);
+    }
+  }
+  const CornerView* ViewOf(int observation) const { return &views_[view_of_[observation]]; }
+
+  void PrepareForEvaluation(bool jacobians, bool new_point) override {
+    if (!new_point && (!jacobians || with_jacobians_)) return;
+    with_jacobians_ = jacobians;
+    ParallelFor(views_.size(), threads_, 8, [&](size_t begin, size_t end, int) {
+      for (size_t k = begin; k < end; ++k) ComputeCornerView(*data_[k], blocks_[k].data(), jacobians, &views_[k]);
+    });
+  }
+
+ private:
+  int threads_;
+  bool with_jacobians_ = false;
+  std::vector<CornerView> views_;
+  std::vector<std::vector<const double*>> blocks_;
+  std::vector<const CornerResidualData*> data_;
+  std::vector<int> view_of_;
+};
+
+// The re-weighted Ceres solves of x and the frames' local vectors dq (in place) with the gauge
+// held by `resolved` (and the reference, p.reference). The problem is built once; each Run
+// re-weights it for the current variance components (the pixel σ in the loss, the joint σ in the
+// priors) and solves from where the previous solve ended.
+class CeresSolves {
+ public:
+  CeresSolves(const IdentifyProblem& p, const IdentifyOptions& options, const std::vector<int>& resolved,
+              Eigen::VectorXd* xp, std::vector<Eigen::VectorXd>* dq);
+  SolverSummary Run(const NoiseModel& noise);
+
+ private:
+  std::vector<std::array<double, kIntrinsicsSize>> fixed_;  // held intrinsics (Ceres' copies)
+  std::unique_ptr<ViewCache> views_;                        // analytic corners: per-view evaluation
+  std::unique_ptr<ceres::LossFunction> robust_;             // the loss in px (Huber, Cauchy or none)
+  ceres::LossFunctionWrapper* loss_ = nullptr;              // ρ/σ², owned by the problem once used
+  bool loss_used_ = false;
+  Eigen::VectorXd prior_weight_;                            // 1/σ_j, read by the JointPriors
+  std::unique_ptr<ceres::Problem> problem_;
+  ceres::Solver::Options so_;
+};
+
+CeresSolves::CeresSolves(const IdentifyProblem& p, const IdentifyOptions& options, const std::vector<int>& resolved,
+                         Eigen::VectorXd* xp, std::vector<Eigen::VectorXd>* dq) {
   const Head& head = *p.data->head;
   const IdentifyLayout& layout = p.layout;
   Eigen::VectorXd& x = *xp;
-  std::vector<std::array<double, kIntrinsicsSize>> fixed = p.fixed_intrinsics;
-  ceres::Problem problem;
+  fixed_ = p.fixed_intrinsics;
+  std::vector<std::array<double, kIntrinsicsSize>>& fixed = fixed_;
+  // The analytic corners are evaluated in views computed once per evaluation (ViewCache).
+  ceres::Problem::Options po;
+  if (options.jacobian == JacobianKind::kAnalytic) {
+    views_ = std::make_unique<ViewCache>(p, x.data(), dq, options.num_threads);
+    po.evaluation_callback = views_.get();
+  }
+  problem_ = std::make_unique<ceres::Problem>(po);
+  ceres::Problem& problem = *problem_;
   auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
   for (int l = 0; l < head.num_links(); ++l) problem.AddParameterBlock(x.data() + layout.LinkOffset(l), 4);
   for (int c = 0; c < head.num_cameras(); ++c) problem.AddParameterBlock(x.data() + layout.MountOffset(c), 6);
@@ -297,12 +389,12 @@ SolverSummary Solve(const IdentifyProblem& p, const IdentifyOptions& options, co
     problem.AddParameterBlock(intr[c], kIntrinsicsSize);
     if (!layout.intrinsics) problem.SetParameterBlockConstant(intr[c]);
   }
-  const double inv_var = 1.0 / (noise.pixel_sigma * noise.pixel_sigma);
-  ceres::LossFunction* base = nullptr;
-  if (options.loss == LossKind::kHuber) base = new ceres::HuberLoss(options.loss_scale);
-  if (options.loss == LossKind::kCauchy) base = new ceres::CauchyLoss(options.loss_scale);
-  // Whitening by the pixel σ: ρ(|r|²)/σ², the robust threshold staying in px.
-  ceres::LossFunction* loss = new ceres::ScaledLoss(base, inv_var, ceres::TAKE_OWNERSHIP);
+  if (options.loss == LossKind::kHuber) robust_ = std::make_unique<ceres::HuberLoss>(options.loss_scale);
+  if (options.loss == LossKind::kCauchy) robust_ = std::make_unique<ceres::CauchyLoss>(options.loss_scale);
+  // Whitening by the pixel σ: ρ(|r|²)/σ², the robust threshold staying in px (set by Run).
+  loss_ = new ceres::LossFunctionWrapper(new ceres::ScaledLoss(robust_.get(), 1.0, ceres::DO_NOT_TAKE_OWNERSHIP),
+                                         ceres::TAKE_OWNERSHIP);
+  prior_weight_ = Eigen::VectorXd::Ones(head.num_joints());
   const std::vector<std::vector<int>> by_frame = CornersByFrame(p, nullptr);
   const std::vector<bool> in_problem = FramesInProblem(p, by_frame);
   std::vector<std::vector<const IdentifyProblem::ResidualTerm*>> extra(p.data->num_frames());
@@ -313,7 +405,6 @@ SolverSummary Solve(const IdentifyProblem& p, const IdentifyOptions& options, co
       if (it != constant_copy.end()) b = it->second;
     }
   };
-  bool loss_used = false;
   for (int f = 0; f < p.data->num_frames(); ++f) {
     if (!in_problem[f]) continue;
     const int local_size = p.LocalSize(f);
@@ -322,14 +413,16 @@ SolverSummary Solve(const IdentifyProblem& p, const IdentifyOptions& options, co
       problem.AddParameterBlock(q, local_size);
       ordering->AddElementToGroup(q, 0);
     }
-    if (head.num_joints() > 0) problem.AddResidualBlock(new JointPrior(noise.joint_sigma.cwiseInverse(), local_size), nullptr, q);
+    for (int j = 0; j < head.num_joints(); j += 2)
+      problem.AddResidualBlock(new JointPrior(&prior_weight_, local_size, j), nullptr, q);
     std::vector<double*> blocks;
     for (int i : by_frame[f]) {
-      ceres::CostFunction* cost = CeresCost(MakeCornerCost(options.jacobian, p.corners[i]), CornerBlockRefs(p, i),
-                                            local_size, x.data(), q, &blocks);
+      ceres::CostFunction* cost =
+          CeresCost(views_ ? MakeViewCornerCost(views_->ViewOf(i), &p.corners[i]) : MakeCornerCost(options.jacobian, p.corners[i]),
+                    CornerBlockRefs(p, i), local_size, x.data(), q, &blocks);
       remap(&blocks);
-      problem.AddResidualBlock(cost, loss, blocks);
-      loss_used = true;
+      problem.AddResidualBlock(cost, loss_, blocks);
+      loss_used_ = true;
     }
     for (const IdentifyProblem::ResidualTerm* t : extra[f]) {
       ceres::CostFunction* cost = CeresCost(std::make_unique<TermCost>(*t), t->blocks, local_size, x.data(), q, &blocks);
@@ -337,7 +430,7 @@ SolverSummary Solve(const IdentifyProblem& p, const IdentifyOptions& options, co
       problem.AddResidualBlock(cost, nullptr, blocks);
     }
   }
-  if (!loss_used) delete loss;  // Ceres owns it only once a residual uses it
+  if (!loss_used_) delete loss_, loss_ = nullptr;  // Ceres owns it only once a residual uses it
   for (int l = 0; l < head.num_links(); ++l) ordering->AddElementToGroup(x.data() + layout.LinkOffset(l), 1);
   for (int c = 0; c < head.num_cameras(); ++c) ordering->AddElementToGroup(x.data() + layout.MountOffset(c), 1);
   for (size_t t = 0; t < layout.target_block.size(); ++t)
@@ -362,17 +455,24 @@ SolverSummary Solve(const IdentifyProblem& p, const IdentifyOptions& options, co
     else problem.SetManifold(b, new ceres::SubsetManifold(size_of[b], idx));
   }
   const bool schur = ordering->NumGroups() == 2;
-  ceres::Solver::Options so;
-  so.linear_solver_type = schur ? ceres::DENSE_SCHUR : ceres::DENSE_QR;
-  if (schur) so.linear_solver_ordering = ordering;
-  so.max_num_iterations = options.max_iterations;
-  so.num_threads = options.num_threads;
-  so.function_tolerance = 1e-12;
-  so.gradient_tolerance = 1e-12;
-  so.parameter_tolerance = 1e-12;
-  so.logging_type = ceres::SILENT;
+  so_.linear_solver_type = schur ? ceres::DENSE_SCHUR : ceres::DENSE_QR;
+  if (schur) so_.linear_solver_ordering = ordering;
+  so_.max_num_iterations = options.max_iterations;
+  so_.num_threads = options.num_threads;
+  so_.function_tolerance = 1e-12;
+  so_.gradient_tolerance = 1e-12;
+  so_.parameter_tolerance = 1e-12;
+  so_.logging_type = ceres::SILENT;
+}
+
+SolverSummary CeresSolves::Run(const NoiseModel& noise) {
+  if (loss_)
+    loss_->Reset(new ceres::ScaledLoss(robust_.get(), 1.0 / (noise.pixel_sigma * noise.pixel_sigma),
+                                       ceres::DO_NOT_TAKE_OWNERSHIP),
+                 ceres::TAKE_OWNERSHIP);
+  prior_weight_ = noise.joint_sigma.cwiseInverse();
   ceres::Solver::Summary summary;
-  ceres::Solve(so, &problem, &summary);
+  ceres::Solve(so_, problem_.get(), &summary);
   SolverSummary out;
   out.iterations = summary.iterations.empty() ? 0 : static_cast<int>(summary.iterations.size()) - 1;
   out.termination = summary.message;
@@ -709,6 +809,91 @@ IdentifyProblem BuildIdentifyProblemAt(const CaptureData& data, const IdentifyOp
   return p;
 }
 
+namespace {
+
+// Which parameters are the reference (their columns are left out of the information).
+std::vector<bool> ReferenceMask(const IdentifyProblem& p) {
+  std::vector<bool> is_reference(p.layout.size(), false);
+  for (int i : p.reference) is_reference[i] = true;
+  return is_reference;
+}
+
+// Buffers of AddTermRows, reused from one residual to the next.
+struct TermScratch {
+  std::vector<std::vector<double>> jac;
+  std::vector<double*> jp;
+  std::vector<const double*> cb;
+  Eigen::VectorXd res;
+};
+
+// One residual's rows and Jacobian, divided by sigma (whitening), scattered into the frame's [local | global] matrix
+// (columns of reference parameters, is_reference, left at 0). False when it cannot be evaluated.
+bool AddTermRows(const std::vector<bool>& is_reference, const std::vector<BlockRef>& refs, int rows, double sigma,
+                 const std::function<bool(double const* const*, double*, double**)>& evaluate, double* x, double* local,
+                 int local_size, Eigen::MatrixXd* mtx, int row, double* square, Eigen::VectorXd* residual = nullptr,
+                 TermScratch* scratch = nullptr) {
+  TermScratch own;
+  TermScratch& t = scratch ? *scratch : own;
+  const int nb = static_cast<int>(refs.size());
+  t.jac.resize(nb);
+  t.jp.assign(nb, nullptr);
+  for (int b = 0; b < nb; ++b)
+    if (refs[b].where != BlockRef::Where::kConstant && refs[b].size > 0)
+      t.jac[b].resize(rows * refs[b].size), t.jp[b] = t.jac[b].data();
+  t.cb.clear();
+  for (const BlockRef& r : refs) {
+    switch (r.where) {
+      case BlockRef::Where::kGlobal: t.cb.push_back(x + r.offset); break;
+      case BlockRef::Where::kLocal: t.cb.push_back(local ? local + r.offset : nullptr); break;
+      case BlockRef::Where::kConstant: t.cb.push_back(r.constant); break;
+    }
+  }
+  t.res.resize(rows);
+  if (!evaluate(t.cb.data(), t.res.data(), t.jp.data())) return false;
+  *square += t.res.squaredNorm();
+  if (residual) *residual = t.res;
+  for (int rr = 0; rr < rows; ++rr)
+    for (int b = 0; b < nb; ++b) {
+      if (!t.jp[b]) continue;
+      const BlockRef& r = refs[b];
+      for (int k = 0; k < r.size; ++k) {
+        if (r.where == BlockRef::Where::kGlobal && is_reference[r.offset + k]) continue;
+        const int col = r.where == BlockRef::Where::kLocal ? r.offset + k : local_size + r.offset + k;
+        (*mtx)(row + rr, col) += t.jac[b][rr * r.size + k] / sigma;
+      }
+    }
+  return true;
+}
+
+// The views of corners idx (all of frame f) at x and the frame's local vector: one CornerView
+// per (camera, target), and per corner of idx its view's index.
+struct FrameViews {
+  std::vector<CornerView> views;
+  std::vector<std::vector<BlockRef>> refs;  // per view: its corners' blocks (CornerBlockRefs)
+  std::vector<int> view_of;                 // per entry of idx
+};
+void ComputeFrameViews(const IdentifyProblem& p, const std::vector<int>& idx, double* x, double* local, bool jacobians,
+                       FrameViews* out) {
+  const Views v = ViewsOf(p, idx);
+  out->views.clear();
+  out->views.reserve(v.corners.size());
+  out->refs.clear();
+  std::map<int, int> of;  // observation → view
+  for (size_t k = 0; k < v.corners.size(); ++k) {
+    const int i = v.corners[k].front();
+    out->refs.push_back(CornerBlockRefs(p, i));
+    const std::vector<double*> b = Pointers(out->refs.back(), x, local);
+    const std::vector<const double*> cb(b.begin(), b.end());
+    out->views.emplace_back(*p.data->head);
+    ComputeCornerView(p.corners[i], cb.data(), jacobians, &out->views.back());
+    for (int c : v.corners[k]) of[c] = static_cast<int>(k);
+  }
+  out->view_of.clear();
+  for (int i : idx) out->view_of.push_back(of.at(i));
+}
+
+}  // namespace
+
 CornerResiduals EvaluateCorners(const IdentifyProblem& p, const Eigen::VectorXd& x0, const std::vector<Eigen::VectorXd>& dq0) {
   Eigen::VectorXd x = x0;
   std::vector<Eigen::VectorXd> dq = dq0;
@@ -716,50 +901,24 @@ CornerResiduals EvaluateCorners(const IdentifyProblem& p, const Eigen::VectorXd&
   const int m = static_cast<int>(p.corners.size());
   e.residuals.assign(m, Eigen::Vector2d::Zero());
   e.ok.assign(m, false);
-  for (int i = 0; i < m; ++i) {
-    if (!p.use[i]) continue;
-    const CornerObservation& o = p.data->observations[i];
-    const std::vector<double*> blocks = Pointers(CornerBlockRefs(p, i), x.data(), dq[o.frame].data());
-    std::vector<const double*> cb(blocks.begin(), blocks.end());
-    e.ok[i] = EvaluateCornerAnalytic(p.corners[i], cb.data(), e.residuals[i].data(), nullptr);
+  // Frame by frame, each view computed once (no Jacobian blocks).
+  const std::vector<std::vector<int>> by_frame = CornersByFrame(p, nullptr);
+  FrameViews views;
+  for (int f = 0; f < p.data->num_frames(); ++f) {
+    const std::vector<int>& idx = by_frame[f];
+    if (idx.empty()) continue;
+    double* local = dq[f].size() ? dq[f].data() : nullptr;
+    ComputeFrameViews(p, idx, x.data(), local, false, &views);
+    for (size_t k = 0; k < idx.size(); ++k) {
+      const int i = idx[k];
+      const std::vector<BlockRef>& refs = views.refs[views.view_of[k]];
+      const BlockRef& intr = refs[refs.size() - 2];
+      const double* intrinsics = intr.where == BlockRef::Where::kConstant ? intr.constant : x.data() + intr.offset;
+      e.ok[i] = EvaluateCornerInView(views.views[views.view_of[k]], p.corners[i], intrinsics, e.residuals[i].data(), nullptr);
+    }
   }
   return e;
 }
-
-namespace {
-
-// One residual's rows and Jacobian, divided by sigma (whitening), scattered into the frame's [local | global] matrix
-// (columns of reference parameters left at 0). False when it cannot be evaluated.
-bool AddTermRows(const IdentifyProblem& p, const std::vector<BlockRef>& refs, int rows, double sigma,
-                 const std::function<bool(double const* const*, double*, double**)>& evaluate, double* x, double* local,
-                 int local_size, Eigen::MatrixXd* mtx, int row, double* square, Eigen::VectorXd* residual = nullptr) {
-  const int nb = static_cast<int>(refs.size());
-  std::vector<std::vector<double>> jac(nb);
-  std::vector<double*> jp(nb, nullptr);
-  for (int b = 0; b < nb; ++b)
-    if (refs[b].where != BlockRef::Where::kConstant && refs[b].size > 0) jac[b].resize(rows * refs[b].size), jp[b] = jac[b].data();
-  const std::vector<double*> blocks = Pointers(refs, x, local);
-  std::vector<const double*> cb(blocks.begin(), blocks.end());
-  Eigen::VectorXd res(rows);
-  if (!evaluate(cb.data(), res.data(), jp.data())) return false;
-  *square += res.squaredNorm();
-  if (residual) *residual = res;
-  std::vector<bool> is_reference(p.layout.size(), false);
-  for (int i : p.reference) is_reference[i] = true;
-  for (int rr = 0; rr < rows; ++rr)
-    for (int b = 0; b < nb; ++b) {
-      if (!jp[b]) continue;
-      const BlockRef& r = refs[b];
-      for (int k = 0; k < r.size; ++k) {
-        if (r.where == BlockRef::Where::kGlobal && is_reference[r.offset + k]) continue;
-        const int col = r.where == BlockRef::Where::kLocal ? r.offset + k : local_size + r.offset + k;
-        (*mtx)(row + rr, col) += jac[b][rr * r.size + k] / sigma;
-      }
-    }
-  return true;
-}
-
-}  // namespace
 
 FrameInformation ComputeFrameInformation(const IdentifyProblem& p, int f, const std::vector<int>& idx,
                                          const Eigen::VectorXd& x0, const Eigen::VectorXd& dq0, double pixel_sigma,
@@ -781,20 +940,28 @@ FrameInformation ComputeFrameInformation(const IdentifyProblem& p, int f, const 
   const int rows = 2 * static_cast<int>(idx.size()) + out.extra_rows + nq;
   Eigen::MatrixXd mtx = Eigen::MatrixXd::Zero(rows, nl + n);
   int r = 0;
-  for (int i : idx) {
+  const std::vector<bool> is_reference = ReferenceMask(p);
+  FrameViews views;
+  ComputeFrameViews(p, idx, x.data(), dq.data(), true, &views);
+  TermScratch scratch;
+  for (size_t k = 0; k < idx.size(); ++k) {
+    const int i = idx[k];
     const CornerResidualData& cd = p.corners[i];
-    auto evaluate = [&cd](double const* const* params, double* res, double** jac) {
-      return EvaluateCornerAnalytic(cd, params, res, jac);
+    const CornerView& view = views.views[views.view_of[k]];
+    const std::vector<BlockRef>& refs = views.refs[views.view_of[k]];
+    const int intrinsics = static_cast<int>(refs.size()) - 2;
+    auto evaluate = [&cd, &view, intrinsics](double const* const* params, double* res, double** jac) {
+      return EvaluateCornerInView(view, cd, params[intrinsics], res, jac);
     };
-    if (!AddTermRows(p, CornerBlockRefs(p, i), 2, pixel_sigma, evaluate, x.data(), dq.data(), nl, &mtx, r,
-                     &out.pixel_square))
+    if (!AddTermRows(is_reference, refs, 2, pixel_sigma, evaluate, x.data(), dq.data(), nl, &mtx, r,
+                     &out.pixel_square, nullptr, &scratch))
       throw IdentifyError("observation " + std::to_string(i) + " (frame " + p.data->FrameName(f) +
                           "): the corner is behind the camera");
     r += 2;
   }
   double extra_square = 0;
   for (const IdentifyProblem::ResidualTerm* t : extra) {
-    if (!AddTermRows(p, t->blocks, t->rows, 1.0, t->evaluate, x.data(), dq.data(), nl, &mtx, r, &extra_square))
+    if (!AddTermRows(is_reference, t->blocks, t->rows, 1.0, t->evaluate, x.data(), dq.data(), nl, &mtx, r, &extra_square))
       throw IdentifyError(t->name + " (frame " + p.data->FrameName(f) + "): cannot be evaluated");
     r += t->rows;
   }
@@ -813,7 +980,8 @@ FrameInformation ComputeFrameInformation(const IdentifyProblem& p, int f, const 
 
 WhitenedInformation ComputeWhitenedInformation(const IdentifyProblem& p, const Eigen::VectorXd& x,
                                                const std::vector<Eigen::VectorXd>& dq, double pixel_sigma,
-                                               const Eigen::VectorXd& joint_sigma, const std::vector<bool>* include) {
+                                               const Eigen::VectorXd& joint_sigma, const std::vector<bool>* include,
+                                               int threads) {
   const Head& head = *p.data->head;
   const int n = p.layout.size(), nq = head.num_joints();
   WhitenedInformation info;
@@ -821,9 +989,27 @@ WhitenedInformation ComputeWhitenedInformation(const IdentifyProblem& p, const E
   JacobianAccumulator acc(n);
   const std::vector<std::vector<int>> by_frame = CornersByFrame(p, include);
   const std::vector<bool> in_problem = FramesInProblem(p, by_frame);
+  // The frames' eliminations are independent: computed in parallel, each written by index, then
+  // folded in frame order (the same bytes on any number of threads).
+  // A frame that fails (a corner behind its camera) fails the call with the first such frame's
+  // error, whichever thread met it first.
+  std::vector<FrameInformation> frames(p.data->num_frames());
+  std::vector<std::exception_ptr> failed(frames.size());
+  ParallelFor(frames.size(), threads, 1, [&](size_t begin, size_t end, int) {
+    for (size_t f = begin; f < end; ++f) {
+      if (!in_problem[f]) continue;
+      try {
+        frames[f] = ComputeFrameInformation(p, static_cast<int>(f), by_frame[f], x, dq[f], pixel_sigma, joint_sigma);
+      } catch (...) {
+        failed[f] = std::current_exception();
+      }
+    }
+  });
+  for (const std::exception_ptr& e : failed)
+    if (e) std::rethrow_exception(e);
   for (int f = 0; f < p.data->num_frames(); ++f) {
     if (!in_problem[f]) continue;
-    FrameInformation fi = ComputeFrameInformation(p, f, by_frame[f], x, dq[f], pixel_sigma, joint_sigma);
+    FrameInformation& fi = frames[f];
     for (int j = 0; j < nq; ++j) info.joint_square[j] += dq[f][j] * dq[f][j];
     info.pixel_square += fi.pixel_square;
     info.pixel_rows += fi.pixel_rows;
@@ -870,7 +1056,7 @@ Eigen::MatrixXd ClusterRobustCovariance(const IdentifyProblem& p, const Eigen::V
       Eigen::MatrixXd rows = Eigen::MatrixXd::Zero(2, nl + n);
       Eigen::VectorXd r;
       double square = 0;
-      if (!AddTermRows(p, CornerBlockRefs(p, i), 2, pixel_sigma, evaluate, x.data(), dq[f].data(), nl, &rows, 0, &square, &r))
+      if (!AddTermRows(ReferenceMask(p), CornerBlockRefs(p, i), 2, pixel_sigma, evaluate, x.data(), dq[f].data(), nl, &rows, 0, &square, &r))
         throw IdentifyError("observation " + std::to_string(i) + " (frame " + p.data->FrameName(f) +
                             "): the corner is behind the camera");
       const CornerObservation& o = p.data->observations[i];
@@ -882,7 +1068,7 @@ Eigen::MatrixXd ClusterRobustCovariance(const IdentifyProblem& p, const Eigen::V
       Eigen::MatrixXd rows = Eigen::MatrixXd::Zero(t.rows, nl + n);
       Eigen::VectorXd r;
       double square = 0;
-      if (!AddTermRows(p, t.blocks, t.rows, 1.0, t.evaluate, x.data(), dq[f].data(), nl, &rows, 0, &square, &r))
+      if (!AddTermRows(ReferenceMask(p), t.blocks, t.rows, 1.0, t.evaluate, x.data(), dq[f].data(), nl, &rows, 0, &square, &r))
         throw IdentifyError(t.name + " (frame " + p.data->FrameName(f) + "): cannot be evaluated");
       own.emplace_back();
       add(rows, r, &own.back());
@@ -1203,7 +1389,8 @@ IdentificationResult IdentifyFromProblem(const IdentifyProblem& p, const Identif
   auto t0 = std::chrono::steady_clock::now();
   std::vector<std::string> cannot;
   {
-    const WhitenedInformation info = ComputeWhitenedInformation(p, x, dq, noise.pixel_sigma, noise.joint_sigma, nullptr);
+    const WhitenedInformation info =
+        ComputeWhitenedInformation(p, x, dq, noise.pixel_sigma, noise.joint_sigma, nullptr, options.num_threads);
     res.before = AnalyseIdentifiability(info.r_factor, prefer, options.rank_tolerance, 1.0, info.rows);
     // A null direction is a failure of the data only when it remains with every link error held
     // (e.g. the mounts trading with the target): one that needs a link error is that error
@@ -1242,9 +1429,12 @@ IdentificationResult IdentifyFromProblem(const IdentifyProblem& p, const Identif
   WhitenedInformation info;
   Estimability est;
   const Eigen::VectorXd bound = GaugeBound(layout);
+  t0 = std::chrono::steady_clock::now();
+  CeresSolves solves(p, options, res.before.resolved, &x, &dq);
+  res.solve_seconds += Seconds(t0);
   for (int solve = 0;; ++solve) {
     t0 = std::chrono::steady_clock::now();
-    const SolverSummary s = Solve(p, options, noise, res.before.resolved, &x, &dq);
+    const SolverSummary s = solves.Run(noise);
     res.solve_seconds += Seconds(t0);
     if (solve == 0) res.summary = s;
     res.summary.iterations += solve ? s.iterations : 0;
@@ -1257,7 +1447,7 @@ IdentificationResult IdentifyFromProblem(const IdentifyProblem& p, const Identif
     t0 = std::chrono::steady_clock::now();
     const CornerResiduals after = EvaluateCorners(p, x, dq);
     Statistics(p, options, before, after, &res, &inlier);
-    info = ComputeWhitenedInformation(p, x, dq, noise.pixel_sigma, noise.joint_sigma, &inlier);
+    info = ComputeWhitenedInformation(p, x, dq, noise.pixel_sigma, noise.joint_sigma, &inlier, options.num_threads);
     est = AnalyseEstimability(info.r_factor, bound, options.rank_tolerance);
     const double change = UpdateNoise(info, est, options, &noise);
     res.analysis_seconds += Seconds(t0);
@@ -1289,7 +1479,7 @@ IdentificationResult IdentifyFromProblem(const IdentifyProblem& p, const Identif
   if (res.summary.usable && options.compute_covariance) {
     // The covariance at the final variance components.
     t0 = std::chrono::steady_clock::now();
-    info = ComputeWhitenedInformation(p, x, dq, noise.pixel_sigma, noise.joint_sigma, &inlier);
+    info = ComputeWhitenedInformation(p, x, dq, noise.pixel_sigma, noise.joint_sigma, &inlier, options.num_threads);
     est = AnalyseEstimability(info.r_factor, bound, options.rank_tolerance);
     res.after = AnalyseIdentifiability(info.r_factor, prefer, options.rank_tolerance, 1.0, info.rows);
     res.estimability = est;

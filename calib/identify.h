@@ -393,9 +393,11 @@ std::vector<BlockRef> CornerBlockRefs(const IdentifyProblem& p, int observation)
 
 // Step 2: the whitened information at x (layout order) and joint offsets dq (per frame), from the
 // corners with include[i] (all when null). Throws IdentifyError when a corner falls behind its camera.
+// The frames are eliminated on `threads` threads; the result does not depend on their number.
 WhitenedInformation ComputeWhitenedInformation(const IdentifyProblem& p, const Eigen::VectorXd& x,
                                                const std::vector<Eigen::VectorXd>& dq, double pixel_sigma,
-                                               const Eigen::VectorXd& joint_sigma, const std::vector<bool>* include);
+                                               const Eigen::VectorXd& joint_sigma, const std::vector<bool>* include,
+                                               int threads = 1);
 
 // Step 2, one frame: its corners `corners` (indices into data.observations, all of frame f) and
 // the frame's joint-reading prior, with δq_f eliminated. r (n × n) are the rows the frame adds to

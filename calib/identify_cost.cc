@@ -4,6 +4,7 @@
 #include <ceres/rotation.h>
 
 #include <cmath>
+#include <stdexcept>
 
 #include "model/kinematics.h"
 
@@ -148,16 +149,21 @@ struct CornerFunctor {
   std::vector<int> links;
 };
 
+// A corner's blocks (identify_cost.h's order) on a cost function.
+void SetCornerBlocks(const CornerResidualData& data, std::vector<int32_t>* sizes) {
+  const int n = CornerCostBlocks(data) - 4;
+  for (int j = 0; j < n; ++j) sizes->push_back(kDhParameters);
+  sizes->push_back(kPoseBlockSize);
+  sizes->push_back(kPoseBlockSize);
+  sizes->push_back(kIntrinsicsSize);
+  sizes->push_back(data.head->num_joints());
+}
+
 class AnalyticCornerCost : public ceres::CostFunction {
  public:
   explicit AnalyticCornerCost(CornerResidualData d) : data_(std::move(d)) {
     set_num_residuals(2);
-    const int n = CornerCostBlocks(data_) - 4;
-    for (int j = 0; j < n; ++j) mutable_parameter_block_sizes()->push_back(kDhParameters);
-    mutable_parameter_block_sizes()->push_back(kPoseBlockSize);
-    mutable_parameter_block_sizes()->push_back(kPoseBlockSize);
-    mutable_parameter_block_sizes()->push_back(kIntrinsicsSize);
-    mutable_parameter_block_sizes()->push_back(data_.head->num_joints());
+    SetCornerBlocks(data_, mutable_parameter_block_sizes());
   }
 
   bool Evaluate(double const* const* params, double* residuals, double** jacobians) const override {
@@ -168,95 +174,150 @@ class AnalyticCornerCost : public ceres::CostFunction {
   CornerResidualData data_;
 };
 
+class ViewCornerCost : public ceres::CostFunction {
+ public:
+  ViewCornerCost(const CornerView* view, const CornerResidualData* data) : view_(view), data_(data) {
+    set_num_residuals(2);
+    SetCornerBlocks(*data_, mutable_parameter_block_sizes());
+    intrinsics_block_ = static_cast<int>(parameter_block_sizes().size()) - 2;
+  }
+
+  bool Evaluate(double const* const* params, double* residuals, double** jacobians) const override {
+    return EvaluateCornerInView(*view_, *data_, params[intrinsics_block_], residuals, jacobians);
+  }
+
+ private:
+  const CornerView* view_;
+  const CornerResidualData* data_;
+  int intrinsics_block_ = 0;
+};
+
 }  // namespace
 
-bool EvaluateCornerAnalytic(const CornerResidualData& data_, double const* const* params, double* residuals,
+std::unique_ptr<ceres::CostFunction> MakeViewCornerCost(const CornerView* view, const CornerResidualData* data) {
+  return std::make_unique<ViewCornerCost>(view, data);
+}
+
+void ComputeCornerView(const CornerResidualData& data, double const* const* params, bool jacobians, CornerView* v) {
+  const Head& head = *data.head;
+  const Camera& cam = head.cameras()[data.camera];
+  // Exact perturbed kinematics of the union of both chains (only its links are filled in).
+  ArrangementFrames& fr = v->frames;
+  const int n = static_cast<int>(ResidualLinks(head, cam.link, data.target_link).size());
+  const double* dq = params[n + 3];
+  ComputeArrangementFrames(head, cam.link, data.target_link, data.link_from_target, data.joints, params, dq, &v->kin,
+                           &fr);
+  const Eigen::Isometry3d mount_correction = PoseFromBlock(params[n]);
+  const Eigen::Isometry3d base_from_camera = fr.base_from_sensor_link * cam.link_from_camera * mount_correction;
+  v->camera_from_base_rotation = base_from_camera.linear().transpose();
+  v->camera_in_base = base_from_camera.translation();
+  const double* tb = params[n + 1];
+  const Eigen::Vector3d wt(tb[3], tb[4], tb[5]);
+  v->target_rotation = AngleAxisToMatrix(wt);
+  v->target_translation = Eigen::Vector3d(tb[0], tb[1], tb[2]);
+  v->jacobians = jacobians;
+  v->joint.resize(n);
+  v->joint_column.resize(n);
+  for (int j = 0; j < n; ++j) {
+    const int joint = head.links()[fr.links[j]].joint;
+    v->joint[j] = joint;
+    v->joint_column[j] = joint >= 0 && head.joints()[joint].type == JointType::kRevolute ? kTheta : kD;
+  }
+  if (!jacobians) return;
+  v->target_jl_t = SO3RightJacobian(wt).transpose();
+  // The mount's ξ = (R(ω)ᵀ dt; J_r(ω) dω).
+  const double* mb = params[n];
+  v->mount_twist.setZero();
+  v->mount_twist.topLeftCorner<3, 3>() = mount_correction.linear().transpose();
+  v->mount_twist.bottomRightCorner<3, 3>() = SO3RightJacobian(Eigen::Vector3d(mb[3], mb[4], mb[5]));
+  // The M1..M4 error twists at the current errors: through the camera's pose (sensor chain) and
+  // the target's (target chain); a link on both has both (model/kinematics.h LinkErrorTwists).
+  v->sensor_twists.resize(n);
+  v->target_twists.resize(n);
+  for (int j = 0; j < n; ++j) {
+    const int link = fr.links[j];
+    if (fr.on_sensor[j]) v->sensor_twists[j] = LinkErrorTwists(v->kin, link, base_from_camera);
+    else v->sensor_twists[j].setZero();
+    if (fr.on_target[j]) v->target_twists[j] = LinkErrorTwists(v->kin, link, fr.base_from_target_frame);
+    else v->target_twists[j].setZero();
+  }
+}
+
+bool EvaluateCornerInView(const CornerView& v, const CornerResidualData& data, const double* intrinsics,
+                          double* residuals, double** jacobians) {
+  const ArrangementFrames& fr = v.frames;
+  const int n = static_cast<int>(fr.links.size());
+  const Eigen::Vector3d ry = v.target_rotation * data.start_base_point;
+  const Eigen::Vector3d pg = ry + v.target_translation;  // q, in G
+  const bool on_link = data.target_link >= 0;
+  const Eigen::Vector3d pb = on_link ? Eigen::Vector3d(fr.base_from_target_frame * pg) : pg;
+  const Eigen::Matrix3d& rc_t = v.camera_from_base_rotation;
+  const Eigen::Vector3d pc = rc_t * (pb - v.camera_in_base);
+  if (!(pc.z() > 1e-9)) return false;
+  Eigen::Matrix<double, 2, 3> d_point;
+  Eigen::Matrix<double, 2, kIntrinsicsSize> d_intr;
+  const bool want_intr = jacobians && jacobians[n + 2];
+  const Eigen::Vector2d pix = ProjectWithJacobians(intrinsics, pc, &d_point, want_intr ? &d_intr : nullptr);
+  residuals[0] = pix.x() - data.pixel.x();
+  residuals[1] = pix.y() - data.pixel.y();
+  if (!jacobians) return true;
+  if (!v.jacobians) throw std::logic_error("EvaluateCornerInView: the view was computed without its Jacobian blocks");
+
+  // d pixel / d camera twist (translation; rotation).
+  Eigen::Matrix<double, 2, 6> d_twist;
+  d_twist.leftCols<3>() = -d_point;
+  d_twist.rightCols<3>() = d_point * Skew(pc);
+  // d pixel / d point in G (a base target: G is the base), and / d twist of T_bG (in G).
+  Eigen::Matrix<double, 2, 3> d_g = d_point * rc_t;
+  if (on_link) d_g = d_g * fr.base_from_target_frame.linear();
+  Eigen::Matrix<double, 2, 6> d_target_twist;
+  d_target_twist.leftCols<3>() = d_g;
+  d_target_twist.rightCols<3>() = -d_g * Skew(pg);
+
+  // The link errors through the view's M1..M4 twist blocks. A joint offset moves every link its
+  // joint drives by dθ (revolute) or dd (prismatic): the same columns.
+  double* jq = jacobians[n + 3];
+  const int nq = data.head->num_joints();
+  if (jq) std::fill(jq, jq + 2 * nq, 0.0);
+  for (int j = 0; j < n; ++j) {
+    const int joint = v.joint[j];
+    const bool want_q = jq && joint >= 0;
+    if (!jacobians[j] && !want_q) continue;
+    Eigen::Matrix<double, 2, 4> jl = Eigen::Matrix<double, 2, 4>::Zero();
+    if (fr.on_sensor[j]) jl = d_twist * v.sensor_twists[j];
+    if (fr.on_target[j]) jl += d_target_twist * v.target_twists[j];
+    if (jacobians[j]) {
+      Eigen::Map<Eigen::Matrix<double, 2, 4, Eigen::RowMajor>> out(jacobians[j]);
+      out = jl;
+    }
+    if (want_q)
+      for (int r = 0; r < 2; ++r) jq[r * nq + joint] += jl(r, v.joint_column[j]);
+  }
+  if (jacobians[n]) {
+    Eigen::Map<Eigen::Matrix<double, 2, 6, Eigen::RowMajor>> jm(jacobians[n]);
+    jm = d_twist * v.mount_twist;
+  }
+  if (jacobians[n + 1]) {
+    // The target's correction moves q by dq = dt − [R(ω)y]× J_l(ω) dω.
+    Eigen::Map<Eigen::Matrix<double, 2, 6, Eigen::RowMajor>> jt(jacobians[n + 1]);
+    jt.leftCols<3>() = d_g;
+    jt.rightCols<3>() = -(d_g * Skew(ry)) * v.target_jl_t;
+  }
+  if (want_intr) {
+    Eigen::Map<Eigen::Matrix<double, 2, kIntrinsicsSize, Eigen::RowMajor>> ji(jacobians[n + 2]);
+    ji = d_intr;
+  }
+  return true;
+}
+
+bool EvaluateCornerAnalytic(const CornerResidualData& data, double const* const* params, double* residuals,
                             double** jacobians) {
-    const Head& head = *data_.head;
-    const Camera& cam = head.cameras()[data_.camera];
-    // Exact perturbed kinematics of the union of both chains (only its links are filled in).
-    KinematicsData kin(head);
-    ArrangementFrames fr;
-    const int n = CornerCostBlocks(data_) - 4;
-    const double* dq = params[n + 3];
-    ComputeArrangementFrames(head, cam.link, data_.target_link, data_.link_from_target, data_.joints, params, dq,
-                             &kin, &fr);
-    const Eigen::Isometry3d mount_correction = PoseFromBlock(params[n]);
-    const Eigen::Isometry3d base_from_camera = fr.base_from_sensor_link * cam.link_from_camera * mount_correction;
-    const double* tb = params[n + 1];
-    const Eigen::Vector3d wt(tb[3], tb[4], tb[5]);
-    const Eigen::Vector3d ry = AngleAxisToMatrix(wt) * data_.start_base_point;
-    const Eigen::Vector3d pg = ry + Eigen::Vector3d(tb[0], tb[1], tb[2]);  // q, in G
-    const bool on_link = data_.target_link >= 0;
-    const Eigen::Vector3d pb = on_link ? Eigen::Vector3d(fr.base_from_target_frame * pg) : pg;
-    const Eigen::Matrix3d rc_t = base_from_camera.linear().transpose();
-    const Eigen::Vector3d pc = rc_t * (pb - base_from_camera.translation());
-    if (!(pc.z() > 1e-9)) return false;
-    Eigen::Matrix<double, 2, 3> d_point;
-    Eigen::Matrix<double, 2, kIntrinsicsSize> d_intr;
-    const bool want_intr = jacobians && jacobians[n + 2];
-    const Eigen::Vector2d pix =
-        ProjectWithJacobians(params[n + 2], pc, &d_point, want_intr ? &d_intr : nullptr);
-    residuals[0] = pix.x() - data_.pixel.x();
-    residuals[1] = pix.y() - data_.pixel.y();
-    if (!jacobians) return true;
-
-    // d pixel / d camera twist (translation; rotation).
-    Eigen::Matrix<double, 3, 6> dp_dxi;
-    dp_dxi.leftCols<3>() = -Eigen::Matrix3d::Identity();
-    dp_dxi.rightCols<3>() = Skew(pc);
-    const Eigen::Matrix<double, 2, 6> d_twist = d_point * dp_dxi;
-    // d pixel / d point in G (a base target: G is the base), and / d twist of T_bG (in G).
-    Eigen::Matrix<double, 2, 3> d_g = d_point * rc_t;
-    if (on_link) d_g = d_g * fr.base_from_target_frame.linear();
-    Eigen::Matrix<double, 2, 6> d_target_twist;
-    d_target_twist.leftCols<3>() = d_g;
-    d_target_twist.rightCols<3>() = -d_g * Skew(pg);
-
-    // The M1..M4 error Jacobian at the current errors, through the camera's pose (sensor chain)
-    // and the target's (target chain), with the projection's derivative folded in
-    // (model/kinematics.h: LinkErrorJacobian). A joint offset moves every link its joint drives
-    // by dθ (revolute) or dd (prismatic): the same columns.
-    double* jq = jacobians[n + 3];
-    const int nq = head.num_joints();
-    if (jq) std::fill(jq, jq + 2 * nq, 0.0);
-    for (int j = 0; j < n; ++j) {
-      const int link = fr.links[j];
-      const int joint = head.links()[link].joint;
-      const bool want_q = jq && joint >= 0;
-      if (!jacobians[j] && !want_q) continue;
-      Eigen::Matrix<double, 2, 4> jl = Eigen::Matrix<double, 2, 4>::Zero();
-      if (fr.on_sensor[j]) jl = LinkErrorJacobian<2>(d_twist, kin, link, base_from_camera);
-      if (fr.on_target[j]) jl += LinkErrorJacobian<2>(d_target_twist, kin, link, fr.base_from_target_frame);
-      if (jacobians[j]) {
-        Eigen::Map<Eigen::Matrix<double, 2, 4, Eigen::RowMajor>> out(jacobians[j]);
-        out = jl;
-      }
-      if (want_q) {
-        const int col = head.joints()[joint].type == JointType::kRevolute ? kTheta : kD;
-        for (int r = 0; r < 2; ++r) jq[r * nq + joint] += jl(r, col);
-      }
-    }
-    if (jacobians[n]) {
-      const double* mb = params[n];
-      Eigen::Matrix<double, 6, 6> dxi = Eigen::Matrix<double, 6, 6>::Zero();
-      dxi.topLeftCorner<3, 3>() = mount_correction.linear().transpose();
-      dxi.bottomRightCorner<3, 3>() = SO3RightJacobian(Eigen::Vector3d(mb[3], mb[4], mb[5]));
-      Eigen::Map<Eigen::Matrix<double, 2, 6, Eigen::RowMajor>> jm(jacobians[n]);
-      jm = d_twist * dxi;
-    }
-    if (jacobians[n + 1]) {
-      Eigen::Matrix<double, 3, 6> dpb;
-      dpb.leftCols<3>() = Eigen::Matrix3d::Identity();
-      dpb.rightCols<3>() = -Skew(ry) * SO3RightJacobian(wt).transpose();
-      Eigen::Map<Eigen::Matrix<double, 2, 6, Eigen::RowMajor>> jt(jacobians[n + 1]);
-      jt = d_g * dpb;
-    }
-    if (want_intr) {
-      Eigen::Map<Eigen::Matrix<double, 2, kIntrinsicsSize, Eigen::RowMajor>> ji(jacobians[n + 2]);
-      ji = d_intr;
-    }
-    return true;
+  CornerView view(*data.head);
+  bool any = false;
+  if (jacobians)
+    for (int k = 0; k < CornerCostBlocks(data); ++k) any |= jacobians[k] != nullptr;
+  ComputeCornerView(data, params, any, &view);
+  return EvaluateCornerInView(view, data, params[CornerCostBlocks(data) - 2], residuals, any ? jacobians : nullptr);
 }
 
 namespace {

@@ -96,10 +96,46 @@ void ComputeArrangementFrames(const Head& head, int sensor_link, int target_link
                               double const* const* link_blocks, const double* dq, KinematicsData* kin,
                               ArrangementFrames* out);
 
+// What the corners of one view (frame, camera, target) share at given parameters: the camera's
+// pose, the target frame G and the target correction, and per union link its 6×4 M1..M4 twist
+// blocks (model/kinematics.h LinkErrorTwists) in the camera's frame and in G. A corner's residual
+// is then a point transform, the projection and a few small products (EvaluateCornerInView); the
+// identification's solve computes a view once per evaluation for all its corners instead of
+// composing the chain per corner. EvaluateCornerAnalytic is these two steps for one corner, so
+// the finite-difference tests of the residual cover both.
+struct CornerView {
+  ArrangementFrames frames;             // union links, which chain each is on, T_bG
+  std::vector<int> joint, joint_column; // per union link: its joint (-1: fixed) and dθ/dd column
+  Eigen::Matrix3d camera_from_base_rotation = Eigen::Matrix3d::Identity();  // R_bcᵀ
+  Eigen::Vector3d camera_in_base = Eigen::Vector3d::Zero();                 // t_bc
+  Eigen::Matrix3d target_rotation = Eigen::Matrix3d::Identity();            // R(ω_t)
+  Eigen::Vector3d target_translation = Eigen::Vector3d::Zero();             // t_t
+  bool jacobians = false;               // the blocks below are filled
+  Eigen::Matrix3d target_jl_t = Eigen::Matrix3d::Identity();                // J_r(ω_t)ᵀ
+  Eigen::Matrix<double, 6, 6> mount_twist = Eigen::Matrix<double, 6, 6>::Zero();  // ξ per δ_m
+  std::vector<Matrix6x4d> sensor_twists, target_twists;  // per union link (zero off its chain)
+  KinematicsData kin;
+  explicit CornerView(const Head& head) : kin(head) {}
+};
+// The view of `data`'s (frame, camera, target) at params (identify_cost.h's block order; the
+// intrinsics block is not read). jacobians: also the blocks a derivative needs.
+void ComputeCornerView(const CornerResidualData& data, double const* const* params, bool jacobians, CornerView* view);
+// One corner of a view: data's point and pixel, the view's pose, the intrinsics; jacobians in
+// identify_cost.h's block order (any may be null; the view must have been computed with
+// jacobians when any is wanted). False behind the camera.
+bool EvaluateCornerInView(const CornerView& view, const CornerResidualData& data, const double* intrinsics,
+                          double* residuals, double** jacobians);
+
 // The residual with the chosen derivative; parameter blocks as documented above. The caller
 // owns the returned cost function. A point on or behind the camera's centre plane makes
 // Evaluate return false.
 std::unique_ptr<ceres::CostFunction> MakeCornerCost(JacobianKind kind, CornerResidualData data);
+
+// The analytic cost of one corner evaluated in a view that something else keeps current (the
+// solve's ceres::EvaluationCallback computes every view at Ceres' point before Ceres evaluates
+// the corners): same blocks and values as MakeCornerCost(kAnalytic, *data), whose point it does not
+// read but for the intrinsics. view and data must outlive the cost.
+std::unique_ptr<ceres::CostFunction> MakeViewCornerCost(const CornerView* view, const CornerResidualData* data);
 
 // The analytic residual and derivative without a ceres::CostFunction (same code): params and
 // jacobians as in MakeCornerCost; any jacobians[k] may be null. False behind the camera.

@@ -152,6 +152,12 @@ if(AVS_BUILD_BENCHMARKS AND AVS_BUILD_CALIB)
     target_compile_definitions(${name} PRIVATE AVS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
     set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/benchmarks)
   endforeach()
+  # Every identification result at full precision, to compare two builds (compare_identify.py).
+  add_executable(identify_dump benchmarks/identify_dump.cc calib/random_capture.cc)
+  target_link_libraries(identify_dump PRIVATE avs_calib avs_model avs_model_io avs_test_support)
+  target_include_directories(identify_dump PRIVATE ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(identify_dump PRIVATE AVS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  set_target_properties(identify_dump PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/benchmarks)
 endif()
 
 # The fair C++ baseline of the design sweep (issue 15): built only where Orocos KDL is installed.

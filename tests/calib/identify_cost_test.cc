@@ -189,3 +189,56 @@ TEST(IdentifyCost, RightJacobianMatchesFiniteDifferences) {
 
 }  // namespace
 }  // namespace avs
+
+namespace avs {
+namespace {
+
+// The solve evaluates every corner of a view (frame, camera, target) in one CornerView computed
+// from the first corner's data (MakeViewCornerCost). Other corners of the view (other target
+// points, other pixels) evaluated in it must equal their own residual and derivative: the
+// autodiff functor of each corner (an independent derivative) and central differences of the
+// exact residual, on random heads, errors, mounts, target poses and joint offsets.
+TEST(IdentifyCost, CornersOfAViewEvaluateInTheViewOfAnother) {
+  std::mt19937_64 rng(23);
+  double worst = 0;
+  for (int trial = 0; trial < 20; ++trial) {
+    Case c = RandomCase(&rng, trial % 2 == 0);
+    std::vector<const double*> params;
+    for (const auto& b : c.blocks) params.push_back(b.data());
+    CornerView view(c.head);
+    ComputeCornerView(c.data, params.data(), true, &view);
+    for (int k = 0; k < 4; ++k) {
+      CornerResidualData other = c.data;  // same frame, camera and target; another point and pixel
+      other.start_base_point += Eigen::Vector3d(U(&rng, 30), U(&rng, 30), U(&rng, 30));
+      other.pixel += Eigen::Vector2d(U(&rng, 20), U(&rng, 20));
+      const auto in_view = MakeViewCornerCost(&view, &other);
+      const auto autodiff = MakeCornerCost(JacobianKind::kAutodiff, other);
+      const Evaluated v = Evaluate(*in_view, c.blocks), d = Evaluate(*autodiff, c.blocks);
+      EXPECT_NEAR((v.residual - d.residual).norm(), 0, 1e-9) << "trial " << trial;
+      for (size_t i = 0; i < v.jacobians.size(); ++i) {
+        const double e = (v.jacobians[i] - d.jacobians[i]).norm() / std::max(d.jacobians[i].norm(), 1e-6);
+        worst = std::max(worst, e);
+        EXPECT_LT(e, 1e-8) << "trial " << trial << " corner " << k << " block " << i;
+      }
+      // Central differences of the exact residual (EvaluateCornerAnalytic of `other`).
+      for (size_t b = 0; b < c.blocks.size(); ++b)
+        for (size_t p = 0; p < c.blocks[b].size(); ++p) {
+          std::vector<std::vector<double>> plus = c.blocks, minus = c.blocks;
+          const double h = 1e-6 * std::max(1.0, std::abs(c.blocks[b][p]));
+          plus[b][p] += h, minus[b][p] -= h;
+          std::vector<const double*> pp, pm;
+          for (size_t q = 0; q < c.blocks.size(); ++q) pp.push_back(plus[q].data()), pm.push_back(minus[q].data());
+          Eigen::Vector2d rp, rm;
+          ASSERT_TRUE(EvaluateCornerAnalytic(other, pp.data(), rp.data(), nullptr));
+          ASSERT_TRUE(EvaluateCornerAnalytic(other, pm.data(), rm.data(), nullptr));
+          const Eigen::Vector2d fd = (rp - rm) / (2 * h);
+          const double scale = std::max(1.0, v.jacobians[b].col(p).norm());
+          EXPECT_LT((fd - v.jacobians[b].col(p)).norm() / scale, 1e-5) << "trial " << trial << " block " << b << " " << p;
+        }
+    }
+  }
+  std::printf("worst relative block difference, corner in another corner's view vs autodiff: %.2e\n", worst);
+}
+
+}  // namespace
+}  // namespace avs
