@@ -84,7 +84,7 @@ void BM_IdentifyTriclopsSim(benchmark::State& state) {
   detect.write_cache = false;
   static const auto input = LoadCaptureForIdentification(std::string(AVS_SOURCE_DIR) + "/datasets/triclops-sim", detect);
   IdentifyOptions opt;
-  opt.num_threads = static_cast<int>(state.range(0));  // Ceres threads (Jacobian evaluation)
+  opt.num_threads = static_cast<int>(state.range(0));  // Ceres, the views, the analysis's frames
   double solve = 0, analysis = 0;
   int solves = 0;
   for (auto _ : state) {
