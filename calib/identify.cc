@@ -298,7 +298,8 @@ Views ViewsOf(const IdentifyProblem& p, const std::vector<int>& idx) {
 
 // The views of a Ceres solve, kept at Ceres' current point: before every evaluation Ceres writes
 // the point into x and dq and calls PrepareForEvaluation, which computes each view once (in
-// parallel over views, each written by index: the thread count changes nothing); the corners'
+// parallel over views, each written by index, in a split that does not depend on the thread
+// count); the corners'
 // costs (MakeViewCornerCost) then read their view.
 class ViewCache : public ceres::EvaluationCallback {
  public:
@@ -458,7 +459,10 @@ CeresSolves::CeresSolves(const IdentifyProblem& p, const IdentifyOptions& option
   so_.linear_solver_type = schur ? ceres::DENSE_SCHUR : ceres::DENSE_QR;
   if (schur) so_.linear_solver_ordering = ordering;
   so_.max_num_iterations = options.max_iterations;
-  so_.num_threads = options.num_threads;
+  // Ceres on one thread: on 9 888 two-row blocks its threaded evaluation and Schur elimination
+  // cost more than they save (TRICLOPS, load 4.5: 359 ms on one thread, 498 ms on two). The views
+  // (ViewCache) and the analysis's frames use options.num_threads.
+  so_.num_threads = 1;
   so_.function_tolerance = 1e-12;
   so_.gradient_tolerance = 1e-12;
   so_.parameter_tolerance = 1e-12;
@@ -990,7 +994,8 @@ WhitenedInformation ComputeWhitenedInformation(const IdentifyProblem& p, const E
   const std::vector<std::vector<int>> by_frame = CornersByFrame(p, include);
   const std::vector<bool> in_problem = FramesInProblem(p, by_frame);
   // The frames' eliminations are independent: computed in parallel, each written by index, then
-  // folded in frame order (the same bytes on any number of threads).
+  // folded in frame order. The thread count changes only rounding (Eigen's kernels take other
+  // paths on differently aligned buffers: 1e-10 relative on triclops-sim, IdentifyThreads.*).
   // A frame that fails (a corner behind its camera) fails the call with the first such frame's
   // error, whichever thread met it first.
   std::vector<FrameInformation> frames(p.data->num_frames());

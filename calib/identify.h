@@ -393,7 +393,7 @@ std::vector<BlockRef> CornerBlockRefs(const IdentifyProblem& p, int observation)
 
 // Step 2: the whitened information at x (layout order) and joint offsets dq (per frame), from the
 // corners with include[i] (all when null). Throws IdentifyError when a corner falls behind its camera.
-// The frames are eliminated on `threads` threads; the result does not depend on their number.
+// The frames are eliminated on `threads` threads; the result depends on their number only by rounding.
 WhitenedInformation ComputeWhitenedInformation(const IdentifyProblem& p, const Eigen::VectorXd& x,
                                                const std::vector<Eigen::VectorXd>& dq, double pixel_sigma,
                                                const Eigen::VectorXd& joint_sigma, const std::vector<bool>* include,
