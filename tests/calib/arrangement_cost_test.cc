@@ -239,13 +239,17 @@ TEST(ArrangementCost, FirstOrderAgreesWithExactPerturbedKinematics) {
         Eigen::Vector2d lin = Eigen::Vector2d::Zero();
         for (size_t k = 0; k < a.links.size(); ++k) lin += a.jac[k] * d.segment<4>(4 * a.links[k]);
         rem[s] = (ExactPixel(c, c.errors + d, c.dq, c.mount, c.target, c.intr) - r0 - lin).norm();
-        if (s == 0) EXPECT_LT(rem[s], 0.05 * lin.norm() + 1e-9) << Name(arr);
+        if (s == 0) {
+          EXPECT_LT(rem[s], 0.05 * lin.norm() + 1e-9) << Name(arr);
+        }
         if (s == 0 && lin.norm() < 1e-9) {  // camera and target on one link: nothing moves them apart
           EXPECT_LT(rem[0], 1e-9) << Name(arr);
           rigid = true;
         }
       }
-      if (!rigid) EXPECT_GT(rem[0] / std::max(rem[1], 1e-15), 30) << Name(arr) << ": remainder not second order";
+      if (!rigid) {
+        EXPECT_GT(rem[0] / std::max(rem[1], 1e-15), 30) << Name(arr) << ": remainder not second order";
+      }
     }
   }
 }

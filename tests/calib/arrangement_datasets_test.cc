@@ -299,7 +299,9 @@ TEST(ShippedArrangements, EyeToHandPosesSimABoardNotFullyVisibleIsAListedSkip) {
   EXPECT_TRUE(r["converged"].get<bool>());
   EXPECT_EQ(r["pose_measurements"]["count"].get<int>(), 20);
   for (const auto& p : r["parameters"])
-    if (p["name"] == "dr[tilt]") EXPECT_TRUE(p["measured"].get<bool>()) << log;
+    if (p["name"] == "dr[tilt]") {
+      EXPECT_TRUE(p["measured"].get<bool>()) << log;
+    }
   fs::remove_all(dir);
 }
 

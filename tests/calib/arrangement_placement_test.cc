@@ -84,8 +84,9 @@ TEST(ArrangementPlacement, ASecondBoardAtAnotherDistanceAgainstOnePlacement) {
     s2.push_back(LengthSigmas(r2, head));
     // Measured length errors within 3σ of the truth.
     for (int k = 0; k < head.num_errors(); ++k)
-      if (!DhIsAngular(k % 4) && r2.measured[k])
+      if (!DhIsAngular(k % 4) && r2.measured[k]) {
         EXPECT_LT(std::abs(r2.estimate[k] - near.link_errors[k]), 3 * r2.sigma[k]) << head.ErrorLabel(k) << " " << d2;
+      }
     std::printf(" %9.0f", d2);
   }
   std::printf("   (+ 900, half the frames each)\n");

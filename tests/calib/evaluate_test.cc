@@ -139,7 +139,9 @@ TEST(Evaluate, AsBuiltFileCarriesTargetAndIntrinsics) {
     for (int i = 0; i < 6; ++i) {
       const double s_r = r.sigma[r.layout.TargetOffset() + i];
       EXPECT_EQ(std::isfinite(b.target->sigma[i]), std::isfinite(s_r)) << i;
-      if (std::isfinite(s_r)) EXPECT_DOUBLE_EQ(b.target->sigma[i], s_r) << i;
+      if (std::isfinite(s_r)) {
+        EXPECT_DOUBLE_EQ(b.target->sigma[i], s_r) << i;
+      }
     }
     ASSERT_EQ(b.intrinsics.size(), 2u);
     for (int c = 0; c < 2; ++c) {
