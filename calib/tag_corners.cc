@@ -79,19 +79,19 @@ bool BarEdgeOffset(const cv::Mat& g, const Eigen::Vector2d& p, const Eigen::Vect
     for (int i = 0; i < k; ++i) {
       const double z1 = (y[2] - tau[i]) / y[4], z2 = (y[2] - y[3] - tau[i]) / y[4];
       const double p1 = 0.5 * std::erfc(-z1 * kInvSqrt2), p2 = 0.5 * std::erfc(-z2 * kInvSqrt2);
-      const double d1 = kInvSqrt2Pi * std::exp(-0.5 * z1 * z1), d2 = kInvSqrt2Pi * std::exp(-0.5 * z2 * z2);
       const double e = y[0] - y[1] * (p1 - y[5] * p2) - v[i];
       sum += e * e;
       if (res) (*res)[i] = e;
-      if (jac) {
+      if (jac) {  // the Gaussian densities only for the Jacobian (erfc and exp are most of the fit's time)
+        const double d1 = kInvSqrt2Pi * std::exp(-0.5 * z1 * z1), d2 = kInvSqrt2Pi * std::exp(-0.5 * z2 * z2);
         jac->row(i) << 1, -(p1 - y[5] * p2), -y[1] * (d1 - y[5] * d2) / y[4], -y[1] * y[5] * d2 / y[4],
             y[1] * (d1 * z1 - y[5] * d2 * z2) / y[4], y[1] * p2;
       }
     }
     return sum;
   };
-  Eigen::MatrixXd jac(k, 6);
-  Eigen::VectorXd res(k);
+  Eigen::MatrixXd jac(k, 6), jac_y(k, 6);
+  Eigen::VectorXd res(k), res_y(k);
   double f = cost(x, &jac, &res), lambda = 1e-3;
   for (int it = 0; it < 30; ++it) {
     const Eigen::Matrix<double, 6, 6> jtj = jac.transpose() * jac;
@@ -105,10 +105,12 @@ bool BarEdgeOffset(const cv::Mat& g, const Eigen::Vector2d& p, const Eigen::Vect
         lambda *= 10;
         continue;
       }
-      const double fy = cost(y, nullptr, nullptr);
+      // With its Jacobian at once: a trial is accepted more often than not, and the accepted
+      // point's Jacobian was computed a second time (the same numbers).
+      const double fy = cost(y, &jac_y, &res_y);
       if (fy < f) {
         const double moved = std::abs(y[2] - x[2]);
-        x = y, f = cost(x, &jac, &res), lambda = std::max(1e-7, lambda / 10), improved = true;
+        x = y, f = fy, jac.swap(jac_y), res.swap(res_y), lambda = std::max(1e-7, lambda / 10), improved = true;
         if (moved < 1e-5) it = 30;
       } else {
         lambda *= 10;
