@@ -272,20 +272,24 @@ TEST(HostileCameraFile, HugeOpenCvMatrixIsRefusedBeforeAllocating) {
 // parser (OpenCV 4.6) crashed on malformed files (tests/fuzz/fuzz_camera_file). So the rules of
 // every other file hold for them, with file, line and field: duplicate keys, UTF-8, strict
 // numbers, matrix sizes. `from` -> `to` in the shipped sample.
-void ExpectOpenCvYamlError(const std::string& from, const std::string& to, int line, const std::string& field,
-                           const std::string& what) {
-  std::ifstream in(std::string(AVS_SOURCE_DIR) + "/tests/fuzz/seeds/camera_files/opencv.yaml");
+// `edits` (from -> to, in order) applied to the shipped sample opencv.<extension>; the file must
+// be refused with that line (-1: any), field and words.
+void ExpectOpenCvError(const std::string& extension, const std::vector<std::pair<std::string, std::string>>& edits,
+                       int line, const std::string& field, const std::string& what) {
+  std::ifstream in(std::string(AVS_SOURCE_DIR) + "/tests/fuzz/seeds/camera_files/opencv." + extension);
   std::stringstream ss;
   ss << in.rdbuf();
   std::string text = ss.str();
-  const size_t at = text.find(from);
-  ASSERT_NE(at, std::string::npos) << from;
-  text.replace(at, from.size(), to);
-  const std::string path = "/tmp/avs-camera-" + std::to_string(::getpid()) + ".yaml";
+  for (const auto& [from, to] : edits) {
+    const size_t at = text.find(from);
+    ASSERT_NE(at, std::string::npos) << from;
+    text.replace(at, from.size(), to);
+  }
+  const std::string path = "/tmp/avs-camera-" + std::to_string(::getpid()) + "." + extension;
   { std::ofstream(path) << text; }
   try {
     calib::LoadCameraFile(path);
-    ADD_FAILURE() << "accepted " << to;
+    ADD_FAILURE() << "accepted " << edits[0].second;
   } catch (const io::InputError& e) {
     EXPECT_EQ(e.file(), path) << e.what();
     if (line >= 0) {
@@ -295,6 +299,10 @@ void ExpectOpenCvYamlError(const std::string& from, const std::string& to, int l
     EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
   }
   std::filesystem::remove(path);
+}
+void ExpectOpenCvYamlError(const std::string& from, const std::string& to, int line, const std::string& field,
+                           const std::string& what) {
+  ExpectOpenCvError("yaml", {{from, to}}, line, field, what);
 }
 
 TEST(HostileCameraFile, OpenCvYamlFollowsTheRulesOfEveryFile) {
@@ -317,29 +325,7 @@ TEST(HostileCameraFile, OpenCvYamlFollowsTheRulesOfEveryFile) {
 // with the element's line: duplicates, strict numbers, matrix sizes, UTF-8; and no DOCTYPE.
 void ExpectOpenCvXmlError(const std::vector<std::pair<std::string, std::string>>& edits, int line, const std::string& field,
                           const std::string& what) {
-  std::ifstream in(std::string(AVS_SOURCE_DIR) + "/tests/fuzz/seeds/camera_files/opencv.xml");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  std::string text = ss.str();
-  for (const auto& [from, to] : edits) {
-    const size_t at = text.find(from);
-    ASSERT_NE(at, std::string::npos) << from;
-    text.replace(at, from.size(), to);
-  }
-  const std::string path = "/tmp/avs-camera-" + std::to_string(::getpid()) + ".xml";
-  { std::ofstream(path) << text; }
-  try {
-    calib::LoadCameraFile(path);
-    ADD_FAILURE() << "accepted " << edits[0].second;
-  } catch (const io::InputError& e) {
-    EXPECT_EQ(e.file(), path) << e.what();
-    if (line >= 0) {
-      EXPECT_EQ(e.line(), line) << e.what();
-    }
-    EXPECT_EQ(e.field(), field) << e.what();
-    EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
-  }
-  std::filesystem::remove(path);
+  ExpectOpenCvError("xml", edits, line, field, what);
 }
 void ExpectOpenCvXmlError(const std::string& from, const std::string& to, int line, const std::string& field,
                           const std::string& what) {
