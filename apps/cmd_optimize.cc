@@ -330,7 +330,10 @@ int Run() {
   if (!res.feasible) {
     const Eigen::VectorXd tb = problem.Tolerances(res.best_x);
     std::cout << "\n  INFEASIBLE: the requirement " << describe_req(req)
-              << " cannot be met within the variables' ranges (tightest economic tolerances).\n"
+              << " cannot be met within the variables' ranges (tightest economic tolerances)"
+              << (res.infeasible_proved ? "" : "; NOT PROVED: the convex solver ran out of steps before it could show either way, "
+                                               "so the best reachable below is only what it reached")
+              << ".\n"
               << "  best reachable on the optimisation grid: " << res.best_ratio << " x the requirement";
     if (req.absolute_mm == 0) std::cout << " = " << Percent(res.best_ratio * req.relative) << " max relative error";
     std::cout << ", cost " << problem.Cost(res.best_x) << ", at:\n";
@@ -341,6 +344,7 @@ int Run() {
       best.push_back({{"variable", v.label}, {"value", ToUnit(hf.units, v, res.best_x[j])}, {"unit", VariableUnit(hf.units, v)}});
     }
     out["feasible"] = false;
+    out["infeasibility_proved"] = res.infeasible_proved;
     out["best_reachable"] = {{"ratio_to_requirement", res.best_ratio},
                              {"max_relative_error_percent",
                               req.absolute_mm == 0 ? nlohmann::json(100 * res.best_ratio * req.relative) : nullptr},
@@ -411,7 +415,12 @@ int Run() {
   std::cout << "  d cost / d requirement: " << dcost_dreq << " per " << req_unit
             << " (from the multipliers; negative: a looser requirement is cheaper)\n"
             << "  certificate: duality gap " << res.duality_gap << ", KKT residual " << res.kkt_residual
-            << ", branch-and-bound gap " << res.cost - res.lower_bound << "\n"
+            << ", branch-and-bound gap " << res.cost - res.lower_bound << "\n";
+  if (res.unresolved_nodes > 0)
+    std::cout << "  WARNING: " << res.unresolved_nodes << " branch-and-bound node(s) ended their convex solve neither "
+              << "feasible nor proved infeasible (step budget); they were branched on, and the lower bound holds without "
+              << "them (it is weaker)\n";
+  std::cout
             << "  error / requirement: optimisation grid (first order) " << opt_ratio << "; study grid: first order "
             << fine_first << ", exact " << fine_exact;
   if (model != ErrorModel::kFirstOrder && model != ErrorModel::kExact) std::cout << ", " << ErrorModelName(model) << " " << fine_model;
@@ -451,7 +460,8 @@ int Run() {
                                      {"nodes", res.nodes},
                                      {"convex_solves", res.convex_solves},
                                      {"cuts", res.cuts},
-                                     {"newton_steps", res.newton_steps}}},
+                                     {"newton_steps", res.newton_steps},
+                                     {"unresolved_nodes", res.unresolved_nodes}}},
                     {"error", {{"optimisation_grid_first_order_ratio", opt_ratio},
                                {"verification_grid_first_order_ratio", fine_first},
                                {"verification_grid_model_ratio", fine_model},

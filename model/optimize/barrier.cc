@@ -1,6 +1,7 @@
 #include "model/optimize/barrier.h"
 
 #include <Eigen/Cholesky>
+#include <Eigen/QR>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -318,6 +319,52 @@ double MaxH(const Scaled& sp, const Eigen::VectorXd& y) {
   return worst;
 }
 
+// Phase II: a lower bound on the optimum from multipliers λ ≥ 0 at a strictly feasible y (any y:
+// no centring is assumed). For λ ≥ 0 the optimum is ≥ min over the box of L = f + Σ λ_i h_i,
+// and L, convex, lies above its tangent plane at y:
+//   bound(λ) = f(y) + Σ λ_i h_i(y) + Σ_k min(−∂_k L·y_k, ∂_k L·(1 − y_k)).
+// The barrier's λ_i = 1/(t·(−h_i)) give ∂L = the box multipliers exactly at the centre; a point
+// centred to the Newton-decrement test still leaves ∂L a residual along the stiff normals of the
+// active constraints (their barrier curvature grows like t²), which the box term multiplies by
+// the box width. So λ is also corrected by the least-squares step on the active constraints that
+// cancels that residual, and the larger of the two bounds (both valid) is returned.
+double DualBound(const Scaled& sp, const Eigen::VectorXd& y, double f, const Eigen::VectorXd& grad_f, double t,
+                 const Eigen::VectorXd& lambda) {
+  const int nf = sp.nf(), m = sp.m();
+  Eigen::MatrixXd gh(nf, m);
+  Eigen::VectorXd h(m);
+  for (int i = 0; i < m; ++i) {
+    const ConvexConstraint& c = sp.cons()[i];
+    h[i] = c.Value(y);
+    if (c.linear)
+      gh.col(i) = c.a / c.r;
+    else
+      gh.col(i) = 2 * c.A.transpose() * (c.A * y + c.b) / (c.r * c.r);
+  }
+  auto bound = [&](const Eigen::VectorXd& lam) {
+    const Eigen::VectorXd dl = grad_f + gh * lam;
+    double b = f + lam.dot(h);
+    for (int k = 0; k < nf; ++k) b += std::min(-dl[k] * y[k], dl[k] * (1 - y[k]));
+    return b;
+  };
+  double best = bound(lambda);
+  // The centre's box multipliers, and the residual of ∂L against them.
+  Eigen::VectorXd rho = grad_f + gh * lambda;
+  for (int k = 0; k < nf; ++k) rho[k] -= 1 / (t * y[k]) - 1 / (t * (1 - y[k]));
+  std::vector<int> active;
+  const double top = m > 0 ? lambda.maxCoeff() : 0;
+  for (int i = 0; i < m; ++i)
+    if (lambda[i] > 1e-6 * top) active.push_back(i);
+  if (active.empty() || !(top > 0)) return best;
+  Eigen::MatrixXd ga(nf, active.size());
+  for (size_t a = 0; a < active.size(); ++a) ga.col(a) = gh.col(active[a]);
+  const Eigen::VectorXd delta = ga.completeOrthogonalDecomposition().solve(-rho);
+  Eigen::VectorXd corrected = lambda;
+  for (size_t a = 0; a < active.size(); ++a) corrected[active[a]] = std::max(0.0, lambda[active[a]] + delta[a]);
+  if (delta.allFinite()) best = std::max(best, bound(corrected));
+  return best;
+}
+
 }  // namespace
 
 BarrierResult SolveBarrier(const BarrierProblem& problem, const BarrierOptions& options) {
@@ -337,6 +384,7 @@ BarrierResult SolveBarrier(const BarrierProblem& problem, const BarrierOptions& 
   } else if (nf == 0) {
     out.phase1 = MaxH(sp, y);
     out.phase1_converged = true;
+    out.infeasible_proved = !(out.phase1 < -1e-10);  // the exact value: nothing is free
   } else {
     const double h0 = MaxH(sp, y);
     const bool need_value = options.phase1_only;
@@ -369,6 +417,15 @@ BarrierResult SolveBarrier(const BarrierProblem& problem, const BarrierOptions& 
       }
       y = z.head(nf);
       out.phase1 = MaxH(sp, y);
+      if (ws.infeasible) {
+        out.infeasible_proved = true;
+      } else if (!(out.phase1 < -1e-10)) {
+        // Not shown feasible: proved infeasible only if a lower bound says min max_i h_i ≥ −1e-10
+        // (no point of the box passes the feasibility test). The weights are those of a gradient
+        // at this very z (Centre's last one was taken before its last step).
+        if (Barrier(sp, z, t, true, nullptr, &ws.g, &ws.H, &ws))
+          out.infeasible_proved = InfeasibilityBound(y, ws) >= -1e-10;
+      }
     }
   }
   out.feasible = out.phase1 < -1e-10;
@@ -383,7 +440,7 @@ BarrierResult SolveBarrier(const BarrierProblem& problem, const BarrierOptions& 
   const double f0 = sp.Cost(y, nullptr, nullptr);
   const int total = m + 2 * nf;
   if (nf == 0) {
-    out.objective = f0;
+    out.objective = out.objective_bound = f0;
     out.converged = true;
     return out;
   }
@@ -400,7 +457,6 @@ BarrierResult SolveBarrier(const BarrierProblem& problem, const BarrierOptions& 
   }
   out.x = sp.X(y);
   out.objective = sp.Cost(y, &g, &h);
-  out.duality_gap = total / t;
   // Multipliers and the KKT residual in scaled variables.
   Eigen::VectorXd r = g;
   for (int i = 0; i < m; ++i) {
@@ -413,6 +469,9 @@ BarrierResult SolveBarrier(const BarrierProblem& problem, const BarrierOptions& 
     else
       r += lam * 2 * c.A.transpose() * (c.A * y + c.b) / (c.r * c.r);
   }
+  out.objective_bound = DualBound(sp, y, out.objective, g, t, out.lambda);
+  out.duality_gap = out.objective - out.objective_bound;
+  // The KKT residual adds the box multipliers.
   for (int k = 0; k < nf; ++k) {
     const double ml = 1 / (t * y[k]), mu = 1 / (t * (1 - y[k]));
     r[k] += -ml + mu;

@@ -14,7 +14,11 @@
 // requirement is from reachable (s* > 0: infeasible; min over x of max_i h_i). Phase II follows
 // the central path from the Phase I point. At a centred point x*(t) the multipliers
 // λ_i = 1/(t·(−h_i)) are dual feasible and the duality gap is exactly (m + 2·n)/t (box terms
-// included): that is the certificate returned, with the KKT stationarity residual.
+// included). The certificate returned does not assume the point is centred (a solve that ran out
+// of steps or stalled is not): for those λ ≥ 0 the dual function is bounded below by the
+// Lagrangian's tangent plane minimised over the box (objective_bound below), a lower bound on the
+// optimum valid at any strictly feasible point. Likewise an infeasible answer says whether it is
+// proved (a convex combination of the h_i is > 0 everywhere in the box) or only not disproved.
 //
 // Everything is dense (n is the number of free tolerances, a few dozen at most); variables are
 // scaled to [0, 1] inside. A variable with l_j = u_j is held fixed.
@@ -61,9 +65,19 @@ struct BarrierResult {
   double phase1 = 0;        // min over the box of max_i h_i (or an upper estimate when feasible
                             // and Phase I stopped early: any value < 0 proves feasibility)
   bool phase1_converged = false;
+  // Not feasible, and proved so: min over the box of max_i h_i ≥ −1e-10 (a lower bound from the
+  // Phase I weights, or the exact value when nothing is free). False with feasible false: the
+  // step budget ran out or the solve stalled before either was shown, and the caller must not
+  // treat the problem as infeasible.
+  bool infeasible_proved = false;
   Eigen::VectorXd x;        // Phase II optimum (or the Phase I point when infeasible)
   double objective = 0;
-  double duality_gap = 0;   // (m + 2·n_free)/t at the last centred point
+  // A lower bound on the optimum (feasible only): with λ_i = 1/(t·(−h_i)) at the returned point y
+  // (any strictly feasible y, centred or not), L(y) + Σ_k min(−∂_k L·y_k, ∂_k L·(1 − y_k)) in the
+  // scaled box, L = f + Σ λ_i h_i (convexity: L lies above its tangent plane; min over the box
+  // of L ≤ the optimum). At a centred point it is objective − about (m + n)/t.
+  double objective_bound = 0;
+  double duality_gap = 0;   // objective − objective_bound: the certified gap
   double kkt_residual = 0;  // |∇f + Σ λ_i ∇h_i − μ_l + μ_u|_∞ in scaled variables, divided
                             // by max(1, |objective|)
   Eigen::VectorXd lambda;   // per constraint, ≥ 0

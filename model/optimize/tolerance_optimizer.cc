@@ -269,6 +269,10 @@ class Optimizer {
   struct NodeSolve {
     BarrierResult r;
     std::vector<int> owner;  // constraint → point
+    // Whether r.x meets the true constraints: by construction in the paper and statistical
+    // modes (a strictly feasible barrier point); in the worst mode, only when the cutting planes
+    // converged (max ratio within cut_tolerance), which a solve out of rounds need not have.
+    bool x_meets = true;
   };
 
   std::vector<VariableBox> Boxes(const std::vector<int>& branch) const {
@@ -330,6 +334,32 @@ class Optimizer {
     return worst;
   }
 
+  // The least cost a node's relaxation can have, constraints aside: Σ_j min over its box of the
+  // convex BoxCost (golden-section search; a bound, so it is taken a hair low), plus the fixed
+  // cost. The root's inherited bound: valid whatever any solve returns.
+  double CostFloor(const std::vector<VariableBox>& boxes) const {
+    double total = fixed_cost_;
+    for (const VariableBox& box : boxes) {
+      auto f = [&box](double x) {
+        double v, d1, d2;
+        BoxCost(box, x, &v, &d1, &d2);
+        return v;
+      };
+      double a = box.lower, b = box.upper;
+      const double phi = 0.5 * (std::sqrt(5.0) - 1);
+      for (int it = 0; it < 80 && b - a > 1e-15 * std::max(1.0, std::abs(b)); ++it) {
+        const double c = b - phi * (b - a), d = a + phi * (b - a);
+        if (f(c) <= f(d))
+          b = d;
+        else
+          a = c;
+      }
+      const double lowest = std::min({f(box.lower), f(box.upper), f(0.5 * (a + b))});
+      total += lowest - 1e-9 * std::abs(lowest);
+    }
+    return total;
+  }
+
   NodeSolve SolveConvex(const std::vector<VariableBox>& boxes, bool phase1_only) {
     BarrierProblem bp;
     bp.lower.resize(n_);
@@ -348,6 +378,7 @@ class Optimizer {
     BarrierOptions bo;
     bo.gap = opt_.gap;
     bo.phase1_only = phase1_only;
+    bo.max_newton = opt_.max_newton;
     out.r = SolveBarrier(bp, bo);
     ++convex_solves_;
     newton_steps_ += out.r.newton_steps;
@@ -366,6 +397,7 @@ class Optimizer {
       const double worst = MaxRatio(s.r.x, &ratios);
       // Phase I minimises max h; linear h = ratio − 1.
       const double target = phase1_only ? (1 + s.r.phase1) * (1 + opt_.cut_tolerance) : 1 + opt_.cut_tolerance;
+      s.x_meets = s.r.feasible && worst <= 1 + opt_.cut_tolerance;
       if (worst <= target || round >= opt_.max_cut_rounds) return s;
       for (size_t i = 0; i < ratios.size(); ++i)
         if (ratios[i] > std::min(target, 1.0) - 1e-3) cuts_[i].push_back(Cut(i, s.r.x)), ++num_cuts_;
@@ -400,8 +432,9 @@ OptimizeResult Optimizer::Run() {
     NodeSolve s = SolveNode(root, true);
     out.best_x = s.r.x;
     out.best_ratio = MaxRatio(s.r.x, &ratios);
+    out.feasible = out.best_ratio < 1;
+    out.infeasible_proved = !out.feasible && !s.r.feasible && s.r.infeasible_proved;
   }
-  out.feasible = out.best_ratio < 1;
   auto finish_counts = [&] {
     out.convex_solves = convex_solves_;
     out.cuts = num_cuts_;
@@ -415,15 +448,18 @@ OptimizeResult Optimizer::Run() {
     return out;
   }
 
-  // Depth-first branch and bound; rough (cheaper) branches explored first.
+  // Depth-first branch and bound; rough (cheaper) branches explored first. Every node carries
+  // the bound it inherits (its parent's, or the root's cost floor): a child's relaxation is a
+  // restriction of its parent's, so that bound holds for it whatever its own solve shows.
   double incumbent = std::numeric_limits<double>::infinity();
   Eigen::VectorXd best;
   double closed_bound = std::numeric_limits<double>::infinity();
-  std::vector<std::vector<int>> stack = {root};
+  std::vector<std::pair<std::vector<int>, double>> stack = {{root, CostFloor(Boxes(root))}};
   std::map<std::vector<int>, NodeSolve> leaves, children;
   while (!stack.empty()) {
     if (out.nodes >= opt_.max_nodes) throw std::runtime_error("branch and bound: more than max_nodes nodes");
-    const std::vector<int> branch = stack.back();
+    const std::vector<int> branch = stack.back().first;
+    const double inherited = stack.back().second;
     stack.pop_back();
     ++out.nodes;
     const auto presolved = children.find(branch);
@@ -434,10 +470,20 @@ OptimizeResult Optimizer::Run() {
     // solve is a function of its branches alone, so a leaf already solved is that very solve.
     if (req_.mode != StudyMode::kWorst && std::find(branch.begin(), branch.end(), -1) == branch.end())
       leaves.emplace(branch, s);
-    if (!s.r.feasible) continue;  // infeasible branches hold no solution
-    const double bound = fixed_cost_ + s.r.objective - s.r.duality_gap;
-    const double cost = p_.Cost(s.r.x);  // the relaxation's point is feasible: a candidate
-    if (cost < incumbent) incumbent = cost, best = s.r.x;
+    if (!s.r.feasible && s.r.infeasible_proved) continue;  // infeasible branches hold no solution
+    // A solve that neither found a feasible point nor proved there is none (out of steps,
+    // stalled) prunes nothing: the node keeps its inherited bound and is branched further, or,
+    // as a leaf, its inherited bound enters the global bound.
+    double bound = inherited;
+    if (s.r.feasible) {
+      bound = std::max(bound, fixed_cost_ + s.r.objective_bound);
+      if (s.x_meets) {
+        const double cost = p_.Cost(s.r.x);  // the relaxation's point is feasible: a candidate
+        if (cost < incumbent) incumbent = cost, best = s.r.x;
+      }
+    } else {
+      ++out.unresolved_nodes;
+    }
     int split = -1;
     for (int j = 0; j < n_ && split < 0; ++j)
       if (branch[j] < 0 && p_.variables[j].NumBranches() > 1) split = j;
@@ -449,7 +495,7 @@ OptimizeResult Optimizer::Run() {
     for (int b = 0; b < p_.variables[split].NumBranches(); ++b) {
       std::vector<int> child = branch;
       child[split] = b;
-      stack.push_back(child);
+      stack.push_back({child, bound});
       kids.push_back(child);
     }
     // Every child pushed is popped and solved (pruning looks at a node's own solve), and a node's
@@ -478,7 +524,7 @@ OptimizeResult Optimizer::Run() {
   const auto solved = leaves.find(branch);
   const NodeSolve s = solved != leaves.end() ? std::move(solved->second) : SolveNode(branch, false);
   leaves.clear();
-  if (s.r.feasible && p_.Cost(s.r.x) <= incumbent * (1 + 1e-9)) {
+  if (s.r.feasible && s.x_meets && p_.Cost(s.r.x) <= incumbent * (1 + 1e-9)) {
     best = s.r.x;
     incumbent = std::min(incumbent, p_.Cost(s.r.x));
   }

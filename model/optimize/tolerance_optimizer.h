@@ -109,6 +109,7 @@ struct OptimizeOptions {
   double gap = 1e-9;            // relative duality-gap target of every convex solve
   double prune = 1e-7;          // a node is pruned when its bound ≥ incumbent·(1 − prune)
   int max_nodes = 1 << 16;
+  int max_newton = 2000;        // Newton steps per convex solve (BarrierOptions::max_newton)
   int max_cut_rounds = 60;      // worst mode
   double cut_tolerance = 1e-7;  // worst mode: accepted violation of max_i error_i / r_i − 1
   int threads = 0;
@@ -153,6 +154,12 @@ struct OptimizeResult {
   std::vector<VariableReport> variables;
   std::vector<BindingPoint> binding;  // by multiplier, descending
   int nodes = 0, convex_solves = 0, cuts = 0, newton_steps = 0;
+  // Nodes whose convex solve ended (step budget, stall) neither feasible nor proved infeasible:
+  // not pruned, and the global lower bound holds without them (it is weaker). 0 normally.
+  int unresolved_nodes = 0;
+  // Not feasible: whether that is proved (the root's Phase I bound, see BarrierResult) or only
+  // the best the solver reached (best_ratio is then an upper estimate of the best reachable).
+  bool infeasible_proved = false;
 };
 
 OptimizeResult OptimizeTolerances(const ToleranceProblem& problem, const Requirement& requirement,

@@ -29,9 +29,15 @@ TEST(OptimizeCli, WritesAPlanFileThatDesignReads) {
 }
 
 TEST(OptimizeCli, InfeasibleRequirementSaysTheBestReachable) {
-  const CliResult r = RunAvs(kArgs + "--requirement 0.5%");
+  const std::string dir = TempDir("optimize-infeasible");
+  const CliResult r = RunAvs(kArgs + "--requirement 0.5% --json " + dir + "/opt.json");
   EXPECT_EQ(r.status, 1) << r.output;
   EXPECT_NE(r.output.find("best"), std::string::npos) << r.output;
+  // Proved (the Phase I bound), so not hedged; a solve cut short would say NOT PROVED.
+  EXPECT_EQ(r.output.find("NOT PROVED"), std::string::npos) << r.output;
+  const nlohmann::json j = nlohmann::json::parse(ReadFile(dir + "/opt.json"));
+  EXPECT_FALSE(j["feasible"].get<bool>());
+  EXPECT_TRUE(j["infeasibility_proved"].get<bool>());
 }
 
 TEST(OptimizeCli, BadRequirementIsExitTwo) {

@@ -45,6 +45,54 @@ TEST(Barrier, QuadraticConstraintKnownOptimum) {
   EXPECT_NEAR(r.lambda[0], (2 - std::sqrt(0.5)) / std::sqrt(0.5), 1e-4);
 }
 
+// The dual bound is a lower bound whatever the solve did: with any step budget (most of them
+// stop the solve far from the centre or in Phase I) it never exceeds the closed-form optimum,
+// and a solve that ran to convergence certifies it tightly. Two problems: the unit disc above,
+// and min Σ (x_j − 2)² on Σ x_j ≤ 1 (linear) in [0, 3]³, optimum x_j = 1/3, cost 3·(5/3)².
+TEST(Barrier, DualBoundHoldsWhateverTheStepBudget) {
+  auto square = [](int, double x, double* f, double* df, double* d2) { *f = (x - 2) * (x - 2), *df = 2 * (x - 2), *d2 = 2; };
+  BarrierProblem disc;
+  disc.lower = Eigen::Vector2d(0, 0);
+  disc.upper = Eigen::Vector2d(3, 3);
+  disc.cost = square;
+  ConvexConstraint c;
+  c.A = Eigen::Matrix2d::Identity();
+  c.b = Eigen::Vector2d::Zero();
+  c.r = 1;
+  disc.constraints = {c};
+  BarrierProblem simplex;
+  simplex.lower = Eigen::Vector3d::Zero();
+  simplex.upper = Eigen::Vector3d::Constant(3);
+  simplex.cost = square;
+  ConvexConstraint l;
+  l.linear = true;
+  l.a = Eigen::Vector3d::Ones();
+  l.r = 1;
+  simplex.constraints = {l};
+  const std::pair<const BarrierProblem*, double> cases[] = {
+      {&disc, 2 * std::pow(2 - std::sqrt(0.5), 2)}, {&simplex, 3 * std::pow(5.0 / 3, 2)}};
+  for (const auto& [problem, optimum] : cases) {
+    int cut_short = 0;
+    for (int budget = 1; budget <= 120; ++budget) {
+      BarrierOptions o;
+      o.max_newton = budget;
+      const BarrierResult r = SolveBarrier(*problem, o);
+      if (!r.feasible) {
+        EXPECT_FALSE(r.infeasible_proved) << "budget " << budget;  // both problems are feasible
+        continue;
+      }
+      if (!r.converged) ++cut_short;
+      EXPECT_LE(r.objective_bound, optimum * (1 + 1e-12)) << "budget " << budget;
+      EXPECT_GE(r.objective, optimum * (1 - 1e-12)) << "budget " << budget;
+    }
+    EXPECT_GT(cut_short, 10);
+    const BarrierResult full = SolveBarrier(*problem);
+    ASSERT_TRUE(full.converged);
+    EXPECT_LT(full.duality_gap, 1e-8);
+    EXPECT_GE(full.objective_bound, optimum - 1e-8);
+  }
+}
+
 // Phase I reports how far an unreachable constraint is: x ≥ 1 in the box, |x| ≤ 0.5.
 TEST(Barrier, InfeasibleReportsBestReachable) {
   BarrierProblem p;
@@ -106,6 +154,31 @@ TEST(Barrier, ProvingInfeasibilityEarlyChangesNoResult) {
     late.prove_infeasible = false;
     value.phase1_only = true;
     const BarrierResult a = SolveBarrier(p, early), b = SolveBarrier(p, late);
+    // Cut short at any budget, a solve never proves a feasible problem infeasible (x0 is strictly
+    // feasible when every bound is above its value there) and its dual bound never exceeds the
+    // cost of a point checked feasible here (x0, or the full solve's point).
+    bool x0_feasible = true, a_feasible = a.feasible;
+    for (const ConvexConstraint& ci : p.constraints) {
+      x0_feasible = x0_feasible && ci.Value(x0) < 0;
+      a_feasible = a_feasible && ci.Value(a.x) < 0;
+    }
+    double cheapest = std::numeric_limits<double>::infinity();
+    auto total_cost = [&p](const Eigen::VectorXd& x) {
+      double sum = 0, f, df, d2;
+      for (int j = 0; j < x.size(); ++j) p.cost(j, x[j], &f, &df, &d2), sum += f;
+      return sum;
+    };
+    if (x0_feasible) cheapest = total_cost(x0);
+    if (a_feasible) cheapest = std::min(cheapest, total_cost(a.x));
+    for (int budget : {1, 2, 4, 8, 16, 32, 64}) {
+      BarrierOptions o;
+      o.max_newton = budget;
+      const BarrierResult r = SolveBarrier(p, o);
+      if (x0_feasible || a_feasible) EXPECT_FALSE(r.infeasible_proved) << "trial " << trial << " budget " << budget;
+      if (r.feasible) EXPECT_LE(r.objective_bound, cheapest * (1 + 1e-12)) << "trial " << trial << " budget " << budget;
+      if (r.infeasible_proved) EXPECT_FALSE(a.feasible) << "trial " << trial << " budget " << budget;
+    }
+    if (!a.feasible) EXPECT_TRUE(a.infeasible_proved) << "trial " << trial;
     ASSERT_EQ(a.feasible, b.feasible) << "trial " << trial;
     if (a.feasible) {
       ++feasible;
@@ -355,6 +428,59 @@ TEST_F(SmallProblems, StatisticalModeThreeAnglesMatchesBruteForce) {
   CheckAgainstBruteForce(p, FractionOfPlan1(hf.head, p, StudyMode::kStatistical, 0.97), 40);
 }
 
+// A search whose convex solves are cut short (a tiny Newton budget: solves end out of steps,
+// some nodes neither feasible nor proved infeasible) may be slower or weaker, never wrong: its
+// lower bound stays below the brute-force optimum, its plan meets the requirement, and it says
+// how many nodes it could not resolve. Paper mode (two angles) and statistical mode (three).
+TEST_F(SmallProblems, CutShortSolvesNeverGiveAFalseCertificate) {
+  const ToleranceProblem two = BuildProblem(hf.head, domain, Free({{1, kAlpha}, {2, kAlpha}}), 1);
+  const ToleranceProblem three = BuildProblem(hf.head, domain, Free({{0, kAlpha}, {1, kAlpha}, {2, kAlpha}}), 1);
+  SweepDomain coarse = domain;
+  for (SweepAxis& a : coarse.axes) a.step = DegToRad(a.name == "tilt" ? 30 : 11);  // the exact worst case is O(n³)
+  const ToleranceProblem worst = BuildProblem(hf.head, coarse, Free({{2, kAlpha}, {1, kR}}), 1);
+  const std::pair<const ToleranceProblem*, Requirement> cases[] = {
+      {&two, FractionOfPlan1(hf.head, two, StudyMode::kPaper, 0.97)},
+      {&three, FractionOfPlan1(hf.head, three, StudyMode::kStatistical, 0.97)},
+      {&worst, FractionOfPlan1(hf.head, worst, StudyMode::kWorst, 0.98)}};
+  for (const auto& [p, req] : cases) {
+    const double bf = BruteForce(*p, req, req.mode == StudyMode::kPaper ? 200 : req.mode == StudyMode::kWorst ? 30 : 40);
+    ASSERT_TRUE(std::isfinite(bf));
+    int unresolved = 0, feasible = 0;
+    for (int budget : {1, 2, 3, 4, 6, 10, 16, 25, 40, 70})
+    for (int rounds : {1, 3, 60}) {
+      if (req.mode != StudyMode::kWorst && rounds != 60) continue;
+      OptimizeOptions o;
+      o.max_newton = budget;
+      o.max_cut_rounds = rounds;
+      OptimizeResult r;
+      try {
+        r = OptimizeTolerances(*p, req, o);
+      } catch (const std::runtime_error& e) {
+        // No feasible point found at all: an error, not an answer.
+        EXPECT_NE(std::string(e.what()).find("no solution"), std::string::npos) << e.what();
+        continue;
+      }
+      unresolved += r.unresolved_nodes;
+      std::printf("rounds %d budget %d: feasible %d proved %d nodes %d unresolved %d cost %.9g bound %.9g (brute force %.9g)\n", rounds, budget, r.feasible, r.infeasible_proved, r.nodes, r.unresolved_nodes, r.cost, r.lower_bound, bf);
+      if (!r.feasible) {
+        EXPECT_FALSE(r.infeasible_proved) << "budget " << budget;  // the requirement is reachable
+        continue;
+      }
+      ++feasible;
+      EXPECT_LE(r.lower_bound, bf * (1 + 1e-9)) << "budget " << budget;
+      // It meets the requirement (in the worst mode to the cut tolerance, 1e-7).
+      EXPECT_LE(r.max_ratio, 1 + (req.mode == StudyMode::kWorst ? 1e-6 : 1e-9)) << "budget " << budget;
+      if (req.mode != StudyMode::kWorst) EXPECT_TRUE(Meets(*p, req, r.x)) << "budget " << budget;
+      EXPECT_GE(r.cost, bf * (1 - 1e-3)) << "budget " << budget;  // brute force's grid is within 1e-3
+    }
+    EXPECT_GT(feasible, 2);
+    // The worst mode's cutting planes leave nodes unresolved at small budgets: the path under test.
+    if (req.mode == StudyMode::kWorst) EXPECT_GT(unresolved, 0);
+    const OptimizeResult full = OptimizeTolerances(*p, req);
+    EXPECT_EQ(full.unresolved_nodes, 0);
+  }
+}
+
 // A requirement below what the tightest economic tolerances give: no solve failure, the best
 // reachable error instead.
 TEST_F(SmallProblems, InfeasibleRequirementGivesBestReachable) {
@@ -362,6 +488,7 @@ TEST_F(SmallProblems, InfeasibleRequirementGivesBestReachable) {
   Requirement req = FractionOfPlan1(hf.head, p, StudyMode::kWorst, 0.01);
   const OptimizeResult r = OptimizeTolerances(p, req);
   EXPECT_FALSE(r.feasible);
+  EXPECT_TRUE(r.infeasible_proved);
   EXPECT_GT(r.best_ratio, 1);
   // Worst-mode errors grow with every tolerance: the best is every variable at its lower bound.
   Eigen::Vector2d lo(p.variables[0].lower, p.variables[1].lower);
