@@ -531,9 +531,11 @@ int Run() {
       rk.absolute_mm *= c.scale;
       const std::string rtext = req.absolute_mm == 0 ? Percent(rk.relative) : std::to_string(rk.absolute_mm) + " mm";
       if (!c.feasible) {
-        std::printf("  %14s %10s\n", rtext.c_str(), "infeasible");
+        const bool proved = c.optimum.infeasible_proved;
+        std::printf("  %14s %10s\n", rtext.c_str(), proved ? "infeasible" : "infeasible (NOT PROVED: solver budget)");
         curve.push_back({{"requirement_percent", req.absolute_mm == 0 ? nlohmann::json(100 * rk.relative) : nullptr},
-                         {"requirement_absolute_mm", rk.absolute_mm}, {"feasible", false}});
+                         {"requirement_absolute_mm", rk.absolute_mm}, {"feasible", false},
+                         {"infeasibility_proved", proved}});
         continue;
       }
       const double eo = c.ratio_optimisation, ef = c.ratio_study;

@@ -1,4 +1,5 @@
 #include "calib/dataset.h"
+#include "calib/observation.h"
 
 #include <charconv>
 #include <filesystem>
@@ -155,10 +156,9 @@ std::map<int, Eigen::Isometry3d> ReadMovingPoses(const io::YamlNode& frame, cons
 }  // namespace
 
 std::vector<TargetMount> DatasetTargetPlacements(const Head& head, const std::vector<std::string>& target_paths) {
-  if (!head.targets().empty()) return head.targets();
   const int nt = static_cast<int>(target_paths.size());
-  std::vector<TargetMount> out(nt);  // static, named "target"
-  if (nt < 2) return out;
+  std::vector<TargetMount> out = DeclaredOrStaticTargets(&head, nt);
+  if (!head.targets().empty() || nt < 2) return out;
   std::set<std::string> names;
   for (int t = 0; t < nt; ++t) {
     TargetMount& m = out[t];

@@ -26,6 +26,14 @@ struct CornerObservation {
   Eigen::Vector2d pixel = Eigen::Vector2d::Zero();         // px, OpenCV convention
 };
 
+// The placement rule, in one place: the targets the head file declares (their placements), or,
+// when it declares none, `count` static targets (named "target"; the arrangement before issue
+// 13). calib/dataset.h's DatasetTargetPlacements names them after their files.
+inline std::vector<TargetMount> DeclaredOrStaticTargets(const Head* head, int count) {
+  if (head && !head->targets().empty()) return head->targets();
+  return std::vector<TargetMount>(count);
+}
+
 struct CaptureData {
   const Head* head = nullptr;                  // the nominal head; not owned, must outlive
   std::vector<CameraIntrinsics> intrinsics;    // one per head camera (start values if estimated)
@@ -36,11 +44,7 @@ struct CaptureData {
   // when it declares none, one static target named "target" (the arrangement before issue 13).
   std::vector<TargetMount> targets;
 
-  std::vector<TargetMount> Targets() const {
-    if (!targets.empty()) return targets;
-    if (head && !head->targets().empty()) return head->targets();
-    return {TargetMount{}};
-  }
+  std::vector<TargetMount> Targets() const { return targets.empty() ? DeclaredOrStaticTargets(head, 1) : targets; }
 
   int num_frames() const { return static_cast<int>(frame_joints.size()); }
   std::string FrameName(int frame) const {
