@@ -71,7 +71,8 @@ PoseMeasurementSet MeasurePoses(const Head& head, const Eigen::VectorXd& link_er
     m.file = set.path;
     m.line = static_cast<int>(f) + 1;
     m.joints = readings[f];
-    // The draws in the order they always had (the shipped datasets/positioner-poses depends on it).
+    // The shipped datasets/positioner-poses depends on the order of the draws: a change needs the
+    // files rewritten (PoseSolve.DISABLED_WriteShippedExample; ShippedExampleIsWhatTheSimulationWrites).
     const Eigen::Vector3d eta(n(*rng), n(*rng), n(*rng));
     const Eigen::Vector3d nu(n(*rng), n(*rng), n(*rng));
     m.device_from_tool = DisturbPose(exact, o.sigma_position, o.sigma_angle, eta, nu);

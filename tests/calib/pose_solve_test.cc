@@ -17,6 +17,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 
 #include "calib/identify.h"
@@ -382,20 +383,52 @@ TEST(PoseSolve, IdentifyCommandWithPosesAlone) {
   EXPECT_EQ(WEXITSTATUS(std::system((std::string(AVS_BINARY) + " identify --out=" + out + " > /dev/null 2>&1").c_str())), 2);
 }
 
-// Writes datasets/positioner-poses/{poses,truth}.yaml (run with --gtest_also_run_disabled_tests
-// from the source root); the tests above read them.
-TEST(PoseSolve, DISABLED_WriteShippedExample) {
+// The shipped example's files as the simulation writes them: {poses.yaml, truth.yaml}.
+std::pair<std::string, std::string> ShippedExampleFiles() {
   const Head head = testing::TwoAxisPositioner();
   testing::PoseSimulationOptions o;
   o.seed = 2026;
   const testing::PoseSimulation sim = testing::SimulatePoses(head, head.FindLink("el"), Tracker(), NominalTool(), o);
-  io::WriteFileAtomically("datasets/positioner-poses/poses.yaml", FormatPoseMeasurements(sim.set, head, "head.yaml"));
   std::ostringstream t;
   t << "# Ground truth of the simulation that wrote poses.yaml (tests/calib/pose_solve_test.cc), mm and rad.\n"
     << "encoder_sigma: " << io::ExactNumber(o.encoder_noise_angle) << "\nlink_errors:\n";
   for (int k = 0; k < head.num_errors(); ++k)
     t << "  " << io::YamlQuote(head.ErrorLabel(k)) << ": " << io::ExactNumber(sim.link_errors[k]) << "\n";
-  io::WriteFileAtomically("datasets/positioner-poses/truth.yaml", t.str());
+  return {FormatPoseMeasurements(sim.set, head, "head.yaml"), t.str()};
+}
+
+// The shipped files are what the simulation writes today (they had drifted once: the simulator's
+// draws were reordered and the files were not rewritten). Compared as numbers, to 1e-9.
+TEST(PoseSolve, ShippedExampleIsWhatTheSimulationWrites) {
+  const auto [poses, truth] = ShippedExampleFiles();
+  const std::string dir = testing::UniqueTempDir("pose-shipped");
+  io::WriteFileAtomically(dir + "/poses.yaml", poses);
+  std::filesystem::copy_file("datasets/positioner-poses/head.yaml", dir + "/head.yaml");
+  const io::HeadFile head = io::LoadHeadFile("datasets/positioner-poses/head.yaml");
+  const PoseMeasurementSet shipped = LoadPoseMeasurements("datasets/positioner-poses/poses.yaml", head.head);
+  const PoseMeasurementSet written = LoadPoseMeasurements(dir + "/poses.yaml", head.head);
+  ASSERT_EQ(shipped.num_measurements(), written.num_measurements());
+  for (int f = 0; f < shipped.num_measurements(); ++f) {
+    const PoseMeasurement &a = shipped.measurements[f], &b = written.measurements[f];
+    EXPECT_EQ(a.id, b.id);
+    EXPECT_LT((a.joints - b.joints).cwiseAbs().maxCoeff(), 1e-9) << a.id;
+    EXPECT_LT((a.device_from_tool.matrix() - b.device_from_tool.matrix()).cwiseAbs().maxCoeff(), 1e-9) << a.id;
+  }
+  const io::YamlNode ts = io::YamlNode::LoadFile("datasets/positioner-poses/truth.yaml");
+  io::WriteFileAtomically(dir + "/truth.yaml", truth);
+  const io::YamlNode tw = io::YamlNode::LoadFile(dir + "/truth.yaml");
+  for (int k = 0; k < head.head.num_errors(); ++k) {
+    const std::string label = head.head.ErrorLabel(k);
+    EXPECT_NEAR(ts["link_errors"][label].Double(), tw["link_errors"][label].Double(), 1e-12) << label;
+  }
+}
+
+// Writes datasets/positioner-poses/{poses,truth}.yaml (run with --gtest_also_run_disabled_tests
+// from the source root); the tests above read them.
+TEST(PoseSolve, DISABLED_WriteShippedExample) {
+  const auto [poses, truth] = ShippedExampleFiles();
+  io::WriteFileAtomically("datasets/positioner-poses/poses.yaml", poses);
+  io::WriteFileAtomically("datasets/positioner-poses/truth.yaml", truth);
 }
 
 }  // namespace
