@@ -326,8 +326,10 @@ double MaxH(const Scaled& sp, const Eigen::VectorXd& y) {
 // The barrier's λ_i = 1/(t·(−h_i)) give ∂L = the box multipliers exactly at the centre; a point
 // centred to the Newton-decrement test still leaves ∂L a residual along the stiff normals of the
 // active constraints (their barrier curvature grows like t²), which the box term multiplies by
-// the box width. So λ is also corrected by the least-squares step on the active constraints that
-// cancels that residual, and the larger of the two bounds (both valid) is returned.
+// the box width. So λ is also corrected by least-squares steps on the active constraints that
+// cancel that residual (clipped at 0 and re-solved, up to 10 rounds), and the largest of the
+// bounds (all valid) is returned. TRICLOPS worst mode (3421 cuts): 5.7e-9 at the optimum, where
+// the first correction alone left 7.4e-5.
 double DualBound(const Scaled& sp, const Eigen::VectorXd& y, double f, const Eigen::VectorXd& grad_f, double t,
                  const Eigen::VectorXd& lambda) {
   const int nf = sp.nf(), m = sp.m();
@@ -351,17 +353,31 @@ double DualBound(const Scaled& sp, const Eigen::VectorXd& y, double f, const Eig
   // The centre's box multipliers, and the residual of ∂L against them.
   Eigen::VectorXd rho = grad_f + gh * lambda;
   for (int k = 0; k < nf; ++k) rho[k] -= 1 / (t * y[k]) - 1 / (t * (1 - y[k]));
-  std::vector<int> active;
   const double top = m > 0 ? lambda.maxCoeff() : 0;
-  for (int i = 0; i < m; ++i)
-    if (lambda[i] > 1e-6 * top) active.push_back(i);
-  if (active.empty() || !(top > 0)) return best;
-  Eigen::MatrixXd ga(nf, active.size());
-  for (size_t a = 0; a < active.size(); ++a) ga.col(a) = gh.col(active[a]);
-  const Eigen::VectorXd delta = ga.completeOrthogonalDecomposition().solve(-rho);
+  if (!(top > 0)) return best;
+  // Corrections on the constraints still active (λ > 1e-6 of the largest), re-solved after
+  // clipping at 0 (a few rounds of an active-set least squares).
   Eigen::VectorXd corrected = lambda;
-  for (size_t a = 0; a < active.size(); ++a) corrected[active[a]] = std::max(0.0, lambda[active[a]] + delta[a]);
-  if (delta.allFinite()) best = std::max(best, bound(corrected));
+  for (int round = 0; round < 10; ++round) {
+    std::vector<int> active;
+    for (int i = 0; i < m; ++i)
+      if (corrected[i] > 1e-6 * top) active.push_back(i);
+    if (active.empty()) break;
+    Eigen::MatrixXd ga(nf, active.size());
+    for (size_t a = 0; a < active.size(); ++a) ga.col(a) = gh.col(active[a]);
+    const Eigen::VectorXd delta = ga.completeOrthogonalDecomposition().solve(-rho);
+    if (!delta.allFinite()) break;
+    bool clipped = false;
+    for (size_t a = 0; a < active.size(); ++a) {
+      const double v = corrected[active[a]] + delta[a];
+      clipped = clipped || v < 0;
+      corrected[active[a]] = std::max(0.0, v);
+    }
+    best = std::max(best, bound(corrected));
+    if (!clipped) break;
+    rho = grad_f + gh * corrected;
+    for (int k = 0; k < nf; ++k) rho[k] -= 1 / (t * y[k]) - 1 / (t * (1 - y[k]));
+  }
   return best;
 }
 
