@@ -125,48 +125,10 @@ Verdict JudgeError(double value, double sigma, bool measured, double tolerance, 
   return Verdict::kUndetermined;
 }
 
-namespace {
-
-// Regularised lower incomplete gamma P(a, x) (Numerical Recipes' series / continued fraction).
-double GammaP(double a, double x) {
-  if (x <= 0) return 0;
-  const double lg = std::lgamma(a);
-  if (x < a + 1) {
-    double sum = 1 / a, term = sum;
-    for (int n = 1; n < 1000; ++n) {
-      term *= x / (a + n);
-      sum += term;
-      if (std::abs(term) < 1e-16 * std::abs(sum)) break;
-    }
-    return sum * std::exp(-x + a * std::log(x) - lg);
-  }
-  double b = x + 1 - a, c = 1e300, d = 1 / b, h = d;
-  for (int i = 1; i < 1000; ++i) {
-    const double an = -i * (i - a);
-    b += 2;
-    d = an * d + b;
-    if (std::abs(d) < 1e-300) d = 1e-300;
-    c = b + an / c;
-    if (std::abs(c) < 1e-300) c = 1e-300;
-    d = 1 / d;
-    const double del = d * c;
-    h *= del;
-    if (std::abs(del - 1) < 1e-16) break;
-  }
-  return 1 - std::exp(-x + a * std::log(x) - lg) * h;
-}
-
-}  // namespace
-
 double ChiQuantile(int m, double confidence) {
   if (!(confidence > 0 && confidence < 1)) throw std::invalid_argument("confidence must be in (0, 1)");
   if (m < 1) return 0;
-  double lo = 0, hi = 1e4;
-  for (int i = 0; i < 200; ++i) {
-    const double mid = 0.5 * (lo + hi);
-    (GammaP(0.5 * m, 0.5 * mid) < confidence ? lo : hi) = mid;
-  }
-  return std::sqrt(0.5 * (lo + hi));
+  return std::sqrt(ChiSquareQuantile(m, confidence));
 }
 
 void BoxTest(const io::AsBuiltBlock& b, const std::vector<int>& inside, const Eigen::VectorXd& tol, double confidence,
@@ -250,8 +212,11 @@ void BoxTest(const io::AsBuiltBlock& b, const std::vector<int>& inside, const Ei
     const Eigen::VectorXd grad = a.transpose() * res;
     double big = 0;
     for (int k = 0; k < p; ++k) big = std::max(big, std::abs(grad[k]) * tol[inside[k]]);
+    // An error toleranced at 0 is pinned at 0: its constraint binds wherever the gradient is not 0.
     for (int k = 0; k < p; ++k)
-      if (std::abs(grad[k]) * tol[inside[k]] > 1e-3 * big) separating->push_back(inside[k]);
+      if (std::abs(grad[k]) * tol[inside[k]] > 1e-3 * big ||
+          (tol[inside[k]] == 0 && std::abs(grad[k]) > 1e-9 * a.col(k).norm() * res.norm()))
+        separating->push_back(inside[k]);
   }
 }
 
@@ -261,7 +226,11 @@ CheckReport CheckAsBuilt(const Head& head, const io::AsBuiltBlock& b, const Tole
   rep.k = TwoSidedNormalQuantile(confidence);
   rep.trusted = b.noise_trusted;
   rep.noise = b.noise;
-  const Eigen::VectorXd tol = plan.ToleranceVector(head);
+  // Each part's box uses its own tolerances, and the head's box the tightest over the parts that
+  // tolerance an error, each error once: a plan made in code may give one link to several parts
+  // (a plan file may not), and ToleranceVector keeps the last part's value only.
+  const Eigen::VectorXd plan_tol = plan.ToleranceVector(head);
+  Eigen::VectorXd head_tol = Eigen::VectorXd::Constant(plan_tol.size(), INFINITY);
   std::vector<int> all;
   std::map<int, std::string> part_of;
   for (const PlanPart& part : plan.parts) {
@@ -270,6 +239,7 @@ CheckReport CheckAsBuilt(const Head& head, const io::AsBuiltBlock& b, const Tole
     std::vector<int> inside;
     bool all_pass = true;
     std::vector<std::string> open;
+    Eigen::VectorXd tol = plan_tol;
     for (int link : part.links) {
       for (int p = 0; p < 4; ++p) {
         const int k = 4 * link + p;
@@ -282,12 +252,18 @@ CheckReport CheckAsBuilt(const Head& head, const io::AsBuiltBlock& b, const Tole
         line.weak = k < static_cast<int>(b.weak.size()) ? b.weak[k] : "";
         line.verdict = JudgeError(line.value, line.sigma, line.determined, line.tolerance, rep.k);
         if (!rep.trusted && line.verdict != Verdict::kUndetermined) line.verdict = Verdict::kUndetermined;
-        if (std::isfinite(line.tolerance) && line.tolerance > 0) {
+        // A tolerance of 0 is toleranced: the design took the error as exactly 0 (it adds
+        // nothing to the predicted depth error), which no measurement can show, so the part can
+        // FAIL on it but never PASS. Only a tolerance that is not finite (in code) is no tolerance.
+        if (std::isfinite(line.tolerance) && line.tolerance >= 0) {
           inside.push_back(k), all.push_back(k), part_of[k] = part.name;
+          tol[k] = line.tolerance, head_tol[k] = std::min(head_tol[k], line.tolerance);
           if (line.verdict != Verdict::kPass) {
             all_pass = false;
-            open.push_back(head.ErrorLabel(k) + (line.determined ? ": sigma too large for its tolerance (more frames would close it)"
-                                                                 : " not measured on its own, " + line.weak));
+            open.push_back(head.ErrorLabel(k) +
+                           (line.tolerance == 0 ? ": tolerance 0 (the plan takes it as exactly 0, which no measurement can show)"
+                            : line.determined   ? ": sigma too large for its tolerance (more frames would close it)"
+                                                : " not measured on its own, " + line.weak));
           }
         }
         rep.lines.push_back(line);
@@ -317,8 +293,10 @@ CheckReport CheckAsBuilt(const Head& head, const io::AsBuiltBlock& b, const Tole
     rep.parts.push_back(pv);
   }
   rep.head.name = "head";
+  std::sort(all.begin(), all.end());
+  all.erase(std::unique(all.begin(), all.end()), all.end());
   std::vector<int> sep;
-  BoxTest(b, all, tol, confidence, &rep.head, &sep);
+  BoxTest(b, all, head_tol, confidence, &rep.head, &sep);
   if (rep.trusted && rep.head.dimension > 0 && rep.head.distance > rep.head.k_fail) {
     rep.head.verdict = Verdict::kFail;
     std::set<std::string> names;

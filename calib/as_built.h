@@ -14,6 +14,9 @@
 //         rate is ≤ 1 − γ however many combinations are tested; and d > k_m iff some estimable
 //         c (a separating hyperplane) has |cᵀx̂| − k_m·σ_c > Σ|c_i|·tol_i;
 //   UNDETERMINED otherwise, naming the weak direction or the too-large σ that keeps it open.
+// A tolerance of 0 is a tolerance (the design took the error as exactly 0): such a part can FAIL
+// but never PASS. Only a tolerance that is not finite (possible in code, not in a plan file)
+// leaves an error out of its part.
 // The same test over the union of all parts' errors gives a FAIL of the head ("at least one of
 // tilt, left_base is out of tolerance") that no single part shows. No PASS or FAIL at all when
 // the noise model is not trusted.

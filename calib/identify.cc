@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <exception>
+#include <iomanip>
 #include <map>
 #include <memory>
 #include <opencv2/calib3d.hpp>
@@ -1097,12 +1098,16 @@ double UpdateNoise(const WhitenedInformation& info, const Estimability& est, con
   const int nq = static_cast<int>(noise->joint_sigma.size());
   // tr(N⁻¹ N_prior_j) = Σ_f [(A Aᵀ)_jj + (X Σ Xᵀ)_jj] / σ_j², N⁻¹'s δq_f block being
   // R_qq⁻¹R_qq⁻ᵀ + X Σ Xᵀ (X = R_qq⁻¹R_qg, Σ the reduced system's pseudo-inverse).
-  Eigen::VectorXd trace = Eigen::VectorXd::Zero(nq);
+  Eigen::VectorXd trace = Eigen::VectorXd::Zero(nq), lambda_sq = Eigen::VectorXd::Zero(nq);  // Σ_f λ_f² (plausibility.h)
   for (size_t f = 0; f < info.frame_a.size(); ++f) {
     const Eigen::MatrixXd& a = info.frame_a[f];
     const Eigen::MatrixXd& xf = info.frame_x[f];
     const Eigen::MatrixXd xs = xf * est.covariance;
-    for (int j = 0; j < nq; ++j) trace[j] += a.row(j).squaredNorm() + xs.row(j).dot(xf.row(j));
+    for (int j = 0; j < nq; ++j) {
+      const double t = a.row(j).squaredNorm() + xs.row(j).dot(xf.row(j));
+      trace[j] += t;
+      lambda_sq[j] += std::pow(1 - t / (noise->joint_sigma[j] * noise->joint_sigma[j]), 2);
+    }
   }
   for (int j = 0; j < nq; ++j) trace[j] /= noise->joint_sigma[j] * noise->joint_sigma[j];
   const int frames = info.joint_rows_per_joint;
@@ -1123,14 +1128,36 @@ double UpdateNoise(const WhitenedInformation& info, const Estimability& est, con
     noise->trusted = false;
     note << "the corners have a redundancy of " << noise->pixel_redundancy << ": the pixel sigma cannot be estimated; ";
   } else {
-    const double s = std::sqrt(info.pixel_square / noise->pixel_redundancy);
+    double s = std::sqrt(info.pixel_square / noise->pixel_redundancy);
+    // The inliers are the corners with |r| <= loss_scale: a truncated sample (calib/plausibility.h).
+    if (options.loss != LossKind::kNone) {
+      const double untruncated = calib::UntruncatedPixelSigma(s, options.loss_scale);
+      if (std::isnan(untruncated)) {
+        noise->trusted = false;
+        note << "the inlier residuals (" << s << " px per axis) are as large as the robust loss's scale ("
+             << options.loss_scale << " px) allows: the pixel noise is not below it, raise --loss_scale; ";
+      } else {
+        s = untruncated;
+      }
+    }
     change = std::max(change, std::abs(s / noise->pixel_sigma - 1));
     noise->pixel_sigma = s;
   }
   noise->joint_sigma_estimated.assign(nq, options.joint_noise.size() == 0);
   for (int j = 0; j < nq; ++j) {
-    if (!noise->joint_sigma_estimated[j]) continue;
     const double red = noise->joint_redundancy[j];
+    if (!noise->joint_sigma_estimated[j]) {
+      // A given σ the joint offsets contradict (calib/plausibility.h): no PASS/FAIL on it.
+      const double t = info.joint_square[j] / (noise->joint_sigma[j] * noise->joint_sigma[j]);
+      if (t > calib::GivenJointNoiseLimit(red, lambda_sq[j])) {
+        noise->trusted = false;
+        note << "joint " << j << "'s readings scatter about " << std::setprecision(2) << std::sqrt(t / red)
+             << std::setprecision(6) << " times the given --joint_noise (test statistic " << t << " > "
+             << calib::GivenJointNoiseLimit(red, lambda_sq[j])
+             << "): give its real reading sigma, or leave --joint_noise out to have it estimated; ";
+      }
+      continue;
+    }
     // When the prior supplies most of the offsets' information (redundancy share below 15 %),
     // the reading noise is below what the data resolve: the estimate keeps shrinking towards 0
     // (the classic behaviour of variance components near 0), the covariance hardly changes, and

@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include "model/dh.h"
+#include "model/statistics.h"
 
 namespace avs::calib {
 
@@ -48,6 +49,26 @@ std::vector<std::string> ImplausibleSizeWarnings(const Head& nominal, const Eige
                   std::to_string(static_cast<int>(kMaxTargetDistanceRatio)) + " times the head's size (" + Mm(scale) +
                   ")" + kUnitsHint);
   return out;
+}
+
+double GivenJointNoiseLimit(double sum_lambda, double sum_lambda_squared) {
+  if (!(sum_lambda > 1e-9 && sum_lambda_squared > 0)) return INFINITY;
+  const double c = sum_lambda_squared / sum_lambda, dof = sum_lambda * sum_lambda / sum_lambda_squared;
+  return c * ChiSquareQuantile(dof, 1 - kJointNoiseFalseAlarm);
+}
+
+double UntruncatedPixelSigma(double s, double c) {
+  // σ²·h(σ) with u = c²/(2σ²): (c²/2)·(1/u − 1/(e^u − 1)), decreasing in u from c²/4 (u → 0).
+  auto second_moment = [c](double u) { return 0.5 * c * c * (1 / u - 1 / std::expm1(u)); };
+  if (!(s > 0) || !(c > 0)) return s;
+  if (s * s >= second_moment(0.3)) return NAN;  // σ ≥ 1.29·c
+  double lo = 0.3, hi = 1e6;                      // in u: second_moment(lo) > s² > second_moment(hi)
+  if (second_moment(hi) >= s * s) return s;       // no measurable truncation
+  for (int i = 0; i < 200; ++i) {
+    const double mid = std::sqrt(lo * hi);
+    (second_moment(mid) > s * s ? lo : hi) = mid;
+  }
+  return c / std::sqrt(2 * std::sqrt(lo * hi));
 }
 
 }  // namespace avs::calib

@@ -97,6 +97,7 @@ if(AVS_BUILD_APPS)
       calib/solver_logging_test.cc
       calib/target_test.cc
       calib/verdict_statistics_test.cc
+      calib/verdict_adversarial_test.cc
     LIBS avs_calib avs_test_support opencv_imgcodecs)
   add_dependencies(calib_tests avs)
 endif()

@@ -69,7 +69,7 @@ TolerancePlan MakePlan(const Head& head, const EstimabilityOracle* oracle) {
     if (estimable == 0 || estimable == 4) continue;
     part.name += ":measured";
     for (int p = 0; p < 4; ++p)
-      if (!oracle->error_estimable[4 * i + p]) part.features[p].tolerance = 0;
+      if (!oracle->error_estimable[4 * i + p]) part.features[p].tolerance = INFINITY;  // not toleranced (0 is: calib/as_built.h)
     plan.parts.push_back(part);
   }
   return plan;
