@@ -964,9 +964,8 @@ FrameInformation ComputeFrameInformation(const IdentifyProblem& p, int f, const 
                           "): the corner is behind the camera");
     r += 2;
   }
-  double extra_square = 0;
   for (const IdentifyProblem::ResidualTerm* t : extra) {
-    if (!AddTermRows(is_reference, t->blocks, t->rows, 1.0, t->evaluate, x.data(), dq.data(), nl, &mtx, r, &extra_square))
+    if (!AddTermRows(is_reference, t->blocks, t->rows, 1.0, t->evaluate, x.data(), dq.data(), nl, &mtx, r, &out.extra_square))
       throw IdentifyError(t->name + " (frame " + p.data->FrameName(f) + "): cannot be evaluated");
     r += t->rows;
   }
@@ -1020,6 +1019,7 @@ WhitenedInformation ComputeWhitenedInformation(const IdentifyProblem& p, const E
     info.pixel_square += fi.pixel_square;
     info.pixel_rows += fi.pixel_rows;
     info.extra_rows += fi.extra_rows;
+    info.extra_square += fi.extra_square;
     info.local_parameters += p.LocalSize(f) - nq;
     ++info.joint_rows_per_joint;
     info.frame_a.push_back(std::move(fi.a));
@@ -1117,11 +1117,23 @@ double UpdateNoise(const WhitenedInformation& info, const Estimability& est, con
   // the corners in proportion to their rows.
   noise->pixel_redundancy = info.pixel_rows + info.extra_rows -
                             (frames * nq + info.local_parameters + est.rank - trace.sum());
+  const double extra_redundancy =
+      info.extra_rows > 0 ? noise->pixel_redundancy * info.extra_rows / (info.pixel_rows + info.extra_rows) : 0;
   if (info.extra_rows > 0)
     noise->pixel_redundancy *= static_cast<double>(info.pixel_rows) / (info.pixel_rows + info.extra_rows);
   double change = 0;
   noise->trusted = true;
   std::ostringstream note;
+  // Extra terms (pose measurements) are whitened by their stated σ: their residuals must not
+  // scatter more than it allows (calib/plausibility.h GivenSigmaLimit).
+  if (info.extra_rows > 0 && info.extra_square > calib::GivenSigmaLimit(extra_redundancy)) {
+    noise->trusted = false;
+    note << "the pose measurements scatter about " << std::setprecision(2)
+         << std::sqrt(info.extra_square / std::max(extra_redundancy, 1e-9)) << std::setprecision(6)
+         << " times their stated sigma (sum of squared whitened residuals " << info.extra_square << " > "
+         << calib::GivenSigmaLimit(extra_redundancy)
+         << "): give each measurement's real sigma in the pose file; ";
+  }
   if (info.pixel_rows == 0) {
     noise->pixel_redundancy = 0;  // no corners (pose measurements only): no pixel σ to estimate
   } else if (!(noise->pixel_redundancy >= options.min_redundancy)) {

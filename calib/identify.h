@@ -209,6 +209,7 @@ struct WhitenedInformation {
   double pixel_square = 0;         // Σ |r|² over the included corners (px²)
   int pixel_rows = 0;
   int extra_rows = 0;              // rows of extra terms (given σ)
+  double extra_square = 0;         // Σ of their whitened squared residuals (checks the given σ)
   int local_parameters = 0;        // Σ_f local parameters beyond δq (free-target poses)
   // Per frame with corners: A = R_qq⁻¹ and X = R_qq⁻¹·R_qg of its local elimination (rows and
   // columns: [δq_f; free poses]).
@@ -409,6 +410,7 @@ struct FrameInformation {
   double pixel_square = 0;  // Σ |r|² over the corners (px²)
   int pixel_rows = 0;
   int extra_rows = 0;       // rows of the frame's extra terms
+  double extra_square = 0;  // Σ of their whitened squared residuals (σ given)
 };
 FrameInformation ComputeFrameInformation(const IdentifyProblem& p, int frame, const std::vector<int>& corners,
                                          const Eigen::VectorXd& x, const Eigen::VectorXd& dq_frame, double pixel_sigma,

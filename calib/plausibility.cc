@@ -57,6 +57,11 @@ double GivenJointNoiseLimit(double sum_lambda, double sum_lambda_squared) {
   return c * ChiSquareQuantile(dof, 1 - kJointNoiseFalseAlarm);
 }
 
+double GivenSigmaLimit(double redundancy) {
+  if (!(redundancy > 1e-9)) return INFINITY;
+  return ChiSquareQuantile(redundancy, 1 - kJointNoiseFalseAlarm);
+}
+
 double UntruncatedPixelSigma(double s, double c) {
   // σ²·h(σ) with u = c²/(2σ²): (c²/2)·(1/u − 1/(e^u − 1)), decreasing in u from c²/4 (u → 0).
   auto second_moment = [c](double u) { return 0.5 * c * c * (1 / u - 1 / std::expm1(u)); };

@@ -29,6 +29,11 @@ namespace avs::calib {
 inline constexpr double kJointNoiseFalseAlarm = 1e-6;
 // The largest T consistent with the given σ (infinity when the prior takes no redundancy).
 double GivenJointNoiseLimit(double sum_lambda, double sum_lambda_squared);
+// The same for residuals whitened by a stated σ (pose measurements: a tracker's datasheet σ
+// below its real scatter made the positioner's σ 2x too small at half the truth, 11x at a tenth):
+// Σ r² over them, with `redundancy` their share of the redundancy, is χ²_redundancy; the largest
+// value at probability 1 − kJointNoiseFalseAlarm (infinity without redundancy).
+double GivenSigmaLimit(double redundancy);
 
 // The pixel σ from the inliers of a robust fit. The inliers are the corners with |r| ≤ c (the
 // loss scale, px): a sample truncated at c. For Gaussian noise of σ per axis,

@@ -19,6 +19,7 @@
 
 #include "arrangement_synthetic.h"
 #include "calib/as_built.h"
+#include "pose_simulation.h"
 #include "calib/identify.h"
 #include "model/statistics.h"
 #include "model/units.h"
@@ -467,6 +468,67 @@ TEST(VerdictAdversarial, EyeToHandAbsorbedErrorsAreNeverPassed) {
   EXPECT_EQ(passes_on_absorbed, 0);
   EXPECT_GE(z.size(), 8u);
   for (double v : z) EXPECT_LT(std::abs(v), 4);
+}
+
+// Pose measurements whose stated σ (the tracker's datasheet) is smaller than their real scatter:
+// the two-axis positioner of pose_simulation.h measured by a tracker 2.5 m away, pose-only.
+struct PoseAttackScore {
+  std::vector<double> z;
+  int runs = 0, untrusted = 0;
+};
+PoseAttackScore PoseAttack(double stated_over_true, bool give_joint_noise, int seeds) {
+  const Head head = testing::TwoAxisPositioner();
+  Eigen::Isometry3d tracker = Eigen::Isometry3d::Identity();
+  tracker.linear() = Eigen::AngleAxisd(kPi / 2, Eigen::Vector3d::UnitY()).toRotationMatrix() *
+                     Eigen::AngleAxisd(kPi / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  tracker.translation() = Eigen::Vector3d(2500, 200, 400);
+  Eigen::Isometry3d tool = Eigen::Isometry3d::Identity();
+  tool.translation() = Eigen::Vector3d(20, 30, 60);
+  PoseAttackScore out;
+  for (uint64_t seed = 1; seed <= static_cast<uint64_t>(seeds); ++seed) {
+    testing::PoseSimulationOptions o;
+    o.seed = 300 + seed;
+    o.sigma_position = 0.05, o.sigma_angle = 2e-4;
+    const testing::PoseSimulation sim = testing::SimulatePoses(head, head.FindLink("el"), tracker, tool, o);
+    PoseMeasurementSet set = sim.set;
+    for (PoseMeasurement& m : set.measurements) m.sigma_position *= stated_over_true, m.sigma_angle *= stated_over_true;
+    CaptureData data;
+    data.head = &head;
+    data.intrinsics.assign(head.num_cameras(), CameraIntrinsics{});
+    AddPoseFrames(set, &data);
+    IdentifyOptions opt;
+    if (give_joint_noise) opt.joint_noise = Eigen::VectorXd::Constant(head.num_joints(), o.encoder_noise_angle);
+    const IdentificationResult r = IdentifyFromProblem(BuildIdentifyProblem(data, opt, set), opt);
+    ++out.runs, out.untrusted += !r.noise.trusted;
+    for (int k = 0; k < head.num_errors(); ++k)
+      if (r.measured[k]) out.z.push_back((r.estimate[k] - sim.link_errors[k]) / r.sigma[k]);
+  }
+  return out;
+}
+
+// A stated pose σ below the real scatter was trusted: at half the truth RMS z 2.0, at a tenth
+// 10.8 (12 seeds, 24 measured values), with the noise model trusted. The whitened pose residuals
+// now test it (calib/plausibility.h GivenSigmaLimit): contradicted, no PASS/FAIL. The truth
+// stated raises no alarm, with the joint σ given or estimated.
+TEST(VerdictAdversarial, PoseSigmaStatedTooSmallIsNotTrusted) {
+  for (bool given : {true, false}) {
+    for (double f : {1.0, 0.5, 0.1}) {
+      const PoseAttackScore s = PoseAttack(f, given, 8);
+      double ss = 0;
+      for (double v : s.z) ss += v * v;
+      const double rms = std::sqrt(ss / s.z.size());
+      std::printf("poses stated x%.2f, joint noise %s: runs %d untrusted %d measured %zu RMS z %.2f\n", f,
+                  given ? "given" : "estimated", s.runs, s.untrusted, s.z.size(), rms);
+      ASSERT_FALSE(s.z.empty());
+      if (f == 1.0) {
+        EXPECT_EQ(s.untrusted, 0);
+        EXPECT_LT(rms, 1.4);
+      } else {
+        EXPECT_GT(rms, 1.5);  // the harm
+        EXPECT_EQ(s.untrusted, s.runs);
+      }
+    }
+  }
 }
 
 // Exploration: every attack, printed (the assertions are in the tests below).
