@@ -119,7 +119,8 @@ const char* VerdictName(Verdict v) {
 }
 
 Verdict JudgeError(double value, double sigma, bool measured, double tolerance, double k) {
-  if (!measured || !std::isfinite(sigma)) return Verdict::kUndetermined;
+  // σ = 0 is no measurement (an edited file: the loader reads any σ ≥ 0): never a PASS on it.
+  if (!measured || !std::isfinite(sigma) || !(sigma > 0)) return Verdict::kUndetermined;
   if (std::abs(value) + k * sigma <= tolerance) return Verdict::kPass;
   if (std::abs(value) - k * sigma > tolerance) return Verdict::kFail;
   return Verdict::kUndetermined;

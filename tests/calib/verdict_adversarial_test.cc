@@ -368,6 +368,15 @@ TEST(VerdictAdversarial, ToleranceZeroIsToleratedAtZeroAndNeverPasses) {
   for (PlanPart& q : two.parts) q.features[kTheta].tolerance = INFINITY;
   const CheckReport dup = CheckAsBuilt(head, block_with(0.9), two, kConfidence);
   EXPECT_EQ(dup.head.verdict, Verdict::kFail) << dup.head.reason;
+
+  // An as-built file edited to sigma: 0 on a determined error (the loader reads any σ ≥ 0) is no
+  // measurement: the error and its part are UNDETERMINED, not PASSed on |x| ≤ tol.
+  io::AsBuiltBlock edited = block_with(0.2);
+  edited.link_error_sigma[4 + kTheta] = 0;
+  plan.parts[0].features[kD].tolerance = INFINITY;
+  const CheckReport e = CheckAsBuilt(head, edited, plan, kConfidence);
+  EXPECT_EQ(e.parts[0].verdict, Verdict::kUndetermined) << e.parts[0].reason;
+  EXPECT_EQ(JudgeError(0.0, 0.0, true, 1.0, 1.96), Verdict::kUndetermined);
 }
 
 // Eye-to-hand with a prismatic last link: a pan-tilt positioner with a slide (skew axes) carries a
