@@ -9,6 +9,9 @@
 //    of a part, never bigger than the head it is part of;
 //  - a target farther from the base than kMaxTargetDistanceRatio times that size: a tag board
 //    that far away is a few pixels wide in any camera a head like this carries.
+// Below those warnings, the checks of the noise model the identification's σ rest on (each
+// makes it "not trusted": no PASS/FAIL): a given joint σ or a stated pose σ that the residuals
+// contradict, and the pixel σ read from a sample the robust loss truncated.
 #include <Eigen/Geometry>
 #include <string>
 #include <vector>
