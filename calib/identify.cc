@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <exception>
+#include <iomanip>
 #include <map>
 #include <memory>
 #include <opencv2/calib3d.hpp>
@@ -963,9 +964,8 @@ FrameInformation ComputeFrameInformation(const IdentifyProblem& p, int f, const 
                           "): the corner is behind the camera");
     r += 2;
   }
-  double extra_square = 0;
   for (const IdentifyProblem::ResidualTerm* t : extra) {
-    if (!AddTermRows(is_reference, t->blocks, t->rows, 1.0, t->evaluate, x.data(), dq.data(), nl, &mtx, r, &extra_square))
+    if (!AddTermRows(is_reference, t->blocks, t->rows, 1.0, t->evaluate, x.data(), dq.data(), nl, &mtx, r, &out.extra_square))
       throw IdentifyError(t->name + " (frame " + p.data->FrameName(f) + "): cannot be evaluated");
     r += t->rows;
   }
@@ -1019,6 +1019,7 @@ WhitenedInformation ComputeWhitenedInformation(const IdentifyProblem& p, const E
     info.pixel_square += fi.pixel_square;
     info.pixel_rows += fi.pixel_rows;
     info.extra_rows += fi.extra_rows;
+    info.extra_square += fi.extra_square;
     info.local_parameters += p.LocalSize(f) - nq;
     ++info.joint_rows_per_joint;
     info.frame_a.push_back(std::move(fi.a));
@@ -1097,12 +1098,16 @@ double UpdateNoise(const WhitenedInformation& info, const Estimability& est, con
   const int nq = static_cast<int>(noise->joint_sigma.size());
   // tr(N⁻¹ N_prior_j) = Σ_f [(A Aᵀ)_jj + (X Σ Xᵀ)_jj] / σ_j², N⁻¹'s δq_f block being
   // R_qq⁻¹R_qq⁻ᵀ + X Σ Xᵀ (X = R_qq⁻¹R_qg, Σ the reduced system's pseudo-inverse).
-  Eigen::VectorXd trace = Eigen::VectorXd::Zero(nq);
+  Eigen::VectorXd trace = Eigen::VectorXd::Zero(nq), lambda_sq = Eigen::VectorXd::Zero(nq);  // Σ_f λ_f² (plausibility.h)
   for (size_t f = 0; f < info.frame_a.size(); ++f) {
     const Eigen::MatrixXd& a = info.frame_a[f];
     const Eigen::MatrixXd& xf = info.frame_x[f];
     const Eigen::MatrixXd xs = xf * est.covariance;
-    for (int j = 0; j < nq; ++j) trace[j] += a.row(j).squaredNorm() + xs.row(j).dot(xf.row(j));
+    for (int j = 0; j < nq; ++j) {
+      const double t = a.row(j).squaredNorm() + xs.row(j).dot(xf.row(j));
+      trace[j] += t;
+      lambda_sq[j] += std::pow(1 - t / (noise->joint_sigma[j] * noise->joint_sigma[j]), 2);
+    }
   }
   for (int j = 0; j < nq; ++j) trace[j] /= noise->joint_sigma[j] * noise->joint_sigma[j];
   const int frames = info.joint_rows_per_joint;
@@ -1112,25 +1117,59 @@ double UpdateNoise(const WhitenedInformation& info, const Estimability& est, con
   // the corners in proportion to their rows.
   noise->pixel_redundancy = info.pixel_rows + info.extra_rows -
                             (frames * nq + info.local_parameters + est.rank - trace.sum());
+  const double extra_redundancy =
+      info.extra_rows > 0 ? noise->pixel_redundancy * info.extra_rows / (info.pixel_rows + info.extra_rows) : 0;
   if (info.extra_rows > 0)
     noise->pixel_redundancy *= static_cast<double>(info.pixel_rows) / (info.pixel_rows + info.extra_rows);
   double change = 0;
   noise->trusted = true;
   std::ostringstream note;
+  // Extra terms (pose measurements) are whitened by their stated σ: their residuals must not
+  // scatter more than it allows (calib/plausibility.h GivenSigmaLimit).
+  if (info.extra_rows > 0 && info.extra_square > calib::GivenSigmaLimit(extra_redundancy)) {
+    noise->trusted = false;
+    note << "the pose measurements scatter about " << std::setprecision(2)
+         << std::sqrt(info.extra_square / std::max(extra_redundancy, 1e-9)) << std::setprecision(6)
+         << " times their stated sigma (sum of squared whitened residuals " << info.extra_square << " > "
+         << calib::GivenSigmaLimit(extra_redundancy)
+         << "): give each measurement's real sigma in the pose file; ";
+  }
   if (info.pixel_rows == 0) {
     noise->pixel_redundancy = 0;  // no corners (pose measurements only): no pixel σ to estimate
   } else if (!(noise->pixel_redundancy >= options.min_redundancy)) {
     noise->trusted = false;
     note << "the corners have a redundancy of " << noise->pixel_redundancy << ": the pixel sigma cannot be estimated; ";
   } else {
-    const double s = std::sqrt(info.pixel_square / noise->pixel_redundancy);
+    double s = std::sqrt(info.pixel_square / noise->pixel_redundancy);
+    // The inliers are the corners with |r| <= loss_scale: a truncated sample (calib/plausibility.h).
+    if (options.loss != LossKind::kNone) {
+      const double untruncated = calib::UntruncatedPixelSigma(s, options.loss_scale);
+      if (std::isnan(untruncated)) {
+        noise->trusted = false;
+        note << "the inlier residuals (" << s << " px per axis) are as large as the robust loss's scale ("
+             << options.loss_scale << " px) allows: the pixel noise is not below it, raise --loss_scale; ";
+      } else {
+        s = untruncated;
+      }
+    }
     change = std::max(change, std::abs(s / noise->pixel_sigma - 1));
     noise->pixel_sigma = s;
   }
   noise->joint_sigma_estimated.assign(nq, options.joint_noise.size() == 0);
   for (int j = 0; j < nq; ++j) {
-    if (!noise->joint_sigma_estimated[j]) continue;
     const double red = noise->joint_redundancy[j];
+    if (!noise->joint_sigma_estimated[j]) {
+      // A given σ the joint offsets contradict (calib/plausibility.h): no PASS/FAIL on it.
+      const double t = info.joint_square[j] / (noise->joint_sigma[j] * noise->joint_sigma[j]);
+      if (t > calib::GivenJointNoiseLimit(red, lambda_sq[j])) {
+        noise->trusted = false;
+        note << "joint " << j << "'s readings scatter about " << std::setprecision(2) << std::sqrt(t / red)
+             << std::setprecision(6) << " times the given --joint_noise (test statistic " << t << " > "
+             << calib::GivenJointNoiseLimit(red, lambda_sq[j])
+             << "): give its real reading sigma, or leave --joint_noise out to have it estimated; ";
+      }
+      continue;
+    }
     // When the prior supplies most of the offsets' information (redundancy share below 15 %),
     // the reading noise is below what the data resolve: the estimate keeps shrinking towards 0
     // (the classic behaviour of variance components near 0), the covariance hardly changes, and

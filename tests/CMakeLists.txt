@@ -97,6 +97,7 @@ if(AVS_BUILD_APPS)
       calib/solver_logging_test.cc
       calib/target_test.cc
       calib/verdict_statistics_test.cc
+      calib/verdict_adversarial_test.cc
     LIBS avs_calib avs_test_support opencv_imgcodecs)
   add_dependencies(calib_tests avs)
 endif()
@@ -112,6 +113,7 @@ if(AVS_BUILD_APPS)
       apps/startup_test.cc
       apps/terminal_test.cc
       apps/validation_cli_test.cc
+      apps/check_adversarial_test.cc
     LIBS avs_model avs_model_io avs_test_support nlohmann_json::nlohmann_json)
   add_dependencies(app_tests avs)
 endif()
