@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <exception>
 #include <map>
 #include <memory>
@@ -126,91 +127,6 @@ std::vector<double*> Pointers(const std::vector<BlockRef>& refs, double* x, doub
   return b;
 }
 
-// The Ceres face of a residual: its global and constant blocks as they are, its frame-local
-// blocks (joint offsets, free-target poses) as slices of the frame's one local block (so Schur
-// group 0 is an independent set; a zero-size block, e.g. no joints, disappears).
-class LocalSliceCost : public ceres::CostFunction {
- public:
-  LocalSliceCost(std::unique_ptr<ceres::CostFunction> inner, std::vector<BlockRef> refs, int local_size)
-      : inner_(std::move(inner)), refs_(std::move(refs)), local_size_(local_size) {
-    set_num_residuals(inner_->num_residuals());
-    for (const BlockRef& r : refs_)
-      if (r.where != BlockRef::Where::kLocal) mutable_parameter_block_sizes()->push_back(r.size);
-    if (local_size_ > 0) mutable_parameter_block_sizes()->push_back(local_size_);
-  }
-  bool Evaluate(double const* const* params, double* residuals, double** jacobians) const override {
-    const int rows = num_residuals(), nb = static_cast<int>(refs_.size());
-    const int local_index = static_cast<int>(parameter_block_sizes().size()) - 1;
-    const double* local = local_size_ > 0 ? params[local_index] : nullptr;
-    std::vector<const double*> inner(nb);
-    std::vector<double*> jac(nb, nullptr);
-    std::vector<std::vector<double>> storage(nb);
-    static const double kNone = 0;
-    for (int k = 0, o = 0; k < nb; ++k) {
-      const BlockRef& r = refs_[k];
-      if (r.where == BlockRef::Where::kLocal) {
-        inner[k] = local ? local + r.offset : &kNone;
-        if (jacobians && jacobians[local_index] && r.size > 0) {
-          storage[k].assign(rows * r.size, 0.0);
-          jac[k] = storage[k].data();
-        }
-      } else {
-        inner[k] = params[o];
-        if (jacobians) jac[k] = jacobians[o];
-        ++o;
-      }
-    }
-    if (!inner_->Evaluate(inner.data(), residuals, jacobians ? jac.data() : nullptr)) return false;
-    if (jacobians && local_size_ > 0 && jacobians[local_index]) {
-      double* out = jacobians[local_index];
-      std::fill(out, out + rows * local_size_, 0.0);
-      for (int k = 0; k < nb; ++k) {
-        if (!jac[k] || refs_[k].where != BlockRef::Where::kLocal) continue;
-        for (int r = 0; r < rows; ++r)
-          for (int c = 0; c < refs_[k].size; ++c) out[r * local_size_ + refs_[k].offset + c] += jac[k][r * refs_[k].size + c];
-      }
-    }
-    return true;
-  }
-
- private:
-  std::unique_ptr<ceres::CostFunction> inner_;
-  std::vector<BlockRef> refs_;
-  int local_size_;
-};
-
-// A ResidualTerm's evaluate function as a cost function.
-class TermCost : public ceres::CostFunction {
- public:
-  explicit TermCost(const IdentifyProblem::ResidualTerm& t) : term_(t) {
-    set_num_residuals(t.rows);
-    for (const BlockRef& r : t.blocks) mutable_parameter_block_sizes()->push_back(r.size);
-  }
-  bool Evaluate(double const* const* p, double* r, double** j) const override { return term_.evaluate(p, r, j); }
-
- private:
-  const IdentifyProblem::ResidualTerm& term_;
-};
-
-// The cost as Ceres sees it, and its parameter blocks (pointers into x and the frame block).
-ceres::CostFunction* CeresCost(std::unique_ptr<ceres::CostFunction> inner, const std::vector<BlockRef>& refs,
-                               int local_size, double* x, double* local, std::vector<double*>* blocks) {
-  int locals = 0;
-  bool whole = false;
-  for (const BlockRef& r : refs)
-    if (r.where == BlockRef::Where::kLocal) ++locals, whole = r.offset == 0 && r.size == local_size && r.size > 0;
-  const std::vector<double*> all = Pointers(refs, x, local);
-  if ((locals == 1 && whole) || (locals == 0 && local_size == 0)) {
-    *blocks = all;
-    return inner.release();
-  }
-  blocks->clear();
-  for (size_t k = 0; k < refs.size(); ++k)
-    if (refs[k].where != BlockRef::Where::kLocal) blocks->push_back(all[k]);
-  if (local_size > 0) blocks->push_back(local);
-  return new LocalSliceCost(std::move(inner), refs, local_size);
-}
-
 }  // namespace
 
 std::vector<BlockRef> CornerBlockRefs(const IdentifyProblem& p, int i) {
@@ -234,33 +150,6 @@ std::vector<BlockRef> CornerBlockRefs(const IdentifyProblem& p, int i) {
 }
 
 namespace {
-
-// r = w ⊙ δq for joints first and first + 1 (w = 1/σ_j, referenced): the joint-reading prior of one frame,
-// whitened, on entries of the frame's local block (block_size ≥ the number of joints). Two rows,
-// the second 0 (with a zero Jacobian row) past the last joint: the frames' residuals are then all
-// 2-row blocks, so Ceres' Schur elimination runs its fixed-size <2, 4, *> kernel on TRICLOPS-like
-// heads (4 joints, a static target) instead of the dynamic one.
-class JointPrior : public ceres::CostFunction {
- public:
-  JointPrior(const Eigen::VectorXd* w, int block_size, int first) : w_(*w), block_size_(block_size), first_(first) {
-    set_num_residuals(2);
-    mutable_parameter_block_sizes()->push_back(block_size);
-  }
-  bool Evaluate(double const* const* p, double* r, double** j) const override {
-    const int n = static_cast<int>(w_.size());
-    if (j && j[0]) std::fill(j[0], j[0] + 2 * block_size_, 0.0);
-    for (int k = 0; k < 2; ++k) {
-      const int joint = first_ + k;
-      r[k] = joint < n ? w_[joint] * p[0][joint] : 0.0;
-      if (j && j[0] && joint < n) j[0][k * block_size_ + joint] = w_[joint];
-    }
-    return true;
-  }
-
- private:
-  const Eigen::VectorXd& w_;  // 1/σ_j, updated between solves (CeresSolves::Run)
-  int block_size_, first_;
-};
 
 // Per frame, the observations in the problem (p.use) and with include[i] (all when null).
 std::vector<std::vector<int>> CornersByFrame(const IdentifyProblem& p, const std::vector<bool>* include) {
@@ -294,198 +183,6 @@ Views ViewsOf(const IdentifyProblem& p, const std::vector<int>& idx) {
     v.corners[it->second].push_back(i);
   }
   return v;
-}
-
-// The views of a Ceres solve, kept at Ceres' current point: before every evaluation Ceres writes
-// the point into x and dq and calls PrepareForEvaluation, which computes each view once (in
-// parallel over views, each written by index, in a split that does not depend on the thread
-// count); the corners'
-// costs (MakeViewCornerCost) then read their view.
-class ViewCache : public ceres::EvaluationCallback {
- public:
-  ViewCache(const IdentifyProblem& p, double* x, std::vector<Eigen::VectorXd>* dq, int threads) : threads_(threads) {
-    std::vector<int> all;
-    for (size_t i = 0; i < p.corners.size(); ++i)
-      if (p.use[i]) all.push_back(static_cast<int>(i));
-    const Views v = ViewsOf(p, all);
-    views_.reserve(v.corners.size());
-    view_of_.assign(p.corners.size(), -1);
-    for (size_t k = 0; k < v.corners.size(); ++k) {
-      const int i = v.corners[k].front();
-      const int f = v.frame[k];
-      views_.emplace_back(*p.data->head);
-      const std::vector<double*> b = Pointers(CornerBlockRefs(p, i), x, (*dq)[f].size() ? (*dq)[f].data() : nullptr);
-      blocks_.emplace_back(b.begin(), b.end());
-      data_.push_back(&p.corners[i]);
-      for (int c : v.corners[k]) view_of_[c] = static_cast<int>(k);
-    }
-  }
-  const CornerView* ViewOf(int observation) const { return &views_[view_of_[observation]]; }
-
-  void PrepareForEvaluation(bool jacobians, bool new_point) override {
-    if (!new_point && (!jacobians || with_jacobians_)) return;
-    with_jacobians_ = jacobians;
-    ParallelFor(views_.size(), threads_, 8, [&](size_t begin, size_t end, int) {
-      for (size_t k = begin; k < end; ++k) ComputeCornerView(*data_[k], blocks_[k].data(), jacobians, &views_[k]);
-    });
-  }
-
- private:
-  int threads_;
-  bool with_jacobians_ = false;
-  std::vector<CornerView> views_;
-  std::vector<std::vector<const double*>> blocks_;
-  std::vector<const CornerResidualData*> data_;
-  std::vector<int> view_of_;
-};
-
-// The re-weighted Ceres solves of x and the frames' local vectors dq (in place) with the gauge
-// held by `resolved` (and the reference, p.reference). The problem is built once; each Run
-// re-weights it for the current variance components (the pixel σ in the loss, the joint σ in the
-// priors) and solves from where the previous solve ended.
-class CeresSolves {
- public:
-  CeresSolves(const IdentifyProblem& p, const IdentifyOptions& options, const std::vector<int>& resolved,
-              Eigen::VectorXd* xp, std::vector<Eigen::VectorXd>* dq);
-  SolverSummary Run(const NoiseModel& noise);
-
- private:
-  std::vector<std::array<double, kIntrinsicsSize>> fixed_;  // held intrinsics (Ceres' copies)
-  std::unique_ptr<ViewCache> views_;                        // analytic corners: per-view evaluation
-  std::unique_ptr<ceres::LossFunction> robust_;             // the loss in px (Huber, Cauchy or none)
-  ceres::LossFunctionWrapper* loss_ = nullptr;              // ρ/σ², owned by the problem once used
-  bool loss_used_ = false;
-  Eigen::VectorXd prior_weight_;                            // 1/σ_j, read by the JointPriors
-  std::unique_ptr<ceres::Problem> problem_;
-  ceres::Solver::Options so_;
-};
-
-CeresSolves::CeresSolves(const IdentifyProblem& p, const IdentifyOptions& options, const std::vector<int>& resolved,
-                         Eigen::VectorXd* xp, std::vector<Eigen::VectorXd>* dq) {
-  const Head& head = *p.data->head;
-  const IdentifyLayout& layout = p.layout;
-  Eigen::VectorXd& x = *xp;
-  fixed_ = p.fixed_intrinsics;
-  std::vector<std::array<double, kIntrinsicsSize>>& fixed = fixed_;
-  // The analytic corners are evaluated in views computed once per evaluation (ViewCache).
-  ceres::Problem::Options po;
-  if (options.jacobian == JacobianKind::kAnalytic) {
-    views_ = std::make_unique<ViewCache>(p, x.data(), dq, options.num_threads);
-    po.evaluation_callback = views_.get();
-  }
-  problem_ = std::make_unique<ceres::Problem>(po);
-  ceres::Problem& problem = *problem_;
-  auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
-  for (int l = 0; l < head.num_links(); ++l) problem.AddParameterBlock(x.data() + layout.LinkOffset(l), 4);
-  for (int c = 0; c < head.num_cameras(); ++c) problem.AddParameterBlock(x.data() + layout.MountOffset(c), 6);
-  for (size_t t = 0; t < layout.target_block.size(); ++t)
-    if (layout.target_block[t] >= 0) problem.AddParameterBlock(x.data() + layout.TargetOffset(static_cast<int>(t)), 6);
-  for (size_t k = 0; k < layout.pose_blocks.size(); ++k)
-    problem.AddParameterBlock(x.data() + layout.PoseBlockOffset(static_cast<int>(k)), 6);
-  std::vector<double*> intr(head.num_cameras());
-  std::map<const double*, double*> constant_copy;
-  for (int c = 0; c < head.num_cameras(); ++c) {
-    intr[c] = layout.intrinsics ? x.data() + layout.IntrinsicsOffset(c) : fixed[c].data();
-    constant_copy[p.fixed_intrinsics[c].data()] = fixed[c].data();
-    problem.AddParameterBlock(intr[c], kIntrinsicsSize);
-    if (!layout.intrinsics) problem.SetParameterBlockConstant(intr[c]);
-  }
-  if (options.loss == LossKind::kHuber) robust_ = std::make_unique<ceres::HuberLoss>(options.loss_scale);
-  if (options.loss == LossKind::kCauchy) robust_ = std::make_unique<ceres::CauchyLoss>(options.loss_scale);
-  // Whitening by the pixel σ: ρ(|r|²)/σ², the robust threshold staying in px (set by Run).
-  loss_ = new ceres::LossFunctionWrapper(new ceres::ScaledLoss(robust_.get(), 1.0, ceres::DO_NOT_TAKE_OWNERSHIP),
-                                         ceres::TAKE_OWNERSHIP);
-  prior_weight_ = Eigen::VectorXd::Ones(head.num_joints());
-  const std::vector<std::vector<int>> by_frame = CornersByFrame(p, nullptr);
-  const std::vector<bool> in_problem = FramesInProblem(p, by_frame);
-  std::vector<std::vector<const IdentifyProblem::ResidualTerm*>> extra(p.data->num_frames());
-  for (const IdentifyProblem::ResidualTerm& t : p.extra_terms) extra[t.frame].push_back(&t);
-  auto remap = [&](std::vector<double*>* blocks) {
-    for (double*& b : *blocks) {
-      auto it = constant_copy.find(b);
-      if (it != constant_copy.end()) b = it->second;
-    }
-  };
-  for (int f = 0; f < p.data->num_frames(); ++f) {
-    if (!in_problem[f]) continue;
-    const int local_size = p.LocalSize(f);
-    double* q = local_size > 0 ? (*dq)[f].data() : nullptr;
-    if (q) {
-      problem.AddParameterBlock(q, local_size);
-      ordering->AddElementToGroup(q, 0);
-    }
-    for (int j = 0; j < head.num_joints(); j += 2)
-      problem.AddResidualBlock(new JointPrior(&prior_weight_, local_size, j), nullptr, q);
-    std::vector<double*> blocks;
-    for (int i : by_frame[f]) {
-      ceres::CostFunction* cost =
-          CeresCost(views_ ? MakeViewCornerCost(views_->ViewOf(i), &p.corners[i]) : MakeCornerCost(options.jacobian, p.corners[i]),
-                    CornerBlockRefs(p, i), local_size, x.data(), q, &blocks);
-      remap(&blocks);
-      problem.AddResidualBlock(cost, loss_, blocks);
-      loss_used_ = true;
-    }
-    for (const IdentifyProblem::ResidualTerm* t : extra[f]) {
-      ceres::CostFunction* cost = CeresCost(std::make_unique<TermCost>(*t), t->blocks, local_size, x.data(), q, &blocks);
-      remap(&blocks);
-      problem.AddResidualBlock(cost, nullptr, blocks);
-    }
-  }
-  if (!loss_used_) delete loss_, loss_ = nullptr;  // Ceres owns it only once a residual uses it
-  for (int l = 0; l < head.num_links(); ++l) ordering->AddElementToGroup(x.data() + layout.LinkOffset(l), 1);
-  for (int c = 0; c < head.num_cameras(); ++c) ordering->AddElementToGroup(x.data() + layout.MountOffset(c), 1);
-  for (size_t t = 0; t < layout.target_block.size(); ++t)
-    if (layout.target_block[t] >= 0) ordering->AddElementToGroup(x.data() + layout.TargetOffset(static_cast<int>(t)), 1);
-  for (int c = 0; c < head.num_cameras(); ++c) ordering->AddElementToGroup(intr[c], 1);
-  for (size_t k = 0; k < layout.pose_blocks.size(); ++k)
-    ordering->AddElementToGroup(x.data() + layout.PoseBlockOffset(static_cast<int>(k)), 1);
-  // The gauge: one parameter per null direction held at its current value; the reference too.
-  std::map<double*, std::vector<int>> held;
-  std::map<double*, int> size_of;
-  std::vector<int> hold = resolved;
-  hold.insert(hold.end(), p.reference.begin(), p.reference.end());
-  std::sort(hold.begin(), hold.end());
-  hold.erase(std::unique(hold.begin(), hold.end()), hold.end());
-  for (int i : hold) {
-    double* b = x.data() + layout.BlockStart(i);
-    held[b].push_back(static_cast<int>(x.data() + i - b));
-    size_of[b] = layout.BlockSize(i);
-  }
-  for (const auto& [b, idx] : held) {
-    if (static_cast<int>(idx.size()) == size_of[b]) problem.SetParameterBlockConstant(b);
-    else problem.SetManifold(b, new ceres::SubsetManifold(size_of[b], idx));
-  }
-  const bool schur = ordering->NumGroups() == 2;
-  so_.linear_solver_type = schur ? ceres::DENSE_SCHUR : ceres::DENSE_QR;
-  if (schur) so_.linear_solver_ordering = ordering;
-  so_.max_num_iterations = options.max_iterations;
-  // Ceres on one thread: on 9 888 two-row blocks its threaded evaluation and Schur elimination
-  // cost more than they save (TRICLOPS, load 4.5: 359 ms on one thread, 498 ms on two). The views
-  // (ViewCache) and the analysis's frames use options.num_threads.
-  so_.num_threads = 1;
-  so_.function_tolerance = 1e-12;
-  so_.gradient_tolerance = 1e-12;
-  so_.parameter_tolerance = 1e-12;
-  so_.logging_type = ceres::SILENT;
-}
-
-SolverSummary CeresSolves::Run(const NoiseModel& noise) {
-  if (loss_)
-    loss_->Reset(new ceres::ScaledLoss(robust_.get(), 1.0 / (noise.pixel_sigma * noise.pixel_sigma),
-                                       ceres::DO_NOT_TAKE_OWNERSHIP),
-                 ceres::TAKE_OWNERSHIP);
-  prior_weight_ = noise.joint_sigma.cwiseInverse();
-  ceres::Solver::Summary summary;
-  ceres::Solve(so_, problem_.get(), &summary);
-  SolverSummary out;
-  out.iterations = summary.iterations.empty() ? 0 : static_cast<int>(summary.iterations.size()) - 1;
-  out.termination = summary.message;
-  out.initial_cost = summary.initial_cost;
-  out.final_cost = summary.final_cost;
-  out.converged = summary.termination_type == ceres::CONVERGENCE;
-  out.usable = summary.IsSolutionUsable();
-  out.solves = 1;
-  return out;
 }
 
 // Joint-noise start value for variance-component estimation: 0.01° or 0.01 mm.
@@ -896,7 +593,498 @@ void ComputeFrameViews(const IdentifyProblem& p, const std::vector<int>& idx, do
   for (int i : idx) out->view_of.push_back(of.at(i));
 }
 
+// The re-weighted solves of x and the frames' local vectors dq (in place) with the gauge held by
+// `resolved` (and the reference, p.reference): Levenberg-Marquardt with the frames' local blocks
+// eliminated (Schur complement), written here rather than handed to Ceres so that every part of
+// an iteration runs on options.num_threads threads with sums in frame order. Ceres 2.1's DENSE_SCHUR
+// on this problem (9 888 two-row residual blocks on triclops-sim) was serial in ~20 % of its
+// instructions (column norms, scaling and products of its Jacobian) and its threaded Schur
+// elimination locks the shared reduced-matrix cells once per residual row: 2 threads took 25-40 %
+// more CPU than one and were no faster (docs/performance.md). The algorithm is Ceres' (2.1,
+// TrustRegionMinimizer + LevenbergMarquardtStrategy with its default options and the tolerances
+// below), step for step, so the iterates and stopping points are Ceres' to rounding:
+//  - Jacobi scaling: columns scaled by 1/(1 + |J_j|), |J_j| from the solve's first Jacobian;
+//  - LM: (JᵀJ + D²)·y = Jᵀf in scaled columns, D² = clamp(diag JᵀJ, 1e-6, 1e32)/radius, step −y,
+//    radius from 1e4, × 1/max(1/3, 1 − (2ρ − 1)³) on success (ρ > 1e-3), ÷ a factor doubling
+//    with each consecutive rejection; a failed factorisation is an invalid step (5 in a row fail);
+//  - stops at |Δcost| ≤ 1e-12·cost, |step| ≤ 1e-12·(|x| + 1e-12), max |gradient| ≤ 1e-12,
+//    radius ≤ 1e-32 (converged) or max_iterations (not converged);
+//  - the robust loss as Ceres applies it (Triggs' correction: rows scaled by √ρ′ for the Huber
+//    and Cauchy losses, whose ρ″ ≤ 0), ½ρ(|r|²/σ²)·… with ρ scaled by 1/σ² (whitening);
+//  - the gauge: held coordinates are not parameters (Ceres' SubsetManifold / constant blocks).
+// The frames' parts (residuals, Jacobian, their products) are computed frame by frame in
+// parallel and summed in frame order, so the result does not depend on the thread count.
+class SchurSolves {
+ public:
+  SchurSolves(const IdentifyProblem& p, const IdentifyOptions& options, const std::vector<int>& resolved,
+              Eigen::VectorXd* xp, std::vector<Eigen::VectorXd>* dq);
+  SolverSummary Run(const NoiseModel& noise);
+  // ½Σρ at the current point and its gradient (IdentifySolveCost).
+  double CostAndGradient(const NoiseModel& noise, Eigen::VectorXd* gx, std::vector<Eigen::VectorXd>* gdq);
+
+ private:
+  void SetNoise(const NoiseModel& noise);
+  // One frame's part at a point: ½Σ cost, and with the Jacobian J_f (rows × [local | free
+  // globals], corrected by the loss) N = J_fᵀJ_f and g = J_fᵀf.
+  struct FramePart {
+    bool ok = true;
+    double cost = 0;
+    Eigen::MatrixXd j, n;
+    Eigen::VectorXd r, g;
+    // The frame's views (camera, target), kept from one evaluation to the next: the corners of
+    // one view share its kinematics (ComputeCornerView once per view and evaluation).
+    std::vector<CornerView> views;
+    std::vector<std::vector<BlockRef>> view_refs;  // per view: its first corner's blocks
+    std::vector<int> view_first, view_of;           // per view: a corner; per corner of the frame: its view
+  };
+  bool EvaluateFrame(int f, double* x, double* local, bool jacobians, FramePart* out) const;
+  // Every frame's part at (x, dq); false when a residual cannot be evaluated.
+  bool Evaluate(Eigen::VectorXd* x, std::vector<Eigen::VectorXd>* dq, bool jacobians, double* cost);
+
+  const IdentifyProblem& p_;
+  const IdentifyOptions& options_;
+  Eigen::VectorXd* x_;
+  std::vector<Eigen::VectorXd>* dq_;
+  std::vector<std::vector<int>> by_frame_;            // corners per frame (p.use)
+  std::vector<int> frames_;                           // frames with residuals, in order
+  std::vector<std::vector<const IdentifyProblem::ResidualTerm*>> extra_;  // per frame
+  std::vector<std::unique_ptr<ceres::CostFunction>> corner_cost_;        // per corner, kinds but analytic
+  std::vector<std::vector<BlockRef>> corner_refs_;    // per corner (used ones)
+  std::vector<int> free_of_;                          // x index → free global column, −1: held / not a parameter
+  std::vector<int> free_x_;                           // free global column → x index
+  std::vector<bool> in_program_;                      // x index: in a block that is a parameter (held or not)
+  int ng_ = 0;
+  std::unique_ptr<ceres::LossFunction> robust_;       // the loss in px (Huber, Cauchy or none)
+  std::unique_ptr<ceres::LossFunction> loss_;         // ρ/σ² (set by Run)
+  Eigen::VectorXd prior_weight_;                      // 1/σ_j
+  std::vector<FramePart> parts_;                      // per frame (frames_ only)
+};
+
+SchurSolves::SchurSolves(const IdentifyProblem& p, const IdentifyOptions& options, const std::vector<int>& resolved,
+                         Eigen::VectorXd* xp, std::vector<Eigen::VectorXd>* dq)
+    : p_(p), options_(options), x_(xp), dq_(dq) {
+  const Head& head = *p.data->head;
+  const IdentifyLayout& layout = p.layout;
+  const int n = layout.size();
+  by_frame_ = CornersByFrame(p, nullptr);
+  const std::vector<bool> in_problem = FramesInProblem(p, by_frame_);
+  extra_.resize(p.data->num_frames());
+  for (const IdentifyProblem::ResidualTerm& t : p.extra_terms) extra_[t.frame].push_back(&t);
+  for (int f = 0; f < p.data->num_frames(); ++f)
+    if (in_problem[f]) frames_.push_back(f);
+  // Which coordinates of x are parameters: those of blocks a residual uses, less the held ones
+  // (the gauge and the reference); a block all held is a constant, as for Ceres.
+  std::vector<bool> used(n, false);
+  auto mark = [&](const std::vector<BlockRef>& refs) {
+    for (const BlockRef& r : refs)
+      if (r.where == BlockRef::Where::kGlobal)
+        for (int k = 0; k < r.size; ++k) used[r.offset + k] = true;
+  };
+  corner_refs_.resize(p.corners.size());
+  if (options.jacobian != JacobianKind::kAnalytic) corner_cost_.resize(p.corners.size());
+  for (int f : frames_)
+    for (int i : by_frame_[f]) {
+      corner_refs_[i] = CornerBlockRefs(p, i);
+      mark(corner_refs_[i]);
+      if (options.jacobian != JacobianKind::kAnalytic) corner_cost_[i] = MakeCornerCost(options.jacobian, p.corners[i]);
+    }
+  parts_.resize(p.data->num_frames());
+  if (options.jacobian == JacobianKind::kAnalytic)
+    for (int f : frames_) {
+      FramePart& part = parts_[f];
+      const Views v = ViewsOf(p, by_frame_[f]);
+      std::map<int, int> view_of;
+      for (size_t k = 0; k < v.corners.size(); ++k) {
+        part.views.emplace_back(head);
+        part.view_first.push_back(v.corners[k].front());
+        part.view_refs.push_back(corner_refs_[v.corners[k].front()]);
+        for (int i : v.corners[k]) view_of[i] = static_cast<int>(k);
+      }
+      for (int i : by_frame_[f]) part.view_of.push_back(view_of.at(i));
+    }
+  for (const IdentifyProblem::ResidualTerm& t : p.extra_terms) mark(t.blocks);
+  std::vector<bool> held(n, false);
+  for (int i : resolved) held[i] = true;
+  for (int i : p.reference) held[i] = true;
+  in_program_.assign(n, false);
+  free_of_.assign(n, -1);
+  for (int b = 0; b < n; b += layout.BlockSize(b)) {
+    const int size = layout.BlockSize(b);
+    bool all_held = true;
+    for (int k = 0; k < size; ++k) all_held = all_held && held[b + k];
+    if (!used[b] || all_held) continue;
+    for (int k = 0; k < size; ++k) {
+      in_program_[b + k] = true;
+      if (!held[b + k]) free_of_[b + k] = ng_++, free_x_.push_back(b + k);
+    }
+  }
+  if (options.loss == LossKind::kHuber) robust_ = std::make_unique<ceres::HuberLoss>(options.loss_scale);
+  if (options.loss == LossKind::kCauchy) robust_ = std::make_unique<ceres::CauchyLoss>(options.loss_scale);
+  prior_weight_ = Eigen::VectorXd::Ones(head.num_joints());
+}
+
+bool SchurSolves::EvaluateFrame(int f, double* x, double* local, bool jacobians, FramePart* out) const {
+  const IdentifyProblem& p = p_;
+  const int nq = p.data->head->num_joints(), nl = p.LocalSize(f);
+  const std::vector<int>& idx = by_frame_[f];
+  int rows = 2 * static_cast<int>(idx.size()) + nq;
+  for (const IdentifyProblem::ResidualTerm* t : extra_[f]) rows += t->rows;
+  out->ok = true;
+  out->cost = 0;
+  out->r.resize(rows);
+  if (jacobians) out->j.setZero(rows, nl + ng_);
+  // One residual: rows r (row0..), its Jacobian blocks scattered into J's columns.
+  std::vector<std::vector<double>> jac;
+  std::vector<double*> jp;
+  auto scatter = [&](const std::vector<BlockRef>& refs, int row0, int nrows, double scale) {
+    for (size_t b = 0; b < refs.size(); ++b) {
+      if (!jp[b]) continue;
+      const BlockRef& br = refs[b];
+      for (int rr = 0; rr < nrows; ++rr)
+        for (int k = 0; k < br.size; ++k) {
+          if (br.where == BlockRef::Where::kGlobal && free_of_[br.offset + k] < 0) continue;  // held
+          const int col = br.where == BlockRef::Where::kLocal ? br.offset + k : nl + free_of_[br.offset + k];
+          out->j(row0 + rr, col) = scale * jac[b][rr * br.size + k];
+        }
+    }
+  };
+  auto buffers = [&](const std::vector<BlockRef>& refs, int nrows) {
+    jac.resize(refs.size());
+    jp.assign(refs.size(), nullptr);
+    if (!jacobians) return;
+    for (size_t b = 0; b < refs.size(); ++b) {
+      const BlockRef& br = refs[b];
+      if (br.size == 0 || br.where == BlockRef::Where::kConstant) continue;
+      if (br.where == BlockRef::Where::kGlobal && free_of_[br.offset] < 0) {
+        bool any = false;  // a partly held block: some columns are parameters
+        for (int k = 0; k < br.size; ++k) any = any || free_of_[br.offset + k] >= 0;
+        if (!any) continue;
+      }
+      jac[b].resize(nrows * br.size);
+      jp[b] = jac[b].data();
+    }
+  };
+  int row = 0;
+  const bool analytic = options_.jacobian == JacobianKind::kAnalytic;
+  if (analytic)
+    for (size_t v = 0; v < out->views.size(); ++v) {
+      const std::vector<double*> b = Pointers(out->view_refs[v], x, local);
+      const std::vector<const double*> cb(b.begin(), b.end());
+      ComputeCornerView(p.corners[out->view_first[v]], cb.data(), jacobians, &out->views[v]);
+    }
+  for (size_t k = 0; k < idx.size(); ++k) {
+    const int i = idx[k];
+    const std::vector<BlockRef>& refs = corner_refs_[i];
+    buffers(refs, 2);
+    double res[2];
+    bool ok;
+    if (analytic) {
+      const BlockRef& intr = refs[refs.size() - 2];
+      const double* intrinsics = intr.where == BlockRef::Where::kConstant ? intr.constant : x + intr.offset;
+      ok = EvaluateCornerInView(out->views[out->view_of[k]], p.corners[i], intrinsics, res,
+                                jacobians ? jp.data() : nullptr);
+    } else {
+      const std::vector<double*> params = Pointers(refs, x, local);
+      ok = corner_cost_[i]->Evaluate(params.data(), res, jacobians ? jp.data() : nullptr);
+    }
+    if (!ok) return out->ok = false;
+    // The robust loss, as Ceres' Corrector applies it.
+    const double s = res[0] * res[0] + res[1] * res[1];
+    double rho[3];
+    loss_->Evaluate(s, rho);
+    out->cost += 0.5 * rho[0];
+    const double sqrt_rho1 = std::sqrt(rho[1]);
+    if (s == 0.0 || rho[2] <= 0.0) {
+      if (jacobians) scatter(refs, row, 2, sqrt_rho1);
+      out->r[row] = sqrt_rho1 * res[0], out->r[row + 1] = sqrt_rho1 * res[1];
+    } else {
+      const double alpha = 1.0 - std::sqrt(1.0 + 2.0 * s * rho[2] / rho[1]);
+      const double alpha_sq_norm = alpha / s;
+      if (jacobians)
+        for (size_t b = 0; b < refs.size(); ++b) {
+          if (!jp[b]) continue;
+          const int cols = refs[b].size;
+          for (int c = 0; c < cols; ++c) {
+            const double rtj = jac[b][c] * res[0] + jac[b][cols + c] * res[1];
+            for (int rr = 0; rr < 2; ++rr) jac[b][rr * cols + c] = sqrt_rho1 * (jac[b][rr * cols + c] - alpha_sq_norm * res[rr] * rtj);
+          }
+        }
+      if (jacobians) scatter(refs, row, 2, 1.0);
+      const double scaling = sqrt_rho1 / (1.0 - alpha);
+      out->r[row] = scaling * res[0], out->r[row + 1] = scaling * res[1];
+    }
+    row += 2;
+  }
+  for (const IdentifyProblem::ResidualTerm* t : extra_[f]) {
+    buffers(t->blocks, t->rows);
+    const std::vector<double*> params = Pointers(t->blocks, x, local);
+    std::vector<const double*> cparams(params.begin(), params.end());
+    if (!t->evaluate(cparams.data(), out->r.data() + row, jacobians ? jp.data() : nullptr)) return out->ok = false;
+    out->cost += 0.5 * out->r.segment(row, t->rows).squaredNorm();
+    if (jacobians) scatter(t->blocks, row, t->rows, 1.0);
+    row += t->rows;
+  }
+  // The joint-reading prior: w_j·δq_j.
+  for (int j = 0; j < nq; ++j) {
+    const double w = prior_weight_[j];
+    out->r[row] = w * local[j];
+    out->cost += 0.5 * out->r[row] * out->r[row];
+    if (jacobians) out->j(row, j) = w;
+    ++row;
+  }
+  if (jacobians) {
+    const int m = nl + ng_;
+    out->n.setZero(m, m);
+    out->n.selfadjointView<Eigen::Lower>().rankUpdate(out->j.transpose());
+    out->n.triangularView<Eigen::StrictlyUpper>() = out->n.transpose();
+    out->g.noalias() = out->j.transpose() * out->r;
+  }
+  return true;
+}
+
+bool SchurSolves::Evaluate(Eigen::VectorXd* x, std::vector<Eigen::VectorXd>* dq, bool jacobians, double* cost) {
+  ParallelFor(frames_.size(), options_.num_threads, 1, [&](size_t begin, size_t end, int) {
+    for (size_t k = begin; k < end; ++k) {
+      const int f = frames_[k];
+      EvaluateFrame(f, x->data(), (*dq)[f].size() ? (*dq)[f].data() : nullptr, jacobians, &parts_[f]);
+    }
+  });
+  *cost = 0;
+  for (int f : frames_) {
+    if (!parts_[f].ok) return false;
+    *cost += parts_[f].cost;
+  }
+  return true;
+}
+
+void SchurSolves::SetNoise(const NoiseModel& noise) {
+  loss_ = std::make_unique<ceres::ScaledLoss>(robust_.get(), 1.0 / (noise.pixel_sigma * noise.pixel_sigma),
+                                              ceres::DO_NOT_TAKE_OWNERSHIP);
+  prior_weight_ = noise.joint_sigma.cwiseInverse();
+}
+
+double SchurSolves::CostAndGradient(const NoiseModel& noise, Eigen::VectorXd* gx, std::vector<Eigen::VectorXd>* gdq) {
+  SetNoise(noise);
+  double cost = 0;
+  if (!Evaluate(x_, dq_, true, &cost)) throw IdentifyError("the identification's cost cannot be evaluated here");
+  if (gx) {
+    gx->setZero(x_->size());
+    for (int f : frames_)
+      for (int c = 0; c < ng_; ++c) (*gx)[free_x_[c]] += parts_[f].g[p_.LocalSize(f) + c];
+  }
+  if (gdq) {
+    *gdq = p_.ZeroLocal();
+    for (int f : frames_) (*gdq)[f] = parts_[f].g.head(p_.LocalSize(f));
+  }
+  return cost;
+}
+
+SolverSummary SchurSolves::Run(const NoiseModel& noise) {
+  const IdentifyProblem& p = p_;
+  SetNoise(noise);
+  Eigen::VectorXd& x = *x_;
+  std::vector<Eigen::VectorXd>& dq = *dq_;
+  // Tangent vector: the frames' local blocks in frame order, then the free globals.
+  std::vector<int> local_start(p.data->num_frames(), 0);
+  int nt = 0;
+  for (int f : frames_) local_start[f] = nt, nt += p.LocalSize(f);
+  const int ne = nt;
+  nt += ng_;
+  auto x_norm = [&](const Eigen::VectorXd& xv, const std::vector<Eigen::VectorXd>& dv) {
+    double s = 0;
+    for (int i = 0; i < xv.size(); ++i)
+      if (in_program_[i]) s += xv[i] * xv[i];
+    for (int f : frames_) s += dv[f].squaredNorm();
+    return std::sqrt(s);
+  };
+  SolverSummary out;
+  out.solves = 1;
+  char msg[200];
+  auto finish = [&](bool converged, bool usable, const char* m) {
+    out.converged = converged, out.usable = usable, out.termination = m;
+    return out;
+  };
+  double cost = 0;
+  if (!Evaluate(&x, &dq, true, &cost)) return finish(false, false, "Residual and Jacobian evaluation failed.");
+  out.initial_cost = out.final_cost = cost;
+  // Gradient (tangent, unscaled), diag JᵀJ, and the Jacobi scaling from this first Jacobian.
+  Eigen::VectorXd g(nt), diag(nt), scale(nt);
+  auto gather = [&]() {
+    g.tail(ng_).setZero();
+    diag.tail(ng_).setZero();
+    for (int f : frames_) {
+      const FramePart& part = parts_[f];
+      const int nl = p.LocalSize(f);
+      g.segment(local_start[f], nl) = part.g.head(nl);
+      diag.segment(local_start[f], nl) = part.n.diagonal().head(nl);
+      g.tail(ng_) += part.g.tail(ng_);
+      diag.tail(ng_) += part.n.diagonal().tail(ng_);
+    }
+  };
+  gather();
+  scale = (1.0 / (1.0 + diag.array().sqrt())).matrix();
+  // max |x − Plus(x, −g)| over the parameters (Ceres' gradient norm).
+  auto gradient_max_norm = [&]() {
+    double m = 0;
+    for (int f : frames_)
+      for (int k = 0; k < p.LocalSize(f); ++k) {
+        const double v = dq[f][k];
+        m = std::max(m, std::abs(v - (v + -g[local_start[f] + k])));
+      }
+    for (int c = 0; c < ng_; ++c) {
+      const double v = x[free_x_[c]];
+      m = std::max(m, std::abs(v - (v + -g[ne + c])));
+    }
+    return m;
+  };
+  const double tolerance = 1e-12;  // function, gradient and parameter tolerances
+  double radius = 1e4, decrease_factor = 2.0;
+  int iteration = 0, invalid_in_a_row = 0;
+  double gmax = gradient_max_norm();
+  bool successful = true;
+  Eigen::VectorXd xc = x;
+  std::vector<Eigen::VectorXd> dqc = dq;
+  Eigen::VectorXd lm_diag(nt), delta(nt);
+  Eigen::MatrixXd s(ng_, ng_);
+  Eigen::VectorXd rhs(ng_);
+  for (;;) {
+    // Ceres' checks after each iteration; an iteration that ends the solve from within (a
+    // tolerance, invalid steps) is not counted, as in Ceres' summary.
+    out.iterations = iteration;
+    if (iteration >= options_.max_iterations) {
+      std::snprintf(msg, sizeof msg, "Maximum number of iterations reached. Number of iterations: %d.", iteration);
+      return finish(false, true, msg);
+    }
+    if (successful && gmax <= tolerance) {
+      std::snprintf(msg, sizeof msg, "Gradient tolerance reached. Gradient max norm: %e <= %e", gmax, tolerance);
+      return finish(true, true, msg);
+    }
+    if (radius <= 1e-32) {
+      std::snprintf(msg, sizeof msg, "Minimum trust region radius reached. Trust region radius: %e <= %e", radius, 1e-32);
+      return finish(true, true, msg);
+    }
+    ++iteration;
+    successful = false;
+    // The step: scaled columns (J·S), D² = clamp(diag(SJᵀJS))/radius; frames' local blocks eliminated.
+    for (int t = 0; t < nt; ++t)
+      lm_diag[t] = std::min(std::max(diag[t] * scale[t] * scale[t], 1e-6), 1e32) / radius;
+    const auto sf = scale.tail(ng_);
+    s.setZero();
+    for (int f : frames_) s += parts_[f].n.bottomRightCorner(ng_, ng_);
+    s = sf.asDiagonal() * s * sf.asDiagonal();
+    s.diagonal() += lm_diag.tail(ng_);
+    rhs = sf.cwiseProduct(g.tail(ng_));
+    std::vector<Eigen::LLT<Eigen::MatrixXd>> ete(p.data->num_frames());
+    std::vector<Eigen::MatrixXd> b(p.data->num_frames());
+    bool valid = true;
+    for (int f : frames_) {
+      const int nl = p.LocalSize(f);
+      if (nl == 0) continue;
+      const auto se = scale.segment(local_start[f], nl);
+      Eigen::MatrixXd a = se.asDiagonal() * parts_[f].n.topLeftCorner(nl, nl) * se.asDiagonal();
+      a.diagonal() += lm_diag.segment(local_start[f], nl);
+      ete[f].compute(a);
+      if (ete[f].info() != Eigen::Success) { valid = false; break; }
+      b[f] = se.asDiagonal() * parts_[f].n.topRightCorner(nl, ng_) * sf.asDiagonal();
+      const Eigen::MatrixXd w = ete[f].solve(b[f]);
+      s.noalias() -= b[f].transpose() * w;
+      rhs.noalias() -= w.transpose() * se.cwiseProduct(g.segment(local_start[f], nl));
+    }
+    Eigen::VectorXd y(nt);
+    if (valid) {
+      Eigen::LLT<Eigen::MatrixXd> llt(s);
+      valid = llt.info() == Eigen::Success;
+      if (valid) {
+        y.tail(ng_) = llt.solve(rhs);
+        for (int f : frames_) {
+          const int nl = p.LocalSize(f);
+          if (nl == 0) continue;
+          const auto se = scale.segment(local_start[f], nl);
+          y.segment(local_start[f], nl) = ete[f].solve(se.cwiseProduct(g.segment(local_start[f], nl)) - b[f] * y.tail(ng_));
+        }
+        valid = y.allFinite();
+      }
+    }
+    double model_cost_change = 0;
+    if (valid) {
+      delta = -(y.cwiseProduct(scale));  // the step, unscaled
+      // −(Jδ)ᵀ(f + Jδ/2) = −(δᵀg + ½ δᵀJᵀJδ), frame by frame.
+      double quad = 0;
+      Eigen::VectorXd u;
+      for (int f : frames_) {
+        const int nl = p.LocalSize(f);
+        u.resize(nl + ng_);
+        u.head(nl) = delta.segment(local_start[f], nl);
+        u.tail(ng_) = delta.tail(ng_);
+        quad += u.dot(parts_[f].n * u);
+      }
+      model_cost_change = -(delta.dot(g) + 0.5 * quad);
+      valid = model_cost_change > 0.0;
+    }
+    if (!valid) {
+      if (++invalid_in_a_row >= 5)
+        return finish(false, false, "Number of consecutive invalid steps more than Solver::Options::max_num_consecutive_invalid_steps: 5");
+      radius /= decrease_factor;
+      continue;
+    }
+    invalid_in_a_row = 0;
+    // The candidate point and its cost.
+    xc = x;
+    for (int c = 0; c < ng_; ++c) xc[free_x_[c]] += delta[ne + c];
+    double step_square = 0;
+    for (int c = 0; c < ng_; ++c) step_square += (x[free_x_[c]] - xc[free_x_[c]]) * (x[free_x_[c]] - xc[free_x_[c]]);
+    for (int f : frames_) {
+      dqc[f] = dq[f] + delta.segment(local_start[f], p.LocalSize(f));
+      step_square += (dq[f] - dqc[f]).squaredNorm();
+    }
+    double candidate_cost = 0;
+    if (!Evaluate(&xc, &dqc, false, &candidate_cost)) candidate_cost = std::numeric_limits<double>::max();
+    const double xn = x_norm(x, dq), step_norm = std::sqrt(step_square);
+    if (step_norm <= tolerance * (xn + tolerance)) {
+      std::snprintf(msg, sizeof msg, "Parameter tolerance reached. Relative step_norm: %e <= %e.",
+                    step_norm / (xn + tolerance), tolerance);
+      return finish(true, true, msg);
+    }
+    const double cost_change = cost - candidate_cost;
+    if (std::abs(cost_change) <= tolerance * cost) {
+      std::snprintf(msg, sizeof msg, "Function tolerance reached. |cost_change|/cost: %e <= %e",
+                    std::abs(cost_change) / cost, tolerance);
+      return finish(true, true, msg);
+    }
+    const double relative_decrease = candidate_cost >= std::numeric_limits<double>::max()
+                                         ? std::numeric_limits<double>::lowest()
+                                         : cost_change / model_cost_change;
+    if (relative_decrease > 1e-3) {
+      x = xc;
+      dq = dqc;
+      if (!Evaluate(&x, &dq, true, &cost)) return finish(false, false, "Residual and Jacobian evaluation failed.");
+      out.final_cost = cost;
+      gather();
+      gmax = gradient_max_norm();
+      successful = true;
+      radius = std::min(1e16, radius / std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * relative_decrease - 1.0, 3)));
+      decrease_factor = 2.0;
+    } else {
+      radius /= decrease_factor;
+      decrease_factor *= 2.0;
+    }
+  }
+}
+
 }  // namespace
+
+SolverSummary SolveIdentifyProblem(const IdentifyProblem& p, const IdentifyOptions& options, const std::vector<int>& held,
+                                   const NoiseModel& noise, Eigen::VectorXd* x, std::vector<Eigen::VectorXd>* dq) {
+  return SchurSolves(p, options, held, x, dq).Run(noise);
+}
+
+double IdentifySolveCost(const IdentifyProblem& p, const IdentifyOptions& options, const std::vector<int>& held,
+                         const NoiseModel& noise, const Eigen::VectorXd& x, const std::vector<Eigen::VectorXd>& dq,
+                         Eigen::VectorXd* gradient_x, std::vector<Eigen::VectorXd>* gradient_dq) {
+  Eigen::VectorXd xc = x;
+  std::vector<Eigen::VectorXd> dqc = dq;
+  return SchurSolves(p, options, held, &xc, &dqc).CostAndGradient(noise, gradient_x, gradient_dq);
+}
 
 CornerResiduals EvaluateCorners(const IdentifyProblem& p, const Eigen::VectorXd& x0, const std::vector<Eigen::VectorXd>& dq0) {
   Eigen::VectorXd x = x0;
@@ -1435,7 +1623,7 @@ IdentificationResult IdentifyFromProblem(const IdentifyProblem& p, const Identif
   Estimability est;
   const Eigen::VectorXd bound = GaugeBound(layout);
   t0 = std::chrono::steady_clock::now();
-  CeresSolves solves(p, options, res.before.resolved, &x, &dq);
+  SchurSolves solves(p, options, res.before.resolved, &x, &dq);
   res.solve_seconds += Seconds(t0);
   for (int solve = 0;; ++solve) {
     t0 = std::chrono::steady_clock::now();

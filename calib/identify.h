@@ -1,7 +1,8 @@
 #pragma once
 // Identification of an as-built head (issues 4, 13): the dθ, dd, dr, dα of every link, each
 // camera's mount, each target's pose and optionally the intrinsics, from corner observations, by
-// a Ceres bundle problem whose analytic derivative is the M1..M4 error Jacobian
+// a bundle problem whose analytic derivative is the M1..M4 error Jacobian, solved by Ceres'
+// Levenberg-Marquardt algorithm with the frames' blocks eliminated (calib/identify.cc SchurSolves)
 // (calib/identify_cost.h). One problem for every arrangement: cameras on links or on the base
 // (static), targets fixed in the base, carried by a link (eye-to-hand) or moved by hand (free),
 // any number of targets; a head with no joints is a camera or a stereo rig (`avs calibrate`).
@@ -40,8 +41,8 @@
 // residual is an IdentifyProblem::ResidualTerm: its frame, its rows (already whitened), where each
 // of its parameter blocks lives (BlockRef: in x, in the frame's local vector, or constant; the
 // corner's are CornerBlockRefs, in identify_cost.h's order) and an evaluate function. Terms added
-// to IdentifyProblem::extra_terms after BuildIdentifyProblem enter the Ceres solve (Solve: one
-// frame block per frame in Schur group 0, the globals in group 1), the per-frame elimination
+// to IdentifyProblem::extra_terms after BuildIdentifyProblem enter the solve (its frame's local
+// block is eliminated with the frame's, the globals kept), the per-frame elimination
 // (ComputeFrameInformation: their rows are stacked under the frame's corners, before the QR) and
 // so the covariance and estimability, through the same code as the corners. Their σ is given
 // (not estimated); the redundancy they add is shared with the corners' in proportion to rows.
@@ -103,7 +104,7 @@ struct IdentifyOptions {
   // correlated, as libapriltag's edge fits make them).
   bool cluster_robust_covariance = false;
   int max_iterations = 100;
-  int num_threads = 1;
+  int num_threads = 1;        // the solve's and the analysis's frames; the result does not depend on it
   bool compute_covariance = true;
 
   bool IsValid(std::string* why) const;
@@ -179,11 +180,11 @@ struct ObservationFlag {
   double residual = 0;  // px, |r| at the solution
 };
 
-// What Ceres did, without Ceres in the interface.
+// What the Levenberg-Marquardt solve did (Ceres' algorithm and terms, calib/identify.cc).
 struct SolverSummary {
   int iterations = 0;           // successful and unsuccessful steps (0 when none was taken)
-  std::string termination;      // Ceres' message
-  double initial_cost = 0, final_cost = 0;  // Ceres cost (½Σ whitened, robustified)
+  std::string termination;      // why it stopped, in Ceres' words
+  double initial_cost = 0, final_cost = 0;  // ½Σρ of the whitened residuals (Ceres' cost)
   bool converged = false, usable = false;
   int solves = 0;               // re-weighted solves (variance-component iterations)
 };
@@ -258,7 +259,7 @@ struct IdentificationResult {
   IdentifiabilityAnalysis after;    // at the solution, estimated noise
   std::string gauge_resolution;     // what was done about `before.null_directions`
 
-  double cost_before = 0, cost_after = 0;  // Ceres cost per corner (robustified)
+  double cost_before = 0, cost_after = 0;  // ½Σρ per corner (robustified, Ceres' cost)
   double rms_before = 0, rms_after = 0;    // px per axis, every corner
   std::vector<ReprojectionRms> rms_per_camera, rms_per_frame;
   std::vector<ObservationFlag> down_weighted;  // |r| > loss_scale at the solution (or no residual)
@@ -269,7 +270,7 @@ struct IdentificationResult {
   std::vector<Eigen::Isometry3d> parent_from_device, parent_from_tool;  // PoseObservations order
   std::vector<std::string> warnings;           // e.g. frames where a camera sees no tag
   SolverSummary summary;
-  // Seconds spent, for the benchmark: the Ceres solves, and the estimability + covariance work.
+  // Seconds spent, for the benchmark: the solves, and the estimability + covariance work.
   double solve_seconds = 0, analysis_seconds = 0;
 
   Head CompensatedHead(const Head& nominal) const { return nominal.WithErrors(link_errors, link_from_camera); }
@@ -381,6 +382,20 @@ std::vector<Vector6d> EvaluatePoses(const IdentifyProblem& p, const Eigen::Vecto
 // Steps 2.. on a built problem: what IdentifyHead does after BuildIdentifyProblem. A caller that
 // adds residuals (IdentifyProblem::extra_terms, e.g. pose measurements) builds, adds, then calls this.
 IdentificationResult IdentifyFromProblem(const IdentifyProblem& problem, const IdentifyOptions& options);
+
+// The Levenberg-Marquardt solve of IdentifyFromProblem on its own (it runs one per
+// variance-component iteration): x and the frames' local vectors dq (IdentifyProblem::ZeroLocal's
+// shape) solved in place from where they are, the entries `held` of x and p.reference held, the
+// corners whitened by noise.pixel_sigma under options.loss, the joint priors by
+// noise.joint_sigma; options.num_threads threads, the same result on any number. Ceres'
+// algorithm (calib/identify.cc says which parts); tests compare it with a Ceres solve.
+SolverSummary SolveIdentifyProblem(const IdentifyProblem& p, const IdentifyOptions& options, const std::vector<int>& held,
+                                   const NoiseModel& noise, Eigen::VectorXd* x, std::vector<Eigen::VectorXd>* dq);
+// The cost that solve minimises, ½Σρ (Ceres' cost), at (x, dq), and its gradient: per entry of x
+// (0 where held or not a parameter) and per frame's local vector (0 for frames without residuals).
+double IdentifySolveCost(const IdentifyProblem& p, const IdentifyOptions& options, const std::vector<int>& held,
+                         const NoiseModel& noise, const Eigen::VectorXd& x, const std::vector<Eigen::VectorXd>& dq,
+                         Eigen::VectorXd* gradient_x = nullptr, std::vector<Eigen::VectorXd>* gradient_dq = nullptr);
 // The same problem around a given start pose of the target (no solvePnP, no coverage checks):
 // what a planner uses before any image exists, the target placement being designed. One static
 // target (the capture planner's arrangement), or given starts for every target.

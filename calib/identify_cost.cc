@@ -174,29 +174,7 @@ class AnalyticCornerCost : public ceres::CostFunction {
   CornerResidualData data_;
 };
 
-class ViewCornerCost : public ceres::CostFunction {
- public:
-  ViewCornerCost(const CornerView* view, const CornerResidualData* data) : view_(view), data_(data) {
-    set_num_residuals(2);
-    SetCornerBlocks(*data_, mutable_parameter_block_sizes());
-    intrinsics_block_ = static_cast<int>(parameter_block_sizes().size()) - 2;
-  }
-
-  bool Evaluate(double const* const* params, double* residuals, double** jacobians) const override {
-    return EvaluateCornerInView(*view_, *data_, params[intrinsics_block_], residuals, jacobians);
-  }
-
- private:
-  const CornerView* view_;
-  const CornerResidualData* data_;
-  int intrinsics_block_ = 0;
-};
-
 }  // namespace
-
-std::unique_ptr<ceres::CostFunction> MakeViewCornerCost(const CornerView* view, const CornerResidualData* data) {
-  return std::make_unique<ViewCornerCost>(view, data);
-}
 
 void ComputeCornerView(const CornerResidualData& data, double const* const* params, bool jacobians, CornerView* v) {
   const Head& head = *data.head;

@@ -131,11 +131,6 @@ bool EvaluateCornerInView(const CornerView& view, const CornerResidualData& data
 // Evaluate return false.
 std::unique_ptr<ceres::CostFunction> MakeCornerCost(JacobianKind kind, CornerResidualData data);
 
-// The analytic cost of one corner evaluated in a view that something else keeps current (the
-// solve's ceres::EvaluationCallback computes every view at Ceres' point before Ceres evaluates
-// the corners): same blocks and values as MakeCornerCost(kAnalytic, *data), whose point it does not
-// read but for the intrinsics. view and data must outlive the cost.
-std::unique_ptr<ceres::CostFunction> MakeViewCornerCost(const CornerView* view, const CornerResidualData* data);
 
 // The analytic residual and derivative without a ceres::CostFunction (same code): params and
 // jacobians as in MakeCornerCost; any jacobians[k] may be null. False behind the camera.

@@ -82,6 +82,7 @@ if(AVS_BUILD_APPS)
       calib/identify_cost_test.cc
       calib/identify_dataset_test.cc
       calib/identify_io_test.cc
+      calib/identify_solve_test.cc
       calib/identify_test.cc
       calib/identify_threads_test.cc
       calib/image_io_test.cc

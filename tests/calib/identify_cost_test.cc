@@ -89,6 +89,19 @@ Evaluated Evaluate(const ceres::CostFunction& cost, const std::vector<std::vecto
   return e;
 }
 
+// A corner evaluated in a view (EvaluateCornerInView), its blocks' Jacobians as Evaluate's.
+Evaluated EvaluateInView(const CornerView& view, const CornerResidualData& data, const std::vector<std::vector<double>>& blocks) {
+  Evaluated e;
+  std::vector<std::vector<double>> storage;
+  std::vector<double*> jac;
+  for (const auto& b : blocks) storage.emplace_back(2 * b.size());
+  for (auto& s : storage) jac.push_back(s.data());
+  EXPECT_TRUE(EvaluateCornerInView(view, data, blocks[blocks.size() - 2].data(), e.residual.data(), jac.data()));
+  for (size_t i = 0; i < blocks.size(); ++i)
+    e.jacobians.push_back(Eigen::Map<const Eigen::Matrix<double, -1, -1, Eigen::RowMajor>>(storage[i].data(), 2, blocks[i].size()));
+  return e;
+}
+
 double RelativeDifference(const Evaluated& a, const Evaluated& b) {
   double num = 0, den = 0;
   for (size_t i = 0; i < a.jacobians.size(); ++i) {
@@ -194,7 +207,7 @@ namespace avs {
 namespace {
 
 // The solve evaluates every corner of a view (frame, camera, target) in one CornerView computed
-// from the first corner's data (MakeViewCornerCost). Other corners of the view (other target
+// from the first corner's data (EvaluateCornerInView). Other corners of the view (other target
 // points, other pixels) evaluated in it must equal their own residual and derivative: the
 // autodiff functor of each corner (an independent derivative) and central differences of the
 // exact residual, on random heads, errors, mounts, target poses and joint offsets.
@@ -211,9 +224,8 @@ TEST(IdentifyCost, CornersOfAViewEvaluateInTheViewOfAnother) {
       CornerResidualData other = c.data;  // same frame, camera and target; another point and pixel
       other.start_base_point += Eigen::Vector3d(U(&rng, 30), U(&rng, 30), U(&rng, 30));
       other.pixel += Eigen::Vector2d(U(&rng, 20), U(&rng, 20));
-      const auto in_view = MakeViewCornerCost(&view, &other);
       const auto autodiff = MakeCornerCost(JacobianKind::kAutodiff, other);
-      const Evaluated v = Evaluate(*in_view, c.blocks), d = Evaluate(*autodiff, c.blocks);
+      const Evaluated v = EvaluateInView(view, other, c.blocks), d = Evaluate(*autodiff, c.blocks);
       EXPECT_NEAR((v.residual - d.residual).norm(), 0, 1e-9) << "trial " << trial;
       for (size_t i = 0; i < v.jacobians.size(); ++i) {
         const double e = (v.jacobians[i] - d.jacobians[i]).norm() / std::max(d.jacobians[i].norm(), 1e-6);
