@@ -1086,30 +1086,43 @@ double IdentifySolveCost(const IdentifyProblem& p, const IdentifyOptions& option
   return SchurSolves(p, options, held, &xc, &dqc).CostAndGradient(noise, gradient_x, gradient_dq);
 }
 
-CornerResiduals EvaluateCorners(const IdentifyProblem& p, const Eigen::VectorXd& x0, const std::vector<Eigen::VectorXd>& dq0) {
+namespace {
+
+// EvaluateCorners on `threads` threads (frames in parallel, each corner written by index).
+CornerResiduals CornersAt(const IdentifyProblem& p, const Eigen::VectorXd& x0, const std::vector<Eigen::VectorXd>& dq0,
+                          int threads) {
   Eigen::VectorXd x = x0;
   std::vector<Eigen::VectorXd> dq = dq0;
   CornerResiduals e;
   const int m = static_cast<int>(p.corners.size());
   e.residuals.assign(m, Eigen::Vector2d::Zero());
-  e.ok.assign(m, false);
-  // Frame by frame, each view computed once (no Jacobian blocks).
+  std::vector<char> ok(m, 0);  // written by index from the threads (vector<bool> packs bits)
+  // Frame by frame, each view computed once (no Jacobian blocks), frames in parallel.
   const std::vector<std::vector<int>> by_frame = CornersByFrame(p, nullptr);
-  FrameViews views;
-  for (int f = 0; f < p.data->num_frames(); ++f) {
-    const std::vector<int>& idx = by_frame[f];
-    if (idx.empty()) continue;
-    double* local = dq[f].size() ? dq[f].data() : nullptr;
-    ComputeFrameViews(p, idx, x.data(), local, false, &views);
-    for (size_t k = 0; k < idx.size(); ++k) {
-      const int i = idx[k];
-      const std::vector<BlockRef>& refs = views.refs[views.view_of[k]];
-      const BlockRef& intr = refs[refs.size() - 2];
-      const double* intrinsics = intr.where == BlockRef::Where::kConstant ? intr.constant : x.data() + intr.offset;
-      e.ok[i] = EvaluateCornerInView(views.views[views.view_of[k]], p.corners[i], intrinsics, e.residuals[i].data(), nullptr);
+  ParallelFor(by_frame.size(), threads, 1, [&](size_t begin, size_t end, int) {
+    FrameViews views;
+    for (size_t f = begin; f < end; ++f) {
+      const std::vector<int>& idx = by_frame[f];
+      if (idx.empty()) continue;
+      double* local = dq[f].size() ? dq[f].data() : nullptr;
+      ComputeFrameViews(p, idx, x.data(), local, false, &views);
+      for (size_t k = 0; k < idx.size(); ++k) {
+        const int i = idx[k];
+        const std::vector<BlockRef>& refs = views.refs[views.view_of[k]];
+        const BlockRef& intr = refs[refs.size() - 2];
+        const double* intrinsics = intr.where == BlockRef::Where::kConstant ? intr.constant : x.data() + intr.offset;
+        ok[i] = EvaluateCornerInView(views.views[views.view_of[k]], p.corners[i], intrinsics, e.residuals[i].data(), nullptr);
+      }
     }
-  }
+  });
+  e.ok.assign(ok.begin(), ok.end());
   return e;
+}
+
+}  // namespace
+
+CornerResiduals EvaluateCorners(const IdentifyProblem& p, const Eigen::VectorXd& x, const std::vector<Eigen::VectorXd>& dq) {
+  return CornersAt(p, x, dq, 1);
 }
 
 FrameInformation ComputeFrameInformation(const IdentifyProblem& p, int f, const std::vector<int>& idx,
@@ -1614,7 +1627,7 @@ IdentificationResult IdentifyFromProblem(const IdentifyProblem& p, const Identif
   }
   res.analysis_seconds += Seconds(t0);
 
-  const CornerResiduals before = EvaluateCorners(p, x, dq);
+  const CornerResiduals before = CornersAt(p, x, dq, options.num_threads);
   const std::vector<Vector6d> poses_before = EvaluatePoses(p, x, dq);
   // Solve, re-estimate the variance components, re-solve while they move by more than 2 %.
   const int max_solves = options.joint_noise.size() ? 3 : 8;
@@ -1638,7 +1651,7 @@ IdentificationResult IdentifyFromProblem(const IdentifyProblem& p, const Identif
     res.summary.solves = solve + 1;
     if (!s.usable) break;
     t0 = std::chrono::steady_clock::now();
-    const CornerResiduals after = EvaluateCorners(p, x, dq);
+    const CornerResiduals after = CornersAt(p, x, dq, options.num_threads);
     Statistics(p, options, before, after, &res, &inlier);
     info = ComputeWhitenedInformation(p, x, dq, noise.pixel_sigma, noise.joint_sigma, &inlier, options.num_threads);
     est = AnalyseEstimability(info.r_factor, bound, options.rank_tolerance);
