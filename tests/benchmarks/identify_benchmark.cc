@@ -1,6 +1,6 @@
 // Identification timings on synthetic TRICLOPS observations (50 frames, 6×8 tags, 0.3 px):
 // one full Jacobian evaluation (every corner's residual and derivatives, joint offsets included)
-// and one whole solve (IdentifyHead: analysis, re-weighted Ceres solves, estimability,
+// and one whole solve (IdentifyHead: analysis, re-weighted solves, estimability,
 // covariance), per derivative kind, on one thread; and the whole identify of the shipped
 // datasets/triclops-sim (detections from its cache, loaded once), with the Ceres solves and the
 // estimability + covariance work quoted separately (counters solve_ms, analysis_ms).
@@ -84,7 +84,7 @@ void BM_IdentifyTriclopsSim(benchmark::State& state) {
   detect.write_cache = false;
   static const auto input = LoadCaptureForIdentification(std::string(AVS_SOURCE_DIR) + "/datasets/triclops-sim", detect);
   IdentifyOptions opt;
-  opt.num_threads = static_cast<int>(state.range(0));  // Ceres, the views, the analysis's frames
+  opt.num_threads = static_cast<int>(state.range(0));  // the solve's and the analysis's frames
   double solve = 0, analysis = 0;
   int solves = 0;
   for (auto _ : state) {
