@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 namespace avs::calib {
@@ -48,6 +49,70 @@ bool EdgeOffset(const cv::Mat& g, const Eigen::Vector2d& p, const Eigen::Vector2
   return true;
 }
 
+// The standard normal's distribution Φ and density φ at z: on [−8, 8], the cubic Hermite
+// interpolants of both between nodes 1/64 apart (Φ' = φ, φ' = −zφ), kept as each interval's
+// polynomial coefficients (one cache line an interval); their error is below 3e-10 on either,
+// against a grey level's 1/255. Outside, Φ is 0 or 1 (Φ(−8) = 6e-16) and φ is 0. The bar fit
+// spends most of its time here: std::erfc and std::exp cost ~20 ns each, a lookup a few ns.
+class NormalTable {
+ public:
+  static const NormalTable& Get() {
+    static const NormalTable table;
+    return table;
+  }
+  // Φ(z), and φ(z) when density is given. NaN for a NaN z.
+  double At(double z, double* density) const {
+    const double t = (z + kRange) * kPerUnit;
+    if (!(t > 0 && t < kIntervals)) {
+      if (density) *density = 0;
+      return t >= kIntervals ? 1.0 : z < 0 ? 0.0 : std::numeric_limits<double>::quiet_NaN();
+    }
+    const int j = static_cast<int>(t);
+    const double f = t - j;
+    const Interval& c = interval_[j];
+    if (density) *density = ((c.pdf[3] * f + c.pdf[2]) * f + c.pdf[1]) * f + c.pdf[0];
+    return ((c.cdf[3] * f + c.cdf[2]) * f + c.cdf[1]) * f + c.cdf[0];
+  }
+
+ private:
+  static constexpr double kRange = 8, kPerUnit = 64;
+  static constexpr int kIntervals = static_cast<int>(2 * kRange * kPerUnit);
+  struct Interval {
+    double cdf[4], pdf[4];  // coefficients of f⁰..f³, f the position in the interval (0..1)
+  };
+  // The cubic on [0, 1] with values y0, y1 and derivatives (per unit of f) d0, d1 at its ends.
+  static void Hermite(double y0, double d0, double y1, double d1, double* c) {
+    c[0] = y0, c[1] = d0, c[2] = 3 * (y1 - y0) - 2 * d0 - d1, c[3] = 2 * (y0 - y1) + d0 + d1;
+  }
+  NormalTable() {
+    const auto cdf = [](double z) { return 0.5 * std::erfc(-z * 0.70710678118654752440); };
+    const auto pdf = [](double z) { return 0.39894228040143267794 * std::exp(-0.5 * z * z); };
+    const double h = 1 / kPerUnit;
+    for (int j = 0; j < kIntervals; ++j) {
+      const double z0 = -kRange + j * h, z1 = z0 + h;
+      Hermite(cdf(z0), h * pdf(z0), cdf(z1), h * pdf(z1), interval_[j].cdf);
+      Hermite(pdf(z0), -h * z0 * pdf(z0), pdf(z1), -h * z1 * pdf(z1), interval_[j].pdf);
+    }
+  }
+  std::array<Interval, kIntervals> interval_;
+};
+
+}  // namespace
+
+double TabulatedNormal(double z, double* density) { return NormalTable::Get().At(z, density); }
+
+double BarProfile(const std::array<double, 6>& x, double tau, std::array<double, 6>* jacobian) {
+  const double b = x[1], m = x[5], inv = 1 / x[4], z1 = (x[2] - tau) * inv, z2 = z1 - x[3] * inv;
+  const NormalTable& phi = NormalTable::Get();
+  if (!jacobian) return x[0] - b * (phi.At(z1, nullptr) - m * phi.At(z2, nullptr));
+  double d1 = 0, d2 = 0;
+  const double p1 = phi.At(z1, &d1), p2 = phi.At(z2, &d2), bs = b * inv;
+  *jacobian = {1, -(p1 - m * p2), -bs * (d1 - m * d2), -bs * m * d2, bs * (d1 * z1 - m * d2 * z2), b * p2};
+  return x[0] - b * (p1 - m * p2);
+}
+
+namespace {
+
 // The edge's offset along n from p where the cell inside the border cell has the OTHER colour
 // (a data cell of the outside's colour): the border is then a bar one cell (w0 px) wide whose inner
 // edge, of opposite sign, is a cell away, and its blur takes gradient off the inner side of
@@ -58,6 +123,7 @@ bool EdgeOffset(const cv::Mat& g, const Eigen::Vector2d& p, const Eigen::Vector2
 // level a, contrast b (its sign the border's), outer edge c, bar width w, blur σ, and m the inner
 // edge's share of the contrast (1 away from the data cell's ends, less beside a neighbouring cell
 // of the border's colour: a separable blur makes that exact). Started from the centroid's c0.
+// Levenberg-Marquardt on the normal equations, accumulated sample by sample (6 × 6).
 bool BarEdgeOffset(const cv::Mat& g, const Eigen::Vector2d& p, const Eigen::Vector2d& n, double w0, double c0,
                    double* offset) {
   // Half a cell beyond either edge (no further: a cell beyond the inner edge another may start).
@@ -71,47 +137,59 @@ bool BarEdgeOffset(const cv::Mat& g, const Eigen::Vector2d& p, const Eigen::Vect
   const int k = static_cast<int>(tau.size());
   double out = 0, in = 0;
   if (!Bilinear(g, p + (c0 + r) * n, &out) || !Bilinear(g, p + (c0 - 0.5 * w0) * n, &in)) return false;
-  Eigen::Matrix<double, 6, 1> x;  // a, b, c, w, σ, m
+  using Vec6 = Eigen::Matrix<double, 6, 1>;
+  using Mat6 = Eigen::Matrix<double, 6, 6>;
+  Vec6 x;  // a, b, c, w, σ, m
   x << out, out - in, c0, w0, 0.8, 1.0;
-  constexpr double kInvSqrt2 = 0.70710678118654752440, kInvSqrt2Pi = 0.39894228040143267794;
-  const auto cost = [&](const Eigen::Matrix<double, 6, 1>& y, Eigen::MatrixXd* jac, Eigen::VectorXd* res) {
+  // The sum of squared residuals at y; with jtj, jtr: JᵀJ (upper triangle) and Jᵀr there.
+  const auto cost = [&](const Vec6& y, Mat6* jtj, Vec6* jtr) {
+    const std::array<double, 6> z = {y[0], y[1], y[2], y[3], y[4], y[5]};
     double sum = 0;
-    for (int i = 0; i < k; ++i) {
-      const double z1 = (y[2] - tau[i]) / y[4], z2 = (y[2] - y[3] - tau[i]) / y[4];
-      const double p1 = 0.5 * std::erfc(-z1 * kInvSqrt2), p2 = 0.5 * std::erfc(-z2 * kInvSqrt2);
-      const double e = y[0] - y[1] * (p1 - y[5] * p2) - v[i];
-      sum += e * e;
-      if (res) (*res)[i] = e;
-      if (jac) {  // the Gaussian densities only for the Jacobian (erfc and exp are most of the fit's time)
-        const double d1 = kInvSqrt2Pi * std::exp(-0.5 * z1 * z1), d2 = kInvSqrt2Pi * std::exp(-0.5 * z2 * z2);
-        jac->row(i) << 1, -(p1 - y[5] * p2), -y[1] * (d1 - y[5] * d2) / y[4], -y[1] * y[5] * d2 / y[4],
-            y[1] * (d1 * z1 - y[5] * d2 * z2) / y[4], y[1] * p2;
+    if (!jtj) {
+      for (int i = 0; i < k; ++i) {
+        const double e = BarProfile(z, tau[i], nullptr) - v[i];
+        sum += e * e;
       }
+      return sum;
+    }
+    double h[21] = {}, g[6] = {};  // JᵀJ's upper triangle by columns, Jᵀr
+    std::array<double, 6> j;
+    for (int i = 0; i < k; ++i) {
+      const double e = BarProfile(z, tau[i], &j) - v[i];
+      sum += e * e;
+      for (int col = 0, at = 0; col < 6; ++col) {
+        g[col] += e * j[col];
+        for (int row = 0; row <= col; ++row) h[at++] += j[row] * j[col];
+      }
+    }
+    for (int col = 0, at = 0; col < 6; ++col) {
+      (*jtr)[col] = g[col];
+      for (int row = 0; row <= col; ++row) (*jtj)(row, col) = h[at++];
     }
     return sum;
   };
-  Eigen::MatrixXd jac(k, 6), jac_y(k, 6);
-  Eigen::VectorXd res(k), res_y(k);
-  double f = cost(x, &jac, &res), lambda = 1e-3;
+  Mat6 jtj, jtj_y;
+  Vec6 jtr, jtr_y;
+  double f = cost(x, &jtj, &jtr), lambda = 1e-3;
   for (int it = 0; it < 30; ++it) {
-    const Eigen::Matrix<double, 6, 6> jtj = jac.transpose() * jac;
-    const Eigen::Matrix<double, 6, 1> jtr = jac.transpose() * res;
     bool improved = false;
     for (int tries = 0; tries < 10 && !improved; ++tries) {
-      Eigen::Matrix<double, 6, 6> a = jtj;
+      Mat6 a = jtj.selfadjointView<Eigen::Upper>();
       a.diagonal() += lambda * jtj.diagonal().cwiseMax(1e-12);
-      const Eigen::Matrix<double, 6, 1> y = x - a.ldlt().solve(jtr);
+      const Vec6 y = x - a.ldlt().solve(jtr);
       if (!(y[4] > 0.2 && y[4] < w0 && y[3] > 0.5 * w0 && y[3] < 1.5 * w0) || !y.allFinite()) {
         lambda *= 10;
         continue;
       }
-      // With its Jacobian at once: a trial is accepted more often than not, and the accepted
-      // point's Jacobian was computed a second time (the same numbers).
-      const double fy = cost(y, &jac_y, &res_y);
+      // With its normal equations at once (a trial is accepted more often than not), except for
+      // the last: a step that moves the edge by less than 1e-5 px ends the fit if accepted.
+      const double moved = std::abs(y[2] - x[2]);
+      const bool last = moved < 1e-5;
+      const double fy = last ? cost(y, nullptr, nullptr) : cost(y, &jtj_y, &jtr_y);
       if (fy < f) {
-        const double moved = std::abs(y[2] - x[2]);
-        x = y, f = fy, jac.swap(jac_y), res.swap(res_y), lambda = std::max(1e-7, lambda / 10), improved = true;
-        if (moved < 1e-5) it = 30;
+        x = y, f = fy, lambda = std::max(1e-7, lambda / 10), improved = true;
+        if (last) it = 30;
+        else jtj = jtj_y, jtr = jtr_y;
       } else {
         lambda *= 10;
       }

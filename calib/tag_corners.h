@@ -50,4 +50,15 @@ bool EdgePoint(const cv::Mat& gray, const Eigen::Vector2d& p, const Eigen::Vecto
                const Eigen::Vector2d& q, double cell, double h, double sign, double level, double in,
                Eigen::Vector2d* point);
 
+// The blurred bar that BarEdgeOffset (tag_corners.cc) fits across an edge point beside a data
+// cell of the outside's colour, at τ (px along the sampling line), exposed for the tests:
+//   v(τ) = a − b·(Φ((c − τ)/σ) − m·Φ((c − w − τ)/σ)),  x = (a, b, c, w, σ, m),
+// with *jacobian (if given) its derivatives in x's order. Φ and φ from TabulatedNormal.
+double BarProfile(const std::array<double, 6>& x, double tau, std::array<double, 6>* jacobian);
+
+// The standard normal's distribution Φ(z) and, if density is given, its density φ(z), from the
+// table the bar fit uses (within 3e-10 of 0.5·erfc(−z/√2) and exp(−z²/2)/√(2π) everywhere;
+// std::erfc and std::exp were most of the fit's time).
+double TabulatedNormal(double z, double* density);
+
 }  // namespace avs::calib

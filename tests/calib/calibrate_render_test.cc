@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <map>
 #include <random>
 
@@ -360,6 +361,38 @@ TEST(CalibrateRender, RefinedCornersFollowCurvedEdges) {
     EXPECT_LT(worst_refined, 0.05);
     if (distortion) {
       EXPECT_GT(worst_raw, 0.2);  // what the refinement is for
+    }
+  }
+}
+
+// The bar fit's Φ and φ (calib/tag_corners.h TabulatedNormal) against the C library's erfc and
+// exp, on a grid finer than the table's and beyond its range; the bar profile's Jacobian against
+// central finite differences of the profile itself.
+TEST(CalibrateRender, TabulatedNormalAndBarProfile) {
+  double worst_cdf = 0, worst_pdf = 0;
+  for (double z = -10; z <= 10; z += 1.0 / 1024 + 1e-7) {
+    double pdf = -1;
+    const double cdf = TabulatedNormal(z, &pdf);
+    worst_cdf = std::max(worst_cdf, std::abs(cdf - 0.5 * std::erfc(-z / std::sqrt(2.0))));
+    worst_pdf = std::max(worst_pdf, std::abs(pdf - std::exp(-0.5 * z * z) / std::sqrt(2 * M_PI)));
+    EXPECT_EQ(TabulatedNormal(z, nullptr), cdf);
+  }
+  std::printf("tabulated normal: largest error of the distribution %.2g, of the density %.2g\n", worst_cdf, worst_pdf);
+  EXPECT_LT(worst_cdf, 3e-10);
+  EXPECT_LT(worst_pdf, 3e-10);
+  EXPECT_TRUE(std::isnan(TabulatedNormal(std::numeric_limits<double>::quiet_NaN(), nullptr)));
+  // a, b, c, w, σ, m: a black bar on white, an inner edge of partial contrast.
+  const std::array<double, 6> x = {230, 190, 1.3, 3.1, 0.85, 0.7};
+  for (double tau = -4.5; tau <= 3.5; tau += 0.25) {
+    std::array<double, 6> jac;
+    const double v = BarProfile(x, tau, &jac);
+    EXPECT_EQ(v, BarProfile(x, tau, nullptr));
+    for (int i = 0; i < 6; ++i) {
+      const double h = 1e-5;
+      std::array<double, 6> lo = x, hi = x;
+      lo[i] -= h, hi[i] += h;
+      const double fd = (BarProfile(hi, tau, nullptr) - BarProfile(lo, tau, nullptr)) / (2 * h);
+      EXPECT_NEAR(jac[i], fd, 1e-4 * (1 + std::abs(fd))) << "parameter " << i << " at tau " << tau;
     }
   }
 }
