@@ -195,7 +195,8 @@ int RunIdentify() {
       const calib::DetectionSummary& d = *input->detection;
       j["detection"] = {{"images", d.images}, {"images_ok", d.images_ok}, {"images_skipped", d.images_skipped},
                         {"tags", d.tags}, {"dropped_unknown", d.dropped_unknown},
-                        {"dropped_duplicate", d.dropped_duplicate}, {"problems", d.problems}};
+                        {"dropped_duplicate", d.dropped_duplicate}, {"dropped_unrefined", d.dropped_unrefined},
+                        {"problems", d.problems}};
     }
     if (input->truth) {
       const TruthComparison t = CompareWithTruth(r, input->truth->link_errors);

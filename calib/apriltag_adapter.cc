@@ -212,7 +212,8 @@ std::vector<RawTagDetection> AprilTagDetector::Detect(const cv::Mat& gray) const
     r.decision_margin = d->decision_margin;
     // THE pixel-convention conversion of avs: libapriltag's centres are at +0.5.
     for (int k = 0; k < 4; ++k) r.corners[k] = Eigen::Vector2d(d->p[k][0] - 0.5, d->p[k][1] - 0.5);
-    if (impl_->refine_corners) RefineTagCorners(gray, impl_->family->family.get()->width_at_border, &r.corners);
+    if (impl_->refine_corners)
+      r.refinement_failed = !RefineTagCorners(gray, impl_->family->family.get()->width_at_border, &r.corners);
     out.push_back(r);
   }
   apriltag_detections_destroy(detections);

@@ -64,12 +64,14 @@ struct AprilTagSettings {
 };
 
 // One detection from libapriltag, corners already in OpenCV's pixel convention (and refined when
-// AprilTagSettings::refine_corners; a tag whose edges cannot be measured keeps libapriltag's).
+// AprilTagSettings::refine_corners; a tag whose edges cannot be measured keeps libapriltag's
+// corners and says so: refinement_failed, and `avs detect` drops it, calib/detection.h).
 struct RawTagDetection {
   int tag_id = -1;
   std::array<Eigen::Vector2d, 4> corners;  // px, OpenCV convention, libapriltag's order
   double decision_margin = 0;
   int hamming = 0;
+  bool refinement_failed = false;  // refine_corners was asked for and RefineTagCorners failed
 };
 
 // One detector for one family. Not thread-safe: use one per thread. They are cheap: every

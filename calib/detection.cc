@@ -43,7 +43,7 @@ std::string DetectionSummary::BriefReport() const {
   std::ostringstream s;
   s << images_ok << " of " << images << " images detected (" << images_from_cache << " from the cache, "
     << images_skipped << " skipped); " << tags << " tags kept, " << dropped_unknown << " dropped as not on the target, "
-    << dropped_duplicate << " dropped as seen twice";
+    << dropped_duplicate << " dropped as seen twice, " << dropped_unrefined << " dropped as their corner refinement failed";
   if (points > 0 || boards_missed > 0)
     s << "; " << points << " chessboard/ChArUco corners kept, " << boards_missed << " chessboards not found";
   return s.str();
@@ -59,6 +59,8 @@ void DetectImage(const AprilTagDetector& detector, const Target& target, const c
       dropped->push_back({r.tag_id, "not on the target"});
     } else if (count[r.tag_id] > 1) {
       dropped->push_back({r.tag_id, "seen twice in the image"});
+    } else if (r.refinement_failed) {
+      dropped->push_back({r.tag_id, kRefinementFailed});
     } else {
       kept->push_back(TagDetection{0, r.tag_id, r.corners, r.decision_margin, r.hamming});
     }
@@ -92,6 +94,8 @@ void TargetDetectors::Detect(const cv::Mat& gray, ImageDetections* im) {
         im->dropped.push_back({r.tag_id, "not on the target"});
       } else if (count[r.tag_id] > 1) {
         im->dropped.push_back({r.tag_id, "seen twice in the image"});
+      } else if (r.refinement_failed) {
+        im->dropped.push_back({r.tag_id, kRefinementFailed});
       } else {
         im->tags.push_back(TagDetection{owner, r.tag_id, r.corners, r.decision_margin, r.hamming});
       }
@@ -433,7 +437,9 @@ DatasetDetections DetectDataset(const Dataset& d, const DetectOptions& o) {
                              head.cameras()[im.camera].name + "' ('" + im.path + "'): " + m.reason);
       }
       for (const DroppedTag& t : im.dropped) {
-        (t.reason == "not on the target" ? s.dropped_unknown : s.dropped_duplicate) += 1;
+        (t.reason == "not on the target" ? s.dropped_unknown
+         : t.reason == kRefinementFailed ? s.dropped_unrefined
+                                         : s.dropped_duplicate) += 1;
         s.problems.push_back("dropped tag " + std::to_string(t.tag_id) + " in frame '" + d.frames[im.frame].id +
                              "', camera '" + head.cameras()[im.camera].name + "': " + t.reason);
       }

@@ -24,7 +24,9 @@ inline constexpr const char* kDetectionsName = "detections.yaml";
 // OpenCV detectors' flags); tags carry their target index; point features and boards not found.
 // -4: tags and points as blocks of rows (io::YamlNode::ForEachNumberRow), and
 // settings.refine_corners (calib/tag_corners.h).
-inline constexpr const char* kDetectionsFormat = "avs-detections-4";
+// -5: a tag whose corner refinement fails is dropped ("corner refinement failed"), not kept with
+// libapriltag's corners (a -4 cache may hold such tags: it is recomputed).
+inline constexpr const char* kDetectionsFormat = "avs-detections-5";
 
 struct TagDetection {
   int target = 0;                          // index into Dataset::targets
@@ -40,8 +42,17 @@ const char* ImageStatusName(ImageStatus s);  // "ok", "missing", "unreadable", "
 // A detection that was dropped, and why.
 struct DroppedTag {
   int tag_id = -1;
-  std::string reason;  // "not on the target" or "seen twice in the image"
+  std::string reason;  // "not on the target", "seen twice in the image" or kRefinementFailed
 };
+// The reason of a tag dropped because its corners could not be refined (AprilTagSettings::
+// refine_corners, calib/tag_corners.h: an edge too short, out of the image, with too few edge
+// points, or a corner that would move too far). Such a tag is DROPPED, not kept with
+// libapriltag's corners: those carry a bias that the refined ones do not (outwards, growing with
+// the image radius through a lens: +0.08 px at the image's edge on the renders of
+// docs/arrangements.md) and another accuracy, which one pixel σ for all corners cannot describe;
+// they are ~0.5 % of the tags, at the image border or below ~20 px across, so dropping them costs
+// almost nothing in precision and nothing biased enters the calibration.
+inline constexpr const char* kRefinementFailed = "corner refinement failed";
 
 // A chessboard or ChArUco inner corner (calib/target.h feature id).
 struct PointDetection {
@@ -74,6 +85,7 @@ struct ImageDetections {
 struct DetectionSummary {
   int images = 0, images_ok = 0, images_skipped = 0, images_from_cache = 0;
   int tags = 0, dropped_unknown = 0, dropped_duplicate = 0;
+  int dropped_unrefined = 0;          // dropped: corner refinement failed (kRefinementFailed)
   int points = 0, boards_missed = 0;  // chessboard / ChArUco corners kept; chessboards not found
   std::vector<std::string> problems;  // one line per skipped image, dropped tag or board not found
   double seconds = 0;                 // wall time of the detection itself

@@ -60,7 +60,7 @@ struct Corner {
 struct RenderedCapture {
   std::vector<Eigen::Isometry3d> poses;  // camera_from_target per view
   std::vector<Corner> corners;
-  int tags = 0, unrefined = 0;  // tags kept; of which the refinement left libapriltag's corners
+  int tags = 0, unrefined = 0;  // tags kept; tags dropped as their refinement failed
 };
 
 bool Inside(const CameraIntrinsics& k, const Eigen::Vector2d& p, double margin) {
@@ -118,7 +118,11 @@ RenderedCapture RenderCapture(const Target& t, const CameraIntrinsics& k, int vi
       for (RawTagDetection d : raw) {
         const auto it = truth.find(d.tag_id);
         if (it == truth.end() || count[d.tag_id] > 1) continue;
-        if (refine && !RefineTagCorners(img, FindTagFamily(t.family)->width_at_border, &d.corners)) ++unrefined;
+        // A tag whose refinement fails is dropped, as avs detect does (calib/detection.h kRefinementFailed).
+        if (refine && !RefineTagCorners(img, FindTagFamily(t.family)->width_at_border, &d.corners)) {
+          ++unrefined;
+          continue;
+        }
         ++tags;
         for (int c = 0; c < 4; ++c)
           found.push_back({frame, d.tag_id, c, *FeaturePoint(t, d.tag_id, c), d.corners[c], it->second[c]});
@@ -254,6 +258,13 @@ Diagnosis Diagnose(const Target& t, const CameraIntrinsics& k, int seeds, int vi
   std::vector<double> edge_sum(7, 0), edge_sq(7, 0);
   std::vector<int> edge_n(7, 0);
   const int cells = t.is_apriltag() ? FindTagFamily(t.family)->width_at_border : 1;
+  // The error common to a tag's corners (their mean) and the rest, by the tag's distance from the
+  // image border (its nearest corner, px); and the mean of the tag means in each image against
+  // what independent tag means would give.
+  const double border_edges[] = {0, 5, 10, 20, 40, 1e9};
+  std::vector<double> common_sq(5, 0), rest_sq(5, 0);
+  std::vector<int> common_n(5, 0);
+  double image_mean_sq = 0, image_mean_expected = 0;
   for (int s = 0; s < seeds; ++s) {
     const RenderedCapture cap = RenderCapture(t, k, views, 1000 + s, refine);
     tags += cap.tags, unrefined += cap.unrefined;
@@ -268,8 +279,21 @@ Diagnosis Diagnose(const Target& t, const CameraIntrinsics& k, int seeds, int vi
       where[{c.frame, c.feature}][c.corner] = c.truth;
     }
     if (!t.is_apriltag()) continue;
+    std::map<int, std::pair<Eigen::Vector2d, int>> per_image;  // frame -> sum of tag means, tags
+    std::map<int, double> per_image_sq;
     for (const auto& [key, e] : err) {
       const auto& w = where[key];
+      {
+        const Eigen::Vector2d m = (e[0] + e[1] + e[2] + e[3]) / 4;
+        double border = 1e9;
+        for (const Eigen::Vector2d& c : w) border = std::min({border, c.x(), c.y(), k.width - 1 - c.x(), k.height - 1 - c.y()});
+        const int bin = static_cast<int>(std::upper_bound(std::begin(border_edges), std::end(border_edges), border) - std::begin(border_edges)) - 1;
+        common_sq[bin] += m.squaredNorm(), ++common_n[bin];
+        for (int c = 0; c < 4; ++c) rest_sq[bin] += (e[c] - m).squaredNorm() / 4;
+        auto& im = per_image.try_emplace(key.first, Eigen::Vector2d::Zero(), 0).first->second;
+        im.first += m, ++im.second;
+        per_image_sq[key.first] += m.squaredNorm();
+      }
       const Eigen::Vector2d centre = (w[0] + w[1] + w[2] + w[3]) / 4;
       const double size = ((w[0] - w[1]).norm() + (w[1] - w[2]).norm() + (w[2] - w[3]).norm() + (w[3] - w[0]).norm()) / 4;
       for (int q = 0; q < 4; ++q) {
@@ -293,11 +317,16 @@ Diagnosis Diagnose(const Target& t, const CameraIntrinsics& k, int seeds, int vi
       if (right != err.end() && (key.second - t.first_id) % t.cols != t.cols - 1)
         for (int c = 0; c < 4; ++c) neigh += e[c].dot(right->second[c]), ++nneigh;
     }
+    for (const auto& [frame, im] : per_image) {
+      const int nt = im.second;
+      image_mean_sq += (im.first / nt).squaredNorm();
+      image_mean_expected += per_image_sq[frame] / nt / nt;  // E|mean|² if the tag means were independent, zero-mean
+    }
   }
   mean /= n;
   std::printf("[ diagnosis ] %s, %d seeds x %d views, %d corners: mean detected - true (%+.4f, %+.4f) px, RMS %.4f px\n",
               what, seeds, views, n, mean.x(), mean.y(), std::sqrt(sq / n));
-  if (refine) std::printf("  refinement failed (libapriltag's corners kept) on %d of %d tags\n", unrefined, tags);
+  if (refine) std::printf("  refinement failed (tag dropped, as avs detect does) on %d of %d tags\n", unrefined, tags + unrefined);
   Diagnosis out;
   double& worst_radial = out.worst_radial;
   for (int b = 0; b < nbins; ++b)
@@ -314,6 +343,13 @@ Diagnosis Diagnose(const Target& t, const CameraIntrinsics& k, int seeds, int vi
   std::printf("  correlation of corner errors (e_i . e_j / E|e|^2): adjacent corners of a tag %+.2f, diagonal %+.2f, "
               "same corner of neighbouring tags %+.2f\n",
               adj / nadj / v, diag / ndiag / v, neigh / nneigh / v);
+  for (int b = 0; b < 5; ++b)
+    if (common_n[b])
+      std::printf("  tags %2.0f-%2.0f px from the image border: %5d tags, RMS of the tag's mean error %.4f px, of the rest %.4f px\n",
+                  border_edges[b], std::min(border_edges[b + 1], 99.0), common_n[b], std::sqrt(common_sq[b] / common_n[b]),
+                  std::sqrt(rest_sq[b] / common_n[b]));
+  std::printf("  mean of the tag means in an image: RMS %.4f px (%.4f px if the tag means were independent)\n",
+              std::sqrt(image_mean_sq / (seeds * views)), std::sqrt(image_mean_expected / (seeds * views)));
   double small = 0;
   int nsmall = 0;
   for (int b = 0; b < 7; ++b) {

@@ -171,6 +171,87 @@ TEST(DetectImage, DropsTagsNotOnTheTargetAndRepeatedTags) {
   ASSERT_EQ(dropped.size(), 1u);
 }
 
+// A tag whose corners cannot be refined is dropped with its reason (calib/detection.h
+// kRefinementFailed), never kept with libapriltag's corners: the image is cut 1-2 px outside a
+// tag's left edge, so that edge's profile cannot be sampled (on triclops-sim every failure of the
+// refinement is such a tag, within 2 px of the image border). libapriltag still finds the tag.
+// Returns the cut image (w x h px) of `printed`'s board with tag 0 so cut, or an empty Mat.
+cv::Mat CutAtTag0(const Target& printed, int w, int h) {
+  CameraIntrinsics k;
+  k.width = 2 * w, k.height = h, k.fx = k.fy = 300, k.cx = w - 0.5, k.cy = h / 2.0 - 0.5;
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.translation() = Eigen::Vector3d(-printed.width_mm() / 2, -printed.height_mm() / 2, 400);
+  const cv::Mat a = RenderView(BoardTexture(printed), k, pose, RenderOptions{}, RenderKey{1, 0, 0});
+  AprilTagSettings raw;
+  raw.quad_decimate = 1;
+  for (const RawTagDetection& r : AprilTagDetector("tag36h11", raw).Detect(a)) {
+    if (r.tag_id != printed.first_id) continue;
+    const double left = std::min({r.corners[0].x(), r.corners[1].x(), r.corners[2].x(), r.corners[3].x()});
+    const int x0 = static_cast<int>(std::floor(left)) - 1;  // the edge 1-2 px from the cut
+    if (x0 < 0 || x0 + w > a.cols) return cv::Mat();
+    return a(cv::Rect(x0, 0, w, h)).clone();
+  }
+  return cv::Mat();
+}
+
+TEST(DetectImage, DropsTagsWhoseRefinementFails) {
+  Target printed;
+  printed.rows = 1, printed.cols = 2, printed.tag_size_mm = 40, printed.spacing_mm = 10;
+  const cv::Mat cut = CutAtTag0(printed, 160, 120);
+  ASSERT_FALSE(cut.empty());
+  AprilTagSettings s;
+  s.quad_decimate = 1;
+  // Without the refinement both tags are kept: libapriltag finds tag 0 at the border.
+  std::vector<TagDetection> kept;
+  std::vector<DroppedTag> dropped;
+  DetectImage(AprilTagDetector("tag36h11", s), printed, cut, &kept, &dropped);
+  ASSERT_EQ(kept.size(), 2u);
+  EXPECT_TRUE(dropped.empty());
+  s.refine_corners = true;
+  const AprilTagDetector refining("tag36h11", s);
+  for (const RawTagDetection& r : refining.Detect(cut)) EXPECT_EQ(r.refinement_failed, r.tag_id == 0) << r.tag_id;
+  kept.clear();
+  DetectImage(refining, printed, cut, &kept, &dropped);
+  ASSERT_EQ(kept.size(), 1u);
+  EXPECT_EQ(kept[0].tag_id, 1);
+  ASSERT_EQ(dropped.size(), 1u);
+  EXPECT_EQ(dropped[0].tag_id, 0);
+  EXPECT_EQ(dropped[0].reason, kRefinementFailed);
+}
+
+// The same through avs detect: counted in the summary and the command's output, listed with
+// the image, and kept as a dropped tag in the cache (read back, the same count).
+TEST_F(Detect, TagsWhoseRefinementFailsAreCountedAndCached) {
+  const std::string data = Copy("unrefined");
+  const Dataset d = LoadDataset(data);
+  const cv::Mat cut = CutAtTag0(d.targets[0], d.image_size[0][0], d.image_size[0][1]);
+  ASSERT_FALSE(cut.empty());
+  ASSERT_TRUE(cv::imwrite(d.ImagePath(1, 0), cut));
+  // The board's left column (tags 0 and 3) is cut: both are dropped, the other four kept.
+  const DatasetDetections first = DetectDataset(d, Options());
+  EXPECT_EQ(first.summary.dropped_unrefined, 2);
+  EXPECT_EQ(first.summary.dropped_unknown + first.summary.dropped_duplicate, 0);
+  ASSERT_EQ(first.images[1][0].dropped.size(), 2u);
+  for (const DroppedTag& t : first.images[1][0].dropped) {
+    EXPECT_EQ(t.reason, kRefinementFailed);
+    EXPECT_EQ((t.tag_id - d.targets[0].first_id) % d.targets[0].cols, 0) << t.tag_id;
+  }
+  EXPECT_EQ(first.images[1][0].tags.size(), 4u);
+  bool listed = false;
+  for (const std::string& p : first.summary.problems)
+    listed = listed || (p.find("frame 'f001', camera 'left'") != std::string::npos && p.find(kRefinementFailed) != std::string::npos);
+  EXPECT_TRUE(listed);
+  const DatasetDetections second = DetectDataset(d, Options());
+  EXPECT_EQ(second.summary.images_from_cache, 8);
+  EXPECT_EQ(second.summary.dropped_unrefined, 2);
+  EXPECT_EQ(LoadDetections(first.cache_path, d).images[1][0].dropped.size(), 2u);
+  const std::string cmd = std::string(AVS_BINARY) + " detect --progress=never --dataset=" + data + " > " + data + "/out.txt 2>&1";
+  EXPECT_EQ(std::system(cmd.c_str()), 0);
+  std::ifstream in(data + "/out.txt");
+  const std::string out((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(out.find("2 dropped as their corner refinement failed"), std::string::npos) << out;
+}
+
 }  // namespace
 }  // namespace avs::calib
 

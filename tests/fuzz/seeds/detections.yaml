@@ -1,5 +1,5 @@
-# Detections of manifest.yaml, written by `avs detect` (format avs-detections-4, docs/dataset-format.md).
-format: avs-detections-4
+# Detections of manifest.yaml, written by `avs detect` (format avs-detections-5, docs/dataset-format.md).
+format: avs-detections-5
 pixel_convention: opencv (pixel centres at integer coordinates; libapriltag's corners minus 0.5)
 targets:
   - "apriltag rows=6 cols=8 family=tag36h11 tag_size_mm=40 spacing_mm=12 first_id=0"

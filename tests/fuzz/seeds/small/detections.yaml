@@ -1,4 +1,4 @@
-format: avs-detections-4
+format: avs-detections-5
 pixel_convention: opencv (pixel centres at integer coordinates; libapriltag's corners minus 0.5)
 targets:
   - "apriltag rows=6 cols=8 family=tag36h11 tag_size_mm=40 spacing_mm=12 first_id=0"
