@@ -224,7 +224,17 @@ std::pair<Coverage, Coverage> Cover(const Target& t, const CameraIntrinsics& tru
     const RenderedCapture cap = RenderCapture(t, truth, views, 1000 + s, refine, noise);
     model.Add(NormalisedErrors(cap, truth, false, &ps));
     model.pixel_sigma += ps / seeds;
-    cluster.Add(NormalisedErrors(cap, truth, true, &ps));
+    const std::array<double, kIntrinsicsSize> z = NormalisedErrors(cap, truth, true, &ps);
+    cluster.Add(z);
+    // The seeds that make the largest normalised errors, and their worst corners.
+    const int worst = static_cast<int>(std::max_element(z.begin(), z.end(), [](double a, double b) { return std::abs(a) < std::abs(b); }) - z.begin());
+    if (std::abs(z[worst]) > 2.5) {
+      double largest = 0;
+      int over = 0;
+      for (const Corner& c : cap.corners) largest = std::max(largest, (c.detected - c.truth).norm()), over += (c.detected - c.truth).norm() > 0.2;
+      std::printf("[ coverage ] seed %d: %s %+.2f (cluster-robust); %zu corners, largest error %.3f px, %d above 0.2 px\n", 1000 + s,
+                  kNames[worst], z[worst], cap.corners.size(), largest, over);
+    }
   }
   model.Finish(seeds), cluster.Finish(seeds);
   std::printf("[ coverage ] %s, %d seeds x %d views, pixel sigma %.4f px\n", what, seeds, views, model.pixel_sigma);
@@ -265,6 +275,12 @@ Diagnosis Diagnose(const Target& t, const CameraIntrinsics& k, int seeds, int vi
   std::vector<double> common_sq(5, 0), rest_sq(5, 0);
   std::vector<int> common_n(5, 0);
   double image_mean_sq = 0, image_mean_expected = 0;
+  // A tag's mean error in its own axes (u: corner 0 → 1, v: corner 0 → 3; px), by tag id over
+  // every view and seed: a bias that follows the tag's printed pattern (the same in every view).
+  std::map<int, std::pair<Eigen::Vector2d, Eigen::Vector2d>> by_id;  // id -> sum, sum of squares
+  std::map<int, int> by_id_n;
+  int tail[3] = {0, 0, 0};
+  double largest_error = 0;
   for (int s = 0; s < seeds; ++s) {
     const RenderedCapture cap = RenderCapture(t, k, views, 1000 + s, refine);
     tags += cap.tags, unrefined += cap.unrefined;
@@ -272,6 +288,8 @@ Diagnosis Diagnose(const Target& t, const CameraIntrinsics& k, int seeds, int vi
     for (const Corner& c : cap.corners) {
       const Eigen::Vector2d e = c.detected - c.truth;
       mean += e, sq += e.squaredNorm(), ++n;
+      largest_error = std::max(largest_error, e.norm());
+      tail[0] += e.norm() > 0.15, tail[1] += e.norm() > 0.2, tail[2] += e.norm() > 0.3;
       const Eigen::Vector2d d = c.truth - Eigen::Vector2d(k.cx, k.cy);
       const int b = std::min(nbins - 1, static_cast<int>(nbins * d.norm() / rmax));
       radial[b] += e.dot(d.normalized()), radial_sq[b] += e.squaredNorm(), ++radial_n[b];
@@ -290,6 +308,10 @@ Diagnosis Diagnose(const Target& t, const CameraIntrinsics& k, int seeds, int vi
         const int bin = static_cast<int>(std::upper_bound(std::begin(border_edges), std::end(border_edges), border) - std::begin(border_edges)) - 1;
         common_sq[bin] += m.squaredNorm(), ++common_n[bin];
         for (int c = 0; c < 4; ++c) rest_sq[bin] += (e[c] - m).squaredNorm() / 4;
+        const Eigen::Vector2d u = (w[1] - w[0]).normalized(), v = (w[3] - w[0]).normalized();
+        const Eigen::Vector2d local(m.dot(u), m.dot(v));
+        auto& id = by_id.try_emplace(key.second, Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero()).first->second;
+        id.first += local, id.second += local.cwiseProduct(local), ++by_id_n[key.second];
         auto& im = per_image.try_emplace(key.first, Eigen::Vector2d::Zero(), 0).first->second;
         im.first += m, ++im.second;
         per_image_sq[key.first] += m.squaredNorm();
@@ -326,6 +348,7 @@ Diagnosis Diagnose(const Target& t, const CameraIntrinsics& k, int seeds, int vi
   mean /= n;
   std::printf("[ diagnosis ] %s, %d seeds x %d views, %d corners: mean detected - true (%+.4f, %+.4f) px, RMS %.4f px\n",
               what, seeds, views, n, mean.x(), mean.y(), std::sqrt(sq / n));
+  std::printf("  the tail: %d corners above 0.15 px, %d above 0.2 px, %d above 0.3 px; largest %.3f px\n", tail[0], tail[1], tail[2], largest_error);
   if (refine) std::printf("  refinement failed (tag dropped, as avs detect does) on %d of %d tags\n", unrefined, tags + unrefined);
   Diagnosis out;
   double& worst_radial = out.worst_radial;
@@ -350,6 +373,21 @@ Diagnosis Diagnose(const Target& t, const CameraIntrinsics& k, int seeds, int vi
                   std::sqrt(rest_sq[b] / common_n[b]));
   std::printf("  mean of the tag means in an image: RMS %.4f px (%.4f px if the tag means were independent)\n",
               std::sqrt(image_mean_sq / (seeds * views)), std::sqrt(image_mean_expected / (seeds * views)));
+  {
+    // The spread of the per-id means against what independent tag errors would give (chi² / dof).
+    Eigen::Vector2d chi2 = Eigen::Vector2d::Zero(), spread = Eigen::Vector2d::Zero();
+    int ids = 0;
+    for (const auto& [id, sums] : by_id) {
+      const int n = by_id_n[id];
+      if (n < 10) continue;
+      const Eigen::Vector2d mean = sums.first / n, var = sums.second / n - mean.cwiseProduct(mean);
+      chi2 += mean.cwiseProduct(mean).cwiseQuotient(var / n), spread += mean.cwiseProduct(mean), ++ids;
+    }
+    if (ids > 0)
+      std::printf("  per tag id (%d ids), the tag's mean error in its own axes u, v: RMS over ids of the id's mean "
+                  "%.4f, %.4f px; chi2/dof against independent errors %.2f, %.2f\n",
+                  ids, std::sqrt(spread.x() / ids), std::sqrt(spread.y() / ids), chi2.x() / ids, chi2.y() / ids);
+  }
   double small = 0;
   int nsmall = 0;
   for (int b = 0; b < 7; ++b) {
