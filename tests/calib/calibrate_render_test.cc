@@ -618,11 +618,15 @@ TEST(CalibrateRenderSlow, Diagnosis) {
 
 // NOT YET MET (docs/arrangements.md, "avs calibrate"): with refined corners the radial bias is
 // gone, the cluster-robust σ model the within-tag correlation and the focal-length bias of small
-// tilted tags is fixed (fx 1.26, fy 1.22), but the normalised-error RMS is 1.28 (cy 1.48, p2
-// 1.51, largest 4.1) over 20 seeds. No bias is left (mean signed z of every intrinsic within
-// ±0.33): the σ of cy and p2 are too small, and the error common to a tag's four corners is what
-// they miss (the true corners plus each tag's mean error alone: cy 1.47, p2 1.40, largest 4.1).
-// Disabled until that is found; run it with --gtest_also_run_disabled_tests.
+// tilted tags is fixed (fx 1.15, fy 1.12), but with the tags whose refinement fails dropped the
+// normalised-error RMS is 1.25 (cy 1.49, p2 1.43, k1-k3 1.29-1.32, largest 3.77, p2 of seed 1000)
+// over 20 seeds, with no bias (mean signed z within ±0.33). What it is not, measured (2026-12-25):
+// an error common to a whole image (the mean of an image's tag means: RMS 0.0059 px against
+// 0.0066 px for independent tags; clusters by image give RMS 1.35, worse), a bias of each tag
+// id's pattern (χ²/dof 1.3-1.6, 0.004 px), the image border, or the tail (38 corners above 0.2 px
+// on strongly foreshortened tags: without the tags carrying them 1.23, without tags whose cells
+// are below 3 px 1.25; seed 1000 stays worst). Left: a tag-position error that varies smoothly
+// with the tag's geometry. Disabled until found; run it with --gtest_also_run_disabled_tests.
 TEST(CalibrateRenderSlow, DISABLED_AprilTagCoverage) {
   Cover(AprilBoard(), TrueLens(true), 20, 16, false, "AprilTag 5x7, barrel lens, libapriltag");
   const Coverage c = Cover(AprilBoard(), TrueLens(true), 20, 16, true, "AprilTag 5x7, barrel lens, refined").second;
