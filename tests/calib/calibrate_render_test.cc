@@ -216,12 +216,26 @@ struct Coverage {
   }
 };
 // Over `seeds` captures: the normalised errors with the model's σ and with cluster-robust σ.
+// flip: each detected error (detected − true) times a random sign, one per tag in an image
+// (kPerTag) or per image (kPerImage): a wild cluster bootstrap of the captures, which keeps every
+// error's size and the structure within the unit and destroys only the relation between units.
+enum class Flip { kNone, kPerTag, kPerImage };
 std::pair<Coverage, Coverage> Cover(const Target& t, const CameraIntrinsics& truth, int seeds, int views, bool refine,
-                                    const char* what, double noise = 0.3) {
+                                    const char* what, double noise = 0.3, Flip flip = Flip::kNone) {
   Coverage model, cluster;
   double ps = 0;
   for (int s = 0; s < seeds; ++s) {
-    const RenderedCapture cap = RenderCapture(t, truth, views, 1000 + s, refine, noise);
+    RenderedCapture cap = RenderCapture(t, truth, views, 1000 + s, refine, noise);
+    if (flip != Flip::kNone) {
+      std::mt19937_64 rng(77 + s);
+      std::map<std::pair<int, int>, double> sign;
+      for (Corner& c : cap.corners) {
+        const std::pair<int, int> unit(c.frame, flip == Flip::kPerTag ? c.feature : -1);
+        auto it = sign.find(unit);
+        if (it == sign.end()) it = sign.emplace(unit, (rng() & 1) ? 1.0 : -1.0).first;
+        c.detected = c.truth + it->second * (c.detected - c.truth);
+      }
+    }
     model.Add(NormalisedErrors(cap, truth, false, &ps));
     model.pixel_sigma += ps / seeds;
     const std::array<double, kIntrinsicsSize> z = NormalisedErrors(cap, truth, true, &ps);
@@ -625,14 +639,34 @@ TEST(CalibrateRenderSlow, Diagnosis) {
 // 0.0066 px for independent tags; clusters by image give RMS 1.35, worse), a bias of each tag
 // id's pattern (χ²/dof 1.3-1.6, 0.004 px), the image border, or the tail (38 corners above 0.2 px
 // on strongly foreshortened tags: without the tags carrying them 1.23, without tags whose cells
-// are below 3 px 1.25; seed 1000 stays worst). Left: a tag-position error that varies smoothly
-// with the tag's geometry. Disabled until found; run it with --gtest_also_run_disabled_tests.
+// are below 3 px 1.25; seed 1000 stays worst). What it is: the same captures with each tag's
+// error (or each image's) times a random sign give RMS 0.99 (0.98), largest 2.81 (2.30): met. So
+// the σ model is sound and the errors repeat from view to view: a geometry-dependent bias of the
+// refined corners (candidates: tags of 20-30 px +0.013 px inwards, small-cell edges −0.003 to
+// −0.006 px). Disabled until it is removed (better corners, not a larger σ); run it with
+// --gtest_also_run_disabled_tests.
 TEST(CalibrateRenderSlow, DISABLED_AprilTagCoverage) {
   Cover(AprilBoard(), TrueLens(true), 20, 16, false, "AprilTag 5x7, barrel lens, libapriltag");
   const Coverage c = Cover(AprilBoard(), TrueLens(true), 20, 16, true, "AprilTag 5x7, barrel lens, refined").second;
   EXPECT_LE(c.worst_all, 3.0);
   EXPECT_GE(c.rms_all, 0.8);
   EXPECT_LE(c.rms_all, 1.25);
+}
+
+// The σ model on the detected errors themselves: the captures of DISABLED_AprilTagCoverage with
+// each tag's error (then each image's) times a random sign meet the target (measured: RMS 0.99,
+// largest 2.81; per image 0.98, 2.30), while the unflipped ones do not (1.25, 3.77): the
+// cluster-robust σ cover errors of these sizes and within-tag structure; what they miss is an
+// error that repeats across views (a bias of the corners, docs/arrangements.md).
+TEST(CalibrateRenderSlow, AprilTagCoverageOfSignFlippedErrors) {
+  for (Flip f : {Flip::kPerTag, Flip::kPerImage}) {
+    const Coverage c = Cover(AprilBoard(), TrueLens(true), 20, 16, true,
+                             f == Flip::kPerTag ? "refined, sign flipped per tag" : "refined, sign flipped per image", 0.3, f)
+                           .second;
+    EXPECT_LE(c.worst_all, 3.0);
+    EXPECT_GE(c.rms_all, 0.8);
+    EXPECT_LE(c.rms_all, 1.25);
+  }
 }
 
 TEST(CalibrateRenderSlow, ChessboardCoverage) {
