@@ -294,6 +294,11 @@ Diagnosis Diagnose(const Target& t, const CameraIntrinsics& k, int seeds, int vi
   std::map<int, std::pair<Eigen::Vector2d, Eigen::Vector2d>> by_id;  // id -> sum, sum of squares
   std::map<int, int> by_id_n;
   int tail[3] = {0, 0, 0};
+  // A tag's mean error along its perspective gradient P (towards its larger, nearer side; |P| the
+  // relative difference of opposite edges' lengths), by |P|: sum, sum of squares, count.
+  const double persp_edges[] = {0, 0.02, 0.05, 0.1, 1e9};
+  std::vector<double> persp_sum(4, 0), persp_sq(4, 0);
+  std::vector<int> persp_n(4, 0);
   double largest_error = 0;
   for (int s = 0; s < seeds; ++s) {
     const RenderedCapture cap = RenderCapture(t, k, views, 1000 + s, refine);
@@ -322,6 +327,16 @@ Diagnosis Diagnose(const Target& t, const CameraIntrinsics& k, int seeds, int vi
         const int bin = static_cast<int>(std::upper_bound(std::begin(border_edges), std::end(border_edges), border) - std::begin(border_edges)) - 1;
         common_sq[bin] += m.squaredNorm(), ++common_n[bin];
         for (int c = 0; c < 4; ++c) rest_sq[bin] += (e[c] - m).squaredNorm() / 4;
+        {
+          const Eigen::Vector2d du = ((w[1] + w[2]) - (w[0] + w[3])).normalized(), dv = ((w[3] + w[2]) - (w[0] + w[1])).normalized();
+          const double l03 = (w[3] - w[0]).norm(), l12 = (w[2] - w[1]).norm(), l01 = (w[1] - w[0]).norm(), l32 = (w[2] - w[3]).norm();
+          const Eigen::Vector2d pg = (l12 - l03) / (l12 + l03) * du + (l32 - l01) / (l32 + l01) * dv;
+          const int pb = static_cast<int>(std::upper_bound(std::begin(persp_edges), std::end(persp_edges), pg.norm()) - std::begin(persp_edges)) - 1;
+          if (pg.norm() > 0) {
+            const double along = m.dot(pg.normalized());
+            persp_sum[pb] += along, persp_sq[pb] += along * along, ++persp_n[pb];
+          }
+        }
         const Eigen::Vector2d u = (w[1] - w[0]).normalized(), v = (w[3] - w[0]).normalized();
         const Eigen::Vector2d local(m.dot(u), m.dot(v));
         auto& id = by_id.try_emplace(key.second, Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero()).first->second;
@@ -402,6 +417,11 @@ Diagnosis Diagnose(const Target& t, const CameraIntrinsics& k, int seeds, int vi
                   "%.4f, %.4f px; chi2/dof against independent errors %.2f, %.2f\n",
                   ids, std::sqrt(spread.x() / ids), std::sqrt(spread.y() / ids), chi2.x() / ids, chi2.y() / ids);
   }
+  for (int b = 0; b < 4; ++b)
+    if (persp_n[b] > 1)
+      std::printf("  perspective gradient %.2f-%.2f: %5d tags, mean error towards the tag's nearer side %+.4f px (± %.4f)\n",
+                  persp_edges[b], std::min(persp_edges[b + 1], 9.0), persp_n[b], persp_sum[b] / persp_n[b],
+                  std::sqrt((persp_sq[b] / persp_n[b] - std::pow(persp_sum[b] / persp_n[b], 2)) / persp_n[b]));
   double small = 0;
   int nsmall = 0;
   for (int b = 0; b < 7; ++b) {
@@ -643,7 +663,7 @@ TEST(CalibrateRenderSlow, Diagnosis) {
 // error (or each image's) times a random sign give RMS 0.99 (0.98), largest 2.81 (2.30): met. So
 // the σ model is sound and the errors repeat from view to view: a geometry-dependent bias of the
 // refined corners (candidates: tags of 20-30 px +0.013 px inwards, small-cell edges −0.003 to
-// −0.006 px). Disabled until it is removed (better corners, not a larger σ); run it with
+// −0.006 px; not a shift along the perspective gradient, which the diagnosis measures). Disabled until it is removed (better corners, not a larger σ); run it with
 // --gtest_also_run_disabled_tests.
 TEST(CalibrateRenderSlow, DISABLED_AprilTagCoverage) {
   Cover(AprilBoard(), TrueLens(true), 20, 16, false, "AprilTag 5x7, barrel lens, libapriltag");
