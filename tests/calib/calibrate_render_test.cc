@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <map>
 #include <random>
 
@@ -59,7 +60,7 @@ struct Corner {
 struct RenderedCapture {
   std::vector<Eigen::Isometry3d> poses;  // camera_from_target per view
   std::vector<Corner> corners;
-  int tags = 0, unrefined = 0;  // tags kept; of which the refinement left libapriltag's corners
+  int tags = 0, unrefined = 0;  // tags kept; tags dropped as their refinement failed
 };
 
 bool Inside(const CameraIntrinsics& k, const Eigen::Vector2d& p, double margin) {
@@ -117,7 +118,11 @@ RenderedCapture RenderCapture(const Target& t, const CameraIntrinsics& k, int vi
       for (RawTagDetection d : raw) {
         const auto it = truth.find(d.tag_id);
         if (it == truth.end() || count[d.tag_id] > 1) continue;
-        if (refine && !RefineTagCorners(img, FindTagFamily(t.family)->width_at_border, &d.corners)) ++unrefined;
+        // A tag whose refinement fails is dropped, as avs detect does (calib/detection.h kRefinementFailed).
+        if (refine && !RefineTagCorners(img, FindTagFamily(t.family)->width_at_border, &d.corners)) {
+          ++unrefined;
+          continue;
+        }
         ++tags;
         for (int c = 0; c < 4; ++c)
           found.push_back({frame, d.tag_id, c, *FeaturePoint(t, d.tag_id, c), d.corners[c], it->second[c]});
@@ -211,15 +216,39 @@ struct Coverage {
   }
 };
 // Over `seeds` captures: the normalised errors with the model's σ and with cluster-robust σ.
+// flip: each detected error (detected − true) times a random sign, one per tag in an image
+// (kPerTag) or per image (kPerImage): a wild cluster bootstrap of the captures, which keeps every
+// error's size and the structure within the unit and destroys only the relation between units.
+enum class Flip { kNone, kPerTag, kPerImage };
 std::pair<Coverage, Coverage> Cover(const Target& t, const CameraIntrinsics& truth, int seeds, int views, bool refine,
-                                    const char* what, double noise = 0.3) {
+                                    const char* what, double noise = 0.3, Flip flip = Flip::kNone) {
   Coverage model, cluster;
   double ps = 0;
   for (int s = 0; s < seeds; ++s) {
-    const RenderedCapture cap = RenderCapture(t, truth, views, 1000 + s, refine, noise);
+    RenderedCapture cap = RenderCapture(t, truth, views, 1000 + s, refine, noise);
+    if (flip != Flip::kNone) {
+      std::mt19937_64 rng(77 + s);
+      std::map<std::pair<int, int>, double> sign;
+      for (Corner& c : cap.corners) {
+        const std::pair<int, int> unit(c.frame, flip == Flip::kPerTag ? c.feature : -1);
+        auto it = sign.find(unit);
+        if (it == sign.end()) it = sign.emplace(unit, (rng() & 1) ? 1.0 : -1.0).first;
+        c.detected = c.truth + it->second * (c.detected - c.truth);
+      }
+    }
     model.Add(NormalisedErrors(cap, truth, false, &ps));
     model.pixel_sigma += ps / seeds;
-    cluster.Add(NormalisedErrors(cap, truth, true, &ps));
+    const std::array<double, kIntrinsicsSize> z = NormalisedErrors(cap, truth, true, &ps);
+    cluster.Add(z);
+    // The seeds that make the largest normalised errors, and their worst corners.
+    const int worst = static_cast<int>(std::max_element(z.begin(), z.end(), [](double a, double b) { return std::abs(a) < std::abs(b); }) - z.begin());
+    if (std::abs(z[worst]) > 2.5) {
+      double largest = 0;
+      int over = 0;
+      for (const Corner& c : cap.corners) largest = std::max(largest, (c.detected - c.truth).norm()), over += (c.detected - c.truth).norm() > 0.2;
+      std::printf("[ coverage ] seed %d: %s %+.2f (cluster-robust); %zu corners, largest error %.3f px, %d above 0.2 px\n", 1000 + s,
+                  kNames[worst], z[worst], cap.corners.size(), largest, over);
+    }
   }
   model.Finish(seeds), cluster.Finish(seeds);
   std::printf("[ coverage ] %s, %d seeds x %d views, pixel sigma %.4f px\n", what, seeds, views, model.pixel_sigma);
@@ -253,6 +282,24 @@ Diagnosis Diagnose(const Target& t, const CameraIntrinsics& k, int seeds, int vi
   std::vector<double> edge_sum(7, 0), edge_sq(7, 0);
   std::vector<int> edge_n(7, 0);
   const int cells = t.is_apriltag() ? FindTagFamily(t.family)->width_at_border : 1;
+  // The error common to a tag's corners (their mean) and the rest, by the tag's distance from the
+  // image border (its nearest corner, px); and the mean of the tag means in each image against
+  // what independent tag means would give.
+  const double border_edges[] = {0, 5, 10, 20, 40, 1e9};
+  std::vector<double> common_sq(5, 0), rest_sq(5, 0);
+  std::vector<int> common_n(5, 0);
+  double image_mean_sq = 0, image_mean_expected = 0;
+  // A tag's mean error in its own axes (u: corner 0 → 1, v: corner 0 → 3; px), by tag id over
+  // every view and seed: a bias that follows the tag's printed pattern (the same in every view).
+  std::map<int, std::pair<Eigen::Vector2d, Eigen::Vector2d>> by_id;  // id -> sum, sum of squares
+  std::map<int, int> by_id_n;
+  int tail[3] = {0, 0, 0};
+  // A tag's mean error along its perspective gradient P (towards its larger, nearer side; |P| the
+  // relative difference of opposite edges' lengths), by |P|: sum, sum of squares, count.
+  const double persp_edges[] = {0, 0.02, 0.05, 0.1, 1e9};
+  std::vector<double> persp_sum(4, 0), persp_sq(4, 0);
+  std::vector<int> persp_n(4, 0);
+  double largest_error = 0;
   for (int s = 0; s < seeds; ++s) {
     const RenderedCapture cap = RenderCapture(t, k, views, 1000 + s, refine);
     tags += cap.tags, unrefined += cap.unrefined;
@@ -260,6 +307,8 @@ Diagnosis Diagnose(const Target& t, const CameraIntrinsics& k, int seeds, int vi
     for (const Corner& c : cap.corners) {
       const Eigen::Vector2d e = c.detected - c.truth;
       mean += e, sq += e.squaredNorm(), ++n;
+      largest_error = std::max(largest_error, e.norm());
+      tail[0] += e.norm() > 0.15, tail[1] += e.norm() > 0.2, tail[2] += e.norm() > 0.3;
       const Eigen::Vector2d d = c.truth - Eigen::Vector2d(k.cx, k.cy);
       const int b = std::min(nbins - 1, static_cast<int>(nbins * d.norm() / rmax));
       radial[b] += e.dot(d.normalized()), radial_sq[b] += e.squaredNorm(), ++radial_n[b];
@@ -267,8 +316,35 @@ Diagnosis Diagnose(const Target& t, const CameraIntrinsics& k, int seeds, int vi
       where[{c.frame, c.feature}][c.corner] = c.truth;
     }
     if (!t.is_apriltag()) continue;
+    std::map<int, std::pair<Eigen::Vector2d, int>> per_image;  // frame -> sum of tag means, tags
+    std::map<int, double> per_image_sq;
     for (const auto& [key, e] : err) {
       const auto& w = where[key];
+      {
+        const Eigen::Vector2d m = (e[0] + e[1] + e[2] + e[3]) / 4;
+        double border = 1e9;
+        for (const Eigen::Vector2d& c : w) border = std::min({border, c.x(), c.y(), k.width - 1 - c.x(), k.height - 1 - c.y()});
+        const int bin = static_cast<int>(std::upper_bound(std::begin(border_edges), std::end(border_edges), border) - std::begin(border_edges)) - 1;
+        common_sq[bin] += m.squaredNorm(), ++common_n[bin];
+        for (int c = 0; c < 4; ++c) rest_sq[bin] += (e[c] - m).squaredNorm() / 4;
+        {
+          const Eigen::Vector2d du = ((w[1] + w[2]) - (w[0] + w[3])).normalized(), dv = ((w[3] + w[2]) - (w[0] + w[1])).normalized();
+          const double l03 = (w[3] - w[0]).norm(), l12 = (w[2] - w[1]).norm(), l01 = (w[1] - w[0]).norm(), l32 = (w[2] - w[3]).norm();
+          const Eigen::Vector2d pg = (l12 - l03) / (l12 + l03) * du + (l32 - l01) / (l32 + l01) * dv;
+          const int pb = static_cast<int>(std::upper_bound(std::begin(persp_edges), std::end(persp_edges), pg.norm()) - std::begin(persp_edges)) - 1;
+          if (pg.norm() > 0) {
+            const double along = m.dot(pg.normalized());
+            persp_sum[pb] += along, persp_sq[pb] += along * along, ++persp_n[pb];
+          }
+        }
+        const Eigen::Vector2d u = (w[1] - w[0]).normalized(), v = (w[3] - w[0]).normalized();
+        const Eigen::Vector2d local(m.dot(u), m.dot(v));
+        auto& id = by_id.try_emplace(key.second, Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero()).first->second;
+        id.first += local, id.second += local.cwiseProduct(local), ++by_id_n[key.second];
+        auto& im = per_image.try_emplace(key.first, Eigen::Vector2d::Zero(), 0).first->second;
+        im.first += m, ++im.second;
+        per_image_sq[key.first] += m.squaredNorm();
+      }
       const Eigen::Vector2d centre = (w[0] + w[1] + w[2] + w[3]) / 4;
       const double size = ((w[0] - w[1]).norm() + (w[1] - w[2]).norm() + (w[2] - w[3]).norm() + (w[3] - w[0]).norm()) / 4;
       for (int q = 0; q < 4; ++q) {
@@ -292,11 +368,17 @@ Diagnosis Diagnose(const Target& t, const CameraIntrinsics& k, int seeds, int vi
       if (right != err.end() && (key.second - t.first_id) % t.cols != t.cols - 1)
         for (int c = 0; c < 4; ++c) neigh += e[c].dot(right->second[c]), ++nneigh;
     }
+    for (const auto& [frame, im] : per_image) {
+      const int nt = im.second;
+      image_mean_sq += (im.first / nt).squaredNorm();
+      image_mean_expected += per_image_sq[frame] / nt / nt;  // E|mean|² if the tag means were independent, zero-mean
+    }
   }
   mean /= n;
   std::printf("[ diagnosis ] %s, %d seeds x %d views, %d corners: mean detected - true (%+.4f, %+.4f) px, RMS %.4f px\n",
               what, seeds, views, n, mean.x(), mean.y(), std::sqrt(sq / n));
-  if (refine) std::printf("  refinement failed (libapriltag's corners kept) on %d of %d tags\n", unrefined, tags);
+  std::printf("  the tail: %d corners above 0.15 px, %d above 0.2 px, %d above 0.3 px; largest %.3f px\n", tail[0], tail[1], tail[2], largest_error);
+  if (refine) std::printf("  refinement failed (tag dropped, as avs detect does) on %d of %d tags\n", unrefined, tags + unrefined);
   Diagnosis out;
   double& worst_radial = out.worst_radial;
   for (int b = 0; b < nbins; ++b)
@@ -313,6 +395,33 @@ Diagnosis Diagnose(const Target& t, const CameraIntrinsics& k, int seeds, int vi
   std::printf("  correlation of corner errors (e_i . e_j / E|e|^2): adjacent corners of a tag %+.2f, diagonal %+.2f, "
               "same corner of neighbouring tags %+.2f\n",
               adj / nadj / v, diag / ndiag / v, neigh / nneigh / v);
+  for (int b = 0; b < 5; ++b)
+    if (common_n[b])
+      std::printf("  tags %2.0f-%2.0f px from the image border: %5d tags, RMS of the tag's mean error %.4f px, of the rest %.4f px\n",
+                  border_edges[b], std::min(border_edges[b + 1], 99.0), common_n[b], std::sqrt(common_sq[b] / common_n[b]),
+                  std::sqrt(rest_sq[b] / common_n[b]));
+  std::printf("  mean of the tag means in an image: RMS %.4f px (%.4f px if the tag means were independent)\n",
+              std::sqrt(image_mean_sq / (seeds * views)), std::sqrt(image_mean_expected / (seeds * views)));
+  {
+    // The spread of the per-id means against what independent tag errors would give (chi² / dof).
+    Eigen::Vector2d chi2 = Eigen::Vector2d::Zero(), spread = Eigen::Vector2d::Zero();
+    int ids = 0;
+    for (const auto& [id, sums] : by_id) {
+      const int n = by_id_n[id];
+      if (n < 10) continue;
+      const Eigen::Vector2d mean = sums.first / n, var = sums.second / n - mean.cwiseProduct(mean);
+      chi2 += mean.cwiseProduct(mean).cwiseQuotient(var / n), spread += mean.cwiseProduct(mean), ++ids;
+    }
+    if (ids > 0)
+      std::printf("  per tag id (%d ids), the tag's mean error in its own axes u, v: RMS over ids of the id's mean "
+                  "%.4f, %.4f px; chi2/dof against independent errors %.2f, %.2f\n",
+                  ids, std::sqrt(spread.x() / ids), std::sqrt(spread.y() / ids), chi2.x() / ids, chi2.y() / ids);
+  }
+  for (int b = 0; b < 4; ++b)
+    if (persp_n[b] > 1)
+      std::printf("  perspective gradient %.2f-%.2f: %5d tags, mean error towards the tag's nearer side %+.4f px (± %.4f)\n",
+                  persp_edges[b], std::min(persp_edges[b + 1], 9.0), persp_n[b], persp_sum[b] / persp_n[b],
+                  std::sqrt((persp_sq[b] / persp_n[b] - std::pow(persp_sum[b] / persp_n[b], 2)) / persp_n[b]));
   double small = 0;
   int nsmall = 0;
   for (int b = 0; b < 7; ++b) {
@@ -360,6 +469,38 @@ TEST(CalibrateRender, RefinedCornersFollowCurvedEdges) {
     EXPECT_LT(worst_refined, 0.05);
     if (distortion) {
       EXPECT_GT(worst_raw, 0.2);  // what the refinement is for
+    }
+  }
+}
+
+// The bar fit's Φ and φ (calib/tag_corners.h TabulatedNormal) against the C library's erfc and
+// exp, on a grid finer than the table's and beyond its range; the bar profile's Jacobian against
+// central finite differences of the profile itself.
+TEST(CalibrateRender, TabulatedNormalAndBarProfile) {
+  double worst_cdf = 0, worst_pdf = 0;
+  for (double z = -10; z <= 10; z += 1.0 / 1024 + 1e-7) {
+    double pdf = -1;
+    const double cdf = TabulatedNormal(z, &pdf);
+    worst_cdf = std::max(worst_cdf, std::abs(cdf - 0.5 * std::erfc(-z / std::sqrt(2.0))));
+    worst_pdf = std::max(worst_pdf, std::abs(pdf - std::exp(-0.5 * z * z) / std::sqrt(2 * M_PI)));
+    EXPECT_EQ(TabulatedNormal(z, nullptr), cdf);
+  }
+  std::printf("tabulated normal: largest error of the distribution %.2g, of the density %.2g\n", worst_cdf, worst_pdf);
+  EXPECT_LT(worst_cdf, 3e-10);
+  EXPECT_LT(worst_pdf, 3e-10);
+  EXPECT_TRUE(std::isnan(TabulatedNormal(std::numeric_limits<double>::quiet_NaN(), nullptr)));
+  // a, b, c, w, σ, m: a black bar on white, an inner edge of partial contrast.
+  const std::array<double, 6> x = {230, 190, 1.3, 3.1, 0.85, 0.7};
+  for (double tau = -4.5; tau <= 3.5; tau += 0.25) {
+    std::array<double, 6> jac;
+    const double v = BarProfile(x, tau, &jac);
+    EXPECT_EQ(v, BarProfile(x, tau, nullptr));
+    for (int i = 0; i < 6; ++i) {
+      const double h = 1e-5;
+      std::array<double, 6> lo = x, hi = x;
+      lo[i] -= h, hi[i] += h;
+      const double fd = (BarProfile(hi, tau, nullptr) - BarProfile(lo, tau, nullptr)) / (2 * h);
+      EXPECT_NEAR(jac[i], fd, 1e-4 * (1 + std::abs(fd))) << "parameter " << i << " at tau " << tau;
     }
   }
 }
@@ -511,17 +652,41 @@ TEST(CalibrateRenderSlow, Diagnosis) {
 
 // NOT YET MET (docs/arrangements.md, "avs calibrate"): with refined corners the radial bias is
 // gone, the cluster-robust σ model the within-tag correlation and the focal-length bias of small
-// tilted tags is fixed (fx 1.26, fy 1.22), but the normalised-error RMS is 1.28 (cy 1.48, p2
-// 1.51, largest 4.1) over 20 seeds. No bias is left (mean signed z of every intrinsic within
-// ±0.33): the σ of cy and p2 are too small, and the error common to a tag's four corners is what
-// they miss (the true corners plus each tag's mean error alone: cy 1.47, p2 1.40, largest 4.1).
-// Disabled until that is found; run it with --gtest_also_run_disabled_tests.
+// tilted tags is fixed (fx 1.15, fy 1.12), but with the tags whose refinement fails dropped the
+// normalised-error RMS is 1.25 (cy 1.49, p2 1.43, k1-k3 1.29-1.32, largest 3.77, p2 of seed 1000)
+// over 20 seeds, with no bias (mean signed z within ±0.33). What it is not, measured (2026-12-25):
+// an error common to a whole image (the mean of an image's tag means: RMS 0.0059 px against
+// 0.0066 px for independent tags; clusters by image give RMS 1.35, worse), a bias of each tag
+// id's pattern (χ²/dof 1.3-1.6, 0.004 px), the image border, or the tail (38 corners above 0.2 px
+// on strongly foreshortened tags: without the tags carrying them 1.23, without tags whose cells
+// are below 3 px 1.25; seed 1000 stays worst). What it is: the same captures with each tag's
+// error (or each image's) times a random sign give RMS 0.99 (0.98), largest 2.81 (2.30): met. So
+// the σ model is sound and the errors repeat from view to view: a geometry-dependent bias of the
+// refined corners (candidates: tags of 20-30 px +0.013 px inwards, small-cell edges −0.003 to
+// −0.006 px; not a shift along the perspective gradient, which the diagnosis measures). Disabled until it is removed (better corners, not a larger σ); run it with
+// --gtest_also_run_disabled_tests.
 TEST(CalibrateRenderSlow, DISABLED_AprilTagCoverage) {
   Cover(AprilBoard(), TrueLens(true), 20, 16, false, "AprilTag 5x7, barrel lens, libapriltag");
   const Coverage c = Cover(AprilBoard(), TrueLens(true), 20, 16, true, "AprilTag 5x7, barrel lens, refined").second;
   EXPECT_LE(c.worst_all, 3.0);
   EXPECT_GE(c.rms_all, 0.8);
   EXPECT_LE(c.rms_all, 1.25);
+}
+
+// The σ model on the detected errors themselves: the captures of DISABLED_AprilTagCoverage with
+// each tag's error (then each image's) times a random sign meet the target (measured: RMS 0.99,
+// largest 2.81; per image 0.98, 2.30), while the unflipped ones do not (1.25, 3.77): the
+// cluster-robust σ cover errors of these sizes and within-tag structure; what they miss is an
+// error that repeats across views (a bias of the corners, docs/arrangements.md).
+TEST(CalibrateRenderSlow, AprilTagCoverageOfSignFlippedErrors) {
+  for (Flip f : {Flip::kPerTag, Flip::kPerImage}) {
+    const Coverage c = Cover(AprilBoard(), TrueLens(true), 20, 16, true,
+                             f == Flip::kPerTag ? "refined, sign flipped per tag" : "refined, sign flipped per image", 0.3, f)
+                           .second;
+    EXPECT_LE(c.worst_all, 3.0);
+    EXPECT_GE(c.rms_all, 0.8);
+    EXPECT_LE(c.rms_all, 1.25);
+  }
 }
 
 TEST(CalibrateRenderSlow, ChessboardCoverage) {
