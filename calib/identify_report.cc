@@ -167,6 +167,9 @@ std::string FormatIdentificationReport(const IdentificationResult& r, const Capt
   s << ":\n";
   std::snprintf(buf, sizeof buf, "  %-24s %16s %14s %14s  %s\n", "parameter", "value", "sigma", "tolerance", "verdict");
   s << buf;
+  if (!r.noise.trusted)
+    s << "  (the noise model is not trusted: every sigma below assumes noise the data contradict, so it is not an "
+         "uncertainty to use, and no verdict is given)\n";
   for (int i = 0; i < r.layout.size(); ++i) {
     double scale;
     std::string unit;

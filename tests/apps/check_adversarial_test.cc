@@ -87,6 +87,8 @@ TEST(CheckAdversarial, JointNoiseTooSmallToleranceZeroAndPlanUnits) {
                                  "--progress never");
   ASSERT_EQ(small.status, 0) << small.output;
   EXPECT_NE(small.output.find("times the given --joint_noise"), std::string::npos) << small.output;
+  // Its sigma are printed, but marked as no uncertainty to use.
+  EXPECT_NE(small.output.find("every sigma below assumes noise the data contradict"), std::string::npos) << small.output;
   const CliResult untrusted =
       RunAvs("check --as_built " + dir + "/ab-small.yaml --plans " + dir + "/plans.yaml --plan zero");
   EXPECT_EQ(untrusted.status, 0) << untrusted.output;
