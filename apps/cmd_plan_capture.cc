@@ -262,7 +262,8 @@ int RunPlanCapture() {
   }
   if (placed.size() > 1) out << "chosen placement: " << pb.path << " (one placement per capture: identify has one target pose)\n";
   if (!pb.reach.never.empty()) {
-    out << "never decidable from this placement (no subset of the candidates measures them on their own):\n";
+    out << "never decidable from this placement (no subset of the candidates measures them on their own, or the "
+           "plan tolerances them at 0):\n";
     for (size_t i = 0; i < pb.reach.never.size(); ++i)
       out << "  " << head.ErrorLabel(pb.reach.never[i]) << ": " << pb.reach.never_why[i] << "\n";
   }

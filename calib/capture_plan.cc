@@ -200,6 +200,12 @@ std::vector<Eigen::VectorXd> GridCandidates(const Head& head, const std::vector<
 namespace {
 
 bool Toleranced(double t) { return std::isfinite(t) && t > 0; }
+// A tolerance of exactly 0 is a tolerance (avs check, calib/as_built.h): the design took the error
+// as exactly 0, which no measurement can show, so a part holding it can FAIL but never PASS and no
+// capture decides it. It is not a planning target (σ/0), but it is never "no tolerance".
+bool ToleranceZero(double t) { return t == 0; }
+constexpr const char* kToleranceZeroWhy = "tolerance 0 (the plan takes it as exactly 0, which no measurement can show: "
+                                          "its part can FAIL, never PASS)";
 
 Eigen::MatrixXd StackedFactor(const CandidateInformation& info, const std::vector<int>& frames) {
   const int n = info.layout.size();
@@ -296,6 +302,11 @@ CapturePrediction PredictCapture(const CandidateInformation& info, const std::ve
     for (int link : part.links)
       for (int d = 0; d < 4; ++d) {
         const ErrorPrediction& e = out.errors[4 * link + d];
+        if (ToleranceZero(tol[4 * link + d])) {
+          pp.decidable = false;
+          open.push_back(e.label + ": " + kToleranceZeroWhy);
+          continue;
+        }
         if (e.tolerance <= 0) continue;
         pp.worst_ratio = std::max(pp.worst_ratio, e.ratio);
         if (e.decidable || (!out.trusted && e.measured && out.k * e.ratio < 1)) continue;
@@ -326,6 +337,11 @@ Reach AnalyseReach(const CandidateInformation& info, const Eigen::VectorXd& tole
     double sigma = 0;
     const bool measured = est.IsEstimable(Eigen::VectorXd::Unit(n, i), &sigma);
     if (measured) r.best_sigma[i] = sigma;
+    if (i < tolerance.size() && ToleranceZero(tolerance[i])) {
+      r.never.push_back(i);
+      r.never_why.push_back(kToleranceZeroWhy);
+      continue;
+    }
     if (!(i < tolerance.size() && Toleranced(tolerance[i]))) continue;
     if (measured) {
       r.targets.push_back(i);

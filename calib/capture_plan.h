@@ -172,7 +172,8 @@ struct SelectOptions {
 // What every candidate together can and cannot measure, for a plan's tolerances.
 struct Reach {
   std::vector<int> targets;    // toleranced link errors measured by all candidates together
-  std::vector<int> never;      // toleranced link errors no subset of the candidates measures
+  std::vector<int> never;      // toleranced link errors no subset of the candidates measures, and
+                               // those toleranced at 0 (no measurement shows an error is exactly 0)
   std::vector<std::string> never_why;  // per `never`: what it trades with, what would close it
   Eigen::VectorXd best_sigma;  // per link error: σ with every candidate (NaN: unmeasured)
 };

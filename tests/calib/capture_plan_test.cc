@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <numeric>
 #include <random>
 
 #include <nlohmann/json.hpp>
@@ -191,6 +192,46 @@ TEST(CapturePlan, TriclopsLastLinksNeverDecidable) {
       EXPECT_TRUE(found) << label;
     }
   EXPECT_FALSE(reach.targets.empty());
+}
+
+// A tolerance of 0 is a tolerance, as in avs check: the planner never plans for it (no capture
+// shows an error is exactly 0), lists it as never decidable, and its part is not decidable, even
+// for an error every candidate measures well (dθ[2L], a target of plan 1).
+TEST(CapturePlan, ToleranceZeroIsNeverDecidable) {
+  const Head& head = Triclops();
+  const io::PlanFile plans = io::LoadPlanFile("datasets/plans/triclops-table1.yaml", head);
+  TolerancePlan plan = *plans.Find("1");
+  calib::SimulationConfig cfg = calib::LoadSimulationConfig("datasets/triclops-sim/simulation.yaml");
+  const calib::PlanScene scene = calib::SceneFromSimulation(cfg);
+  calib::PlanNoise noise;
+  noise.joint_sigma = Eigen::VectorXd::Constant(head.num_joints(), DegToRad(0.01));
+  const calib::CandidateInformation info =
+      calib::EvaluateCandidates(scene, calib::RandomCandidates(head, 20000, 1), noise, false);
+  int index = 0;
+  while (head.ErrorLabel(index) != "dtheta[2L]") ++index;
+  const calib::Reach before = calib::AnalyseReach(info, plan.ToleranceVector(head), calib::PlanOptions{});
+  ASSERT_NE(std::find(before.targets.begin(), before.targets.end(), index), before.targets.end());
+  std::string part_name;
+  for (PlanPart& part : plan.parts)
+    for (int link : part.links)
+      if (4 * link == index - (index % 4)) part.features[index % 4].tolerance = 0, part_name = part.name;
+  ASSERT_FALSE(part_name.empty());
+  const calib::Reach reach = calib::AnalyseReach(info, plan.ToleranceVector(head), calib::PlanOptions{});
+  EXPECT_EQ(std::find(reach.targets.begin(), reach.targets.end(), index), reach.targets.end());
+  const auto it = std::find(reach.never.begin(), reach.never.end(), index);
+  ASSERT_NE(it, reach.never.end());
+  EXPECT_NE(reach.never_why[it - reach.never.begin()].find("tolerance 0"), std::string::npos);
+  std::vector<int> all(info.size());
+  std::iota(all.begin(), all.end(), 0);
+  const calib::CapturePrediction p = calib::PredictCapture(info, all, head, &plan, calib::PlanOptions{});
+  bool seen = false;
+  for (const calib::PartPrediction& pp : p.parts)
+    if (pp.name == part_name) {
+      seen = true;
+      EXPECT_FALSE(pp.decidable);
+      EXPECT_NE(pp.reason.find("dtheta[2L]: tolerance 0"), std::string::npos) << pp.reason;
+    }
+  EXPECT_TRUE(seen);
 }
 
 // Visibility is avs simulate's rule: every kept candidate shows every camera at least min_tags
