@@ -330,19 +330,10 @@ double MaxH(const Scaled& sp, const Eigen::VectorXd& y) {
 // cancel that residual (clipped at 0 and re-solved, up to 10 rounds), and the largest of the
 // bounds (all valid) is returned. TRICLOPS worst mode (3421 cuts): 5.7e-9 at the optimum, where
 // the first correction alone left 7.4e-5.
-double DualBound(const Scaled& sp, const Eigen::VectorXd& y, double f, const Eigen::VectorXd& grad_f, double t,
-                 const Eigen::VectorXd& lambda) {
-  const int nf = sp.nf(), m = sp.m();
-  Eigen::MatrixXd gh(nf, m);
-  Eigen::VectorXd h(m);
-  for (int i = 0; i < m; ++i) {
-    const ConvexConstraint& c = sp.cons()[i];
-    h[i] = c.Value(y);
-    if (c.linear)
-      gh.col(i) = c.a / c.r;
-    else
-      gh.col(i) = 2 * c.A.transpose() * (c.A * y + c.b) / (c.r * c.r);
-  }
+// h and gh: every h_i(y) and its gradient (column i), computed once by the caller.
+double DualBound(const Eigen::VectorXd& y, double f, const Eigen::VectorXd& grad_f, double t,
+                 const Eigen::VectorXd& lambda, const Eigen::VectorXd& h, const Eigen::MatrixXd& gh) {
+  const int nf = static_cast<int>(y.size()), m = static_cast<int>(h.size());
   auto bound = [&](const Eigen::VectorXd& lam) {
     const Eigen::VectorXd dl = grad_f + gh * lam;
     double b = f + lam.dot(h);
@@ -473,19 +464,22 @@ BarrierResult SolveBarrier(const BarrierProblem& problem, const BarrierOptions& 
   }
   out.x = sp.X(y);
   out.objective = sp.Cost(y, &g, &h);
-  // Multipliers and the KKT residual in scaled variables.
-  Eigen::VectorXd r = g;
+  // Multipliers and the KKT residual in scaled variables; each h_i and ∇h_i once (the dual
+  // bound reads them too).
+  Eigen::VectorXd r = g, hv(m);
+  Eigen::MatrixXd gh(nf, m);
   for (int i = 0; i < m; ++i) {
     const ConvexConstraint& c = sp.cons()[i];
-    const double hv = c.Value(y);
-    const double lam = 1 / (t * -hv);
-    out.lambda[i] = lam;
+    hv[i] = c.Value(y);
     if (c.linear)
-      r += lam * c.a / c.r;
+      gh.col(i) = c.a / c.r;
     else
-      r += lam * 2 * c.A.transpose() * (c.A * y + c.b) / (c.r * c.r);
+      gh.col(i) = 2 * c.A.transpose() * (c.A * y + c.b) / (c.r * c.r);
+    const double lam = 1 / (t * -hv[i]);
+    out.lambda[i] = lam;
+    r += lam * gh.col(i);
   }
-  out.objective_bound = DualBound(sp, y, out.objective, g, t, out.lambda);
+  out.objective_bound = DualBound(y, out.objective, g, t, out.lambda, hv, gh);
   out.duality_gap = out.objective - out.objective_bound;
   // The KKT residual adds the box multipliers.
   for (int k = 0; k < nf; ++k) {

@@ -162,17 +162,21 @@ TEST(CapturePlan, PredictedSigmaIsIdentifysSigmaWithIntrinsics) {
 }
 
 // The unmeasured errors of TRICLOPS are the last links against their mounts: the planner says
+// TRICLOPS's candidates in triclops-sim's scene (20000 random positions, 0.01° encoders).
+calib::CandidateInformation TriclopsSimCandidates(const Head& head) {
+  const calib::SimulationConfig cfg = calib::LoadSimulationConfig("datasets/triclops-sim/simulation.yaml");
+  const calib::PlanScene scene = calib::SceneFromSimulation(cfg);
+  calib::PlanNoise noise;
+  noise.joint_sigma = Eigen::VectorXd::Constant(head.num_joints(), DegToRad(0.01));
+  return calib::EvaluateCandidates(scene, calib::RandomCandidates(head, 20000, 1), noise, false);
+}
+
 // so, with identify's words, and no capture of candidates can change it.
 TEST(CapturePlan, TriclopsLastLinksNeverDecidable) {
   const Head& head = Triclops();
   const io::PlanFile plans = io::LoadPlanFile("datasets/plans/triclops-table1.yaml", head);
   const TolerancePlan& plan = *plans.Find("1");
-  calib::SimulationConfig cfg = calib::LoadSimulationConfig("datasets/triclops-sim/simulation.yaml");
-  const calib::PlanScene scene = calib::SceneFromSimulation(cfg);
-  calib::PlanNoise noise;
-  noise.joint_sigma = Eigen::VectorXd::Constant(head.num_joints(), DegToRad(0.01));
-  const calib::CandidateInformation info =
-      calib::EvaluateCandidates(scene, calib::RandomCandidates(head, 20000, 1), noise, false);
+  const calib::CandidateInformation info = TriclopsSimCandidates(head);
   ASSERT_GT(info.size(), 50);
   const calib::Reach reach = calib::AnalyseReach(info, plan.ToleranceVector(head), calib::PlanOptions{});
   ASSERT_FALSE(reach.never.empty());
@@ -201,12 +205,7 @@ TEST(CapturePlan, ToleranceZeroIsNeverDecidable) {
   const Head& head = Triclops();
   const io::PlanFile plans = io::LoadPlanFile("datasets/plans/triclops-table1.yaml", head);
   TolerancePlan plan = *plans.Find("1");
-  calib::SimulationConfig cfg = calib::LoadSimulationConfig("datasets/triclops-sim/simulation.yaml");
-  const calib::PlanScene scene = calib::SceneFromSimulation(cfg);
-  calib::PlanNoise noise;
-  noise.joint_sigma = Eigen::VectorXd::Constant(head.num_joints(), DegToRad(0.01));
-  const calib::CandidateInformation info =
-      calib::EvaluateCandidates(scene, calib::RandomCandidates(head, 20000, 1), noise, false);
+  const calib::CandidateInformation info = TriclopsSimCandidates(head);
   int index = 0;
   while (head.ErrorLabel(index) != "dtheta[2L]") ++index;
   const calib::Reach before = calib::AnalyseReach(info, plan.ToleranceVector(head), calib::PlanOptions{});
