@@ -12,12 +12,14 @@
 
 #include <algorithm>
 
+#include "model/depth_error.h"
 #include "model/io/head_file.h"
 #include "model/io/plan_file.h"
 #include "model/optimize/barrier.h"
 #include "model/optimize/plan_search.h"
 #include "model/optimize/tolerance_optimizer.h"
 #include "model/units.h"
+#include "random_head.h"
 
 namespace avs::optimize {
 namespace {
@@ -534,6 +536,228 @@ struct TriclopsSearch {
     return d;
   }
 };
+
+// Random heads unlike TRICLOPS (tests/model/random_head.h: skew axes, a fixed offset link, a
+// prismatic slide with a camera on another link, a parallel rig, a random stereo head), a random
+// priced plan with two or three free tolerances (angles and lengths, lengths that may go rough):
+// the optimiser's plan meets the requirement, is no dearer than brute-force enumeration and
+// within 0.1 % of it, and its certified lower bound is never above the enumerated optimum.
+struct RandomProblem {
+  Head head;
+  SweepDomain domain;
+  TolerancePlan plan;
+};
+
+// Axes: every joint alone over its limits, `values` values each; gaze points (any head, parallel
+// rigs included) at `distances` (mm).
+SweepDomain EveryJointDomain(const Head& head, int values, const std::vector<double>& distances) {
+  SweepDomain d;
+  d.base_joints = head.MidJoints();
+  for (int j = 0; j < head.num_joints(); ++j) {
+    SweepAxis a;
+    a.name = head.joints()[j].name;
+    a.joints = {{j, 1.0}};
+    a.lower = head.joints()[j].lower;
+    a.upper = head.joints()[j].upper;
+    a.step = (a.upper - a.lower) / (values - 1) * (1 + 1e-9);
+    a.angular = head.joints()[j].type == JointType::kRevolute;
+    d.axes.push_back(a);
+  }
+  d.point_kind = StudyPointKind::kGaze;
+  d.gaze_distances = distances;
+  return d;
+}
+
+RandomProblem MakeRandomProblem(int trial, std::mt19937_64* rng, int free_count, int values) {
+  std::uniform_real_distribution<double> u01(0, 1);
+  const int family = trial % 4;
+  RandomProblem p{family == 3 ? testing::RandomStereoHead(rng)
+                              : testing::RandomCameraHead(testing::kHeadFamilies[family], rng, 1000),
+                  {}, {}};
+  p.domain = EveryJointDomain(p.head, values, family == 3 ? std::vector<double>{300, 600} : std::vector<double>{700, 1300});
+  p.plan.name = "random";
+  p.plan.cost_models = Table2CostModels();
+  p.plan.conversion.angle_reference_length_mm = 50;  // angles priced over [7.6e-5, 4.1e-3] rad
+  const char* models[] = {"ext_rotational_surface", "hole", "plane", "location", "average"};
+  for (int l = 0; l < p.head.num_links(); ++l) {
+    PlanPart part;
+    part.name = p.head.links()[l].name;
+    part.links = {l};
+    for (int q = 0; q < 4; ++q) {
+      Feature& f = part.features[q];
+      f.cost_model = models[static_cast<int>(u01(*rng) * 5) % 5];
+      f.manufacturing = true;
+      f.tolerance = DhIsAngular(q) ? 1e-4 * (1 + u01(*rng)) : 0.005 * (1 + u01(*rng));
+    }
+    p.plan.parts.push_back(part);
+  }
+  // Free features: distinct (part, parameter), at least one angle and one length.
+  std::vector<std::pair<int, int>> chosen;
+  while (static_cast<int>(chosen.size()) < free_count) {
+    const int part = static_cast<int>(u01(*rng) * p.head.num_links()) % p.head.num_links();
+    int q = static_cast<int>(u01(*rng) * 4) % 4;
+    if (chosen.size() == 0) q = u01(*rng) < 0.5 ? kTheta : kAlpha;
+    if (chosen.size() == 1) q = u01(*rng) < 0.5 ? kD : kR;
+    if (std::find(chosen.begin(), chosen.end(), std::make_pair(part, q)) != chosen.end()) continue;
+    chosen.push_back({part, q});
+    Feature& f = p.plan.parts[part].features[q];
+    f.free = true;
+    if (!DhIsAngular(q) && u01(*rng) < 0.7) f.rough_tolerance = 0.05 * kMillimetresPerInch;
+  }
+  return p;
+}
+
+// A requirement between the error with every variable at its tightest (feasible by construction)
+// and at its geometric mid-range, `fraction` of the way: the optimum lies inside the ranges.
+Requirement MidRangeRequirement(const ToleranceProblem& p, StudyMode mode, double fraction) {
+  Requirement req;
+  req.mode = mode;
+  req.statistical_factor = 1.96 / 3;
+  req.relative = 1;
+  auto worst_ratio = [&](const Eigen::VectorXd& x) {
+    const std::vector<double> e = PointErrors(p, req, p.Tolerances(x));
+    double worst = 0;
+    for (size_t i = 0; i < e.size(); ++i) worst = std::max(worst, e[i] / p.points[i].range);
+    return worst;
+  };
+  Eigen::VectorXd tight(p.num_variables()), mid(p.num_variables());
+  for (int j = 0; j < mid.size(); ++j) {
+    tight[j] = p.variables[j].lower;
+    mid[j] = std::sqrt(p.variables[j].lower * p.variables[j].upper);
+  }
+  const double lo = worst_ratio(tight), hi = worst_ratio(mid);
+  req.relative = lo + fraction * std::max(hi - lo, 0.0) + 1e-6 * lo;
+  return req;
+}
+
+// The cost with every variable at its loosest: what no plan can go below.
+double CostFloor(const ToleranceProblem& p) {
+  Eigen::VectorXd x(p.num_variables());
+  for (int j = 0; j < x.size(); ++j) x[j] = p.variables[j].upper;
+  return p.Cost(x);
+}
+
+// One line per trial: where the optimum sits in each range (0 tightest, 1 loosest) and the tree.
+void PrintTrial(const std::string& what, const ToleranceProblem& p, const OptimizeResult& r, double reference) {
+  std::printf("%s: cost above the floor %.6g (reference %.6g), bound %.6g, %d nodes, x at", what.c_str(),
+              r.cost - CostFloor(p), reference - CostFloor(p), r.lower_bound - CostFloor(p), r.nodes);
+  for (int j = 0; j < p.num_variables(); ++j)
+    std::printf(" %s %.3f%s", p.variables[j].label.c_str(),
+                (r.x[j] - p.variables[j].lower) / (p.variables[j].upper - p.variables[j].lower),
+                r.variables[j].rough_branch ? " (rough)" : "");
+  std::printf("\n");
+}
+
+TEST(RandomHeadOptimize, StatisticalAndWorstModesMatchBruteForce) {
+  std::mt19937_64 rng(2026);
+  int checked = 0;
+  for (int trial = 0; trial < 8; ++trial) {
+    const bool worst = trial >= 4;
+    const RandomProblem rp = MakeRandomProblem(trial, &rng, worst ? 2 : 3, 3);
+    const ToleranceProblem p = BuildProblem(rp.head, rp.domain, rp.plan, 1);
+    SCOPED_TRACE(rp.head.name() + ", trial " + std::to_string(trial));
+    ASSERT_GT(p.points.size(), 8u);
+    const Requirement req = MidRangeRequirement(p, worst ? StudyMode::kWorst : StudyMode::kStatistical, 0.5);
+    const OptimizeResult r = OptimizeTolerances(p, req);
+    ASSERT_TRUE(r.feasible) << "best ratio " << r.best_ratio;
+    const double bf = BruteForce(p, req, worst ? 30 : 20);
+    ASSERT_TRUE(std::isfinite(bf));
+    EXPECT_LE(r.max_ratio, 1 + 1e-6);
+    EXPECT_TRUE(Meets(p, Requirement{req.mode, req.relative * (1 + 1e-6), 0, req.statistical_factor}, r.x));
+    EXPECT_LE(r.cost, bf * (1 + 1e-9)) << "brute force found a cheaper plan";
+    // Within 0.1 % of the brute force on the part of the cost the free tolerances decide (the
+    // fixed features' cost is most of the total).
+    EXPECT_LE((bf - r.cost) / (bf - CostFloor(p)), 1e-3) << "optimiser " << r.cost << " brute force " << bf;
+    EXPECT_LE(r.lower_bound, bf * (1 + 1e-9)) << "a certificate above a feasible plan's cost";
+    EXPECT_LE(r.cost - r.lower_bound, 1e-6 * r.cost);
+    EXPECT_EQ(r.unresolved_nodes, 0);
+    PrintTrial(rp.head.name() + (worst ? " worst" : " statistical"), p, r, bf);
+    ++checked;
+  }
+  EXPECT_EQ(checked, 8);
+}
+
+// Paper signs are not monotone in the tolerances: a full 2-D grid (refined) is the reference.
+TEST(RandomHeadOptimize, PaperModeMatchesGridSearch) {
+  std::mt19937_64 rng(77);
+  for (int trial = 0; trial < 4; ++trial) {
+    const RandomProblem rp = MakeRandomProblem(trial, &rng, 2, 3);
+    const ToleranceProblem p = BuildProblem(rp.head, rp.domain, rp.plan, 1);
+    SCOPED_TRACE(rp.head.name() + ", trial " + std::to_string(trial));
+    const Requirement req = MidRangeRequirement(p, StudyMode::kPaper, 0.5);
+    const OptimizeResult r = OptimizeTolerances(p, req);
+    ASSERT_TRUE(r.feasible) << "best ratio " << r.best_ratio;
+    double best = std::numeric_limits<double>::infinity();
+    Eigen::Vector2d x, bx;
+    double lo[2], hi[2];
+    for (int j = 0; j < 2; ++j) lo[j] = p.variables[j].lower, hi[j] = p.variables[j].upper;
+    const int grid = 200;
+    for (int pass = 0; pass < 3; ++pass) {
+      for (int a = 0; a <= grid; ++a)
+        for (int b = 0; b <= grid; ++b) {
+          x << lo[0] + (hi[0] - lo[0]) * a / grid, lo[1] + (hi[1] - lo[1]) * b / grid;
+          if (!Meets(p, req, x)) continue;
+          const double c = p.Cost(x);
+          if (c < best) best = c, bx = x;
+        }
+      ASSERT_TRUE(std::isfinite(best));
+      for (int j = 0; j < 2; ++j) {
+        const double step = (hi[j] - lo[j]) / grid;
+        lo[j] = std::max(p.variables[j].lower, bx[j] - 3 * step);
+        hi[j] = std::min(p.variables[j].upper, bx[j] + 3 * step);
+      }
+    }
+    PrintTrial(rp.head.name() + " paper", p, r, best);
+    EXPECT_LE(r.max_ratio, 1 + 1e-9);
+    EXPECT_LE(r.cost, best * (1 + 1e-9));
+    EXPECT_LE((best - r.cost) / (best - CostFloor(p)), 1e-3) << r.cost << " vs " << best;
+    EXPECT_LE(r.lower_bound, best * (1 + 1e-9));
+    EXPECT_LE(r.cost - r.lower_bound, 1e-6 * r.cost);
+  }
+}
+
+// avs optimize's whole loop on random heads: the plan it calls verified meets the requirement in
+// the exact perturbed kinematics at every point of the study grid, recomputed here point by
+// point (NominalStudyPoint, PointWithErrors), not from the search's records.
+TEST(RandomHeadOptimize, VerifiedPlanHoldsInTheExactKinematics) {
+  std::mt19937_64 rng(5);
+  for (int trial = 0; trial < 4; ++trial) {
+    const RandomProblem rp = MakeRandomProblem(trial, &rng, 3, 2);
+    const SweepDomain study = EveryJointDomain(rp.head, 4, trial % 4 == 3 ? std::vector<double>{300, 450, 600}
+                                                                          : std::vector<double>{700, 1000, 1300});
+    SCOPED_TRACE(rp.head.name() + ", trial " + std::to_string(trial));
+    const ToleranceProblem coarse = BuildProblem(rp.head, rp.domain, rp.plan, 1);
+    const Requirement req = MidRangeRequirement(coarse, StudyMode::kPaper, 0.5);
+    PlanSearchOptions o;
+    o.rounding.angle_step = DegToRad(0.001);
+    o.rounding.length_step = 0.0001;
+    const PlanSearchResult r = FindVerifiedPlan(rp.head, rp.domain, study, rp.plan, req, o);
+    ASSERT_TRUE(r.feasible);
+    ASSERT_TRUE(r.verified) << "after " << r.rounds << " rounds: " << r.verification.Worst();
+    const Eigen::VectorXd t = r.problem.Tolerances(r.x);
+    DepthErrorWorkspace ws(rp.head);
+    Eigen::VectorXd axis_values, q;
+    const auto grid = study.Grid();
+    size_t evaluated = 0;
+    double worst = 0;
+    for (size_t c = 0; c < study.NumConfigurations(); ++c) {
+      study.Configuration(c, grid, &axis_values, &q);
+      for (size_t i = 0; i < study.NumPoints(); ++i) {
+        Triangulation nominal;
+        if (NominalStudyPoint(rp.head, study, i, q, &ws, false, &nominal) != PointStatus::kOk) continue;
+        const Triangulation exact = PointWithErrors(rp.head, q, t, ErrorModel::kExact, &ws);
+        ASSERT_EQ(exact.status, TriangulationStatus::kOk);
+        worst = std::max(worst, (exact.point - nominal.point).norm() / req.Bound(nominal.point.norm()));
+        ++evaluated;
+      }
+    }
+    std::printf("%s: %d rounds, %zu points added, %zu corrected; exact worst / requirement %.6f (first order %.6f)\n",
+                rp.head.name().c_str(), r.rounds, r.added_points, r.corrected_points, worst, r.verification.first_order);
+    EXPECT_GT(evaluated, study.NumConfigurations());
+    EXPECT_LE(worst, kAcceptRatio);
+    EXPECT_NEAR(worst, r.verification.exact, 1e-9 * worst);
+  }
+}
 
 // Worst mode, 50 %: the exact model exceeds the first order near parallel rays, which made the
 // old loop end VIOLATED. The search must end verified, and the plan it returns must hold when
