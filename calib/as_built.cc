@@ -328,24 +328,37 @@ std::string CheckReport::DecisionRule() const {
 
 std::string CheckReport::Format(const Head& model, const io::FileUnits& units) const {
   std::ostringstream s;
-  char buf[400];
   s << DecisionRule();
   s << "noise: " << noise << "\n";
   if (!trusted) s << "the noise model cannot be trusted: no PASS or FAIL is given\n";
-  std::snprintf(buf, sizeof buf, "%-10s %-18s %14s %14s %14s  %s\n", "part", "parameter", "value", "sigma", "tolerance", "error verdict");
-  s << buf;
+  // Columns as wide as the longest part name, error label and unit (names are the user's: a
+  // fixed width would break the table, a fixed buffer would cut them).
+  size_t part_w = 4, label_w = 9, unit_w = std::max(units.angle.name.size(), units.length.name.size());
+  for (const CheckLine& l : lines) {
+    part_w = std::max(part_w, l.part.size());
+    label_w = std::max(label_w, model.ErrorLabel(4 * l.link + l.parameter).size());
+  }
+  auto left = [](const std::string& text, size_t w) { return text + std::string(w > text.size() ? w - text.size() : 0, ' '); };
+  auto right = [](const std::string& text, size_t w) { return std::string(w > text.size() ? w - text.size() : 0, ' ') + text; };
+  auto number = [&](double v, const std::string& unit) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%11.6f", v);
+    return std::string(buf) + " " + left(unit, unit_w);
+  };
+  const size_t value_w = 12 + unit_w;
+  s << left("part", part_w) << " " << left("parameter", label_w) << " " << right("value", value_w) << " "
+    << right("sigma", value_w) << " " << right("tolerance", value_w) << "  error verdict\n";
   for (const CheckLine& l : lines) {
     const bool ang = DhIsAngular(l.parameter);
     const double scale = ang ? units.angle.radians : units.length.millimetres;
     const std::string unit = ang ? units.angle.name : units.length.name;
-    const std::string label = model.ErrorLabel(4 * l.link + l.parameter);
+    s << left(l.part, part_w) << " " << left(model.ErrorLabel(4 * l.link + l.parameter), label_w) << " ";
     if (l.determined && std::isfinite(l.sigma))
-      std::snprintf(buf, sizeof buf, "%-10s %-18s %11.6f %-2s %11.6f %-2s %11.6f %-2s  %s\n", l.part.c_str(), label.c_str(),
-                    l.value / scale, unit.c_str(), l.sigma / scale, unit.c_str(), l.tolerance / scale, unit.c_str(), VerdictName(l.verdict));
+      s << number(l.value / scale, unit) << " " << number(l.sigma / scale, unit) << " " << number(l.tolerance / scale, unit)
+        << "  " << VerdictName(l.verdict) << "\n";
     else
-      std::snprintf(buf, sizeof buf, "%-10s %-18s %14s %14s %11.6f %-2s  not measured on its own\n", l.part.c_str(),
-                    label.c_str(), "-", "-", l.tolerance / scale, unit.c_str());
-    s << buf;
+      s << right("-", value_w) << " " << right("-", value_w) << " " << number(l.tolerance / scale, unit)
+        << "  not measured on its own\n";
   }
   s << "parts:\n";
   for (const PartVerdict& p : parts) s << "  " << p.name << ": " << VerdictName(p.verdict) << " — " << p.reason << "\n";

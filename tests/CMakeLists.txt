@@ -99,6 +99,7 @@ if(AVS_BUILD_APPS)
       calib/target_test.cc
       calib/verdict_statistics_test.cc
       calib/verdict_adversarial_test.cc
+      calib/random_head_pipeline_test.cc
     LIBS avs_calib avs_test_support opencv_imgcodecs)
   add_dependencies(calib_tests avs)
 endif()
