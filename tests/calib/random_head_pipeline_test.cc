@@ -148,6 +148,7 @@ void RunPipeline(testing::HeadFamily family, uint64_t seed, int* passes, int* fa
   const PartVerdicts v = ParseCheck(check.output);
   ASSERT_EQ(static_cast<int>(v.parts.size()), head.num_links()) << check.output;
   bool any_out = false;
+  int run_fails = 0;
   for (int l = 0; l < head.num_links(); ++l) {
     bool out = false;
     for (int q = 0; q < 4; ++q) {
@@ -159,10 +160,12 @@ void RunPipeline(testing::HeadFamily family, uint64_t seed, int* passes, int* fa
     if (verdict == "PASS") EXPECT_FALSE(out) << "false PASS of " << head.links()[l].name << "\n" << check.output;
     if (verdict == "FAIL") EXPECT_TRUE(out) << "false FAIL of " << head.links()[l].name << "\n" << check.output;
     *passes += verdict == "PASS";
-    *fails += verdict == "FAIL";
+    run_fails += verdict == "FAIL";
   }
+  *fails += run_fails;
   if (v.head_fail) EXPECT_TRUE(any_out) << check.output;
-  EXPECT_EQ(check.status == 1, v.head_fail || *fails > 0 || check.output.find(": FAIL") != std::string::npos);
+  // Exit status 1 exactly when a part or the head FAILs (apps/exit_status.h).
+  EXPECT_EQ(check.status == 1, v.head_fail || run_fails > 0) << check.output;
 
   // Measured values against the truth, read back from the file the user gets (inches, degrees).
   const std::string text = testing::ReadFile(d + "/as-built.yaml");
@@ -190,6 +193,18 @@ TEST(RandomHeadPipelineSlow, CheckVerdictsAndMeasuredValuesMatchTheTruth) {
   // Not vacuous: the verdicts and the values above were actually exercised.
   EXPECT_GT(fails, 0);
   EXPECT_GT(measured, 10);
+}
+
+// More seeds and all three families, for exploring (not run by ctest):
+//   AVS_PIPELINE_SEEDS=10 build/tests/calib_tests --gtest_also_run_disabled_tests \
+//     --gtest_filter='RandomHeadPipelineSlow.DISABLED_Explore'
+TEST(RandomHeadPipelineSlow, DISABLED_Explore) {
+  const char* n = getenv("AVS_PIPELINE_SEEDS");
+  const int seeds = n ? std::atoi(n) : 5;
+  int passes = 0, fails = 0, measured = 0;
+  for (testing::HeadFamily family : testing::kHeadFamilies)
+    for (int seed = 100; seed < 100 + seeds; ++seed) RunPipeline(family, seed, &passes, &fails, &measured);
+  std::printf("random-head pipeline: %d PASS, %d FAIL, %d link errors measured\n", passes, fails, measured);
 }
 
 }  // namespace
