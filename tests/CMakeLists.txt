@@ -116,6 +116,7 @@ if(AVS_BUILD_APPS)
       apps/terminal_test.cc
       apps/validation_cli_test.cc
       apps/check_adversarial_test.cc
+      apps/random_head_design_test.cc
     LIBS avs_model avs_model_io avs_test_support nlohmann_json::nlohmann_json)
   add_dependencies(app_tests avs)
 endif()
