@@ -239,10 +239,15 @@ int Run() {
     const TolerancePlan* ref = compare ? compare->Find(spec.from_plan) : nullptr;
     if (!ref) ref = plans.Find(spec.from_plan);
     if (!ref) throw std::runtime_error("--requirement: no plan '" + spec.from_plan + "' in --compare or --plans");
+    // "No worse" in the study's metric: the plan's largest relative error for a relative study,
+    // its largest |E| (mm) for an absolute or working-distance one (|E|/D with one D for every
+    // point is the absolute error scaled). A relative bound in an absolute study would let the
+    // optimum exceed the plan's largest |E| at the far points.
+    const bool relative = verification.metric == ErrorMetric::kRelative;
     Requirement probe = req;
-    probe.relative = 1;
+    (relative ? probe.relative : probe.absolute_mm) = 1;
     const SweepResult r = Verify(head, verification, ref->ToleranceVector(head), mode, model, "plan " + ref->name);
-    req.relative = optimize::SweepRatio(r, mode, probe);
+    (relative ? req.relative : req.absolute_mm) = optimize::SweepRatio(r, mode, probe);
   } else if (!rs.empty() && rs.back() == '%') {
     req.relative = ParseValue(rs.substr(0, rs.size() - 1), "a percentage") / 100;
   } else if (const size_t at = rs.find('@'); at != std::string::npos) {
