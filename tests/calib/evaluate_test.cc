@@ -15,6 +15,9 @@
 #include "calib/evaluate.h"
 #include "calib/identify_input.h"
 #include "identify_synthetic.h"
+#include "model/units.h"
+#include "random_capture.h"
+#include "random_head.h"
 #include "model/io/head_writer.h"
 
 namespace avs {
@@ -116,6 +119,55 @@ TEST(Evaluate, HeldOutIdentifiedHeadPredictsLikeTheTruth) {
       EXPECT_NE(text.find(name), std::string::npos);
       EXPECT_NE(json.find(name), std::string::npos);
     }
+  }
+}
+
+// The same on heads unlike TRICLOPS (tests/model/random_head.h: skew axes with a fixed offset
+// link, a prismatic slide with cameras on two links, a parallel rig), their head files written by
+// the head writer: on held-out frames the identified head predicts the corners as well as the
+// true head (RMS within 10 %; both at the noise) and triangulates them onto the board
+// within 1.5x the true head's error; the nominal head does neither.
+TEST(Evaluate, HeldOutOnRandomHeads) {
+  const io::FileUnits mm_deg{*ParseLengthUnit("mm"), *ParseAngleUnit("deg")};
+  for (testing::HeadFamily family : testing::kHeadFamilies) {
+    SCOPED_TRACE(testing::HeadFamilyName(family));
+    std::mt19937_64 rng(41);
+    const Head head = testing::RandomCameraHead(family, &rng, 1000);
+    testing::RandomCaptureOptions o;
+    o.frames = 30;
+    o.held_out_frames = 20;
+    o.seed = 5;
+    const testing::RandomCapture cap = testing::MakeRandomCapture(head, testing::RandomErrors(head, &rng, DegToRad(0.5), 1.0), o);
+    IdentifyOptions io;
+    io.joint_noise = testing::EncoderSigma(head, o);
+    const IdentificationResult r = IdentifyHead(cap.data, io);
+    ASSERT_TRUE(r.converged) << r.message;
+    io::AsBuiltBlock b = MakeAsBuiltBlock(r, "evaluate_test");
+    AddTargetAndIntrinsics(r, &b);
+    const std::string text = io::FormatHeadFile(head, mm_deg, "random head", "evaluate_test");
+    const io::HeadFile ab = io::ParseHeadFile(io::YamlNode::LoadString(io::FormatAsBuiltHeadFile(text, head, mm_deg, b), "as-built.yaml"));
+    ASSERT_TRUE(ab.as_built);
+    calib::GroundTruth truth;
+    truth.link_errors = cap.link_errors;
+    truth.link_from_camera = cap.link_from_camera;
+    truth.base_from_targets = {cap.base_from_target};
+    const HeldOutEvaluation e =
+        EvaluateModels(cap.held_out, ModelsForEvaluation(ab, head, cap.held_out.intrinsics, truth), EvaluateOptions{});
+    ASSERT_EQ(e.models.size(), 3u);
+    const ModelEvaluation &nominal = Find(e, "nominal"), &built = Find(e, "as-built"), &true_head = Find(e, "true");
+    EXPECT_TRUE(built.converged && true_head.converged && nominal.converged);
+    EXPECT_LE(built.rms, 1.1 * true_head.rms) << e.Format();
+    // The true head's residual is the noise: 0.3 px of pixel noise and the encoders' 0.02° (about
+    // 0.3 px at 1 m and 800 px focal length), about 0.42 px together.
+    EXPECT_GT(true_head.rms, o.pixel_noise);
+    EXPECT_LT(true_head.rms, 0.5);
+    EXPECT_GT(nominal.rms, 3 * true_head.rms) << e.Format();
+    ASSERT_GT(built.triangulation.corners, 100);
+    EXPECT_LE(built.triangulation.rms, 1.5 * true_head.triangulation.rms) << e.Format();
+    EXPECT_GT(nominal.triangulation.rms, 1.5 * true_head.triangulation.rms) << e.Format();  // measured 1.9-17x
+    std::printf("%s: held-out RMS px nominal %.3f, as-built %.3f, true %.3f; triangulation RMS mm %.3f %.3f %.3f\n",
+                testing::HeadFamilyName(family), nominal.rms, built.rms, true_head.rms, nominal.triangulation.rms,
+                built.triangulation.rms, true_head.triangulation.rms);
   }
 }
 
