@@ -17,6 +17,9 @@
 #include "model/units.h"
 
 DEFINE_string(sensitivity_plan, "", "plan whose sensitivity ranking is printed (default: the first)");
+DEFINE_bool(worst_signs, false,
+            "also compute the worst-sign column when the headline mode is paper or statistical (the exact "
+            "search, most of a sweep's work; always on with --mode worst)");
 
 namespace avs::app {
 namespace {
@@ -65,8 +68,9 @@ int Run() {
   const StudyMode mode = ParseStudyMode(FLAGS_mode);
   SweepOptions options;
   options.model = model;
-  // The exact worst-sign search is most of a sweep's work: only when the worst mode is asked for.
-  options.worst = mode == StudyMode::kWorst;
+  // The exact worst-sign search is most of a sweep's work: only when the worst mode or its column
+  // is asked for.
+  options.worst = mode == StudyMode::kWorst || FLAGS_worst_signs;
   options.monte_carlo = MonteCarloFromFlags();
   options.threads = FLAGS_threads;
 
@@ -177,7 +181,7 @@ int Run() {
               << (model == ErrorModel::kFirstOrder ? "exact maximum of the linear model"
                                                    : "first-order worst signs evaluated with the " +
                                                          std::string(ErrorModelName(model)) + " model, not a bound")
-              << (options.worst ? "" : "; not computed: give --mode worst")
+              << (options.worst ? "" : "; not computed: give --mode worst or --worst_signs")
               << "); RSS: root-sum-square stack; MC: Monte Carlo percentile of |E|. Errors: "
               << MetricDescription(hf, domain) << ".\n";
     // The headline mode against depth (the maximum alone depends on the grid and the nearest point).
@@ -247,7 +251,16 @@ int Run() {
         if (ab.determined[k]) cov(k, k) = ab.link_error_sigma[k] * ab.link_error_sigma[k];
     }
     int undetermined = 0;
-    for (int k = 0; k < hf.head.num_errors(); ++k) undetermined += ab.determined[k] ? 0 : 1;
+    // Those that trade with the target pose move the whole head against the base frame (the
+    // first joint's zero, its offset along its axis): the compensated cameras are right relative
+    // to one another and to the target, but points they triangulate may be turned or shifted in
+    // the base frame by as much as those errors are. The covariance cannot show that.
+    std::vector<std::string> base_frame_unmeasured;
+    for (int k = 0; k < hf.head.num_errors(); ++k) {
+      undetermined += ab.determined[k] ? 0 : 1;
+      if (!ab.determined[k] && k < static_cast<int>(ab.weak.size()) && ab.weak[k].find("target") != std::string::npos)
+        base_frame_unmeasured.push_back(hf.head.ErrorLabel(k));
+    }
     const bool with_mounts = cov.rows() > hf.head.num_errors();
     SweepInput comp;
     comp.covariance = cov;
@@ -263,11 +276,20 @@ int Run() {
               << " mm (uncertainty of the identified link errors" << (with_mounts ? " and mounts" : "")
               << "); " << undetermined
               << " undetermined parameter(s): absorbed by the mounts and the target pose, so they do not "
-                 "change the cameras' relative poses\n";
+                 "change the cameras' relative poses";
+    if (!base_frame_unmeasured.empty()) {
+      std::cout << "; of them";
+      for (const std::string& l : base_frame_unmeasured) std::cout << " " << l;
+      std::cout << " trade with the target pose: points triangulated by the compensated model may be turned or "
+                   "shifted in the base frame by as much as these errors are, which the figure above does not "
+                   "include (another target placement or a measured target pose would measure them)";
+    }
+    std::cout << "\n";
     out["as_built"] = {{"source", ab.source},
                        {"uncompensated", SummaryJson(hf, domain, uncompensated, uncompensated.fixed)},
                        {"compensated_rms", SummaryJson(hf, domain, compensated, compensated.covariance)},
                        {"undetermined_parameters", undetermined},
+                       {"base_frame_unmeasured", base_frame_unmeasured},
                        {"covariance_includes_mounts", with_mounts}};
   }
 
@@ -311,7 +333,7 @@ AVS_COMMAND("design", "depth-error study of tolerance plans: max errors, where, 
             "--mode paper --model first-order --json design.json",
             {"head", "plans", "plan", "mode", "model", "json", "csv", "threads", "seed", "progress", "steps",
              "path_steps", "image_point", "gaze_distances", "workspace_points", "field_of_view", "depth_range",
-             "metric", "working_distance", "mc_samples", "mc_distribution", "mc_percentile", "sensitivity_plan",
+             "metric", "working_distance", "mc_samples", "mc_distribution", "mc_percentile", "sensitivity_plan", "worst_signs",
              "as_built", "allow_large"},
             Run);
 

@@ -33,6 +33,19 @@ void UnitOf(const IdentifyLayout& layout, const ReportContext& ctx, int i, doubl
 nlohmann::json Num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
 // The per-error verdict column (a part's verdict is `avs check`'s, calib/as_built.h).
+// The JSON's "kind" of a parameter: what apps/report counts as a link error.
+const char* ParameterKindName(IdentifyLayout::Kind kind) {
+  switch (kind) {
+    case IdentifyLayout::Kind::kLinkError: return "link_error";
+    case IdentifyLayout::Kind::kMount: return "mount";
+    case IdentifyLayout::Kind::kTarget: return "target";
+    case IdentifyLayout::Kind::kIntrinsics: return "intrinsics";
+    case IdentifyLayout::Kind::kDevice: return "device";
+    case IdentifyLayout::Kind::kTool: return "tool";
+  }
+  return "?";
+}
+
 std::string VerdictOf(const IdentificationResult& r, const ReportContext& ctx, int i, double k) {
   if (!r.measured[i]) return "UNDETERMINED";
   if (!r.layout.IsLinkError(i) || ctx.tolerance.size() == 0) return "";
@@ -298,7 +311,8 @@ std::string FormatIdentificationJson(const IdentificationResult& r, const Captur
   nlohmann::json params = nlohmann::json::array();
   for (int i = 0; i < r.layout.size(); ++i) {
     // "determined" kept beside "measured" (same meaning) for readers of schema 1 (apps/report).
-    nlohmann::json o = {{"name", r.layout.labels[i]}, {"measured", static_cast<bool>(r.measured[i])},
+    nlohmann::json o = {{"name", r.layout.labels[i]}, {"kind", ParameterKindName(r.layout.KindOf(i))},
+                        {"measured", static_cast<bool>(r.measured[i])},
                         {"determined", static_cast<bool>(r.measured[i])},
                         {"value", r.measured[i] ? Num(r.estimate[i]) : nullptr},
                         {"sigma", r.measured[i] ? Num(r.sigma[i]) : nullptr}, {"verdict", VerdictOf(r, ctx, i, k)}};

@@ -24,11 +24,13 @@ import io
 import json
 import math
 import os
+import re
 import sys
 import tempfile
 
 SUPPORTED_SCHEMA_VERSIONS = (1, 2)
 VERDICT_COLOURS = {"PASS": "#2e7d32", "FAIL": "#c62828", "UNDETERMINED": "#9e9e9e"}
+LINK_ERROR_LABEL = re.compile(r"^(dtheta|dd|dr|dalpha)\[")  # model/head.h ErrorLabel
 # The sweep CSV's per-configuration columns: plan, configuration, image_point, <one column per
 # study axis, named <axis>_<unit>>, status, then the results.
 CSV_LEADING = ("plan", "configuration", "image_point")
@@ -328,7 +330,10 @@ def summarise(design, optimize, identify, check, ab):
                     + ("" if s["optimal"]["verified"] in (True, None) else "  ** NOT verified **"))
     if identify:
         params = identify.need("parameters")
-        link = [p for p in params if p.get("verdict")]  # link errors (mounts and the target have none)
+        # Link errors by their "kind" (files before it: by the label, dtheta[...] dd[...] dr[...]
+        # dalpha[...]; mounts and targets carry verdicts too, so a verdict does not say it).
+        link = [p for p in params
+                if p.get("kind", "link_error" if LINK_ERROR_LABEL.match(str(p.get("name", ""))) else "other") == "link_error"]
         s["identify"] = {"rms_before_px": identify.need("rms_before_px"), "rms_after_px": identify.need("rms_after_px"),
                          "link_errors": len(link),
                          "link_errors_identified": sum(1 for p in link if p.get("determined")),

@@ -115,6 +115,12 @@ void SummaryMatchesTheJsonOutputs(const MainJob& j) {
   EXPECT_DOUBLE_EQ(s["plan1"]["max_relative_error_percent"].get<double>(),
                    plan1["max_relative_error_percent"].get<double>());
   EXPECT_DOUBLE_EQ(s["plan1"]["relative_cost"].get<double>(), plan1["relative_cost"].get<double>());
+  // The worst-sign bound the as-built head is compared with (it vanished from the summary once,
+  // when avs design stopped computing worst signs in paper mode: run-main gives --worst_signs).
+  ASSERT_TRUE(s["plan1"]["worst_max_relative_error_percent"].is_number());
+  EXPECT_DOUBLE_EQ(s["plan1"]["worst_max_relative_error_percent"].get<double>(),
+                   plan1["modes"]["worst"]["max_relative_error_percent"].get<double>());
+  EXPECT_NE(j.output.find("plan 1's worst-mode bound"), std::string::npos);
 
   EXPECT_DOUBLE_EQ(s["optimal"]["cost"].get<double>(), opt["optimal"]["cost"].get<double>());
   EXPECT_DOUBLE_EQ(s["optimal"]["max_relative_error_percent"].get<double>(),
@@ -124,12 +130,12 @@ void SummaryMatchesTheJsonOutputs(const MainJob& j) {
 
   EXPECT_DOUBLE_EQ(s["identify"]["rms_before_px"].get<double>(), ident["rms_before_px"].get<double>());
   EXPECT_DOUBLE_EQ(s["identify"]["rms_after_px"].get<double>(), ident["rms_after_px"].get<double>());
-  int links = 0, identified = 0;
-  for (const auto& p : ident["parameters"]) {
-    if (p["verdict"].get<std::string>().empty()) continue;  // mounts and target: not link errors
-    ++links;
-    identified += p["determined"].get<bool>() ? 1 : 0;
-  }
+  // TRICLOPS has 5 links, so 20 link errors (mounts and the target pose are not link errors: the
+  // summary once counted them, "10 of 38"); which are measured, from avs check's lines.
+  const int links = 20;
+  ASSERT_EQ(check["lines"].size(), 20u);
+  int identified = 0;
+  for (const auto& l : check["lines"]) identified += l["determined"].get<bool>() ? 1 : 0;
   EXPECT_EQ(s["identify"]["link_errors"].get<int>(), links);
   EXPECT_EQ(s["identify"]["link_errors_identified"].get<int>(), identified);
   EXPECT_EQ(s["identify"]["link_errors_undetermined"].get<int>(), links - identified);

@@ -368,6 +368,74 @@ TEST(TaskSpaceStudy, RandomHeadsFirstOrderAgreesWithExactToSecondOrder) {
   EXPECT_GE(studied, 2);
 }
 
+// The covariance column (an identified head's compensated error: rms |E| = sqrt(tr(J Σ Jᵀ)) with
+// J = [G | ∂P/∂ξ_c], link errors then a pose correction per camera, right-multiplied in the
+// camera frame) against a Monte Carlo of the exact model: link errors and camera corrections
+// drawn from N(0, Σ) with correlations, each draw's head built (nominal + errors, mounts
+// link_from_camera·exp(ξ_c)) and its point triangulated exactly; the rms of |P − P^N| over the
+// draws. Random heads with cameras on different links and a random stereo head, gaze points.
+TEST(Sweep, CovarianceRmsMatchesMonteCarloOfTheExactModel) {
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> normal(0, 1);
+  int compared = 0;
+  double worst_ratio = 0;
+  for (int trial = 0; trial < 6; ++trial) {
+    testing::RandomHeadOptions ho;
+    ho.shared_links = 1 + trial % 2;
+    const Head head = trial % 3 == 2 ? testing::RandomStereoHead(&rng) : testing::RandomHead(&rng, ho);
+    SweepDomain d;
+    d.base_joints = testing::RandomJoints(head, &rng);
+    d.point_kind = StudyPointKind::kGaze;
+    d.gaze_distances = {300, 700, 1500};
+    const int n = head.num_errors(), m = n + 6 * head.num_cameras();
+    // Σ = D·(B·Bᵀ/m)·D: correlated, σ about 1e-4 rad and 0.01 mm per coordinate.
+    Eigen::VectorXd scale(m);
+    for (int k = 0; k < m; ++k) {
+      const bool angle = k < n ? DhIsAngular(k % 4) : (k - n) % 6 >= 3;
+      scale[k] = angle ? 1e-4 : 0.01;
+    }
+    const Eigen::MatrixXd b = Eigen::MatrixXd::NullaryExpr(m, m, [&] { return normal(rng); });
+    const Eigen::MatrixXd sigma = scale.asDiagonal() * (b * b.transpose() / m) * scale.asDiagonal();
+    SweepInput in;
+    in.covariance = sigma;
+    const SweepResult predicted = RunSweep(head, d, in, {});
+    if (predicted.coverage.valid < 2) continue;  // random mounts that look away from each other
+    const Eigen::MatrixXd l = sigma.llt().matrixL();
+    const int draws = 3000;
+    std::vector<double> sum_sq(predicted.records.size(), 0);
+    for (int s = 0; s < draws; ++s) {
+      const Eigen::VectorXd x = l * Eigen::VectorXd::NullaryExpr(m, [&] { return normal(rng); });
+      std::vector<Eigen::Isometry3d> mounts;
+      for (int c = 0; c < head.num_cameras(); ++c) {
+        const Eigen::Vector3d v = x.segment<3>(n + 6 * c), w = x.segment<3>(n + 6 * c + 3);
+        Eigen::Isometry3d correction = Eigen::Isometry3d::Identity();
+        if (w.norm() > 0) correction.linear() = Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix();
+        correction.translation() = v;
+        mounts.push_back(head.cameras()[c].link_from_camera * correction);
+      }
+      const Head drawn = head.WithErrors(x.head(n), mounts);
+      SweepInput exact;
+      exact.true_head = &drawn;
+      SweepOptions o;
+      o.model = ErrorModel::kExact;
+      o.worst = false;
+      const SweepResult r = RunSweep(head, d, exact, o);
+      for (size_t i = 0; i < r.records.size(); ++i)
+        if (r.records[i].status == PointStatus::kOk) sum_sq[i] += r.records[i].fixed_error.squaredNorm();
+    }
+    for (size_t i = 0; i < predicted.records.size(); ++i) {
+      if (predicted.records[i].status != PointStatus::kOk) continue;
+      const double mc = std::sqrt(sum_sq[i] / draws), p = predicted.records[i].covariance_rms;
+      // The rms of 3000 draws is within ~2 % of its expectation (χ-type spread, 3 dof).
+      worst_ratio = std::max(worst_ratio, std::abs(mc / p - 1));
+      EXPECT_NEAR(mc / p, 1.0, 0.06) << "trial " << trial << " point " << i << ": Monte Carlo " << mc << " mm, predicted " << p;
+      ++compared;
+    }
+  }
+  std::printf("%d points: Monte Carlo rms / predicted within %.3f of 1\n", compared, worst_ratio);
+  EXPECT_GE(compared, 6);
+}
+
 // Visibility: in front of every camera and inside the stated half-angles, checked here with the
 // angles computed by hand for the parallel rig at pan = tilt = 0 (cameras at x = ±60 mm along the
 // baseline, looking along the gaze).
