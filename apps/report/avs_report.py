@@ -290,6 +290,13 @@ def mode_max(design, plan, mode):
     return None if m is None else design.need("max_relative_error_percent", obj=m, where=f"modes.{mode}")
 
 
+def is_link_error(p):
+    """A parameter of identify.json that is a link error: by its "kind" (files before it: by the
+    label, dtheta[...] dd[...] dr[...] dalpha[...]; mounts and targets carry verdicts too)."""
+    kind = p.get("kind")
+    return kind == "link_error" if kind is not None else bool(LINK_ERROR_LABEL.match(str(p.get("name", ""))))
+
+
 def label(text):
     return f"{text:<20}"
 
@@ -330,10 +337,7 @@ def summarise(design, optimize, identify, check, ab):
                     + ("" if s["optimal"]["verified"] in (True, None) else "  ** NOT verified **"))
     if identify:
         params = identify.need("parameters")
-        # Link errors by their "kind" (files before it: by the label, dtheta[...] dd[...] dr[...]
-        # dalpha[...]; mounts and targets carry verdicts too, so a verdict does not say it).
-        link = [p for p in params
-                if p.get("kind", "link_error" if LINK_ERROR_LABEL.match(str(p.get("name", ""))) else "other") == "link_error"]
+        link = [p for p in params if is_link_error(p)]
         s["identify"] = {"rms_before_px": identify.need("rms_before_px"), "rms_after_px": identify.need("rms_after_px"),
                          "link_errors": len(link),
                          "link_errors_identified": sum(1 for p in link if p.get("determined")),
@@ -629,7 +633,7 @@ def check_lines(identify, check):
         return [dict(l, determined=l.get("sigma") is not None) for l in check.data["lines"]], check.get("k", default=1.96)
     out = []
     for p in (identify.get("parameters", default=[]) if identify else []):
-        if p.get("verdict"):  # link errors; mounts and target have no verdict
+        if is_link_error(p):
             out.append({"part": "", "parameter": p["name"], "value": p.get("value") or 0.0, "sigma": p.get("sigma"),
                         "tolerance": p.get("tolerance"), "verdict": p["verdict"], "determined": p.get("determined")})
     return out, 1.96
