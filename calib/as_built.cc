@@ -10,6 +10,8 @@
 #include <set>
 #include <sstream>
 
+#include "model/text_columns.h"
+
 namespace avs {
 
 std::string WeakDirectionNote(const IdentificationResult& r, int i) {
@@ -338,26 +340,20 @@ std::string CheckReport::Format(const Head& model, const io::FileUnits& units) c
     part_w = std::max(part_w, l.part.size());
     label_w = std::max(label_w, model.ErrorLabel(4 * l.link + l.parameter).size());
   }
-  auto left = [](const std::string& text, size_t w) { return text + std::string(w > text.size() ? w - text.size() : 0, ' '); };
-  auto right = [](const std::string& text, size_t w) { return std::string(w > text.size() ? w - text.size() : 0, ' ') + text; };
-  auto number = [&](double v, const std::string& unit) {
-    char buf[64];
-    std::snprintf(buf, sizeof buf, "%11.6f", v);
-    return std::string(buf) + " " + left(unit, unit_w);
-  };
+  auto number = [&](double v, const std::string& unit) { return FixedNumber(v, 6, 11) + " " + PadRight(unit, unit_w); };
   const size_t value_w = 12 + unit_w;
-  s << left("part", part_w) << " " << left("parameter", label_w) << " " << right("value", value_w) << " "
-    << right("sigma", value_w) << " " << right("tolerance", value_w) << "  error verdict\n";
+  s << PadRight("part", part_w) << " " << PadRight("parameter", label_w) << " " << PadLeft("value", value_w) << " "
+    << PadLeft("sigma", value_w) << " " << PadLeft("tolerance", value_w) << "  error verdict\n";
   for (const CheckLine& l : lines) {
     const bool ang = DhIsAngular(l.parameter);
     const double scale = ang ? units.angle.radians : units.length.millimetres;
     const std::string unit = ang ? units.angle.name : units.length.name;
-    s << left(l.part, part_w) << " " << left(model.ErrorLabel(4 * l.link + l.parameter), label_w) << " ";
+    s << PadRight(l.part, part_w) << " " << PadRight(model.ErrorLabel(4 * l.link + l.parameter), label_w) << " ";
     if (l.determined && std::isfinite(l.sigma))
       s << number(l.value / scale, unit) << " " << number(l.sigma / scale, unit) << " " << number(l.tolerance / scale, unit)
         << "  " << VerdictName(l.verdict) << "\n";
     else
-      s << right("-", value_w) << " " << right("-", value_w) << " " << number(l.tolerance / scale, unit)
+      s << PadLeft("-", value_w) << " " << PadLeft("-", value_w) << " " << number(l.tolerance / scale, unit)
         << "  not measured on its own\n";
   }
   s << "parts:\n";
@@ -401,3 +397,4 @@ std::string CheckReport::Json(const Head& h) const {
 }
 
 }  // namespace avs
+

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "calib/as_built.h"
+#include "model/text_columns.h"
 
 namespace avs {
 
@@ -32,7 +33,6 @@ void UnitOf(const IdentifyLayout& layout, const ReportContext& ctx, int i, doubl
 
 nlohmann::json Num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
-// The per-error verdict column (a part's verdict is `avs check`'s, calib/as_built.h).
 // The JSON's "kind" of a parameter: what apps/report counts as a link error.
 const char* ParameterKindName(IdentifyLayout::Kind kind) {
   switch (kind) {
@@ -46,6 +46,7 @@ const char* ParameterKindName(IdentifyLayout::Kind kind) {
   return "?";
 }
 
+// The per-error verdict column (a part's verdict is `avs check`'s, calib/as_built.h).
 std::string VerdictOf(const IdentificationResult& r, const ReportContext& ctx, int i, double k) {
   if (!r.measured[i]) return "UNDETERMINED";
   if (!r.layout.IsLinkError(i) || ctx.tolerance.size() == 0) return "";
@@ -174,12 +175,22 @@ std::string FormatIdentificationReport(const IdentificationResult& r, const Capt
   s << buf;
   s << "\nparameters";
   if (ctx.tolerance.size()) {
-    std::snprintf(buf, sizeof buf, " (verdicts against plan '%s' at confidence %.3g, k = %.3f)", ctx.plan_name.c_str(), ctx.confidence, k);
-    s << buf;
+    std::snprintf(buf, sizeof buf, " at confidence %.3g, k = %.3f)", ctx.confidence, k);
+    s << " (verdicts against plan '" << ctx.plan_name << "'" << buf;
   }
   s << ":\n";
-  std::snprintf(buf, sizeof buf, "  %-24s %16s %14s %14s  %s\n", "parameter", "value", "sigma", "tolerance", "verdict");
-  s << buf;
+  // Columns as wide as the longest label and unit (the user's link and camera names).
+  size_t label_w = 9, unit_w = 2;
+  for (int i = 0; i < r.layout.size(); ++i) {
+    double scale;
+    std::string unit;
+    UnitOf(r.layout, ctx, i, &scale, &unit);
+    label_w = std::max(label_w, r.layout.labels[i].size());
+    unit_w = std::max(unit_w, unit.size());
+  }
+  const size_t value_w = 12 + unit_w;
+  s << "  " << PadRight("parameter", label_w) << " " << PadLeft("value", value_w) << " " << PadLeft("sigma", value_w) << " "
+    << PadLeft("tolerance", value_w) << "  verdict\n";
   if (!r.noise.trusted)
     s << "  (the noise model is not trusted: every sigma below assumes noise the data contradict, so it is not an "
          "uncertainty to use, and no verdict is given)\n";
@@ -187,23 +198,19 @@ std::string FormatIdentificationReport(const IdentificationResult& r, const Capt
     double scale;
     std::string unit;
     UnitOf(r.layout, ctx, i, &scale, &unit);
-    const std::string tol = r.layout.IsLinkError(i) && ctx.tolerance.size() ? [&] {
-      char t[40];
-      std::snprintf(t, sizeof t, "%11.6f %-2s", ctx.tolerance[i] / scale, unit.c_str());
-      return std::string(t);
-    }() : std::string(14, ' ');
-    const double shown = r.estimate[i];
-    if (r.measured[i]) {
-      std::snprintf(buf, sizeof buf, "  %-24s %13.6f %-2s %11.6f %-2s %s  %s\n", r.layout.labels[i].c_str(), shown / scale,
-                    unit.c_str(), r.sigma[i] / scale, unit.c_str(), tol.c_str(), VerdictOf(r, ctx, i, k).c_str());
-    } else if (unseen[i]) {
-      std::snprintf(buf, sizeof buf, "  %-24s %16s %14s %s  not seen by any observation (held at %.4g)\n",
-                    r.layout.labels[i].c_str(), "-", "-", tol.c_str(), r.estimate[i] / scale);
-    } else {
-      std::snprintf(buf, sizeof buf, "  %-24s %16s %14s %s  not measured on its own (shown at %.4g in this gauge)\n",
-                    r.layout.labels[i].c_str(), "-", "-", tol.c_str(), r.estimate[i] / scale);
-    }
-    s << buf;
+    auto number = [&](double v) { return FixedNumber(v, 6, 11) + " " + PadRight(unit, unit_w); };
+    const std::string tol = r.layout.IsLinkError(i) && ctx.tolerance.size() ? number(ctx.tolerance[i] / scale)
+                                                                             : std::string(value_w, ' ');
+    char held[64];
+    std::snprintf(held, sizeof held, "%.4g%s%s", r.estimate[i] / scale, unit.empty() ? "" : " ", unit.c_str());
+    s << "  " << PadRight(r.layout.labels[i], label_w) << " ";
+    if (r.measured[i])
+      s << number(r.estimate[i] / scale) << " " << number(r.sigma[i] / scale) << " " << tol << "  " << VerdictOf(r, ctx, i, k);
+    else
+      s << PadLeft("-", value_w) << " " << PadLeft("-", value_w) << " " << tol << "  "
+        << (unseen[i] ? std::string("not seen by any observation (held at ") + held + ")"
+                      : std::string("not measured on its own (this gauge shows ") + held + ")");
+    s << "\n";
     if (!r.measured[i] && r.layout.IsLinkError(i)) s << "      " << WeakDirectionNote(r, i) << "\n";
   }
   s << "\nestimable combinations of link errors not measured on their own (coefficients in the units shown):\n";
@@ -212,8 +219,8 @@ std::string FormatIdentificationReport(const IdentificationResult& r, const Capt
     double v, sg;
     std::string unit;
     const std::string d = DescribeInUnits(c, r, ctx, &v, &sg, &unit);
-    std::snprintf(buf, sizeof buf, "  %-60s = %12.6f %-2s sigma %.6f %s\n", d.c_str(), v, unit.c_str(), sg, unit.c_str());
-    s << buf;
+    std::snprintf(buf, sizeof buf, " = %12.6f %s sigma %.6f %s\n", v, unit.c_str(), sg, unit.c_str());
+    s << "  " << PadRight(d, 60) << buf;
   }
   std::vector<std::string> notes;
   if (r.num_corners > 0) notes.push_back("mount and target rows are corrections to the nominal mount and to the solvePnP start pose");
@@ -411,24 +418,26 @@ std::string FormatTruthComparison(const IdentificationResult& r, const CaptureDa
   std::ostringstream os;
   char buf[256];
   os << "\nagainst the dataset's ground truth (measured link errors; z = (estimate - truth) / sigma):\n";
-  std::snprintf(buf, sizeof buf, "  %-14s %12s %12s %12s %7s\n", "parameter", "truth", "estimate", "sigma", "z");
-  os << buf;
+  size_t label_w = 14;
+  for (const auto& l : t.lines) label_w = std::max(label_w, head.ErrorLabel(l.index).size());
+  std::snprintf(buf, sizeof buf, " %12s %12s %12s %7s\n", "truth", "estimate", "sigma", "z");
+  os << "  " << PadRight("parameter", label_w) << buf;
   for (const auto& l : t.lines) {
     const bool ang = DhIsAngular(l.index % 4);
     const double s = ang ? ctx.units.angle.radians : ctx.units.length.millimetres;
-    std::snprintf(buf, sizeof buf, "  %-14s %12.5g %12.5g %12.3g %7.2f %s\n", head.ErrorLabel(l.index).c_str(),
-                  l.truth / s, l.estimate / s, l.sigma / s, l.z,
-                  (ang ? ctx.units.angle.name : ctx.units.length.name).c_str());
-    os << buf;
+    std::snprintf(buf, sizeof buf, " %12.5g %12.5g %12.3g %7.2f ", l.truth / s, l.estimate / s, l.sigma / s, l.z);
+    os << "  " << PadRight(head.ErrorLabel(l.index), label_w) << buf << (ang ? ctx.units.angle.name : ctx.units.length.name)
+       << "\n";
   }
   std::snprintf(buf, sizeof buf, "  %d of %zu within 3 sigma; max |z| %.2f, rms z %.2f\n", t.within_3_sigma,
                 t.lines.size(), t.max_abs_z, t.rms_z);
   os << buf;
   for (const auto& l : t.combinations) {
-    std::snprintf(buf, sizeof buf, "  %-60s z %+.2f (internal units)\n", r.combinations[l.index].Describe(r.layout.labels).c_str(), l.z);
-    os << buf;
+    std::snprintf(buf, sizeof buf, " z %+.2f (internal units)\n", l.z);
+    os << "  " << PadRight(r.combinations[l.index].Describe(r.layout.labels), 60) << buf;
   }
   return os.str();
 }
 
 }  // namespace avs
+

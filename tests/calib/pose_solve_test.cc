@@ -15,6 +15,8 @@
 // within 3σ of the truth over 20 seeds with a normalised-error RMS near 1.
 #include <gtest/gtest.h>
 
+#include <regex>
+
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
@@ -257,9 +259,7 @@ TEST(PoseSolve, APoseOnlyReportSaysOnceWhatNoObservationSees) {
   ASSERT_NE(first, std::string::npos) << report;
   EXPECT_NE(report.find(unseen, first + 1), std::string::npos) << report;
   EXPECT_NE(report.find("cannot be determined: dtheta[az] moves with device[tracker].rz"), std::string::npos) << report;
-  EXPECT_NE(report.find("  mount[cam].tx                           -              -                 not seen by any "
-                        "observation (held at 0)"),
-            std::string::npos)
+  EXPECT_TRUE(std::regex_search(report, std::regex("\n  mount\\[cam\\]\\.tx +- +- +not seen by any observation \\(held at 0( mm)?\\)\n")))
       << report;
   EXPECT_NE(report.find("reprojection RMS: no corners (pose measurements only)"), std::string::npos) << report;
   EXPECT_EQ(report.find("(0 corners)"), std::string::npos) << report;

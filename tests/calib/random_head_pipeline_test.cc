@@ -135,6 +135,7 @@ void RunPipeline(testing::HeadFamily family, uint64_t seed, int* passes, int* fa
   ASSERT_EQ(r.status, 0) << r.output;
   r = run("identify --dataset " + d + "/sim --out " + d + "/as-built.yaml --progress never");
   ASSERT_EQ(r.status, 0) << r.output;
+  if (verbose) std::printf("%s\n", r.output.c_str());
   const testing::CliResult check = run("check --as_built " + d + "/as-built.yaml --plans " + d + "/plan.yaml");
   ASSERT_TRUE(check.status == 0 || check.status == 1) << check.output;
   if (verbose) std::printf("%s\n", check.output.c_str());
