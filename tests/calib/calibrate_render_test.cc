@@ -6,13 +6,16 @@
 // chessboard; not yet by the AprilTag board (its test is disabled, see docs/arrangements.md).
 //
 // The diagnosis test measures what those corners carry against the true projections (bias by
-// image radius and within the tag, correlation of the corners of one tag); docs/arrangements.md
-// quotes it. Reproduce: build/tests/calib_tests --gtest_filter='CalibrateRender*' --gtest_also_run_disabled_tests
+// image radius and within the tag, correlation of the corners of one tag), BiasAndNoise what of
+// their error the view fixes (re-rendering the same poses with other noise) and what that does to
+// the intrinsics; docs/arrangements.md quotes both. Reproduce: build/tests/calib_tests --gtest_filter='CalibrateRender*' --gtest_also_run_disabled_tests
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <functional>
 #include <limits>
 #include <map>
 #include <random>
@@ -67,21 +70,71 @@ bool Inside(const CameraIntrinsics& k, const Eigen::Vector2d& p, double margin) 
   return p.x() >= margin && p.y() >= margin && p.x() <= k.width - 1 - margin && p.y() <= k.height - 1 - margin;
 }
 
-// `views` random hand-held poses (290-400 mm away, tilted up to 40°), each rendered and detected.
-// A view is kept when its detector finds the board (chessboard) or at least 12 tags.
+// One view rendered (options o, key) and detected: the corners of the features whose every corner
+// projects inside the image (3 px margin) with their true projections. False when the view is not
+// kept: its detector does not find the board (chessboard), or finds fewer than 12 of the tags
+// inside the image or fewer than 48 corners; all_views keeps every view with a detection
+// (re-renders of kept poses, BiasAndNoise).
+bool DetectView(const Target& t, const CameraIntrinsics& k, const BoardTexture& board, const AprilTagDetector* det,
+                const Eigen::Isometry3d& pose, int frame, const RenderOptions& o, const RenderKey& key, bool refine,
+                bool all_views, std::vector<Corner>* found, int* tags, int* unrefined) {
+  std::map<int, std::vector<Eigen::Vector2d>> truth;
+  for (int id : t.FeatureIds()) {
+    std::vector<Eigen::Vector2d> px;
+    bool in = true;
+    for (int c = 0; c < t.corners_per_feature(); ++c) {
+      const Eigen::Vector3d p = pose * *FeaturePoint(t, id, c);
+      px.push_back(Project(k, p));
+      in = in && p.z() > 0 && Inside(k, px.back(), 3);
+    }
+    if (in) truth[id] = px;
+  }
+  if (!t.is_apriltag() && static_cast<int>(truth.size()) != t.num_features()) return false;
+  if (t.is_apriltag() && truth.size() < 12 && !all_views) return false;
+  const cv::Mat img = RenderView(board, k, pose, o, key);
+  found->clear();
+  if (t.is_apriltag()) {
+    std::map<int, int> count;
+    *tags = *unrefined = 0;
+    const std::vector<RawTagDetection> raw = det->Detect(img);
+    for (const RawTagDetection& d : raw) ++count[d.tag_id];
+    for (RawTagDetection d : raw) {
+      const auto it = truth.find(d.tag_id);
+      if (it == truth.end() || count[d.tag_id] > 1) continue;
+      // A tag whose refinement fails is dropped, as avs detect does (calib/detection.h kRefinementFailed).
+      if (refine && !RefineTagCorners(img, FindTagFamily(t.family)->width_at_border, &d.corners)) {
+        ++*unrefined;
+        continue;
+      }
+      ++*tags;
+      for (int c = 0; c < 4; ++c)
+        found->push_back({frame, d.tag_id, c, *FeaturePoint(t, d.tag_id, c), d.corners[c], it->second[c]});
+    }
+    return all_views || found->size() >= 48;
+  }
+  std::vector<PointFeature> pts;
+  std::string why;
+  if (!DetectChessboard(t, img, &pts, &why)) return false;
+  for (const PointFeature& p : pts) found->push_back({frame, p.id, 0, *FeaturePoint(t, p.id), p.pixel, truth[p.id][0]});
+  return true;
+}
+
+std::unique_ptr<AprilTagDetector> Detector(const Target& t) {
+  if (!t.is_apriltag()) return nullptr;
+  AprilTagSettings s;
+  s.quad_decimate = 1;  // avs detect's setting (calib/detection.h)
+  return std::make_unique<AprilTagDetector>(t.family, s);
+}
+
+// `views` random hand-held poses (290-400 mm away, tilted up to 40°), each rendered and detected
+// (DetectView). o: the renderer's defaults unless given (4x4 supersampling, blur 0.7 px, lighting
+// 0.25, noise 0.3 grey levels).
 RenderedCapture RenderCapture(const Target& t, const CameraIntrinsics& k, int views, uint64_t seed, bool refine,
-                              double noise = 0.3) {
+                              const RenderOptions& o = RenderOptions{}) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u(-1, 1);
   const BoardTexture board(t);
-  RenderOptions o;  // the renderer's defaults: 4x4 supersampling, blur 0.7 px, lighting 0.25
-  o.noise_sigma = noise;
-  std::unique_ptr<AprilTagDetector> det;
-  if (t.is_apriltag()) {
-    AprilTagSettings s;
-    s.quad_decimate = 1;  // avs detect's setting (calib/detection.h)
-    det = std::make_unique<AprilTagDetector>(t.family, s);
-  }
+  const std::unique_ptr<AprilTagDetector> det = Detector(t);
   RenderedCapture cap;
   const Eigen::Vector3d centre(t.width_mm() / 2, t.height_mm() / 2, 0);
   for (int attempt = 0; static_cast<int>(cap.poses.size()) < views && attempt < 40 * views; ++attempt) {
@@ -94,47 +147,12 @@ RenderedCapture RenderCapture(const Target& t, const CameraIntrinsics& k, int vi
     pose.linear() = r;
     pose.translation() = Eigen::Vector3d(0.22 * z * u(rng), 0.15 * z * u(rng), z) - r * centre;
     const int frame = static_cast<int>(cap.poses.size());
-    // The features whose every corner projects inside the image (3 px margin).
-    std::map<int, std::vector<Eigen::Vector2d>> truth;
-    for (int id : t.FeatureIds()) {
-      std::vector<Eigen::Vector2d> px;
-      bool in = true;
-      for (int c = 0; c < t.corners_per_feature(); ++c) {
-        const Eigen::Vector3d p = pose * *FeaturePoint(t, id, c);
-        px.push_back(Project(k, p));
-        in = in && p.z() > 0 && Inside(k, px.back(), 3);
-      }
-      if (in) truth[id] = px;
-    }
-    if (!t.is_apriltag() && static_cast<int>(truth.size()) != t.num_features()) continue;
-    if (t.is_apriltag() && truth.size() < 12) continue;
-    const cv::Mat img = RenderView(board, k, pose, o, RenderKey{seed, static_cast<uint64_t>(frame), 0});
     std::vector<Corner> found;
-    if (t.is_apriltag()) {
-      std::map<int, int> count;
-      int tags = 0, unrefined = 0;
-      const std::vector<RawTagDetection> raw = det->Detect(img);
-      for (const RawTagDetection& d : raw) ++count[d.tag_id];
-      for (RawTagDetection d : raw) {
-        const auto it = truth.find(d.tag_id);
-        if (it == truth.end() || count[d.tag_id] > 1) continue;
-        // A tag whose refinement fails is dropped, as avs detect does (calib/detection.h kRefinementFailed).
-        if (refine && !RefineTagCorners(img, FindTagFamily(t.family)->width_at_border, &d.corners)) {
-          ++unrefined;
-          continue;
-        }
-        ++tags;
-        for (int c = 0; c < 4; ++c)
-          found.push_back({frame, d.tag_id, c, *FeaturePoint(t, d.tag_id, c), d.corners[c], it->second[c]});
-      }
-      if (found.size() < 48) continue;
-      cap.tags += tags, cap.unrefined += unrefined;
-    } else {
-      std::vector<PointFeature> pts;
-      std::string why;
-      if (!DetectChessboard(t, img, &pts, &why)) continue;
-      for (const PointFeature& p : pts) found.push_back({frame, p.id, 0, *FeaturePoint(t, p.id), p.pixel, truth[p.id][0]});
-    }
+    int tags = 0, unrefined = 0;
+    if (!DetectView(t, k, board, det.get(), pose, frame, o, RenderKey{seed, static_cast<uint64_t>(frame), 0}, refine,
+                    false, &found, &tags, &unrefined))
+      continue;
+    cap.tags += tags, cap.unrefined += unrefined;
     cap.poses.push_back(pose);
     cap.corners.insert(cap.corners.end(), found.begin(), found.end());
   }
@@ -169,6 +187,23 @@ CameraIntrinsics StartLens(const CameraIntrinsics& t) {
   CameraIntrinsics k = t;
   k.fx *= 1.03, k.fy *= 1.03, k.cx += 6, k.cy -= 5, k.k1 = k.k2 = k.p1 = k.p2 = k.k3 = 0;
   return k;
+}
+
+// The intrinsics identified from `cap` (cluster-robust σ unless told), their σ.
+std::pair<std::array<double, kIntrinsicsSize>, std::array<double, kIntrinsicsSize>> Identified(
+    const RenderedCapture& cap, const CameraIntrinsics& truth, bool cluster = true) {
+  auto c = CalibrationData(cap, StartLens(truth));
+  IdentifyOptions o;  // avs calibrate's defaults (Huber loss at 1 px)
+  o.estimate_intrinsics = true;
+  o.cluster_robust_covariance = cluster;
+  const IdentificationResult r = IdentifyHead(c->data, o);
+  EXPECT_TRUE(r.converged) << r.message;
+  std::array<double, kIntrinsicsSize> x{}, sigma{};
+  for (int i = 0; i < kIntrinsicsSize; ++i) {
+    const int p = r.layout.IntrinsicsOffset(0) + i;
+    x[i] = r.estimate[p], sigma[i] = r.sigma[p];
+  }
+  return {x, sigma};
 }
 
 // (x̂ − x_true)/σ of the nine intrinsics, identified from `cap`.
@@ -221,11 +256,12 @@ struct Coverage {
 // error's size and the structure within the unit and destroys only the relation between units.
 enum class Flip { kNone, kPerTag, kPerImage };
 std::pair<Coverage, Coverage> Cover(const Target& t, const CameraIntrinsics& truth, int seeds, int views, bool refine,
-                                    const char* what, double noise = 0.3, Flip flip = Flip::kNone) {
+                                    const char* what, const RenderOptions& o = RenderOptions{}, Flip flip = Flip::kNone,
+                                    int first_seed = 1000) {
   Coverage model, cluster;
   double ps = 0;
   for (int s = 0; s < seeds; ++s) {
-    RenderedCapture cap = RenderCapture(t, truth, views, 1000 + s, refine, noise);
+    RenderedCapture cap = RenderCapture(t, truth, views, first_seed + s, refine, o);
     if (flip != Flip::kNone) {
       std::mt19937_64 rng(77 + s);
       std::map<std::pair<int, int>, double> sign;
@@ -246,7 +282,7 @@ std::pair<Coverage, Coverage> Cover(const Target& t, const CameraIntrinsics& tru
       double largest = 0;
       int over = 0;
       for (const Corner& c : cap.corners) largest = std::max(largest, (c.detected - c.truth).norm()), over += (c.detected - c.truth).norm() > 0.2;
-      std::printf("[ coverage ] seed %d: %s %+.2f (cluster-robust); %zu corners, largest error %.3f px, %d above 0.2 px\n", 1000 + s,
+      std::printf("[ coverage ] seed %d: %s %+.2f (cluster-robust); %zu corners, largest error %.3f px, %d above 0.2 px\n", first_seed + s,
                   kNames[worst], z[worst], cap.corners.size(), largest, over);
     }
   }
@@ -639,6 +675,208 @@ TEST(CalibrateRender, ClusterRobustSigmaCoverWithinTagCorrelation) {
   }
 }
 
+// The refined corners' error split into the part the view fixes and the rest (issue 13: what fails
+// the AprilTag coverage). Each capture's poses are rendered `renders` times with different render
+// keys (other area-sampling jitter, sensor noise and lighting gradient; the same poses, lens and
+// vignette) and detected; a corner's BIAS is its mean error over the renders (corners of the tags
+// found, refined, in every render), its NOISE the first render's error less the bias. Calibrating
+// on the true corners plus one part at a time (the same corners, normalised by the first render's
+// cluster-robust σ) says what each part does to the intrinsics; the calibration is linear in
+// errors this small, so z(actual) = z(bias) + z(noise). The bias still carries 1/renders of the
+// noise: its floor is the same calibration on half the difference of two halves of the renders
+// (noise of the bias's variance, no bias). Each part is also calibrated with its sign flipped per
+// image: what that changes is the part's relation ACROSS images (the thing the flip tests showed
+// the σ miss). And every render is calibrated on its own (its own σ): other noise realisations of
+// the same poses. Last, the goal's own spread: the same corners' true projections plus
+// independent Gaussian noise of the first render's per-axis RMS, `gaussian` draws of the 20
+// seeds, each with its own cluster-robust σ (a σ model that is right by construction).
+struct TagClass {
+  const char* name;
+  std::function<bool(const std::array<Eigen::Vector2d, 4>&)> in;  // the tag's true corners
+};
+struct SplitCoverage {
+  Coverage actual, bias, floor, noise;          // the first render's σ
+  Coverage actual_flip, bias_flip, noise_flip;  // the same, times a random sign per image
+  std::vector<Coverage> renders;                // each render on its own (its own σ)
+  Coverage pooled;                              // every render's z, pooled
+  std::vector<Coverage> gaussian;               // independent Gaussian noise, per draw
+};
+SplitCoverage CoverBiasAndNoise(const Target& t, const CameraIntrinsics& k, int seeds, int views, int renders,
+                                int gaussian, const std::vector<TagClass>& classes) {
+  SplitCoverage out;
+  out.renders.resize(renders), out.gaussian.resize(gaussian);
+  std::vector<double> class_bias_sq(classes.size(), 0), class_floor_sq(classes.size(), 0);
+  std::vector<size_t> class_n(classes.size(), 0);
+  const BoardTexture board(t);
+  const std::unique_ptr<AprilTagDetector> det = Detector(t);
+  const RenderOptions o;
+  const auto ta = k.ToArray();
+  double bias_sq = 0, floor_sq = 0, noise_sq = 0;
+  size_t corners = 0;
+  for (int s = 0; s < seeds; ++s) {
+    const uint64_t seed = 1000 + s;
+    const RenderedCapture first = RenderCapture(t, k, views, seed, true, o);  // the coverage test's capture
+    using Key = std::array<int, 3>;                                          // frame, feature, corner
+    std::map<Key, std::vector<Eigen::Vector2d>> errors;
+    std::map<Key, Corner> corner;
+    for (const Corner& c : first.corners) {
+      errors[{c.frame, c.feature, c.corner}].push_back(c.detected - c.truth);
+      corner[{c.frame, c.feature, c.corner}] = c;
+    }
+    for (int r = 1; r < renders; ++r)
+      for (int f = 0; f < static_cast<int>(first.poses.size()); ++f) {
+        std::vector<Corner> found;
+        int tags = 0, unrefined = 0;
+        DetectView(t, k, board, det.get(), first.poses[f], f, o, RenderKey{seed + 1000000ull * r, static_cast<uint64_t>(f), 0},
+                   true, true, &found, &tags, &unrefined);
+        for (const Corner& c : found) {
+          auto it = errors.find({c.frame, c.feature, c.corner});
+          if (it != errors.end() && static_cast<int>(it->second.size()) == r) it->second.push_back(c.detected - c.truth);
+        }
+      }
+    std::map<std::pair<int, int>, int> complete;  // (frame, tag) -> corners found in every render
+    for (const auto& [key, e] : errors) complete[{key[0], key[1]}] += static_cast<int>(e.size()) == renders;
+    std::map<std::pair<int, int>, std::array<Eigen::Vector2d, 4>> tag_truth;
+    for (const auto& [key, e] : errors)
+      if (complete[{key[0], key[1]}] == 4) tag_truth[{key[0], key[1]}][key[2]] = corner[key].truth;
+    RenderedCapture actual, bias, floor, noise;
+    actual.poses = bias.poses = floor.poses = noise.poses = first.poses;
+    for (const auto& [key, e] : errors) {
+      if (complete[{key[0], key[1]}] != 4) continue;
+      Eigen::Vector2d mean = Eigen::Vector2d::Zero(), half = Eigen::Vector2d::Zero();
+      for (int r = 0; r < renders; ++r) mean += e[r] / renders, half += (r < renders / 2 ? 1.0 : -1.0) * e[r] / renders;
+      Corner c = corner[key];
+      actual.corners.push_back(c);
+      c.detected = c.truth + mean, bias.corners.push_back(c);
+      c.detected = c.truth + half, floor.corners.push_back(c);
+      c.detected = c.truth + e[0] - mean, noise.corners.push_back(c);
+      bias_sq += mean.squaredNorm(), floor_sq += half.squaredNorm(), noise_sq += (e[0] - mean).squaredNorm(), ++corners;
+      for (size_t i = 0; i < classes.size(); ++i)
+        if (classes[i].in(tag_truth[{key[0], key[1]}]))
+          class_bias_sq[i] += mean.squaredNorm(), class_floor_sq[i] += half.squaredNorm(), ++class_n[i];
+    }
+    const auto own = [&](const RenderedCapture& cap) {
+      const auto [x, sigma] = Identified(cap, k);
+      std::array<double, kIntrinsicsSize> z{};
+      for (int i = 0; i < kIntrinsicsSize; ++i) z[i] = (x[i] - ta[i]) / sigma[i];
+      return z;
+    };
+    const std::array<double, kIntrinsicsSize> sigma = Identified(actual, k).second;
+    const auto z = [&](const RenderedCapture& cap) {
+      const auto x = Identified(cap, k).first;
+      std::array<double, kIntrinsicsSize> out{};
+      for (int i = 0; i < kIntrinsicsSize; ++i) out[i] = (x[i] - ta[i]) / sigma[i];
+      return out;
+    };
+    std::mt19937_64 rng(77 + s);
+    std::vector<double> sign(first.poses.size());
+    for (double& x : sign) x = (rng() & 1) ? 1.0 : -1.0;
+    const auto flipped = [&](RenderedCapture cap) {
+      for (Corner& c : cap.corners) c.detected = c.truth + sign[c.frame] * (c.detected - c.truth);
+      return cap;
+    };
+    out.actual.Add(z(actual)), out.bias.Add(z(bias)), out.floor.Add(z(floor)), out.noise.Add(z(noise));
+    out.actual_flip.Add(z(flipped(actual))), out.bias_flip.Add(z(flipped(bias))), out.noise_flip.Add(z(flipped(noise)));
+    for (int r = 0; r < renders; ++r) {
+      RenderedCapture cap = actual;
+      for (Corner& c : cap.corners) c.detected = c.truth + errors[{c.frame, c.feature, c.corner}][r];
+      const auto zr = own(cap);
+      out.renders[r].Add(zr), out.pooled.Add(zr);
+    }
+    double sq = 0;
+    for (const Corner& c : actual.corners) sq += (c.detected - c.truth).squaredNorm();
+    std::normal_distribution<double> gauss(0, std::sqrt(sq / (2 * actual.corners.size())));
+    for (int g = 0; g < gaussian; ++g) {
+      std::mt19937_64 noise_rng(5000 + 100 * s + g);
+      RenderedCapture cap = actual;
+      for (Corner& c : cap.corners) c.detected = c.truth + Eigen::Vector2d(gauss(noise_rng), gauss(noise_rng));
+      out.gaussian[g].Add(own(cap));
+    }
+  }
+  for (Coverage* c : {&out.actual, &out.bias, &out.floor, &out.noise, &out.actual_flip, &out.bias_flip, &out.noise_flip})
+    c->Finish(seeds);
+  for (Coverage& c : out.renders) c.Finish(seeds);
+  for (Coverage& c : out.gaussian) c.Finish(seeds);
+  out.pooled.Finish(seeds * renders);
+  std::printf("[ split ] %d seeds x %d views, %d renders each, %zu corners: RMS per corner of the bias %.4f px "
+              "(its noise floor %.4f px), of the noise %.4f px\n",
+              seeds, views, renders, corners, std::sqrt(bias_sq / corners), std::sqrt(floor_sq / corners),
+              std::sqrt(noise_sq / corners));
+  for (size_t i = 0; i < classes.size(); ++i)
+    std::printf("[ split ] %s: %zu corners, RMS of the bias %.4f px (noise floor %.4f px)\n", classes[i].name, class_n[i],
+                std::sqrt(class_bias_sq[i] / std::max<size_t>(1, class_n[i])),
+                std::sqrt(class_floor_sq[i] / std::max<size_t>(1, class_n[i])));
+  out.actual.Print("actual errors (render 0)", "cluster-robust");
+  out.bias.Print("bias (mean over renders)", "render 0's");
+  out.floor.Print("bias's noise floor", "render 0's");
+  out.noise.Print("noise (render 0 less bias)", "render 0's");
+  out.actual_flip.Print("actual errors, sign flipped per image", "render 0's");
+  out.bias_flip.Print("bias, sign flipped per image", "render 0's");
+  out.noise_flip.Print("noise, sign flipped per image", "render 0's");
+  for (int r = 0; r < renders; ++r) out.renders[r].Print(("render " + std::to_string(r) + " on its own").c_str(), "cluster-robust");
+  out.pooled.Print("every render, pooled", "cluster-robust");
+  int met = 0;
+  for (int g = 0; g < gaussian; ++g) {
+    const Coverage& c = out.gaussian[g];
+    met += c.rms_all >= 0.8 && c.rms_all <= 1.25 && c.worst_all <= 3.0;
+    std::printf("[ split ] independent Gaussian noise, draw %d: normalised-error RMS %.2f, largest %.2f\n", g, c.rms_all, c.worst_all);
+  }
+  std::printf("[ split ] independent Gaussian noise: %d of %d draws meet the goal (RMS 0.8-1.25, all within 3 sigma)\n", met, gaussian);
+  return out;
+}
+
+// The smallest cell across any edge of a tag (px, normal distance; the tag's true corners).
+double SmallestCell(const std::array<Eigen::Vector2d, 4>& w, int cells) {
+  const Eigen::Vector2d centre = (w[0] + w[1] + w[2] + w[3]) / 4;
+  double smallest = 1e9;
+  for (int q = 0; q < 4; ++q) {
+    const Eigen::Vector2d a = w[q], b = w[(q + 1) % 4], dir = (b - a).normalized();
+    Eigen::Vector2d n(-dir.y(), dir.x());
+    if (n.dot(0.5 * (a + b) - centre) < 0) n = -n;
+    smallest = std::min(smallest, (0.5 * (a + b) - 0.5 * (w[(q + 2) % 4] + w[(q + 3) % 4])).dot(n) / cells);
+  }
+  return smallest;
+}
+
+// Measured (2026-12-25; docs/arrangements.md quotes it): the bias is 0.033 px RMS per corner
+// (0.080 px on tags with cells below 3 px, 0.053 px on tags with an edge within 2° of an image
+// axis), yet the other three renders of the same poses meet the goal's RMS on their own (1.01,
+// 1.01, 1.03; render 0, the coverage test's: 1.25): the coverage test's failure is mostly its
+// noise realisation, and a correct σ model meets the goal in only some draws (the Gaussian line).
+TEST(CalibrateRenderSlow, BiasAndNoise) {
+  const Target t = AprilBoard();
+  const CameraIntrinsics k = TrueLens(true);
+  const int cells = FindTagFamily(t.family)->width_at_border;
+  // The edge nearest an image axis (deg): near 0 its sub-pixel phase is the same all along it.
+  const auto axis_angle = [](const std::array<Eigen::Vector2d, 4>& w) {
+    double smallest = 90;
+    for (int q = 0; q < 4; ++q) {
+      const Eigen::Vector2d d = w[(q + 1) % 4] - w[q];
+      const double a = std::atan2(std::abs(d.y()), std::abs(d.x())) * 180 / M_PI;
+      smallest = std::min({smallest, a, 90 - a});
+    }
+    return smallest;
+  };
+  const std::vector<TagClass> classes = {
+      {"tags with cells < 3 px", [&](const auto& w) { return SmallestCell(w, cells) < 3; }},
+      {"tags with cells 3-4 px", [&](const auto& w) { const double c = SmallestCell(w, cells); return c >= 3 && c < 4; }},
+      {"tags with cells 4-5 px", [&](const auto& w) { const double c = SmallestCell(w, cells); return c >= 4 && c < 5; }},
+      {"tags with cells >= 5 px", [&](const auto& w) { return SmallestCell(w, cells) >= 5; }},
+      {"tags with an edge within 2 deg of an image axis", [&](const auto& w) { return axis_angle(w) < 2; }},
+      {"tags with every edge 2+ deg off the axes", [&](const auto& w) { return axis_angle(w) >= 2; }},
+  };
+  const SplitCoverage c = CoverBiasAndNoise(t, k, 20, 16, 4, 8, classes);
+  // The σ cover other noise realisations of the same poses (measured 1.01, 1.01, 1.03).
+  for (int r = 1; r < 4; ++r) {
+    EXPECT_GE(c.renders[r].rms_all, 0.8);
+    EXPECT_LE(c.renders[r].rms_all, 1.15);
+  }
+  EXPECT_LE(c.pooled.rms_all, 1.15);  // measured 1.08
+  // The bias calibrated on its own moves the intrinsics by less than their σ (measured RMS 0.74,
+  // floor 0.50).
+  EXPECT_LE(c.bias.rms_all, 0.85);
+}
+
 TEST(CalibrateRenderSlow, Diagnosis) {
   // libapriltag's corners drift outwards with the radius (measured: up to +0.08 px in the bins
   // of 100+ corners); refined corners must not (measured: below 0.002 px).
@@ -654,20 +892,27 @@ TEST(CalibrateRenderSlow, Diagnosis) {
 // gone, the cluster-robust σ model the within-tag correlation and the focal-length bias of small
 // tilted tags is fixed (fx 1.15, fy 1.12), but with the tags whose refinement fails dropped the
 // normalised-error RMS is 1.25 (cy 1.49, p2 1.43, k1-k3 1.29-1.32, largest 3.77, p2 of seed 1000)
-// over 20 seeds, with no bias (mean signed z within ±0.33). What it is not, measured (2026-12-25):
-// an error common to a whole image (the mean of an image's tag means: RMS 0.0059 px against
-// 0.0066 px for independent tags; clusters by image give RMS 1.35, worse), a bias of each tag
-// id's pattern (χ²/dof 1.3-1.6, 0.004 px), the image border, or the tail (38 corners above 0.2 px
-// on strongly foreshortened tags: without the tags carrying them 1.23, without tags whose cells
-// are below 3 px 1.25; seed 1000 stays worst). What it is: the same captures with each tag's
-// error (or each image's) times a random sign give RMS 0.99 (0.98), largest 2.81 (2.30): met. So
-// the σ model is sound and the errors repeat from view to view: a geometry-dependent bias of the
-// refined corners (candidates: tags of 20-30 px +0.013 px inwards, small-cell edges −0.003 to
-// −0.006 px; not a shift along the perspective gradient, which the diagnosis measures). Disabled until it is removed (better corners, not a larger σ); run it with
-// --gtest_also_run_disabled_tests.
+// over 20 seeds. BiasAndNoise (above) splits its corners' errors by re-rendering the same poses
+// with other render keys: the part the view fixes (a bias of 0.033 px RMS per corner) moves the
+// intrinsics mostly as noise would (its part that repeats across images: 0.11 of the 0.60 in z²
+// by which this capture exceeds its sign-flipped self); the other three renders of the same
+// poses give RMS 1.01, 1.01, 1.03 (largest 3.66, 2.61, 2.83), pooled 1.08, and independent
+// Gaussian noise with a σ right by construction meets the goal in 5 of 8 draws. So this capture's
+// excess is chiefly its own noise realisation. Disabled until it passes (better corners, not a
+// larger σ, nor another seed); run it with --gtest_also_run_disabled_tests.
 TEST(CalibrateRenderSlow, DISABLED_AprilTagCoverage) {
   Cover(AprilBoard(), TrueLens(true), 20, 16, false, "AprilTag 5x7, barrel lens, libapriltag");
   const Coverage c = Cover(AprilBoard(), TrueLens(true), 20, 16, true, "AprilTag 5x7, barrel lens, refined").second;
+  EXPECT_LE(c.worst_all, 3.0);
+  EXPECT_GE(c.rms_all, 0.8);
+  EXPECT_LE(c.rms_all, 1.25);
+}
+
+// The coverage test's procedure on 20 other seeds (2000-2019): a second draw of the same goal,
+// not a replacement for it (choosing the seeds that pass would be no test).
+TEST(CalibrateRenderSlow, DISABLED_AprilTagCoverageOtherSeeds) {
+  const Coverage c = Cover(AprilBoard(), TrueLens(true), 20, 16, true, "AprilTag 5x7, barrel lens, refined, seeds 2000-2019",
+                           RenderOptions{}, Flip::kNone, 2000).second;
   EXPECT_LE(c.worst_all, 3.0);
   EXPECT_GE(c.rms_all, 0.8);
   EXPECT_LE(c.rms_all, 1.25);
@@ -681,7 +926,7 @@ TEST(CalibrateRenderSlow, DISABLED_AprilTagCoverage) {
 TEST(CalibrateRenderSlow, AprilTagCoverageOfSignFlippedErrors) {
   for (Flip f : {Flip::kPerTag, Flip::kPerImage}) {
     const Coverage c = Cover(AprilBoard(), TrueLens(true), 20, 16, true,
-                             f == Flip::kPerTag ? "refined, sign flipped per tag" : "refined, sign flipped per image", 0.3, f)
+                             f == Flip::kPerTag ? "refined, sign flipped per tag" : "refined, sign flipped per image", RenderOptions{}, f)
                            .second;
     EXPECT_LE(c.worst_all, 3.0);
     EXPECT_GE(c.rms_all, 0.8);
