@@ -33,6 +33,27 @@ TEST(DesignCli, WritesJsonWithThePaperFields) {
   EXPECT_EQ(rows, 6u * j["study"]["configurations"].get<size_t>());
 }
 
+// --worst_signs computes the worst-sign column beside a paper headline: the same maxima as
+// --mode worst gives, and paper mode without it leaves the column out (null in the JSON).
+TEST(DesignCli, WorstSignsColumnEqualsTheWorstMode) {
+  const std::string dir = TempDir("design-worst");
+  auto run = [&](const std::string& flags, const std::string& name) {
+    const CliResult r = RunAvs("design " + kHead + " " + kPlans + " --steps tilt=4,vergence=4 --mc_samples 0 " + flags +
+                               " --json " + dir + "/" + name);
+    EXPECT_EQ(r.status, 0) << r.output;
+    return nlohmann::json::parse(ReadFile(dir + "/" + name));
+  };
+  const nlohmann::json both = run("--mode paper --worst_signs", "a.json"), worst = run("--mode worst", "b.json"),
+                       paper = run("--mode paper", "c.json");
+  ASSERT_EQ(both["plans"].size(), 6u);
+  for (size_t i = 0; i < 6; ++i) {
+    EXPECT_EQ(both["plans"][i]["modes"]["worst"]["max_relative_error_percent"],
+              worst["plans"][i]["modes"]["worst"]["max_relative_error_percent"]);
+    EXPECT_EQ(both["plans"][i]["max_relative_error_percent"], paper["plans"][i]["max_relative_error_percent"]);
+    EXPECT_TRUE(paper["plans"][i]["modes"]["worst"].is_null()) << paper["plans"][i]["modes"];
+  }
+}
+
 // The Orocos-KDL baseline of issue 15 (tests/benchmarks/kdl_sweep.cc: KDL's DH frames, the
 // least-squares point, a central finite-difference gradient) is an independent computation of
 // the paper-mode first-order sweep: its per-plan maxima must equal avs design's before the two
