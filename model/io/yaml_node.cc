@@ -2,8 +2,10 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <string_view>
 #include <unordered_map>
 
 #include "model/io/input_file.h"
@@ -65,10 +67,137 @@ namespace {
 
 using detail::Node;
 
+// A literal block scalar whose content lines LoadString took out of the text before yaml-cpp saw
+// it (BlankLiteralBlocks).
+struct LiteralBlock {
+  int line = 0, column = 0;  // 0-based, of its '|' indicator in the blanked text: yaml-cpp's Mark
+  int removed = 0;           // content lines taken out after it
+  int removed_before = 0;    // by the blocks before it
+  std::string value;         // the scalar as YAML reads it (clip chomping: one final line break)
+  bool attached = false;     // yaml-cpp read an empty block scalar at that mark (Converter)
+};
+
+bool IsPrintableAscii(char c) { return c >= 0x20 && c <= 0x7E; }
+
+// The column of the key of a block-mapping line `[- ]*key: |` whose value is a literal block with
+// every default (clip chomping, indentation detected), or -1 for any other line. The key is plain
+// (letters, digits, '_', '.', '-', not starting with '-') or double-quoted without escapes: the
+// keys avs writes before its tables.
+int LiteralBlockKeyColumn(std::string_view l) {
+  size_t i = 0;
+  while (i < l.size() && l[i] == ' ') ++i;
+  while (i + 1 < l.size() && l[i] == '-' && l[i + 1] == ' ') {
+    i += 2;
+    while (i < l.size() && l[i] == ' ') ++i;
+  }
+  const size_t key = i;
+  if (i < l.size() && l[i] == '"') {
+    for (++i; i < l.size() && l[i] != '"'; ++i)
+      if (!IsPrintableAscii(l[i]) || l[i] == '\\') return -1;
+    if (i == l.size()) return -1;
+    ++i;
+  } else {
+    const auto plain = [](char c) {
+      return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' || c == '.' || c == '-';
+    };
+    if (i == l.size() || !plain(l[i]) || l[i] == '-') return -1;
+    while (i < l.size() && plain(l[i])) ++i;
+  }
+  return l.substr(i) == ": |" ? static_cast<int>(key) : -1;
+}
+
+// yaml-cpp scans a block scalar character by character through its regular expressions (about
+// 600 instructions a byte, as much as any other YAML: docs/performance.md, parsing), and avs's
+// long tables are such blocks. So the content lines of every literal block whose extent is plain
+// are taken out here (yaml-cpp's cost is per line even when the line is empty): yaml-cpp then
+// reads each as an empty block, and the Converter puts the value back and gives every node its
+// line in the original text. Plain means:
+// the indicator line as LiteralBlockKeyColumn says, then lines indented by n > the key's column
+// (n from the first line, which must hold text) holding printable ASCII (tabs after the first
+// character), empty lines between them; the block ends before the first other line, trailing
+// empty lines staying in the text. Anything else is left to yaml-cpp, and so is a whole file
+// whose blocks yaml-cpp does not confirm (LoadString).
+std::string BlankLiteralBlocks(const std::string& text, std::vector<LiteralBlock>* blocks) {
+  std::string out;
+  const std::string_view t(text);
+  const auto line_at = [&](size_t pos, size_t* next) {
+    const size_t eol = t.find('\n', pos);
+    *next = eol == std::string_view::npos ? t.size() : eol + 1;
+    return t.substr(pos, (eol == std::string_view::npos ? t.size() : eol) - pos);
+  };
+  size_t pos = 0, copied = 0;
+  int line = 0, removed_so_far = 0;
+  while (pos < t.size()) {
+    size_t next;
+    const std::string_view l = line_at(pos, &next);
+    const int key = l.size() > 3 && l.back() == '|' ? LiteralBlockKeyColumn(l) : -1;
+    pos = next;
+    ++line;
+    if (key < 0) continue;
+    // Content lines: [begin, end) of the text, the last one holding text.
+    LiteralBlock b;
+    b.line = line - 1 - removed_so_far;
+    b.column = static_cast<int>(l.size()) - 1;
+    size_t n = 0, p = pos, end = pos;
+    int lines = 0, kept_lines = 0;
+    std::string value;
+    while (p < t.size()) {
+      size_t after;
+      const std::string_view c = line_at(p, &after);
+      if (after == t.size() && (t.empty() || t.back() != '\n')) break;  // the last line has no line break
+      if (c.empty()) {
+        if (lines == 0) break;
+        value += '\n';
+        ++lines;
+        p = after;
+        continue;
+      }
+      size_t spaces = 0;
+      while (spaces < c.size() && c[spaces] == ' ') ++spaces;
+      if (lines == 0) n = spaces;
+      if (n <= static_cast<size_t>(key) || spaces < n || spaces == c.size() || !IsPrintableAscii(c[spaces])) break;
+      bool plain = true;
+      for (size_t k = spaces; k < c.size() && plain; ++k) plain = IsPrintableAscii(c[k]) || c[k] == '\t';
+      if (!plain) break;
+      value.append(c.substr(n));
+      value += '\n';
+      ++lines;
+      kept_lines = lines;
+      p = after;
+      end = after;
+    }
+    if (kept_lines == 0) continue;
+    // The line that ends the block must end it for YAML too: text that starts left of the block's
+    // indentation (not a line of spaces, nor a tab or a carriage return there), or the end.
+    if (p < t.size()) {
+      size_t after;
+      const std::string_view c = line_at(p, &after);
+      size_t spaces = 0;
+      while (spaces < c.size() && c[spaces] == ' ') ++spaces;
+      if (!(spaces < n && spaces < c.size() && c[spaces] > ' ' && c[spaces] <= '~')) continue;
+    }
+    // Drop the trailing empty lines (they stay in the text; clip chomping drops them anyway).
+    value.resize(value.size() - (lines - kept_lines));
+    b.value = std::move(value);
+    out.append(t.substr(copied, pos - copied));
+    copied = end;
+    pos = end;
+    line += kept_lines;
+    b.removed = kept_lines;
+    b.removed_before = removed_so_far;
+    removed_so_far += kept_lines;
+    blocks->push_back(std::move(b));
+  }
+  if (blocks->empty()) return text;
+  out.append(t.substr(copied));
+  return out;
+}
+
 // Converts yaml-cpp's tree into ours, enforcing the file-wide rules (header comment).
 class Converter {
  public:
-  Converter(const std::string& file, size_t max_nodes) : file_(file), max_nodes_(max_nodes) {}
+  Converter(const std::string& file, size_t max_nodes, std::vector<LiteralBlock>* blocks)
+      : file_(file), max_nodes_(max_nodes), blocks_(blocks) {}
 
   void Convert(const YAML::Node& in, Node* out, const std::string& path, int fallback_line, int depth) {
     if (++count_ > max_nodes_)
@@ -76,7 +205,7 @@ class Converter {
                        "the file expands to more than " + std::to_string(max_nodes_) +
                            " values (aliases repeated too often?)");
     if (depth > 256) throw InputError(file_, fallback_line, path, "nested more than 256 levels deep");
-    out->line = in.Mark().line >= 0 ? in.Mark().line + 1 : fallback_line;
+    out->line = in.Mark().line >= 0 ? Line(in.Mark()) : fallback_line;
     switch (in.Type()) {
       case YAML::NodeType::Undefined:
       case YAML::NodeType::Null:
@@ -87,6 +216,7 @@ class Converter {
         out->kind = Node::Kind::kScalar;
         out->scalar = in.Scalar();
         CheckText(out->scalar, out->line, path);
+        if (out->scalar.empty() && !blocks_->empty()) Attach(in.Mark(), out);
         return;
       case YAML::NodeType::Sequence: {
         out->kind = Node::Kind::kSequence;
@@ -102,7 +232,7 @@ class Converter {
         out->kind = Node::Kind::kMap;
         std::unordered_map<std::string, int> seen;
         for (const auto& kv : in) {
-          const int key_line = kv.first.Mark().line >= 0 ? kv.first.Mark().line + 1 : out->line;
+          const int key_line = kv.first.Mark().line >= 0 ? Line(kv.first.Mark()) : out->line;
           if (!kv.first.IsScalar())
             throw InputError(file_, key_line, path, "a key must be plain text, not a list or a map");
           const std::string key = kv.first.Scalar();
@@ -124,6 +254,26 @@ class Converter {
   }
 
  private:
+  // The 1-based line in the original text of a mark in the blanked one: after the lines the
+  // blocks above it lost.
+  int Line(const YAML::Mark& mark) const {
+    const auto it = std::lower_bound(blocks_->begin(), blocks_->end(), mark.line,
+                                     [](const LiteralBlock& b, int line) { return b.line < line; });
+    if (it == blocks_->begin()) return mark.line + 1;
+    const LiteralBlock& above = *std::prev(it);
+    return mark.line + 1 + above.removed_before + above.removed;
+  }
+
+  // An empty scalar at the mark of a taken-out block is that block (its value is printable ASCII,
+  // so CheckText has nothing to refuse). An alias may reach it twice: the same value both times.
+  void Attach(const YAML::Mark& mark, Node* out) {
+    const auto it = std::lower_bound(blocks_->begin(), blocks_->end(), mark.line,
+                                     [](const LiteralBlock& b, int line) { return b.line < line; });
+    if (it == blocks_->end() || it->line != mark.line || it->column != mark.column) return;
+    out->scalar = it->value;
+    it->attached = true;
+  }
+
   void CheckText(const std::string& s, int line, const std::string& path) const {
     const size_t bad = FirstInvalidUtf8(s);
     if (bad != s.size())
@@ -133,6 +283,7 @@ class Converter {
 
   const std::string& file_;
   size_t max_nodes_;
+  std::vector<LiteralBlock>* blocks_;  // sorted by line
   size_t count_ = 0;
 };
 
@@ -176,7 +327,13 @@ std::string Excerpt(const std::string& text, size_t max_chars) {
 
 YamlNode YamlNode::LoadFile(const std::string& path) { return LoadString(ReadInputFile(path), path); }
 
-YamlNode YamlNode::LoadString(const std::string& text, const std::string& name) {
+namespace {
+
+// `text` through yaml-cpp and the Converter; with blocks (BlankLiteralBlocks), `text` is the
+// blanked text and each block must come back as an empty scalar at its mark: null when one does
+// not (the blanking misread the file: the caller parses the original text instead).
+std::shared_ptr<detail::Tree> ParseTree(const std::string& text, size_t original_size, const std::string& name,
+                                        std::vector<LiteralBlock>* blocks) {
   auto tree = std::make_shared<detail::Tree>();
   tree->file = name;
   YAML::Node root;
@@ -190,10 +347,86 @@ YamlNode YamlNode::LoadString(const std::string& text, const std::string& name) 
   try {
     // Aliases may repeat a node; a bound proportional to the text keeps a tiny file from
     // expanding without limit, while every file a person writes is far below it.
-    Converter(name, 64 * text.size() + 4096).Convert(root, &tree->root, "", 1, 0);
+    Converter(name, 64 * original_size + 4096, blocks).Convert(root, &tree->root, "", 1, 0);
   } catch (const YAML::Exception& e) {
     throw InputError(name, e.mark.line >= 0 ? e.mark.line + 1 : 1, "", "YAML error: " + e.msg);
   }
+  for (const LiteralBlock& b : *blocks)
+    if (!b.attached) return nullptr;
+  return tree;
+}
+
+std::shared_ptr<detail::Tree> ParseTree(const std::string& text, const std::string& name) {
+  std::vector<LiteralBlock> blocks;
+  const std::string blanked = BlankLiteralBlocks(text, &blocks);
+  if (!blocks.empty()) {
+    // Any doubt (a block not confirmed, any error) and the original text decides, so a file reads
+    // exactly as yaml-cpp alone reads it, errors included (tests/model/parse_number_test.cc and
+    // the fuzz target fuzz_yaml compare the two).
+    try {
+      if (auto tree = ParseTree(blanked, text.size(), name, &blocks)) return tree;
+    } catch (const InputError&) {
+    }
+    blocks.clear();
+  }
+  return ParseTree(text, text.size(), name, &blocks);
+}
+
+bool SameNode(const detail::Node& a, const detail::Node& b, const std::string& path, std::string* why) {
+  const auto differ = [&](const std::string& what) {
+    *why = (path.empty() ? "the root" : path) + ": " + what;
+    return false;
+  };
+  if (a.kind != b.kind) return differ("kind");
+  if (a.line != b.line) return differ("line " + std::to_string(a.line) + " against " + std::to_string(b.line));
+  if (a.scalar != b.scalar) return differ("text '" + Excerpt(a.scalar) + "' against '" + Excerpt(b.scalar) + "'");
+  if (a.keys != b.keys) return differ("keys");
+  if (a.key_lines != b.key_lines) return differ("key lines");
+  if (a.children.size() != b.children.size()) return differ("size");
+  for (size_t i = 0; i < a.children.size(); ++i)
+    if (!SameNode(a.children[i], b.children[i], path + "/" + (a.keys.empty() ? std::to_string(i) : a.keys[i]), why))
+      return false;
+  return true;
+}
+
+}  // namespace
+
+namespace detail {
+
+std::string CompareWithYamlCpp(const std::string& text) {
+  std::shared_ptr<detail::Tree> fast, slow;
+  std::string fast_error, slow_error;
+  try {
+    fast = ParseTree(text, "t.yaml");
+  } catch (const InputError& e) {
+    fast_error = e.what();
+  }
+  try {
+    std::vector<LiteralBlock> none;
+    slow = ParseTree(text, text.size(), "t.yaml", &none);
+  } catch (const InputError& e) {
+    slow_error = e.what();
+  }
+  if (fast_error != slow_error) return "errors differ: '" + fast_error + "' against yaml-cpp's '" + slow_error + "'";
+  if (!fast) return "";
+  std::string why;
+  return SameNode(fast->root, slow->root, "", &why) ? "" : why;
+}
+
+size_t LiteralBlocksTakenOut(const std::string& text) {
+  std::vector<LiteralBlock> blocks;
+  const std::string blanked = BlankLiteralBlocks(text, &blocks);
+  try {
+    if (!blocks.empty() && ParseTree(blanked, text.size(), "t.yaml", &blocks)) return blocks.size();
+  } catch (const InputError&) {
+  }
+  return 0;
+}
+
+}  // namespace detail
+
+YamlNode YamlNode::LoadString(const std::string& text, const std::string& name) {
+  std::shared_ptr<detail::Tree> tree = ParseTree(text, name);
   const detail::Node* node = &tree->root;
   return YamlNode(std::move(tree), node, "", 1);
 }
@@ -325,13 +558,13 @@ template <typename Fail>
 double CheckedScaled(std::string_view text, double scale, double max_abs, const char* unit, Sign sign,
                      const Fail& fail) {
   const double raw = CheckedDouble(text, fail);
-  const std::string shown = Excerpt(std::string(text));
-  if (sign == Sign::kPositive && !(raw > 0)) fail("must be greater than zero, got " + shown);
-  if (sign == Sign::kNonNegative && raw < 0) fail("must not be negative, got " + shown);
+  const auto shown = [&] { return Excerpt(std::string(text)); };  // only for a message: tables are long
+  if (sign == Sign::kPositive && !(raw > 0)) fail("must be greater than zero, got " + shown());
+  if (sign == Sign::kNonNegative && raw < 0) fail("must not be negative, got " + shown());
   const double v = raw * scale;
   if (!std::isfinite(v) || std::abs(v) > max_abs)
-    fail("out of range: " + shown + " is beyond the limit of " + Num(max_abs) + " " + unit + " (docs/limits.md)");
-  if (sign == Sign::kPositive && !(v > 0)) fail("too small: " + shown + " is zero once converted to " + unit);
+    fail("out of range: " + shown() + " is beyond the limit of " + Num(max_abs) + " " + unit + " (docs/limits.md)");
+  if (sign == Sign::kPositive && !(v > 0)) fail("too small: " + shown() + " is zero once converted to " + unit);
   return v;
 }
 
@@ -393,8 +626,9 @@ double YamlNode::Scaled(double scale, double max_abs, const char* unit, Sign sig
 void YamlNode::ForEachNumberRow(int columns, const char* layout, const std::function<void(const NumberRow&)>& fn) const {
   NumberRow row;
   row.file_ = &tree_->file;
+  row.table_path_ = &path_;
   const auto check = [&](size_t index) {
-    row.path_ = path_ + "[" + std::to_string(index) + "]";
+    row.index_ = index;
     if (row.size() != columns)
       row.Fail("expected " + std::to_string(columns) + " numbers " + layout + ", got " + std::to_string(row.size()));
     fn(row);
@@ -449,7 +683,9 @@ double NumberRow::Scaled(int column, double scale, double max_abs, const char* u
                        [&](const std::string& m) { Fail("column " + std::to_string(column + 1) + ": " + m); });
 }
 
-void NumberRow::Fail(const std::string& message) const { throw InputError(*file_, line_, path_, message); }
+void NumberRow::Fail(const std::string& message) const {
+  throw InputError(*file_, line_, *table_path_ + "[" + std::to_string(index_) + "]", message);
+}
 
 double YamlNode::Length(const FileUnits& u, Sign sign) const {
   return Scaled(u.length.millimetres, kMaxLengthMm, "mm", sign);

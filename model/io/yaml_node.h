@@ -42,6 +42,14 @@ struct FileUnits;
 namespace detail {
 struct Tree;
 struct Node;
+// For the tests and the fuzz target fuzz_yaml: LoadString takes the content of plain literal
+// blocks out of the text before yaml-cpp reads it (yaml_node.cc, BlankLiteralBlocks). "" when
+// LoadString gives `text` exactly the tree (every kind, text, key and line) or the error yaml-cpp
+// alone gives it, otherwise where they differ.
+std::string CompareWithYamlCpp(const std::string& text);
+// How many literal blocks of `text` that fast path takes out and yaml-cpp confirms (0 when
+// LoadString reads the original text instead).
+size_t LiteralBlocksTakenOut(const std::string& text);
 }  // namespace detail
 
 class NumberRow;
@@ -114,7 +122,8 @@ class YamlNode {
   // or, the same table, a list of lists (`[[0, 0, 108.1, 77.2], ...]`; `[]` is an empty table).
   // The block is the form avs writes for long machine-written tables (ground-truth corners,
   // detection caches): yaml-cpp builds a node for every number of a list but scans a block as
-  // one scalar, 5x faster (docs/performance.md, identification). Blank lines are skipped; a row
+  // one scalar, 5x faster, and LoadString takes a plain block's content out of yaml-cpp's way
+  // altogether (docs/performance.md, parsing). Blank lines are skipped; a row
   // with other than `columns` numbers is refused, its message naming `layout` (e.g. "[tag_id,
   // corner, u, v]"). fn is called once per row, in file order; each row knows its file line.
   void ForEachNumberRow(int columns, const char* layout, const std::function<void(const NumberRow&)>& fn) const;
@@ -148,7 +157,8 @@ class NumberRow {
  private:
   friend class YamlNode;
   const std::string* file_ = nullptr;
-  std::string path_;
+  const std::string* table_path_ = nullptr;  // the table's field; a row's is table_path_[index_]
+  size_t index_ = 0;
   int line_ = 0;
   std::vector<std::string_view> cells_;
 };

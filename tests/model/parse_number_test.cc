@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "model/io/input_file.h"
 #include "model/io/yaml_node.h"
 
 #include <gtest/gtest.h>
@@ -118,4 +119,93 @@ TEST(NumberTable, BadRowsAreRefusedWithLineAndColumn) {
   }
 }
 
+}  // namespace avs::io
+
+// LoadString's fast path for literal blocks (model/io/yaml_node.cc, BlankLiteralBlocks): the
+// content of a plain block is taken out of the text before yaml-cpp reads it and put back into
+// the tree. Every file must read exactly as yaml-cpp alone reads it (every node, text, key, line
+// and error: detail::CompareWithYamlCpp parses both ways); where the fast path applies, it must
+// be taken (or the speed of docs/performance.md is lost without a test noticing).
+namespace avs::io {
+namespace {
+
+struct BlockCase {
+  const char* text;
+  size_t taken;  // blocks the fast path takes out (0: the original text is read)
+};
+
+TEST(LiteralBlockFastPath, ReadsEveryFileAsYamlCppAlone) {
+  const BlockCase cases[] = {
+      {"x: 1\nt: |\n  1 2 3.5\n\n  -4  5e-3\t6\nz: 2\n", 1},  // an empty line inside, a tab
+      {"images:\n  - path: a\n    tags: |\n      0 1 2\n      3 4 5\n    points: []\n  - path: b\n    tags: |\n      7 8 9\n", 2},
+      {"corners:\n  \"left\": |\n    0 0 1.5 2.5\n  \"right\": []\n", 1},  // a quoted key
+      {"- t: |\n    1 2\n  u: 3\n", 1},        // a map in a list: the key's column is 2
+      {"- t: |\n   1\n", 1},
+      {"- t: |\n  1\n", 0},                     // not indented beyond the key: not the block's
+      {"t: |\n  a\n    b\n  c\nu: 1\n", 1},     // more indented lines keep their spaces
+      {"t: |\n  1\n\n  2\n\nu: 1\n", 1},        // trailing empty lines stay in the text
+      {"t: |\n  1\n\n\n", 1},
+      {"t: |\n  1\n  # not a comment\n", 1},
+      {"a-b.c_d: |\n  1\n", 1},
+      {"a: &x\n  t: |\n    1 2\nb: *x\n", 1},  // an alias reaches the block twice
+      {"t: |\n  1\n---\nu: 2\n", 1},            // a second document (yaml-cpp reads the first)
+      {"t: |\n  1\n...\n", 1},
+      {"t: |\n    a\n  b\n", 0},                // less indented than the first line: yaml-cpp decides
+      {"t: |\n  1 2\n  3 4", 0},                // the last line has no line break: yaml-cpp decides
+      {"a: \"x\n  k: |\n   1 2\n  \"\nb: 1\n", 0},  // inside a quoted text
+      {"a: [1,\n  k: |\n   1 2\n  ]\n", 0},     // inside a flow list
+      {"a: {b: 1,\n k: |\n  1 2\n }\n", 0},
+      {"t: |-\n  1\n", 0},                      // chomping and indentation indicators, comments:
+      {"t: |+\n  1\n\n", 0},                    // left to yaml-cpp
+      {"t: |2\n   1\n", 0},
+      {"t: | # c\n  1\n", 0},
+      {"t: >\n  1\n  2\n", 0},
+      {"t: |\nu: 1\n", 0},
+      {"t: |\n\n  1\n", 0},                     // a leading empty line
+      {"t: |\r\n  1\r\n", 0},
+      {"t: |\n\t1\n", 0},
+      {"t: |\n  \xc3\xa9\n", 0},
+      {"t: |\n   \n  1\n", 0},                  // a line of spaces: its own rules
+      {"t: |\n  1\n      \nu: 1\n", 0},
+      {"t: |\n  1\n \nu: 1\n", 0},
+      {"t: |\n  1\n\n  \nu: 1\n", 0},
+      {"t: |\n  1\n\tu: 1\n", 0},              // a tab or a carriage return where the block ends
+      {"t: |\n  1\n\r\nu: 1\n", 0},
+      {"t: |\n  1\n  2\r\nu: 1\n", 0},
+      {"t: |\n  1\nt: 2\n", 0},                 // an error (duplicate key, invalid UTF-8 elsewhere, syntax):
+      {"t: |\n  1\nu: \xff\n", 0},              // the original text is read, for yaml-cpp's own message
+      {"t: |\n  1\n u: 2\n", 0},                // a syntax error after the block
+      {"t: |\n  1\n  2\n: x\n", 0},
+      {"? |\n  k\n: v\n", 0},
+      {"\"t\\\"\": |\n  1\n", 0},              // an escape in the key
+      {"t: a |\n  1\n", 0},
+      {"t: |", 0},
+      {"t: |\n", 0},
+  };
+  for (const BlockCase& c : cases) {
+    EXPECT_EQ(detail::CompareWithYamlCpp(c.text), "") << c.text;
+    EXPECT_EQ(detail::LiteralBlocksTakenOut(c.text), c.taken) << c.text;
+  }
+  // The values themselves, against YAML's rules (clip chomping: one final line break).
+  const YamlNode a = YamlNode::LoadString("t: |\n  a\n    b\n\n  c\n\nu: 1\n", "t.yaml");
+  EXPECT_EQ(a["t"].String(), "a\n  b\n\nc\n");
+  EXPECT_EQ(a["t"].line(), 1);
+  EXPECT_EQ(a["u"].line(), 7);
+}
+
+TEST(LiteralBlockFastPath, ShippedManifestsReadAsYamlCppAlone) {
+  size_t taken = 0;
+  for (const char* m : {"datasets/triclops-sim/manifest.yaml", "datasets/camera-sim/manifest.yaml",
+                        "datasets/stereo-rig-sim/manifest.yaml", "datasets/eye-to-hand-sim/manifest.yaml",
+                        "datasets/eye-to-hand-poses-sim/manifest.yaml",
+                        "datasets/triclops-charuco-sim/manifest.yaml"}) {
+    const std::string text = ReadInputFile(m);
+    EXPECT_EQ(detail::CompareWithYamlCpp(text), "") << m;
+    taken += detail::LiteralBlocksTakenOut(text);
+  }
+  // triclops-sim: 90 frames, 2 cameras, a block for every camera that sees corners.
+  EXPECT_GE(taken, 180u);
+}
+
+}  // namespace
 }  // namespace avs::io
