@@ -7,7 +7,7 @@
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "AVS_FUZZ needs clang (libFuzzer): configure with CXX=clang++")
 endif()
-set(AVS_FUZZ_TARGETS head as_built plan optimize_plan target number dataset detections observations simulation
+set(AVS_FUZZ_TARGETS head as_built plan optimize_plan target number yaml dataset detections observations simulation
     camera_file joint_log poses)
 if(AVS_BUILD_URDF)
   list(APPEND AVS_FUZZ_TARGETS urdf)
@@ -24,7 +24,7 @@ foreach(t ${AVS_FUZZ_TARGETS})
   target_compile_definitions(fuzz_${t} PRIVATE AVS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   if(t STREQUAL "urdf")
     target_link_libraries(fuzz_${t} PRIVATE avs_urdf avs_model_io avs_model urdfdom::urdfdom_model)
-  elseif(t MATCHES "^(head|as_built|plan|optimize_plan|number)$")
+  elseif(t MATCHES "^(head|as_built|plan|optimize_plan|number|yaml)$")
     target_link_libraries(fuzz_${t} PRIVATE avs_model_io avs_model)  # model/io only: quick to build
   else()
     target_link_libraries(fuzz_${t} PRIVATE avs_calib avs_model_io avs_model)
