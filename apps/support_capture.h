@@ -16,7 +16,9 @@ inline std::unique_ptr<IdentificationInput> LoadDatasetCapture() {
   detect.threads = FLAGS_threads;
   ProgressBar bar("detecting", FLAGS_progress);
   detect.progress = bar.Callback();
-  auto input = LoadCaptureForIdentification(FLAGS_dataset, detect);
+  // The true corners of a synthetic dataset (most of its manifest) are not read: identify and
+  // evaluate compare the truth by its link errors and mounts.
+  auto input = LoadCaptureForIdentification(FLAGS_dataset, detect, calib::TrueCornerLoad::kSkip);
   bar.Finish();
   if (input->detection) std::cout << "detection: " << input->detection->BriefReport() << "\n";
   return input;

@@ -191,7 +191,7 @@ Eigen::Isometry3d TrueBaseFromTarget(const Dataset& d, int frame, int target) {
   return kin.base_from_link[m.link] * t.link_from_targets[target];
 }
 
-Dataset LoadDataset(const std::string& path) {
+Dataset LoadDataset(const std::string& path, TrueCornerLoad true_corners) {
   std::string manifest = path;
   std::error_code ec;
   if (fs::is_directory(path, ec)) manifest = (fs::path(path) / kManifestName).string();
@@ -306,6 +306,7 @@ Dataset LoadDataset(const std::string& path) {
       if (id != d.frames[i].id) gf[i]["id"].Fail("expected frame '" + d.frames[i].id + "' here, got '" + id + "'");
       t.true_joints.push_back(ReadJoints(gf[i]["true_joints"], head, units, id));
       t.moving_poses.push_back(ReadMovingPoses(gf[i], units, d, id));
+      if (true_corners == TrueCornerLoad::kSkip) continue;
       std::vector<std::vector<TrueCorner>> per_cam(nc);
       for (const auto& [cname, list] : gf[i]["corners"].Map()) {
         const int c = head.FindCamera(cname);
@@ -329,6 +330,7 @@ Dataset LoadDataset(const std::string& path) {
       }
       t.corners.push_back(std::move(per_cam));
     }
+    t.corners_read = true_corners == TrueCornerLoad::kRead;
     d.truth = std::move(t);
   }
   return d;

@@ -51,8 +51,10 @@ struct GroundTruth {
   double pixel_noise_sigma = 0;                   // grey levels (of 255), σ of the sensor noise
   double encoder_noise_sigma = 0;                 // rad, σ of the joint readings' noise
   // [frame][camera]: every corner whose true pixel lies inside the image (0 <= u <= w-1,
-  // 0 <= v <= h-1) and in front of the camera.
+  // 0 <= v <= h-1) and in front of the camera. Empty, and corners_read false, when the dataset
+  // was loaded with TrueCornerLoad::kSkip.
   std::vector<std::vector<std::vector<TrueCorner>>> corners;
+  bool corners_read = true;
 };
 
 // Where each target of a capture hangs: THE rule of LoadDataset, FormatManifest, avs simulate and
@@ -91,10 +93,15 @@ struct Dataset {
 // the ground truth are projections of (docs/dataset-format.md).
 Eigen::Isometry3d TrueBaseFromTarget(const Dataset& d, int frame, int target);
 
+// What LoadDataset reads of a synthetic dataset's ground truth: all of it, or all but the true
+// corners, which are most of a synthetic manifest and which identification and evaluation do not
+// use (they compare link errors and mounts); skipped, they are neither parsed nor checked.
+enum class TrueCornerLoad { kRead, kSkip };
+
 // path: a dataset folder (holding manifest.yaml) or a manifest file. Throws io::InputError
 // (file, line, field; the frame id where a frame is at fault) for every mistake in the manifest
 // or the files it names, io::IoError when a file cannot be read. Images are not read here.
-Dataset LoadDataset(const std::string& path);
+Dataset LoadDataset(const std::string& path, TrueCornerLoad true_corners = TrueCornerLoad::kRead);
 
 // The manifest text of a dataset (head and targets are referred to by the relative paths given,
 // one per target; one target is written `target: path` as before). Numbers round-trip exactly.

@@ -81,9 +81,10 @@ std::unique_ptr<IdentificationInput> ObservationsFromDetections(const calib::Dat
 }
 
 std::unique_ptr<IdentificationInput> LoadCaptureForIdentification(const std::string& path,
-                                                                  const calib::DetectOptions& detect) {
+                                                                  const calib::DetectOptions& detect,
+                                                                  calib::TrueCornerLoad true_corners) {
   if (IsDataset(path)) {
-    const calib::Dataset ds = calib::LoadDataset(path);
+    const calib::Dataset ds = calib::LoadDataset(path, true_corners);
     const calib::DatasetDetections det = calib::DetectDataset(ds, detect);
     return ObservationsFromDetections(ds, det);
   }

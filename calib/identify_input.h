@@ -30,7 +30,8 @@ struct IdentificationInput {
   std::string head_text;        // its text, to write the as-built file from
   CaptureData data;
   std::vector<std::string> inputs;  // every file read (outputs must not overwrite them)
-  // From a capture dataset: the detection summary, and the ground truth of a synthetic one.
+  // From a capture dataset: the detection summary, and the ground truth of a synthetic one
+  // (its true corners as LoadCaptureForIdentification was asked: truth->corners_read).
   std::optional<calib::DetectionSummary> detection;
   std::optional<calib::GroundTruth> truth;
 };
@@ -39,8 +40,12 @@ struct IdentificationInput {
 // are detected, from the cache where the images have not changed, and every kept tag's four
 // corners become observations of the target points they show) or an observations file (the
 // format above). Throws io::InputError (file, line, field) for mistakes in the files.
+// true_corners: whether a synthetic dataset's true corners are read (calib::LoadDataset); the
+// identify and evaluate commands skip them (they compare link errors and mounts), tests that
+// check detections against them read them.
 std::unique_ptr<IdentificationInput> LoadCaptureForIdentification(
-    const std::string& path, const calib::DetectOptions& detect = calib::DetectOptions{});
+    const std::string& path, const calib::DetectOptions& detect = calib::DetectOptions{},
+    calib::TrueCornerLoad true_corners = calib::TrueCornerLoad::kRead);
 
 // Observations from a dataset and its detections (every camera must have intrinsics).
 std::unique_ptr<IdentificationInput> ObservationsFromDetections(const calib::Dataset& dataset,

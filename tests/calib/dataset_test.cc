@@ -49,6 +49,34 @@ TEST(ShippedDataset, LoadsWithGroundTruth) {
   }
 }
 
+// avs identify loads a dataset without its true corners (TrueCornerLoad::kSkip, most of the
+// manifest): everything else, the rest of the truth included, is what a full load gives.
+TEST(ShippedDataset, SkippingTheTrueCornersKeepsEverythingElse) {
+  const Dataset all = LoadDataset(kShipped);
+  const Dataset some = LoadDataset(kShipped, TrueCornerLoad::kSkip);
+  ASSERT_TRUE(all.truth && some.truth);
+  EXPECT_TRUE(all.truth->corners_read);
+  ASSERT_EQ(all.truth->corners.size(), all.frames.size());
+  EXPECT_GT(all.truth->corners[0][0].size(), 0u);
+  EXPECT_FALSE(some.truth->corners_read);
+  EXPECT_TRUE(some.truth->corners.empty());
+  EXPECT_EQ(some.truth->link_errors, all.truth->link_errors);
+  EXPECT_EQ(some.truth->true_joints, all.truth->true_joints);
+  EXPECT_EQ(some.truth->pixel_noise_sigma, all.truth->pixel_noise_sigma);
+  EXPECT_EQ(some.truth->encoder_noise_sigma, all.truth->encoder_noise_sigma);
+  ASSERT_EQ(some.truth->link_from_camera.size(), all.truth->link_from_camera.size());
+  for (size_t c = 0; c < all.truth->link_from_camera.size(); ++c)
+    EXPECT_EQ(some.truth->link_from_camera[c].matrix(), all.truth->link_from_camera[c].matrix());
+  ASSERT_EQ(some.truth->base_from_targets.size(), all.truth->base_from_targets.size());
+  EXPECT_EQ(some.truth->base_from_targets[0].matrix(), all.truth->base_from_targets[0].matrix());
+  ASSERT_EQ(some.frames.size(), all.frames.size());
+  for (size_t f = 0; f < all.frames.size(); ++f) {
+    EXPECT_EQ(some.frames[f].id, all.frames[f].id);
+    EXPECT_EQ(some.frames[f].joints, all.frames[f].joints);
+    EXPECT_EQ(some.frames[f].images, all.frames[f].images);
+  }
+}
+
 // Rendering check: the true corner written to the manifest is cv::projectPoints of the true
 // 3-D corner from the same pose and intrinsics.
 TEST(ShippedDataset, TrueCornersAreOpenCvProjections) {
