@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <map>
 #include <sstream>
 
@@ -316,13 +317,23 @@ std::string FormatCache(const Dataset& d, const DatasetDetections& r) {
 }
 
 std::string ReadFile(const std::string& path, bool* ok) {
-  std::ifstream in(path, std::ios::binary);
+  // Straight into a string of the file's size (through a stringstream, every image was copied
+  // twice more: 2 instructions a byte of the 10 MB identify hashes).
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
   *ok = static_cast<bool>(in);
   if (!in) return "";
-  std::stringstream s;
-  s << in.rdbuf();
+  const std::streamoff size = in.tellg();
+  in.seekg(0);
+  if (size < 0 || !in) {
+    *ok = false;
+    return "";
+  }
+  std::string bytes(static_cast<size_t>(size), '\0');
+  in.read(bytes.data(), size);
+  bytes.resize(static_cast<size_t>(in.gcount()));  // shorter if the file shrank meanwhile
+  if (in) bytes.append(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());  // or grew
   *ok = !in.bad();
-  return s.str();
+  return bytes;
 }
 
 }  // namespace
