@@ -2,10 +2,12 @@
 // against the truth, and the manifest's error messages.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <sstream>
 #include <opencv2/calib3d.hpp>
 
 #include "calib/dataset.h"
@@ -195,6 +197,37 @@ class ManifestErrors : public ::testing::Test {
 const std::string kHeader =
     "format: avs-dataset-1\nhead: head.yaml\ntarget: target.yaml\nunits: {length: mm, angle: deg}\n"
     "cameras:\n  - {name: left, image_size: [640, 480]}\n  - {name: right, image_size: [640, 480]}\n";
+
+// The whole shipped manifest with one bad number in the last true-corner block (after 179 blocks
+// the YAML layer took out of yaml-cpp's way, model/io/yaml_node.cc): the error names its own
+// file line, row and column, counted here in the text itself; and a bad number in the frames
+// above the blocks keeps its line too.
+TEST_F(ManifestErrors, ABadNumberInTheWholeShippedManifestNamesItsLine) {
+  std::ifstream in(fs::path(kShipped) / "manifest.yaml");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string text = ss.str();
+  const auto line_of = [&](size_t pos) { return 1 + static_cast<int>(std::count(text.begin(), text.begin() + pos, '\n')); };
+  const size_t block = text.rfind("\"right\": |\n");
+  ASSERT_NE(block, std::string::npos);
+  const size_t row0 = text.find('\n', block) + 1, row1 = text.find('\n', row0) + 1, row2 = text.find('\n', row1) + 1;
+  // Row 2 of that block: "tag corner u v"; its u becomes "12x".
+  size_t u = row2;
+  while (text[u] == ' ') ++u;
+  for (int k = 0; k < 2; ++k) u = text.find(' ', u) + 1;
+  const size_t u_end = text.find(' ', u);
+  std::string bad = text;
+  bad.replace(u, u_end - u, "12x");
+  const Dataset d = LoadDataset(kShipped);
+  const std::string field = "ground_truth.frames[" + std::to_string(d.frames.size() - 1) + "].corners.right[2]";
+  Expect(bad, line_of(row2), field, "column 3: expected a number, got '12x'");
+  // A joint reading of the first frame, above every block.
+  const size_t pan = text.find("pan: ");
+  ASSERT_NE(pan, std::string::npos);
+  std::string bad_joint = text;
+  bad_joint.replace(pan + 5, 1, "x");
+  Expect(bad_joint, line_of(pan), "frames[0].joints.pan", "expected a number");
+}
 
 TEST_F(ManifestErrors, NamesFileLineFrameAndField) {
   const std::string good_frame =

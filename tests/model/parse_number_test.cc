@@ -146,6 +146,10 @@ TEST(LiteralBlockFastPath, ReadsEveryFileAsYamlCppAlone) {
       {"t: |\n  1\n\n  2\n\nu: 1\n", 1},        // trailing empty lines stay in the text
       {"t: |\n  1\n\n\n", 1},
       {"t: |\n  1\n  # not a comment\n", 1},
+      {"t: |\n  1 2   \n  3\t\n", 1},           // trailing blanks are text
+      {"images:\n- tags: |\n    1 2\n  points: []\n", 1},  // a list as deep as its key
+      {"- - t: |\n      1\n", 1},
+      {"t: |\n  1\n  # x\n # less indented: a comment\nu: 1\n", 0},  // the cut text would make it the block's
       {"a-b.c_d: |\n  1\n", 1},
       {"a: &x\n  t: |\n    1 2\nb: *x\n", 1},  // an alias reaches the block twice
       {"t: |\n  1\n---\nu: 2\n", 1},            // a second document (yaml-cpp reads the first)
