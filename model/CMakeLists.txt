@@ -10,6 +10,7 @@ add_library(avs_model
   sweep_domain.cc
   cost_tolerance.cc
   tolerance_plan.cc
+  parallel.cc
   sweep.cc
   sensitivity.cc
   budget.cc

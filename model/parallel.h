@@ -3,6 +3,14 @@
 // The split depends only on n and the chunk size, never on the thread count, and results are
 // written by index, so a computation gives the same bytes on 1 or N threads. Progress is
 // reported from the calling thread.
+//
+// The threads are the process's worker pool (model/parallel.cc), started on first use and kept
+// asleep between calls, not threads started and joined at every call: an identification makes
+// ~150 calls of a few hundred µs each, and starting a thread per call cost 20-180 µs on the
+// 2-vCPU VM (docs/performance.md, "Two threads"). Worker `thread` t ≥ 1 of a call is always pool
+// thread t, so per-thread state a body keeps by its `thread` index stays on one thread. A call
+// made while the pool runs another (a ParallelFor inside a body, or two threads calling at once)
+// starts threads of its own, as every call did before.
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -21,6 +29,33 @@ inline int ResolveThreads(int threads) {
   if (threads > 0) return threads;
   return std::max(1u, std::thread::hardware_concurrency());
 }
+
+namespace parallel_internal {
+
+// One call's work handed to the pool: fn(ctx, first), …, fn(ctx, first + count − 1), slot
+// first + w on pool thread w + 1 (the caller is thread 0). fn must not throw (ParallelFor's
+// workers catch and record). The destructor waits for every slot: the work may point into the
+// caller's frame. started() is false when the pool cannot take the job (it runs another one,
+// the process is exiting, or this is a forked child): nothing runs, and the caller starts
+// threads of its own.
+class PoolJob {
+ public:
+  using Fn = void (*)(void* ctx, int slot);
+  PoolJob(int first, int count, Fn fn, void* ctx);
+  ~PoolJob() { Wait(); }
+  PoolJob(const PoolJob&) = delete;
+  PoolJob& operator=(const PoolJob&) = delete;
+  bool started() const { return pool_ != nullptr; }
+  void Wait();  // once started, until every slot has returned
+
+ private:
+  void* pool_ = nullptr;  // the pool that runs it (model/parallel.cc), null when not started
+};
+
+// The number of threads the pool has started so far (tests).
+int PoolThreads();
+
+}  // namespace parallel_internal
 
 template <typename Body>
 void ParallelFor(size_t n, int threads, size_t chunk, Body&& body, const ProgressFn& progress = {}) {
@@ -57,12 +92,19 @@ void ParallelFor(size_t n, int threads, size_t chunk, Body&& body, const Progres
       }
     }
   };
+  using Worker = decltype(worker);
+  const auto run_slot = [](void* ctx, int t) { (*static_cast<Worker*>(ctx))(t); };
   const int used = static_cast<int>(std::min<size_t>(threads, std::max<size_t>(1, chunks)));
-  std::vector<std::thread> pool;
-  for (int t = 1; t < used; ++t) pool.emplace_back(worker, t);
+  // Workers first..used−1 on the pool, or on threads of this call when the pool is taken.
+  std::vector<std::thread> own;
+  auto start = [&](int first, parallel_internal::PoolJob* job) {
+    if (job->started()) return;
+    for (int t = first; t < used; ++t) own.emplace_back(worker, t);
+  };
   if (progress && used > 1) {
     // The calling thread reports; worker 0 runs on it only when single-threaded.
-    pool.emplace_back(worker, 0);
+    parallel_internal::PoolJob job(0, used, run_slot, &worker);
+    start(0, &job);
     auto finished = [&] { return done.load() >= n || failed.load(); };
     std::unique_lock<std::mutex> lock(done_mutex);
     while (!finished()) {
@@ -71,6 +113,8 @@ void ParallelFor(size_t n, int threads, size_t chunk, Body&& body, const Progres
       lock.lock();
       done_cv.wait_for(lock, std::chrono::milliseconds(100), finished);
     }
+    lock.unlock();
+    job.Wait();
   } else if (progress) {
     // Single thread: report between chunks.
     for (;;) {
@@ -81,10 +125,15 @@ void ParallelFor(size_t n, int threads, size_t chunk, Body&& body, const Progres
       done.fetch_add(end - begin);
       progress(done.load(), n);
     }
+  } else if (used > 1) {
+    parallel_internal::PoolJob job(1, used - 1, run_slot, &worker);
+    start(1, &job);
+    worker(0);
+    job.Wait();
   } else {
     worker(0);
   }
-  for (auto& th : pool) th.join();
+  for (auto& th : own) th.join();
   if (failure) std::rethrow_exception(failure);
   if (progress) progress(n, n);
 }

@@ -8,10 +8,13 @@
 #include <benchmark/benchmark.h>
 
 #include <Eigen/Dense>
+#include <atomic>
+#include <chrono>
 #include <thread>
 
 #include "model/io/head_file.h"
 #include "model/io/plan_file.h"
+#include "model/parallel.h"
 #include "model/sensitivity.h"
 #include "model/sweep.h"
 
@@ -137,8 +140,34 @@ void BM_BaselineFiniteDifferences(benchmark::State& state) {
   state.counters["threads"] = 1;
 }
 
+// What a ParallelFor call costs beyond its work: 90 chunks of almost nothing (an identification
+// makes ~150 calls over its 90 frames). Arg: threads. /own: with the pool held by another job,
+// so the call starts and joins threads of its own, as every call did before the pool.
+void ParallelForCall(benchmark::State& state, bool own) {
+  const int threads = static_cast<int>(state.range(0));
+  std::atomic<bool> release{false};
+  auto hold = [](void* flag, int) {
+    while (!static_cast<std::atomic<bool>*>(flag)->load()) std::this_thread::sleep_for(std::chrono::microseconds(200));
+  };
+  parallel_internal::PoolJob held(1, own ? 1 : 0, hold, &release);
+  if (own && !held.started()) state.SkipWithError("the pool could not be held");
+  std::vector<double> out(90);
+  for (auto _ : state) {
+    ParallelFor(out.size(), threads, 1, [&](size_t begin, size_t end, int) {
+      for (size_t i = begin; i < end; ++i) out[i] += 1.0 / static_cast<double>(i + 1);
+    });
+    benchmark::DoNotOptimize(out.data());
+  }
+  release = true;
+  state.counters["threads"] = threads;
+}
+void BM_ParallelForCall(benchmark::State& s) { ParallelForCall(s, false); }
+void BM_ParallelForCallOwnThreads(benchmark::State& s) { ParallelForCall(s, true); }
+
 // Arg: threads (issue 15 compares 2 with 1; tests/benchmarks/two_core.sh).
 BENCHMARK(BM_BaselineFiniteDifferences)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_ParallelForCall)->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond)->UseRealTime();
+BENCHMARK(BM_ParallelForCallOwnThreads)->Arg(2)->Unit(benchmark::kMicrosecond)->UseRealTime();
 BENCHMARK(BM_SweepFirstOrder)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_StudyPlansPaper)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_SweepExact)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();

@@ -1,5 +1,7 @@
-// model/parallel.h: results by index whatever the thread count, progress to completion, and a
-// worker's exception rethrown on the caller while the progress loop is polling. Built with
+// model/parallel.h: results by index whatever the thread count, progress to completion, a
+// worker's exception rethrown on the caller while the progress loop is polling, and the worker
+// pool (model/parallel.cc): the same threads from call to call, calls from inside a body or
+// from two threads at once, and a clean exit with the workers asleep. Built with
 // -DAVS_SANITIZE=thread (tests/run-all --tsan), the last test is also the data-race check of
 // the failure path: the progress loop used to read the exception_ptr the workers write under
 // a mutex, without taking it.
@@ -7,7 +9,11 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <chrono>
+#include <cstdlib>
+#include <mutex>
+#include <set>
 #include <stdexcept>
 #include <thread>
 #include <vector>
@@ -71,6 +77,112 @@ TEST(ParallelFor, WorkerExceptionReachesTheCallerWhileProgressPolls) {
     EXPECT_STREQ(e.what(), "chunk 1 failed");
   }
   EXPECT_GE(calls, 1);
+}
+
+// Worker t of every call is the same pool thread: per-thread state kept by a body's `thread`
+// index stays on one thread, and no thread is started per call.
+TEST(ParallelFor, CallsReuseThePoolsThreads) {
+  auto ids = [] {
+    std::vector<std::thread::id> id(3);
+    std::vector<std::atomic<int>> seen(3);
+    ParallelFor(300, 3, 1, [&](size_t, size_t, int t) {
+      id[t] = std::this_thread::get_id();  // each t on one thread, so one writer per entry
+      ++seen[t];
+      std::this_thread::sleep_for(std::chrono::microseconds(50));
+    });
+    return id;
+  };
+  const std::vector<std::thread::id> first = ids();
+  const int pool_threads = parallel_internal::PoolThreads();
+  EXPECT_GE(pool_threads, 2);
+  for (int k = 0; k < 5; ++k) {
+    const std::vector<std::thread::id> again = ids();
+    EXPECT_EQ(again[0], std::this_thread::get_id());
+    // A thread index that ran a chunk ran it on the same thread as before.
+    for (int t = 1; t < 3; ++t)
+      if (again[t] != std::thread::id() && first[t] != std::thread::id()) EXPECT_EQ(again[t], first[t]) << t;
+  }
+  EXPECT_EQ(parallel_internal::PoolThreads(), pool_threads);
+}
+
+// A ParallelFor inside a body (the pool is taken by the outer call) runs on threads of its own.
+TEST(ParallelFor, NestedCallsGiveTheSameResults) {
+  const size_t n = 40, m = 50;
+  auto run = [&](int outer, int inner) {
+    std::vector<double> out(n * m);
+    ParallelFor(n, outer, 3, [&](size_t begin, size_t end, int) {
+      for (size_t i = begin; i < end; ++i)
+        ParallelFor(m, inner, 7, [&](size_t b, size_t e, int) {
+          for (size_t j = b; j < e; ++j) out[i * m + j] = 1.0 / (1.0 + static_cast<double>(i * m + j));
+        });
+    });
+    return out;
+  };
+  const std::vector<double> one = run(1, 1);
+  EXPECT_EQ(one, run(2, 2));
+  EXPECT_EQ(one, run(3, 2));
+  EXPECT_EQ(one[n * m - 1], 1.0 / (n * m));
+}
+
+// Two threads calling at once: one gets the pool, the other starts threads of its own.
+TEST(ParallelFor, ConcurrentCallersGiveTheSameResults) {
+  const size_t n = 20000;
+  std::vector<double> expected(n);
+  for (size_t i = 0; i < n; ++i) expected[i] = static_cast<double>(i) * 0.5;
+  std::vector<std::vector<double>> out(4, std::vector<double>(n));
+  std::vector<std::thread> callers;
+  for (int c = 0; c < 4; ++c)
+    callers.emplace_back([&, c] {
+      for (int rep = 0; rep < 20; ++rep)
+        ParallelFor(n, 2, 64, [&](size_t begin, size_t end, int) {
+          for (size_t i = begin; i < end; ++i) out[c][i] = static_cast<double>(i) * 0.5;
+        });
+    });
+  for (std::thread& t : callers) t.join();
+  for (int c = 0; c < 4; ++c) EXPECT_EQ(out[c], expected) << c;
+}
+
+// Without a progress callback: the exception reaches the caller, the other chunks stop, and the
+// pool is free for the next call.
+TEST(ParallelFor, WorkerExceptionReachesTheCallerAndThePoolStaysUsable) {
+  for (int rep = 0; rep < 3; ++rep) {
+    std::atomic<int> ran{0};
+    try {
+      ParallelFor(1000, 2, 1, [&](size_t begin, size_t, int) {
+        ++ran;
+        if (begin == 3) throw std::runtime_error("chunk 3 failed");
+      });
+      FAIL() << "no exception";
+    } catch (const std::runtime_error& e) {
+      EXPECT_STREQ(e.what(), "chunk 3 failed");
+    }
+    EXPECT_LT(ran.load(), 1000);
+  }
+  std::vector<int> out(100, 0);
+  ParallelFor(100, 2, 1, [&](size_t b, size_t e, int) {
+    for (size_t i = b; i < e; ++i) out[i] = static_cast<int>(i);
+  });
+  for (int i = 0; i < 100; ++i) EXPECT_EQ(out[i], i);
+}
+
+// The process exits with the pool's workers asleep: no hang, no crash in static destruction.
+// "threadsafe" death tests re-run the binary, so the child's pool is a real one; the default
+// ("fast") style forks this process, whose pool is unusable in the child (its workers are not
+// there): the child's calls start threads of their own, and its exit leaves the pool alone.
+TEST(ParallelForDeathTest, ProcessExitsCleanlyWithThePoolStarted) {
+  auto use_then_exit = [](bool expect_pool) {
+    std::vector<double> out(1000);
+    ParallelFor(1000, 2, 10, [&](size_t b, size_t e, int) {
+      for (size_t i = b; i < e; ++i) out[i] = static_cast<double>(i);
+    });
+    if ((parallel_internal::PoolThreads() > 0) != expect_pool) std::exit(2);
+    std::exit(out[999] == 999.0 ? 0 : 1);
+  };
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  EXPECT_EXIT(use_then_exit(true), ::testing::ExitedWithCode(0), "");
+  GTEST_FLAG_SET(death_test_style, "fast");
+  ParallelFor(10, 2, 1, [](size_t, size_t, int) {});  // the pool exists in the parent
+  EXPECT_EXIT(use_then_exit(false), ::testing::ExitedWithCode(0), "");
 }
 
 }  // namespace

@@ -1,0 +1,157 @@
+// The process's worker pool behind ParallelFor (model/parallel.h): threads started when a call
+// first needs them, asleep on a condition variable between calls (no spinning: the machine may
+// be shared), one job at a time, joined when the process exits.
+#include "model/parallel.h"
+
+#include <memory>
+
+#if defined(__unix__)
+#include <pthread.h>
+#endif
+
+namespace avs {
+namespace parallel_internal {
+namespace {
+
+// Set when the pool must not be used: at exit, once its threads are stopped (a ParallelFor from
+// a later static destructor starts its own threads), and in a forked child (the workers are not
+// there). Constant-initialised and trivially destructible, so valid during static destruction.
+std::atomic<bool> g_unusable{false};
+std::atomic<bool> g_forked{false};
+
+class Pool {
+ public:
+  static Pool* Instance();
+
+  // Stops and joins the workers (the process is exiting).
+  void Shutdown() {
+    {
+      std::lock_guard<std::mutex> lock(m_);
+      stop_ = true;
+    }
+    work_cv_.notify_all();
+    for (std::thread& t : workers_) {
+      if (t.get_id() == std::this_thread::get_id())
+        t.detach();  // exit() called from a body: the thread cannot join itself
+      else
+        t.join();
+    }
+    workers_.clear();
+  }
+
+  // Starts the job when the pool is free; false (nothing started) when it is running another.
+  bool TryStart(int first, int count, PoolJob::Fn fn, void* ctx) {
+    bool expected = false;
+    if (!busy_.compare_exchange_strong(expected, true, std::memory_order_acquire)) return false;
+    try {
+      std::lock_guard<std::mutex> lock(m_);
+      if (stop_) {
+        busy_.store(false, std::memory_order_release);
+        return false;
+      }
+      while (static_cast<int>(workers_.size()) < count) {
+        const int w = static_cast<int>(workers_.size());
+        workers_.emplace_back(&Pool::Loop, this, w, generation_);
+      }
+      fn_ = fn, ctx_ = ctx, first_ = first, count_ = count, remaining_ = count;
+      ++generation_;
+    } catch (...) {  // a thread could not be started: the caller starts its own
+      busy_.store(false, std::memory_order_release);
+      return false;
+    }
+    work_cv_.notify_all();
+    return true;
+  }
+
+  void Wait() {
+    {
+      std::unique_lock<std::mutex> lock(m_);
+      done_cv_.wait(lock, [&] { return remaining_ == 0; });
+    }
+    busy_.store(false, std::memory_order_release);
+  }
+
+  int Threads() {
+    std::lock_guard<std::mutex> lock(m_);
+    return static_cast<int>(workers_.size());
+  }
+
+ private:
+  // Pool thread w runs slot first + w of every job with more than w slots.
+  void Loop(int w, uint64_t seen) {
+    std::unique_lock<std::mutex> lock(m_);
+    for (;;) {
+      work_cv_.wait(lock, [&] { return stop_ || generation_ != seen; });
+      if (stop_) return;
+      seen = generation_;
+      if (w >= count_) continue;
+      const PoolJob::Fn fn = fn_;
+      void* const ctx = ctx_;
+      const int slot = first_ + w;
+      lock.unlock();
+      fn(ctx, slot);
+      lock.lock();
+      if (--remaining_ == 0) done_cv_.notify_one();
+    }
+  }
+
+  std::atomic<bool> busy_{false};  // a job is running (taken without the mutex: try, not wait)
+  std::mutex m_;
+  std::condition_variable work_cv_, done_cv_;
+  std::vector<std::thread> workers_;
+  // The job, under m_. generation_ counts jobs; remaining_ the slots not finished.
+  uint64_t generation_ = 0;
+  PoolJob::Fn fn_ = nullptr;
+  void* ctx_ = nullptr;
+  int first_ = 0, count_ = 0, remaining_ = 0;
+  bool stop_ = false;
+};
+
+// The pool lives on the heap, owned by a static whose destructor shuts it down at exit. In a
+// forked child it is left as it is: its mutex and condition variables hold the state of the
+// parent's waiting workers, and destroying them there waits for those waiters forever.
+struct Owner {
+  Owner() {
+#if defined(__unix__)
+    pthread_atfork(nullptr, nullptr, [] {
+      g_forked.store(true);
+      g_unusable.store(true);
+    });
+#endif
+  }
+  ~Owner() {
+    g_unusable.store(true);
+    if (g_forked.load()) return;
+    pool->Shutdown();
+    delete pool;
+  }
+  Pool* pool = new Pool;
+};
+
+Pool* Pool::Instance() {
+  if (g_unusable.load(std::memory_order_acquire)) return nullptr;
+  static Owner owner;
+  return g_unusable.load(std::memory_order_acquire) ? nullptr : owner.pool;
+}
+
+}  // namespace
+
+PoolJob::PoolJob(int first, int count, Fn fn, void* ctx) {
+  if (count <= 0) return;
+  Pool* pool = Pool::Instance();
+  if (pool && pool->TryStart(first, count, fn, ctx)) pool_ = pool;
+}
+
+void PoolJob::Wait() {
+  if (!pool_) return;
+  static_cast<Pool*>(pool_)->Wait();
+  pool_ = nullptr;
+}
+
+int PoolThreads() {
+  Pool* pool = Pool::Instance();
+  return pool ? pool->Threads() : 0;
+}
+
+}  // namespace parallel_internal
+}  // namespace avs
