@@ -63,12 +63,19 @@ class Pool {
     return true;
   }
 
+  // Takes the pool without a job (PoolHold); Release gives it back.
+  bool TryHold() {
+    bool expected = false;
+    return busy_.compare_exchange_strong(expected, true, std::memory_order_acquire);
+  }
+  void Release() { busy_.store(false, std::memory_order_release); }
+
   void Wait() {
     {
       std::unique_lock<std::mutex> lock(m_);
       done_cv_.wait(lock, [&] { return remaining_ == 0; });
     }
-    busy_.store(false, std::memory_order_release);
+    Release();
   }
 
   int Threads() {
@@ -146,6 +153,15 @@ void PoolJob::Wait() {
   if (!pool_) return;
   static_cast<Pool*>(pool_)->Wait();
   pool_ = nullptr;
+}
+
+PoolHold::PoolHold() {
+  Pool* pool = Pool::Instance();
+  if (pool && pool->TryHold()) pool_ = pool;
+}
+
+PoolHold::~PoolHold() {
+  if (pool_) static_cast<Pool*>(pool_)->Release();
 }
 
 int PoolThreads() {

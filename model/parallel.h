@@ -55,6 +55,21 @@ class PoolJob {
 // The number of threads the pool has started so far (tests).
 int PoolThreads();
 
+// While one lives, the pool takes no job: ParallelFor starts threads of its own at every call,
+// as before the pool (benchmarks compare the two in one process). held() is false when the pool
+// was running a job or is gone.
+class PoolHold {
+ public:
+  PoolHold();
+  ~PoolHold();
+  PoolHold(const PoolHold&) = delete;
+  PoolHold& operator=(const PoolHold&) = delete;
+  bool held() const { return pool_ != nullptr; }
+
+ private:
+  void* pool_ = nullptr;
+};
+
 }  // namespace parallel_internal
 
 template <typename Body>

@@ -13,6 +13,9 @@
 #include <ceres/ceres.h>
 #include "calib/identify_synthetic.h"  // tests/calib/
 #include "model/io/head_file.h"
+#include "model/parallel.h"
+
+#include <optional>
 
 namespace {
 
@@ -79,7 +82,10 @@ void BM_Solve(benchmark::State& state) {
 }
 BENCHMARK(BM_Solve)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 
-void BM_IdentifyTriclopsSim(benchmark::State& state) {
+void IdentifyTriclopsSim(benchmark::State& state, bool own_threads) {
+  // own_threads: ParallelFor starts and joins threads at every call, as before the pool.
+  std::optional<parallel_internal::PoolHold> hold;
+  if (own_threads && !hold.emplace().held()) state.SkipWithError("the pool could not be held");
   calib::DetectOptions detect;
   detect.write_cache = false;
   static const auto input = LoadCaptureForIdentification(std::string(AVS_SOURCE_DIR) + "/datasets/triclops-sim", detect);
@@ -97,9 +103,12 @@ void BM_IdentifyTriclopsSim(benchmark::State& state) {
   state.counters["solves"] = solves;
   state.counters["corners"] = static_cast<double>(input->data.observations.size());
 }
-// Arg: threads. Wall time (UseRealTime) is the measure of the 2-thread speed-up; CPU time is
-// reported beside it.
+void BM_IdentifyTriclopsSim(benchmark::State& s) { IdentifyTriclopsSim(s, false); }
+void BM_IdentifyTriclopsSimOwnThreads(benchmark::State& s) { IdentifyTriclopsSim(s, true); }
+// Arg: threads. Wall time (UseRealTime) is the measure of the 2-thread speed-up; CPU time (the
+// process's) is reported beside it.
 BENCHMARK(BM_IdentifyTriclopsSim)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime();
+BENCHMARK(BM_IdentifyTriclopsSimOwnThreads)->Arg(2)->Unit(benchmark::kMillisecond)->MeasureProcessCPUTime()->UseRealTime();
 
 // What `avs identify` does before the solve, on datasets/triclops-sim: the manifest alone
 // (LoadDataset), then the whole input (manifest, detections cache, every image's bytes hashed

@@ -8,8 +8,7 @@
 #include <benchmark/benchmark.h>
 
 #include <Eigen/Dense>
-#include <atomic>
-#include <chrono>
+#include <optional>
 #include <thread>
 
 #include "model/io/head_file.h"
@@ -142,15 +141,11 @@ void BM_BaselineFiniteDifferences(benchmark::State& state) {
 
 // What a ParallelFor call costs beyond its work: 90 chunks of almost nothing (an identification
 // makes ~150 calls over its 90 frames). Arg: threads. /own: with the pool held by another job,
-// so the call starts and joins threads of its own, as every call did before the pool.
+// so the call starts and joins threads of its own (parallel_internal::PoolHold), as every call did before the pool.
 void ParallelForCall(benchmark::State& state, bool own) {
   const int threads = static_cast<int>(state.range(0));
-  std::atomic<bool> release{false};
-  auto hold = [](void* flag, int) {
-    while (!static_cast<std::atomic<bool>*>(flag)->load()) std::this_thread::sleep_for(std::chrono::microseconds(200));
-  };
-  parallel_internal::PoolJob held(1, own ? 1 : 0, hold, &release);
-  if (own && !held.started()) state.SkipWithError("the pool could not be held");
+  std::optional<parallel_internal::PoolHold> hold;
+  if (own && !hold.emplace().held()) state.SkipWithError("the pool could not be held");
   std::vector<double> out(90);
   for (auto _ : state) {
     ParallelFor(out.size(), threads, 1, [&](size_t begin, size_t end, int) {
@@ -158,7 +153,6 @@ void ParallelForCall(benchmark::State& state, bool own) {
     });
     benchmark::DoNotOptimize(out.data());
   }
-  release = true;
   state.counters["threads"] = threads;
 }
 void BM_ParallelForCall(benchmark::State& s) { ParallelForCall(s, false); }
