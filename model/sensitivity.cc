@@ -1,6 +1,7 @@
 #include "model/sensitivity.h"
 
 #include <algorithm>
+#include <new>
 
 #include "model/depth_error.h"
 #include "model/parallel.h"
@@ -31,8 +32,18 @@ SensitivityRanking::SensitivityRanking(const TolerancePlan& plan, int threads) :
         tolerance_.push_back(plan.parts[p].features[q].tolerance);
       }
   partial_.resize(ResolveThreads(threads));
-  for (Partial& p : partial_) p.alone.assign(part_.size(), 0), p.without.assign(part_.size(), 0);
+  // Per thread 2 × features doubles, rounded up to whole 64-byte lines.
+  const size_t stride = (2 * part_.size() + 7) / 8 * 8;
+  const size_t count = std::max<size_t>(1, stride * partial_.size());
+  maxima_.reset(static_cast<double*>(::operator new(count * sizeof(double), std::align_val_t{64})));
+  std::fill(maxima_.get(), maxima_.get() + count, 0.0);
+  for (size_t t = 0; t < partial_.size(); ++t) {
+    partial_[t].alone = maxima_.get() + t * stride;
+    partial_[t].without = partial_[t].alone + part_.size();
+  }
 }
+
+void SensitivityRanking::FreeAligned::operator()(double* p) const { ::operator delete(p, std::align_val_t{64}); }
 
 void SensitivityRanking::Add(int thread, size_t i, const Eigen::Matrix3Xd& gradient, double range) {
   Partial& acc = partial_[thread];
@@ -56,8 +67,9 @@ SensitivityResult SensitivityRanking::Finish(const Head& head, const SweepDomain
   const size_t n_img = domain.NumPoints();
   SensitivityResult out;
   Partial all;
-  all.alone.assign(nf, 0);
-  all.without.assign(nf, 0);
+  std::vector<double> all_alone(nf, 0), all_without(nf, 0);
+  all.alone = all_alone.data();
+  all.without = all_without.data();
   for (const Partial& p : partial_) {
     if (p.peak > all.peak || (p.peak == all.peak && p.argmax < all.argmax)) all.peak = p.peak, all.argmax = p.argmax;
     for (int k = 0; k < nf; ++k) {

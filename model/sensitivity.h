@@ -10,6 +10,7 @@
 //   without  max over the domain of |E − g_f| / |P^N|: the peak if this feature were perfect.
 //
 // Features are ranked by share. Only features with a non-zero tolerance are listed.
+#include <memory>
 #include <vector>
 
 #include "model/head.h"
@@ -53,13 +54,20 @@ class SensitivityRanking {
   struct alignas(64) Partial {  // one per thread, on cache lines of its own
     double peak = -1;
     size_t argmax = 0;
-    std::vector<double> alone, without;
+    double *alone = nullptr, *without = nullptr;  // per feature, in maxima_
     Eigen::Matrix3Xd generators;  // buffer
+  };
+  struct FreeAligned {
+    void operator()(double* p) const;
   };
   const TolerancePlan* plan_;
   std::vector<int> part_, parameter_;
   std::vector<double> tolerance_;
   std::vector<Partial> partial_;
+  // Every thread's alone and without maxima, each thread's on cache lines no other thread writes
+  // (as separate vectors made on the calling thread, two threads' arrays shared the lines at
+  // their ends).
+  std::unique_ptr<double[], FreeAligned> maxima_;
 };
 
 // avs design's study: every plan's sweep (tolerances = fixed errors = the plan's, as
