@@ -683,26 +683,31 @@ SchurSolves::SchurSolves(const IdentifyProblem& p, const IdentifyOptions& option
   };
   corner_refs_.resize(p.corners.size());
   if (options.jacobian != JacobianKind::kAnalytic) corner_cost_.resize(p.corners.size());
-  for (int f : frames_)
-    for (int i : by_frame_[f]) {
-      corner_refs_[i] = CornerBlockRefs(p, i);
-      mark(corner_refs_[i]);
-      if (options.jacobian != JacobianKind::kAnalytic) corner_cost_[i] = MakeCornerCost(options.jacobian, p.corners[i]);
-    }
   parts_.resize(p.data->num_frames());
-  if (options.jacobian == JacobianKind::kAnalytic)
-    for (int f : frames_) {
+  // Each frame's corners' blocks and views, frame by frame on the threads (profiled: serial, this
+  // was ~1.5 % of an identification's instructions on the calling thread), each written by index.
+  ParallelFor(frames_.size(), options.num_threads, 1, [&](size_t begin, size_t end, int) {
+    for (size_t k = begin; k < end; ++k) {
+      const int f = frames_[k];
+      for (int i : by_frame_[f]) {
+        corner_refs_[i] = CornerBlockRefs(p, i);
+        if (options.jacobian != JacobianKind::kAnalytic) corner_cost_[i] = MakeCornerCost(options.jacobian, p.corners[i]);
+      }
+      if (options.jacobian != JacobianKind::kAnalytic) continue;
       FramePart& part = parts_[f];
       const Views v = ViewsOf(p, by_frame_[f]);
       std::map<int, int> view_of;
-      for (size_t k = 0; k < v.corners.size(); ++k) {
+      for (size_t c = 0; c < v.corners.size(); ++c) {
         part.views.emplace_back(head);
-        part.view_first.push_back(v.corners[k].front());
-        part.view_refs.push_back(corner_refs_[v.corners[k].front()]);
-        for (int i : v.corners[k]) view_of[i] = static_cast<int>(k);
+        part.view_first.push_back(v.corners[c].front());
+        part.view_refs.push_back(corner_refs_[v.corners[c].front()]);
+        for (int i : v.corners[c]) view_of[i] = static_cast<int>(c);
       }
       for (int i : by_frame_[f]) part.view_of.push_back(view_of.at(i));
     }
+  });
+  for (int f : frames_)
+    for (int i : by_frame_[f]) mark(corner_refs_[i]);
   for (const IdentifyProblem::ResidualTerm& t : p.extra_terms) mark(t.blocks);
   std::vector<bool> held(n, false);
   for (int i : resolved) held[i] = true;
@@ -948,6 +953,12 @@ SolverSummary SchurSolves::Run(const NoiseModel& noise) {
   Eigen::VectorXd lm_diag(nt), delta(nt);
   Eigen::MatrixXd s(ng_, ng_);
   Eigen::VectorXd rhs(ng_);
+  // The frames' eliminations (written by the threads, frame by frame).
+  std::vector<Eigen::LLT<Eigen::MatrixXd>> ete(p.data->num_frames());
+  std::vector<Eigen::MatrixXd> b(p.data->num_frames()), btw(p.data->num_frames());
+  std::vector<Eigen::VectorXd> wtg(p.data->num_frames());
+  std::vector<char> ete_ok(p.data->num_frames(), 1);
+  std::vector<double> frame_quad(p.data->num_frames(), 0.0);
   for (;;) {
     // Ceres' checks after each iteration; an iteration that ends the solve from within (a
     // tolerance, invalid steps) is not counted, as in Ceres' summary.
@@ -975,21 +986,33 @@ SolverSummary SchurSolves::Run(const NoiseModel& noise) {
     s = sf.asDiagonal() * s * sf.asDiagonal();
     s.diagonal() += lm_diag.tail(ng_);
     rhs = sf.cwiseProduct(g.tail(ng_));
-    std::vector<Eigen::LLT<Eigen::MatrixXd>> ete(p.data->num_frames());
-    std::vector<Eigen::MatrixXd> b(p.data->num_frames());
+    // Each frame's elimination (its block's factorisation, B_f, W_f = E_f⁻¹B_f and the products
+    // B_fᵀW_f, W_fᵀ(S_e g_e)) on the threads; subtracted from the reduced system in frame order.
+    // A product computed apart and then subtracted is the same number as the product subtracted
+    // in place (Eigen computes the sum, then adds it times −1).
+    ParallelFor(frames_.size(), options_.num_threads, 1, [&](size_t begin, size_t end, int) {
+      for (size_t k = begin; k < end; ++k) {
+        const int f = frames_[k];
+        const int nl = p.LocalSize(f);
+        if (nl == 0) continue;
+        const auto se = scale.segment(local_start[f], nl);
+        Eigen::MatrixXd a = se.asDiagonal() * parts_[f].n.topLeftCorner(nl, nl) * se.asDiagonal();
+        a.diagonal() += lm_diag.segment(local_start[f], nl);
+        ete[f].compute(a);
+        ete_ok[f] = ete[f].info() == Eigen::Success;
+        if (!ete_ok[f]) continue;
+        b[f] = se.asDiagonal() * parts_[f].n.topRightCorner(nl, ng_) * sf.asDiagonal();
+        const Eigen::MatrixXd w = ete[f].solve(b[f]);
+        btw[f].noalias() = b[f].transpose() * w;
+        wtg[f].noalias() = w.transpose() * se.cwiseProduct(g.segment(local_start[f], nl));
+      }
+    });
     bool valid = true;
     for (int f : frames_) {
-      const int nl = p.LocalSize(f);
-      if (nl == 0) continue;
-      const auto se = scale.segment(local_start[f], nl);
-      Eigen::MatrixXd a = se.asDiagonal() * parts_[f].n.topLeftCorner(nl, nl) * se.asDiagonal();
-      a.diagonal() += lm_diag.segment(local_start[f], nl);
-      ete[f].compute(a);
-      if (ete[f].info() != Eigen::Success) { valid = false; break; }
-      b[f] = se.asDiagonal() * parts_[f].n.topRightCorner(nl, ng_) * sf.asDiagonal();
-      const Eigen::MatrixXd w = ete[f].solve(b[f]);
-      s.noalias() -= b[f].transpose() * w;
-      rhs.noalias() -= w.transpose() * se.cwiseProduct(g.segment(local_start[f], nl));
+      if (p.LocalSize(f) == 0) continue;
+      if (!ete_ok[f]) { valid = false; break; }
+      s -= btw[f];
+      rhs -= wtg[f];
     }
     Eigen::VectorXd y(nt);
     if (valid) {
@@ -997,12 +1020,15 @@ SolverSummary SchurSolves::Run(const NoiseModel& noise) {
       valid = llt.info() == Eigen::Success;
       if (valid) {
         y.tail(ng_) = llt.solve(rhs);
-        for (int f : frames_) {
-          const int nl = p.LocalSize(f);
-          if (nl == 0) continue;
-          const auto se = scale.segment(local_start[f], nl);
-          y.segment(local_start[f], nl) = ete[f].solve(se.cwiseProduct(g.segment(local_start[f], nl)) - b[f] * y.tail(ng_));
-        }
+        ParallelFor(frames_.size(), options_.num_threads, 1, [&](size_t begin, size_t end, int) {
+          for (size_t k = begin; k < end; ++k) {
+            const int f = frames_[k];
+            const int nl = p.LocalSize(f);
+            if (nl == 0) continue;
+            const auto se = scale.segment(local_start[f], nl);
+            y.segment(local_start[f], nl) = ete[f].solve(se.cwiseProduct(g.segment(local_start[f], nl)) - b[f] * y.tail(ng_));
+          }
+        });
         valid = y.allFinite();
       }
     }
@@ -1010,15 +1036,19 @@ SolverSummary SchurSolves::Run(const NoiseModel& noise) {
     if (valid) {
       delta = -(y.cwiseProduct(scale));  // the step, unscaled
       // −(Jδ)ᵀ(f + Jδ/2) = −(δᵀg + ½ δᵀJᵀJδ), frame by frame.
+      ParallelFor(frames_.size(), options_.num_threads, 1, [&](size_t begin, size_t end, int) {
+        Eigen::VectorXd u;
+        for (size_t k = begin; k < end; ++k) {
+          const int f = frames_[k];
+          const int nl = p.LocalSize(f);
+          u.resize(nl + ng_);
+          u.head(nl) = delta.segment(local_start[f], nl);
+          u.tail(ng_) = delta.tail(ng_);
+          frame_quad[f] = u.dot(parts_[f].n * u);
+        }
+      });
       double quad = 0;
-      Eigen::VectorXd u;
-      for (int f : frames_) {
-        const int nl = p.LocalSize(f);
-        u.resize(nl + ng_);
-        u.head(nl) = delta.segment(local_start[f], nl);
-        u.tail(ng_) = delta.tail(ng_);
-        quad += u.dot(parts_[f].n * u);
-      }
+      for (int f : frames_) quad += frame_quad[f];
       model_cost_change = -(delta.dot(g) + 0.5 * quad);
       valid = model_cost_change > 0.0;
     }
