@@ -185,5 +185,23 @@ TEST(ParallelForDeathTest, ProcessExitsCleanlyWithThePoolStarted) {
   EXPECT_EXIT(use_then_exit(false), ::testing::ExitedWithCode(0), "");
 }
 
+// AVS_POOL_SPIN_US (read when the pool starts, so in a re-run child): a spinning pool gives the
+// same results and still exits; a bad value is named and ignored.
+TEST(ParallelForDeathTest, SpinSettingIsUsedOrNamedWhenBad) {
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  auto run_with = [](const char* spin) {
+    setenv("AVS_POOL_SPIN_US", spin, 1);
+    std::vector<double> out(5000);
+    for (int rep = 0; rep < 50; ++rep)
+      ParallelFor(out.size(), 2, 100, [&](size_t b, size_t e, int) {
+        for (size_t i = b; i < e; ++i) out[i] = static_cast<double>(i) + rep;
+      });
+    std::exit(out[4999] == 4999.0 + 49 ? 0 : 1);
+  };
+  EXPECT_EXIT(run_with("50"), ::testing::ExitedWithCode(0), "");
+  EXPECT_EXIT(run_with("5ms"), ::testing::ExitedWithCode(0), "AVS_POOL_SPIN_US='5ms' ignored: expected whole microseconds");
+  GTEST_FLAG_SET(death_test_style, "fast");
+}
+
 }  // namespace
 }  // namespace avs
