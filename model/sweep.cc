@@ -1,6 +1,7 @@
 #include "model/sweep.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <sstream>
 #include <new>
@@ -20,15 +21,35 @@ namespace avs {
 namespace {
 
 // One block for every column of a RunSweeps. On Linux a large block is an anonymous mapping the
-// kernel faults in with one call (MAP_POPULATE): profiled on the 2-core VM, touching a fresh page
-// at a time cost a trap per 4 KiB, 15 % of `avs design --mode paper`.
-std::shared_ptr<void> AllocateBlock(size_t bytes) {
+// kernel faults in ahead of the writes: profiled on the 2-core VM, touching a fresh page at a
+// time cost a trap per 4 KiB, 15 % of `avs design --mode paper`. Faulting it in is kernel work
+// on the calling thread before the sweep (MAP_POPULATE: ~2 ms for the six-plan study's 7 MB,
+// 5.5 % of its CPU, the largest serial part left), so it is done in 1 MiB pieces on the sweep's
+// threads (MADV_POPULATE_WRITE, Linux 5.14; one MAP_POPULATE call where that is missing).
+#ifndef MADV_POPULATE_WRITE
+#define MADV_POPULATE_WRITE 23
+#endif
+std::shared_ptr<void> AllocateBlock(size_t bytes, int threads) {
 #ifdef __linux__
   if (bytes >= (size_t{1} << 20)) {
-    void* p = mmap(nullptr, bytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS | MAP_POPULATE, -1, 0);
-    if (p != MAP_FAILED) return std::shared_ptr<void>(p, [bytes](void* q) { munmap(q, bytes); });
+    void* p = mmap(nullptr, bytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    if (p != MAP_FAILED) {
+      constexpr size_t kPiece = size_t{1} << 20;  // a multiple of the page size
+      std::atomic<bool> unsupported{false};
+      ParallelFor((bytes + kPiece - 1) / kPiece, threads, 1, [&](size_t begin, size_t end, int) {
+        for (size_t k = begin; k < end; ++k) {
+          char* const piece = static_cast<char*>(p) + k * kPiece;
+          if (madvise(piece, std::min(kPiece, bytes - k * kPiece), MADV_POPULATE_WRITE) != 0) unsupported = true;
+        }
+      });
+      if (!unsupported) return std::shared_ptr<void>(p, [bytes](void* q) { munmap(q, bytes); });
+      munmap(p, bytes);
+      p = mmap(nullptr, bytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS | MAP_POPULATE, -1, 0);
+      if (p != MAP_FAILED) return std::shared_ptr<void>(p, [bytes](void* q) { munmap(q, bytes); });
+    }
   }
 #endif
+  (void)threads;
   constexpr std::align_val_t kAlign{64};
   return std::shared_ptr<void>(::operator new(std::max<size_t>(bytes, 1), kAlign),
                                [](void* q) { ::operator delete(q, kAlign); });
@@ -66,7 +87,7 @@ class SweepWriter {
       carve(&c.mc_max, mc);
       carve(&c.covariance, in.covariance.size() > 0);
     }
-    storage_ = AllocateBlock(bytes);
+    storage_ = AllocateBlock(bytes, ResolveThreads(opt.threads));
     char* base = static_cast<char*>(storage_.get());
     auto rebase = [&](auto** column) {
       using T = std::remove_pointer_t<std::remove_reference_t<decltype(*column)>>;
