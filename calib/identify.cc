@@ -958,7 +958,6 @@ SolverSummary SchurSolves::Run(const NoiseModel& noise) {
   std::vector<Eigen::MatrixXd> b(p.data->num_frames()), btw(p.data->num_frames());
   std::vector<Eigen::VectorXd> wtg(p.data->num_frames());
   std::vector<char> ete_ok(p.data->num_frames(), 1);
-  std::vector<double> frame_quad(p.data->num_frames(), 0.0);
   for (;;) {
     // Ceres' checks after each iteration; an iteration that ends the solve from within (a
     // tolerance, invalid steps) is not counted, as in Ceres' summary.
@@ -988,6 +987,8 @@ SolverSummary SchurSolves::Run(const NoiseModel& noise) {
     rhs = sf.cwiseProduct(g.tail(ng_));
     // Each frame's elimination (its block's factorisation, B_f, W_f = E_f⁻¹B_f and the products
     // B_fᵀW_f, W_fᵀ(S_e g_e)) on the threads; subtracted from the reduced system in frame order.
+    // (The back-substitution and the step's quadratic term below are ~5× less work, a few µs in
+    // all, about what a ParallelFor hand-off costs (BM_ParallelForCall): they stay serial.)
     // A product computed apart and then subtracted is the same number as the product subtracted
     // in place (Eigen computes the sum, then adds it times −1).
     ParallelFor(frames_.size(), options_.num_threads, 1, [&](size_t begin, size_t end, int) {
@@ -1020,15 +1021,12 @@ SolverSummary SchurSolves::Run(const NoiseModel& noise) {
       valid = llt.info() == Eigen::Success;
       if (valid) {
         y.tail(ng_) = llt.solve(rhs);
-        ParallelFor(frames_.size(), options_.num_threads, 1, [&](size_t begin, size_t end, int) {
-          for (size_t k = begin; k < end; ++k) {
-            const int f = frames_[k];
-            const int nl = p.LocalSize(f);
-            if (nl == 0) continue;
-            const auto se = scale.segment(local_start[f], nl);
-            y.segment(local_start[f], nl) = ete[f].solve(se.cwiseProduct(g.segment(local_start[f], nl)) - b[f] * y.tail(ng_));
-          }
-        });
+        for (int f : frames_) {
+          const int nl = p.LocalSize(f);
+          if (nl == 0) continue;
+          const auto se = scale.segment(local_start[f], nl);
+          y.segment(local_start[f], nl) = ete[f].solve(se.cwiseProduct(g.segment(local_start[f], nl)) - b[f] * y.tail(ng_));
+        }
         valid = y.allFinite();
       }
     }
@@ -1036,19 +1034,15 @@ SolverSummary SchurSolves::Run(const NoiseModel& noise) {
     if (valid) {
       delta = -(y.cwiseProduct(scale));  // the step, unscaled
       // −(Jδ)ᵀ(f + Jδ/2) = −(δᵀg + ½ δᵀJᵀJδ), frame by frame.
-      ParallelFor(frames_.size(), options_.num_threads, 1, [&](size_t begin, size_t end, int) {
-        Eigen::VectorXd u;
-        for (size_t k = begin; k < end; ++k) {
-          const int f = frames_[k];
-          const int nl = p.LocalSize(f);
-          u.resize(nl + ng_);
-          u.head(nl) = delta.segment(local_start[f], nl);
-          u.tail(ng_) = delta.tail(ng_);
-          frame_quad[f] = u.dot(parts_[f].n * u);
-        }
-      });
       double quad = 0;
-      for (int f : frames_) quad += frame_quad[f];
+      Eigen::VectorXd u;
+      for (int f : frames_) {
+        const int nl = p.LocalSize(f);
+        u.resize(nl + ng_);
+        u.head(nl) = delta.segment(local_start[f], nl);
+        u.tail(ng_) = delta.tail(ng_);
+        quad += u.dot(parts_[f].n * u);
+      }
       model_cost_change = -(delta.dot(g) + 0.5 * quad);
       valid = model_cost_change > 0.0;
     }
