@@ -10,6 +10,9 @@
 # before/after ratios (e.g. /work/wt/design-speed-base/avs). Prints Markdown tables:
 #   1. two threads against one, wall time (Google Benchmark, UseRealTime, medians of 5):
 #      the sweeps (paper signs; worst signs + RSS), detection, identification; goal >= 1.7x;
+#      the six-plan study and the identification again with the pool spinning 50 us;
+#   1b. a ParallelFor call's cost on the worker pool against threads started per call (the old
+#      way, kept for calls made while the pool is busy), and the identification both ways;
 #   2. `avs design` against the numpy and Orocos-KDL baselines and BASE_AVS, whole processes,
 #      CPU time, alternating runs (tests/benchmarks/time_design.py);
 #   3. `avs identify` on datasets/triclops-sim, whole process, CPU and peak RSS (alternate);
@@ -39,10 +42,10 @@ echo "## 1. Two threads against one (wall time, medians of $reps)"
 echo
 echo "| benchmark | 1 thread | 2 threads | speed-up | load before / after |"
 echo "|---|---|---|---|---|"
-bm() {  # name program filter
-  local name="$1" prog="$2" filter="$3" l0
+bm() {  # name program filter [VAR=value: an environment setting for this run]
+  local name="$1" prog="$2" filter="$3" setting="${4:-}" l0
   l0="$(load)"
-  "$bench/$prog" --benchmark_filter="$filter" --benchmark_repetitions="$reps" \
+  env ${setting:+"$setting"} "$bench/$prog" --benchmark_filter="$filter" --benchmark_repetitions="$reps" \
     --benchmark_report_aggregates_only=true --benchmark_format=json >"$tmp/$prog.json" 2>/dev/null
   /usr/bin/python3 - "$tmp/$prog.json" "$name" "$l0" "$(load)" <<'EOF'
 import json, sys
@@ -68,6 +71,36 @@ bm "six-plan paper study + rankings (avs design --mode paper's StudyPlans)" swee
 bm "sweep, first order, worst signs + RSS" sweep_benchmark 'BM_SweepFirstOrderWithWorstAndRss/'
 bm "detection, datasets/triclops-sim (90 images)" detect_benchmark 'DetectShippedDataset/'
 bm "identification, datasets/triclops-sim" identify_benchmark 'BM_IdentifyTriclopsSim/'
+# The worker pool's optional spin-then-block (model/parallel.cc, off by default): whether a
+# 50 us watch before sleeping helps on an idle machine, where the other vCPU halts at once.
+bm "six-plan study, pool spinning 50 us (AVS_POOL_SPIN_US=50)" sweep_benchmark 'BM_StudyPlansPaper/' AVS_POOL_SPIN_US=50
+bm "identification, pool spinning 50 us (AVS_POOL_SPIN_US=50)" identify_benchmark 'BM_IdentifyTriclopsSim/' AVS_POOL_SPIN_US=50
+echo
+
+echo "## 1b. What a ParallelFor call costs: the pool against threads started per call (medians of $reps)"
+echo
+echo "| benchmark | wall | CPU (calling thread; identify: process) | load before / after |"
+echo "|---|---|---|---|"
+each() {  # program filter [VAR=value]
+  local prog="$1" filter="$2" setting="${3:-}" l0
+  l0="$(load)"
+  env ${setting:+"$setting"} "$bench/$prog" --benchmark_filter="$filter" --benchmark_repetitions="$reps" \
+    --benchmark_report_aggregates_only=true --benchmark_format=json >"$tmp/$prog.each.json" 2>/dev/null
+  /usr/bin/python3 - "$tmp/$prog.each.json" "$setting" "$l0" "$(load)" <<'EOF'
+import json, sys
+scale = {"ns": 1e-3, "us": 1.0, "ms": 1e3, "s": 1e6}
+for b in json.load(open(sys.argv[1]))["benchmarks"]:
+    if b.get("aggregate_name", "median") != "median":
+        continue
+    name = b["run_name"] + (f" ({sys.argv[2]})" if sys.argv[2] else "")
+    w, c = (b[k] * scale[b["time_unit"]] for k in ("real_time", "cpu_time"))
+    fmt = lambda us: f"{us:.1f} us" if us < 1e4 else f"{us / 1e3:.1f} ms"
+    print(f"| {name} | {fmt(w)} | {fmt(c)} | {sys.argv[3]} / {sys.argv[4]} |")
+EOF
+}
+each sweep_benchmark 'BM_ParallelForCall'
+each sweep_benchmark 'BM_ParallelForCall/2' AVS_POOL_SPIN_US=50
+each identify_benchmark 'BM_IdentifyTriclopsSim(OwnThreads)?/2'
 echo
 
 echo "## 2. avs design against the baselines (whole processes, CPU, alternating runs)"
