@@ -97,8 +97,9 @@ TEST(ParallelFor, CallsReuseThePoolsThreads) {
   EXPECT_GE(pool_threads, 2);
   for (int k = 0; k < 5; ++k) {
     const std::vector<std::thread::id> again = ids();
-    EXPECT_EQ(again[0], std::this_thread::get_id());
-    // A thread index that ran a chunk ran it on the same thread as before.
+    // Thread 0 is the caller; a thread index that ran a chunk (at load one may run none) ran
+    // it on the same thread as before.
+    if (again[0] != std::thread::id()) EXPECT_EQ(again[0], std::this_thread::get_id());
     for (int t = 1; t < 3; ++t)
       if (again[t] != std::thread::id() && first[t] != std::thread::id()) EXPECT_EQ(again[t], first[t]) << t;
   }
@@ -142,21 +143,19 @@ TEST(ParallelFor, ConcurrentCallersGiveTheSameResults) {
   for (int c = 0; c < 4; ++c) EXPECT_EQ(out[c], expected) << c;
 }
 
-// Without a progress callback: the exception reaches the caller, the other chunks stop, and the
-// pool is free for the next call.
+// Without a progress callback: the exception reaches the caller and the pool is free for the
+// next call. (How many other chunks run first is not fixed: the thread that claimed the failing
+// chunk may be descheduled while the other runs all the rest.)
 TEST(ParallelFor, WorkerExceptionReachesTheCallerAndThePoolStaysUsable) {
   for (int rep = 0; rep < 3; ++rep) {
-    std::atomic<int> ran{0};
     try {
       ParallelFor(1000, 2, 1, [&](size_t begin, size_t, int) {
-        ++ran;
         if (begin == 3) throw std::runtime_error("chunk 3 failed");
       });
       FAIL() << "no exception";
     } catch (const std::runtime_error& e) {
       EXPECT_STREQ(e.what(), "chunk 3 failed");
     }
-    EXPECT_LT(ran.load(), 1000);
   }
   std::vector<int> out(100, 0);
   ParallelFor(100, 2, 1, [&](size_t b, size_t e, int) {
