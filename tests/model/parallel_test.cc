@@ -180,8 +180,10 @@ TEST(ParallelForDeathTest, ProcessExitsCleanlyWithThePoolStarted) {
   GTEST_FLAG_SET(death_test_style, "threadsafe");
   EXPECT_EXIT(use_then_exit(true), ::testing::ExitedWithCode(0), "");
   GTEST_FLAG_SET(death_test_style, "fast");
+#ifndef __SANITIZE_THREAD__  // TSan does not support starting threads in a multi-threaded fork's child
   ParallelFor(10, 2, 1, [](size_t, size_t, int) {});  // the pool exists in the parent
   EXPECT_EXIT(use_then_exit(false), ::testing::ExitedWithCode(0), "");
+#endif
 }
 
 // AVS_POOL_SPIN_US (read when the pool starts, so in a re-run child): a spinning pool gives the
