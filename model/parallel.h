@@ -6,7 +6,7 @@
 //
 // The threads are the process's worker pool (model/parallel.cc), started on first use and kept
 // asleep between calls, not threads started and joined at every call: an identification makes
-// ~150 calls of a few hundred µs each, and starting a thread per call cost 20-180 µs on the
+// ~70 calls of 0.1-2 ms each, and starting a thread per call cost 20-800 µs of wall time on the
 // 2-vCPU VM (docs/performance.md, "Two threads"). Worker `thread` t ≥ 1 of a call is always pool
 // thread t, so per-thread state a body keeps by its `thread` index stays on one thread. A call
 // made while the pool runs another (a ParallelFor inside a body, or two threads calling at once)
