@@ -189,9 +189,10 @@ CameraIntrinsics StartLens(const CameraIntrinsics& t) {
   return k;
 }
 
-// The intrinsics identified from `cap` (cluster-robust σ unless told), their σ.
+// The intrinsics identified from `cap` (cluster-robust σ unless told), their σ; the estimated
+// pixel σ in *pixel_sigma when given.
 std::pair<std::array<double, kIntrinsicsSize>, std::array<double, kIntrinsicsSize>> Identified(
-    const RenderedCapture& cap, const CameraIntrinsics& truth, bool cluster = true) {
+    const RenderedCapture& cap, const CameraIntrinsics& truth, bool cluster = true, double* pixel_sigma = nullptr) {
   auto c = CalibrationData(cap, StartLens(truth));
   IdentifyOptions o;  // avs calibrate's defaults (Huber loss at 1 px)
   o.estimate_intrinsics = true;
@@ -201,28 +202,20 @@ std::pair<std::array<double, kIntrinsicsSize>, std::array<double, kIntrinsicsSiz
   std::array<double, kIntrinsicsSize> x{}, sigma{};
   for (int i = 0; i < kIntrinsicsSize; ++i) {
     const int p = r.layout.IntrinsicsOffset(0) + i;
+    EXPECT_TRUE(r.measured[p]) << r.layout.labels[p];
     x[i] = r.estimate[p], sigma[i] = r.sigma[p];
   }
+  if (pixel_sigma) *pixel_sigma = r.noise.pixel_sigma;
   return {x, sigma};
 }
 
 // (x̂ − x_true)/σ of the nine intrinsics, identified from `cap`.
 std::array<double, kIntrinsicsSize> NormalisedErrors(const RenderedCapture& cap, const CameraIntrinsics& truth,
                                                     bool cluster, double* pixel_sigma) {
-  auto c = CalibrationData(cap, StartLens(truth));
-  IdentifyOptions o;  // avs calibrate's defaults (Huber loss at 1 px)
-  o.estimate_intrinsics = true;
-  o.cluster_robust_covariance = cluster;
-  const IdentificationResult r = IdentifyHead(c->data, o);
-  EXPECT_TRUE(r.converged) << r.message;
+  const auto [x, sigma] = Identified(cap, truth, cluster, pixel_sigma);
   const auto t = truth.ToArray();
   std::array<double, kIntrinsicsSize> z{};
-  for (int i = 0; i < kIntrinsicsSize; ++i) {
-    const int p = r.layout.IntrinsicsOffset(0) + i;
-    EXPECT_TRUE(r.measured[p]) << r.layout.labels[p];
-    z[i] = (r.estimate[p] - t[i]) / r.sigma[p];
-  }
-  *pixel_sigma = r.noise.pixel_sigma;
+  for (int i = 0; i < kIntrinsicsSize; ++i) z[i] = (x[i] - t[i]) / sigma[i];
   return z;
 }
 

@@ -291,6 +291,32 @@ void CheckAgainstBruteForce(const ToleranceProblem& p, const Requirement& req, i
   EXPECT_LT(r.kkt_residual, 1e-4);
 }
 
+// The cheapest point of a two-variable problem that meets the requirement: a full grid of
+// (grid + 1)² points over the ranges, refined twice around the best cell (±3 steps). The paper
+// mode's error is not monotone in the tolerances, so no bisection shortcut. Infinity if none.
+double GridSearch2D(const ToleranceProblem& p, const Requirement& req, int grid) {
+  double best = std::numeric_limits<double>::infinity();
+  Eigen::Vector2d x, bx;
+  double lo[2], hi[2];
+  for (int j = 0; j < 2; ++j) lo[j] = p.variables[j].lower, hi[j] = p.variables[j].upper;
+  for (int pass = 0; pass < 3; ++pass) {
+    for (int a = 0; a <= grid; ++a)
+      for (int b = 0; b <= grid; ++b) {
+        x << lo[0] + (hi[0] - lo[0]) * a / grid, lo[1] + (hi[1] - lo[1]) * b / grid;
+        if (!Meets(p, req, x)) continue;
+        const double c = p.Cost(x);
+        if (c < best) best = c, bx = x;
+      }
+    if (!std::isfinite(best)) return best;
+    for (int j = 0; j < 2; ++j) {
+      const double step = (hi[j] - lo[j]) / grid;
+      lo[j] = std::max(p.variables[j].lower, bx[j] - 3 * step);
+      hi[j] = std::min(p.variables[j].upper, bx[j] + 3 * step);
+    }
+  }
+  return best;
+}
+
 // A requirement at `fraction` of plan 1's maximum in the mode (plan 1 lies in every range).
 Requirement FractionOfPlan1(const Head& head, const ToleranceProblem& p, StudyMode mode, double fraction) {
   Requirement req;
@@ -313,25 +339,8 @@ TEST_F(SmallProblems, PaperModeTwoAnglesMatchesGridSearch) {
   const Requirement req = FractionOfPlan1(hf.head, p, StudyMode::kPaper, 0.97);
   const OptimizeResult r = OptimizeTolerances(p, req);
   ASSERT_TRUE(r.feasible);
-  double best = std::numeric_limits<double>::infinity();
-  Eigen::Vector2d x, bx;
-  double lo[2], hi[2];
-  for (int j = 0; j < 2; ++j) lo[j] = p.variables[j].lower, hi[j] = p.variables[j].upper;
-  const int grid = 400;
-  for (int pass = 0; pass < 3; ++pass) {
-    for (int a = 0; a <= grid; ++a)
-      for (int b = 0; b <= grid; ++b) {
-        x << lo[0] + (hi[0] - lo[0]) * a / grid, lo[1] + (hi[1] - lo[1]) * b / grid;
-        if (!Meets(p, req, x)) continue;
-        const double c = p.Cost(x);
-        if (c < best) best = c, bx = x;
-      }
-    for (int j = 0; j < 2; ++j) {
-      const double step = (hi[j] - lo[j]) / grid;
-      lo[j] = std::max(p.variables[j].lower, bx[j] - 3 * step);
-      hi[j] = std::min(p.variables[j].upper, bx[j] + 3 * step);
-    }
-  }
+  const double best = GridSearch2D(p, req, 400);
+  ASSERT_TRUE(std::isfinite(best));
   EXPECT_LE(r.max_ratio, 1 + 1e-9);
   EXPECT_LE(r.cost, best * (1 + 1e-9));
   EXPECT_LE((best - r.cost) / best, 1e-3) << r.cost << " vs " << best;
@@ -687,26 +696,8 @@ TEST(RandomHeadOptimize, PaperModeMatchesGridSearch) {
     const Requirement req = MidRangeRequirement(p, StudyMode::kPaper, 0.5);
     const OptimizeResult r = OptimizeTolerances(p, req);
     ASSERT_TRUE(r.feasible) << "best ratio " << r.best_ratio;
-    double best = std::numeric_limits<double>::infinity();
-    Eigen::Vector2d x, bx;
-    double lo[2], hi[2];
-    for (int j = 0; j < 2; ++j) lo[j] = p.variables[j].lower, hi[j] = p.variables[j].upper;
-    const int grid = 200;
-    for (int pass = 0; pass < 3; ++pass) {
-      for (int a = 0; a <= grid; ++a)
-        for (int b = 0; b <= grid; ++b) {
-          x << lo[0] + (hi[0] - lo[0]) * a / grid, lo[1] + (hi[1] - lo[1]) * b / grid;
-          if (!Meets(p, req, x)) continue;
-          const double c = p.Cost(x);
-          if (c < best) best = c, bx = x;
-        }
-      ASSERT_TRUE(std::isfinite(best));
-      for (int j = 0; j < 2; ++j) {
-        const double step = (hi[j] - lo[j]) / grid;
-        lo[j] = std::max(p.variables[j].lower, bx[j] - 3 * step);
-        hi[j] = std::min(p.variables[j].upper, bx[j] + 3 * step);
-      }
-    }
+    const double best = GridSearch2D(p, req, 200);
+    ASSERT_TRUE(std::isfinite(best));
     PrintTrial(rp.head.name() + " paper", p, r, best);
     EXPECT_LE(r.max_ratio, 1 + 1e-9);
     EXPECT_LE(r.cost, best * (1 + 1e-9));
