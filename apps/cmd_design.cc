@@ -24,6 +24,20 @@ DEFINE_bool(worst_signs, false,
 namespace avs::app {
 namespace {
 
+// Whether an as-built `weak` note (calib/as_built.cc WeakDirectionNote: "trades with <label>
+// (+c), ...: <remedy>") lists a target-pose coordinate ("target.rz", "target[board].tz") among
+// what the error trades with. Only the list counts: the remedy may say "another target
+// placement" for an error that trades with link errors alone.
+bool TradesWithTargetPose(const std::string& weak) {
+  const std::string list = weak.substr(0, weak.find(':'));
+  for (size_t at = list.find("target"); at != std::string::npos; at = list.find("target", at + 1)) {
+    const bool starts_label = at == 0 || list[at - 1] == ' ';
+    const char next = at + 6 < list.size() ? list[at + 6] : '\0';
+    if (starts_label && (next == '.' || next == '[')) return true;
+  }
+  return false;
+}
+
 struct PlanOutcome {
   const TolerancePlan* plan;
   SweepResult sweep;
@@ -258,7 +272,7 @@ int Run() {
     std::vector<std::string> base_frame_unmeasured;
     for (int k = 0; k < hf.head.num_errors(); ++k) {
       undetermined += ab.determined[k] ? 0 : 1;
-      if (!ab.determined[k] && k < static_cast<int>(ab.weak.size()) && ab.weak[k].find("target") != std::string::npos)
+      if (!ab.determined[k] && k < static_cast<int>(ab.weak.size()) && TradesWithTargetPose(ab.weak[k]))
         base_frame_unmeasured.push_back(hf.head.ErrorLabel(k));
     }
     const bool with_mounts = cov.rows() > hf.head.num_errors();
